@@ -1,0 +1,35 @@
+# khepera-emo: `make run` sets up .venv and runs the main job; `make test` sets up .venv and runs every test.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= disable
+
+.PHONY: run test lint bench setup clean
+
+setup: $(STAMP)
+
+# torch first, pinned: this machine has a local CPU build of 2.13.0; an open range would pull a CUDA build.
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,notebooks]"
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/khepera-emo demo
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+test: lint
+	$(PY) -m pytest -q -n 2 -m "not slow"
+	$(PY) -m pytest -q -m slow
+
+bench: $(STAMP)
+	$(PY) benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

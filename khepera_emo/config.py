@@ -1,0 +1,268 @@
+"""Every parameter of khepera-emo in one place: typed, documented, validated.
+
+Physical dimensions of the robot and the arena live in the MJCF files (`models/`); everything else that is a
+number lives here. Values the paper gives carry its section or table; values marked **[chosen]** are ours
+(SPEC.md) and are listed in the README's "departures and choices".
+
+All per-step quantities count *control steps* of `WorldConfig.control_dt` seconds (SPEC §1: 50 ms), so the
+paper's per-step constants keep their meaning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import Any
+
+# Table 2 of the paper (signs restored, SPEC §4): rows are emotions, columns the eight feelings.
+EMOTION_NAMES = ("happiness", "sadness", "fear", "anger")
+FEELING_NAMES = (
+    "hunger",
+    "pain",
+    "restlessness",
+    "temperature",
+    "eating",
+    "smell",
+    "warmth",
+    "proximity",
+)
+TABLE2_DEPENDENCIES = (
+    # hunger pain  restl. temp.  eating smell  warmth prox.
+    (-0.2, -0.3, -0.2, +0.2, +0.4, +0.3, 0.0, 0.0),  # happiness
+    (+0.7, 0.0, +0.1, -0.2, -0.4, 0.0, -0.2, 0.0),  # sadness
+    (-0.2, +0.7, -0.2, -0.1, -0.2, -0.2, 0.0, 0.0),  # fear
+    (+0.2, +0.1, +0.7, -0.2, -0.2, 0.0, 0.0, 0.0),  # anger
+)
+TABLE2_BIAS = (+0.1, -0.1, 0.0, 0.0)
+# Happiness is the one positive emotion (§3.4.2): the sign used by Eq. 13 and Eq. 14.
+EMOTION_VALENCE = (+1.0, -1.0, -1.0, -1.0)
+
+
+def _check(condition: bool, name: str, value: Any, expected: str) -> None:
+    """Raises a ValueError naming the parameter, its value and what was expected."""
+    if not condition:
+        raise ValueError(f"{name}={value!r}: expected {expected}")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldConfig:
+    """The survival task: control timing, sensors, energy and food sources (SPEC §1–3).
+
+    Attributes:
+        control_dt: simulated seconds per control step [chosen: 0.05 s].
+        v_max: wheel rim speed at full command, m/s; 0.1 m/s covers 5 mm per control step (SPEC §1).
+        motor_noise: each wheel command is multiplied by U(1 − x, 1 + x) every step [chosen: 0.05].
+        proximity_range: distance at which an IR reading falls to 0, m (SPEC §1: about 50 mm).
+        proximity_ray_angles: the 3 rays of an IR sensor about its axis, degrees [chosen: −15, 0, +15].
+        proximity_noise: IR reading × U(1 − x, 1 + x) [SPEC §1: ±10 %].
+        light_range: a lamp farther than this is not seen, m (Michel's simulator: 250 mm).
+        light_half_angle: a lamp farther off the sensor axis than this is not seen, degrees (±60°).
+        light_noise: ambient-light reading × U(1 − x, 1 + x) [SPEC §1: ±5 %].
+        c_idle: energy spent every step, per unit of full battery [chosen: 1e-4].
+        c_motor: extra energy per step at full motor usage u = 1 [chosen: 2e-4].
+        window_steps: W, length of a lamp's release window after a bump, steps [chosen: 40].
+        energy_gain: g, energy gained per step at full rear light during a window [chosen: 0.015].
+        windows_per_lamp: K, release windows before a lamp is exhausted [chosen: 3].
+        recovery_steps: R, steps an exhausted lamp stays dark [chosen: 10,000].
+        odour_radius: smell is 1 while an open window's lamp is closer than this, m [chosen: 0.2].
+        still_threshold: the centre moved less than this in a step counts as standing still, m [chosen: 0.5 mm].
+        restlessness_up: restlessness gained per still step [chosen: 0.005].
+        restlessness_down: restlessness lost per moving step [chosen: 0.01].
+        temperature_rate: T ← T + rate · (u − T) per step [chosen: 0.01].
+        start_clearance: a start pose keeps the robot's centre this far from every obstacle, m [chosen: 0.06].
+    """
+
+    control_dt: float = 0.05
+    v_max: float = 0.1
+    motor_noise: float = 0.05
+    proximity_range: float = 0.05
+    proximity_ray_angles: tuple[float, ...] = (-15.0, 0.0, 15.0)
+    proximity_noise: float = 0.10
+    light_range: float = 0.25
+    light_half_angle: float = 60.0
+    light_noise: float = 0.05
+    c_idle: float = 1e-4
+    c_motor: float = 2e-4
+    window_steps: int = 40
+    energy_gain: float = 0.015
+    windows_per_lamp: int = 3
+    recovery_steps: int = 10_000
+    odour_radius: float = 0.2
+    still_threshold: float = 0.0005
+    restlessness_up: float = 0.005
+    restlessness_down: float = 0.01
+    temperature_rate: float = 0.01
+    start_clearance: float = 0.06
+
+    def __post_init__(self) -> None:
+        positive = ("control_dt", "v_max", "proximity_range", "light_range", "odour_radius")
+        for name in positive:
+            value = getattr(self, name)
+            _check(_is_number(value) and value > 0, name, value, "a finite number > 0")
+        non_negative = (
+            "c_idle",
+            "c_motor",
+            "energy_gain",
+            "still_threshold",
+            "restlessness_up",
+            "restlessness_down",
+            "start_clearance",
+        )
+        for name in non_negative:
+            value = getattr(self, name)
+            _check(_is_number(value) and value >= 0, name, value, "a finite number >= 0")
+        for name in ("motor_noise", "proximity_noise", "light_noise", "temperature_rate"):
+            value = getattr(self, name)
+            _check(_is_number(value) and 0 <= value <= 1, name, value, "a number in [0, 1]")
+        _check(
+            _is_number(self.light_half_angle) and 0 < self.light_half_angle <= 90,
+            "light_half_angle",
+            self.light_half_angle,
+            "degrees in (0, 90]",
+        )
+        for name in ("window_steps", "windows_per_lamp", "recovery_steps"):
+            value = getattr(self, name)
+            _check(
+                isinstance(value, int) and not isinstance(value, bool) and value >= 1,
+                name,
+                value,
+                "an integer >= 1",
+            )
+        angles = self.proximity_ray_angles
+        _check(
+            isinstance(angles, tuple) and len(angles) >= 1 and all(_is_number(a) for a in angles),
+            "proximity_ray_angles",
+            angles,
+            "a non-empty tuple of angles in degrees",
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class EmotionConfig:
+    """The emotion model (§2.2, Table 1, Table 2; SPEC §4).
+
+    Attributes:
+        ith_a: activation threshold of an emotion for hormone production (Table 1).
+        ith_s: selection threshold of the dominant emotion (Table 1).
+        c_h: hormone gain on feelings, Eq. 5 (Table 1).
+        eta_up: hormone gain η when the drive rises above the hormone, Eq. 8 (Table 1).
+        eta_dn: hormone gain η otherwise, Eq. 8 (Table 1).
+        dependencies: C_ef, one row per emotion, one column per feeling (Table 2).
+        bias: B_e, one per emotion (Table 2).
+        valence: +1 for a positive emotion, −1 for a negative one (§3.4.2).
+    """
+
+    ith_a: float = 0.2
+    ith_s: float = 0.2
+    c_h: float = 0.9
+    eta_up: float = 0.98
+    eta_dn: float = 0.996
+    dependencies: tuple[tuple[float, ...], ...] = TABLE2_DEPENDENCIES
+    bias: tuple[float, ...] = TABLE2_BIAS
+    valence: tuple[float, ...] = EMOTION_VALENCE
+
+    def __post_init__(self) -> None:
+        for name in ("ith_a", "ith_s", "c_h"):
+            value = getattr(self, name)
+            _check(_is_number(value), name, value, "a finite number")
+        for name in ("eta_up", "eta_dn"):
+            value = getattr(self, name)
+            _check(_is_number(value) and 0 <= value <= 1, name, value, "a number in [0, 1]")
+        rows = self.dependencies
+        _check(
+            len(rows) >= 1 and all(len(r) == len(rows[0]) >= 1 for r in rows),
+            "dependencies",
+            rows,
+            "a non-empty rectangular matrix (n_emotions × n_feelings)",
+        )
+        _check(
+            len(self.bias) == len(rows),
+            "bias",
+            self.bias,
+            f"{len(rows)} values, one per row of dependencies",
+        )
+        _check(
+            len(self.valence) == len(rows) and all(v in (-1, 1) for v in self.valence),
+            "valence",
+            self.valence,
+            f"{len(rows)} values of +1 or -1, one per emotion",
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerConfig:
+    """The adaptive controller (§3.3, Eq. 9–11) and its triggering (§3.4.3; SPEC §7–8).
+
+    Attributes:
+        hidden_units: hidden units per network (§3.3: 10).
+        beta: slope of the activation f(x) = tanh(β x) (§3.3: 0.25).
+        learning_rate: back-propagation step size (§3.3: 0.3).
+        discount: γ of the Q-learning target (§3.3: 0.9).
+        temperature: τ of the Boltzmann selection (§3.3: 0.1).
+        init_output_scale: hidden→output weights start uniform in [−x, x] [chosen: 0.1].
+        event_tolerance: a change of the dominant emotion's intensity below this never triggers [chosen: 0.05].
+        event_sigmas: α, standard deviations beyond which a change triggers (§3.4.3: 2).
+        max_interval: steps after which a trigger is forced (§3.4.3: 10,000).
+        fixed_interval: steps between triggers of interval-triggered controllers (§3.4.3: 35).
+    """
+
+    hidden_units: int = 10
+    beta: float = 0.25
+    learning_rate: float = 0.3
+    discount: float = 0.9
+    temperature: float = 0.1
+    init_output_scale: float = 0.1
+    event_tolerance: float = 0.05
+    event_sigmas: float = 2.0
+    max_interval: int = 10_000
+    fixed_interval: int = 35
+
+    def __post_init__(self) -> None:
+        for name in ("hidden_units", "max_interval", "fixed_interval"):
+            value = getattr(self, name)
+            _check(
+                isinstance(value, int) and not isinstance(value, bool) and value >= 1,
+                name,
+                value,
+                "an integer >= 1",
+            )
+        for name in ("beta", "learning_rate", "temperature"):
+            value = getattr(self, name)
+            _check(_is_number(value) and value > 0, name, value, "a finite number > 0")
+        _check(
+            _is_number(self.discount) and 0 <= self.discount < 1,
+            "discount",
+            self.discount,
+            "a number in [0, 1)",
+        )
+        for name in ("init_output_scale", "event_tolerance", "event_sigmas"):
+            value = getattr(self, name)
+            _check(_is_number(value) and value >= 0, name, value, "a finite number >= 0")
+
+
+def replace_checked(config: Any, overrides: Mapping[str, Any]) -> Any:
+    """Returns a copy of a config dataclass with fields replaced, refusing unknown names.
+
+    Args:
+        config: a frozen config dataclass instance.
+        overrides: field name → new value.
+
+    Returns:
+        The new, validated instance.
+
+    Raises:
+        ValueError: a name is not a field of the config (the message lists the valid ones), or a value is out
+            of range.
+    """
+    fields = {f.name: f for f in dataclasses.fields(config)}
+    unknown = sorted(set(overrides) - set(fields))
+    if unknown:
+        raise ValueError(
+            f"unknown {type(config).__name__} parameter(s) {unknown}: expected one of {sorted(fields)}"
+        )
+    return dataclasses.replace(config, **dict(overrides))

@@ -1,0 +1,252 @@
+"""The MJCF model: every name the code reads from it, how it is built, and what is read off it once.
+
+Both doors of the world (the batched runner in `world.py` and the composer task in `task.py`) build their
+model through these functions from the same two files, `models/arena.xml` and `models/khepera.xml`, so that
+the compiled models are the same (a test checks it). Every MJCF name the code uses is spelled once, here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+MODELS_DIR = pathlib.Path(__file__).resolve().parent.parent / "models"
+ARENA_XML = MODELS_DIR / "arena.xml"
+ROBOT_XML = MODELS_DIR / "khepera.xml"
+
+# Names in models/khepera.xml.
+ROBOT_MODEL_NAME = "khepera"
+CHASSIS_GEOM = "chassis"
+WHEEL_GEOMS = ("left_wheel", "right_wheel")
+WHEEL_ACTUATORS = ("left_wheel", "right_wheel")
+IR_SITES = tuple(f"ir{i}" for i in range(8))
+BUMP_SENSOR = "bump"
+HOME_KEYFRAME = "home"
+# Names in models/arena.xml.
+LAMP_GEOMS = ("lamp_0", "lamp_1", "lamp_2")
+OBSTACLE_GROUP = 0  # the only geom group the IR and line-of-sight rays see
+# Names the builder adds.
+LAMP_SENSORS = tuple(f"bump_{lamp}" for lamp in LAMP_GEOMS)
+
+
+def _load(path: pathlib.Path | str, what: str) -> mjcf.RootElement:
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} model file {str(path)!r} does not exist: expected an MJCF file")
+    try:
+        return mjcf.from_path(str(path))
+    except Exception as error:  # lxml and dm_control raise many kinds; the user needs the file name.
+        raise ValueError(f"{what} model file {str(path)!r} is not valid MJCF: {error}") from error
+
+
+def load_arena_mjcf(path: pathlib.Path | str = ARENA_XML) -> mjcf.RootElement:
+    """Loads the arena (floor, walls, bricks, lamps; no robot).
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+        ValueError: the file is not valid MJCF, or lacks a lamp.
+    """
+    root = _load(path, "arena")
+    missing = [name for name in LAMP_GEOMS if root.find("geom", name) is None]
+    if missing:
+        raise ValueError(f"arena model file {str(path)!r} lacks the lamp geoms {missing}")
+    return root
+
+
+def load_robot_mjcf(path: pathlib.Path | str = ROBOT_XML) -> mjcf.RootElement:
+    """Loads the Khepera robot (no free joint: the caller attaches it with one).
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+        ValueError: the file is not valid MJCF, or lacks a part the world reads.
+    """
+    root = _load(path, "robot")
+    parts = [("geom", CHASSIS_GEOM), ("sensor", BUMP_SENSOR)]
+    parts += [("site", name) for name in IR_SITES] + [("actuator", name) for name in WHEEL_ACTUATORS]
+    missing = [f"{kind} {name!r}" for kind, name in parts if root.find(kind, name) is None]
+    if missing:
+        raise ValueError(f"robot model file {str(path)!r} lacks {', '.join(missing)}")
+    return root
+
+
+def add_world_sensors(arena: mjcf.RootElement, robot: mjcf.RootElement, n_substeps: int) -> None:
+    """Adds what joins robot and arena: one contact sensor per lamp, all keeping one sample per substep.
+
+    A lamp is bumped when the chassis touches it (§3.1); the sensors' history of `n_substeps` samples lets the
+    world see a contact on any substep of a control step after stepping them all in C.
+
+    Args:
+        arena: the arena root, with the robot already attached.
+        robot: the robot root.
+        n_substeps: physics substeps per control step.
+    """
+    chassis = robot.find("geom", CHASSIS_GEOM)
+    robot.find("sensor", BUMP_SENSOR).nsample = n_substeps
+    for lamp, sensor in zip(LAMP_GEOMS, LAMP_SENSORS, strict=True):
+        arena.sensor.add(
+            "contact",
+            name=sensor,
+            geom1=chassis,
+            geom2=arena.find("geom", lamp),
+            data="found",
+            nsample=n_substeps,
+        )
+
+
+def substeps(timestep: float, control_dt: float) -> int:
+    """Physics substeps per control step: control_dt over the physics timestep, which must divide it.
+
+    Raises:
+        ValueError: control_dt is not a whole number of timesteps.
+    """
+    n = round(control_dt / timestep)
+    if n < 1 or abs(n * timestep - control_dt) > 1e-9:
+        raise ValueError(f"control_dt={control_dt!r}: expected a whole multiple of the timestep {timestep} s")
+    return n
+
+
+def build_world_mjcf(
+    control_dt: float, arena_xml: pathlib.Path | str = ARENA_XML, robot_xml: pathlib.Path | str = ROBOT_XML
+) -> mjcf.RootElement:
+    """The arena with the robot attached by a free joint and the world's sensors: the runner's model.
+
+    The composer task builds the same tree through the same functions (`task.py`).
+    """
+    arena = load_arena_mjcf(arena_xml)
+    robot = load_robot_mjcf(robot_xml)
+    arena.attach(robot).add("freejoint")
+    add_world_sensors(arena, robot, substeps(float(arena.option.timestep), control_dt))
+    return arena
+
+
+def compile_mjcf(root: mjcf.RootElement) -> mujoco.MjModel:
+    """Compiles an MJCF tree exactly as dm_control's Physics does, and returns the raw MjModel."""
+    return mjcf.Physics.from_mjcf_model(root).model.ptr
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """What the world reads off a compiled model once: indices, offsets and static geometry.
+
+    Attributes:
+        n_substeps: physics substeps per control step.
+        free_qpos: address of the robot's free joint in qpos (x, y, z, qw, qx, qy, qz).
+        actuators: ctrl indices of the left and right wheel servos.
+        wheel_radius: m.
+        sensor_xy: (8, 2) IR sensor positions in the robot frame, m.
+        sensor_z: height of the IR sensors above the robot frame's origin, m.
+        sensor_yaw: (8,) IR sensor axes in the robot frame, rad.
+        contact_history: (1 + n_lamps, n_substeps) indices into MjData.history of the per-substep values of the
+            chassis contact sensor (row 0) and the lamp contact sensors.
+        lamp_xy: (n_lamps, 2) lamp centres, m.
+        lamp_geoms: (n_lamps,) geom ids of the lamps.
+        obstacle_center: (n_obstacles, 2) centres of the obstacle boxes, m.
+        obstacle_rot: (n_obstacles, 2, 2) box axes in world coordinates (columns).
+        obstacle_half: (n_obstacles, 2) half extents along those axes, m.
+        ray_geomgroup: the geomgroup mask that makes rays see obstacles only.
+        home_qpos: the home keyframe's qpos.
+    """
+
+    n_substeps: int
+    free_qpos: int
+    actuators: np.ndarray
+    wheel_radius: float
+    sensor_xy: np.ndarray
+    sensor_z: float
+    sensor_yaw: np.ndarray
+    contact_history: np.ndarray
+    lamp_xy: np.ndarray
+    lamp_geoms: np.ndarray
+    obstacle_center: np.ndarray
+    obstacle_rot: np.ndarray
+    obstacle_half: np.ndarray
+    ray_geomgroup: np.ndarray
+    home_qpos: np.ndarray
+
+    @property
+    def n_lamps(self) -> int:
+        return len(self.lamp_geoms)
+
+
+def _named(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
+    """Id of a named element, found with or without the attachment prefix of the robot."""
+    for candidate in (name, f"{ROBOT_MODEL_NAME}/{name}"):
+        index = mujoco.mj_name2id(model, kind, candidate)
+        if index >= 0:
+            return index
+    raise ValueError(f"the compiled model has no {kind.name[6:].lower()} named {name!r}")
+
+
+def _history_values(model: mujoco.MjModel, sensor: int, n_substeps: int) -> np.ndarray:
+    """Indices into MjData.history of a scalar sensor's last n_substeps values.
+
+    MuJoCo lays a sensor's history out as [cursor, spare, n sample times, n sample values] (checked by a
+    test that steps a contact and reads it back).
+    """
+    nsample = int(model.sensor_history[sensor, 0])
+    if nsample != n_substeps or int(model.sensor_dim[sensor]) != 1:
+        raise ValueError(
+            f"sensor {sensor} keeps {nsample} samples of dimension {model.sensor_dim[sensor]}: expected "
+            f"{n_substeps} samples of dimension 1 (one per substep)"
+        )
+    start = int(model.sensor_historyadr[sensor]) + 2 + nsample
+    return np.arange(start, start + nsample)
+
+
+def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
+    """Reads the world's indices and static geometry off a compiled model (see `Layout`)."""
+    obj = mujoco.mjtObj
+    chassis = _named(model, obj.mjOBJ_GEOM, CHASSIS_GEOM)
+    robot_body = int(model.body_rootid[model.geom_bodyid[chassis]])
+    joint = int(model.body_jntadr[robot_body])
+    if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
+        raise ValueError("the robot is not attached by a free joint")
+    free_qpos = int(model.jnt_qposadr[joint])
+
+    # Poses of the IR sites in the robot frame: place the robot at the origin and read them off.
+    data = mujoco.MjData(model)
+    home = _named(model, obj.mjOBJ_KEY, HOME_KEYFRAME)
+    mujoco.mj_resetDataKeyframe(model, data, home)
+    data.qpos[free_qpos : free_qpos + 7] = [0, 0, 0, 1, 0, 0, 0]
+    mujoco.mj_kinematics(model, data)
+    sites = [_named(model, obj.mjOBJ_SITE, name) for name in IR_SITES]
+    sensor_xy = data.site_xpos[sites, :2].copy()
+    sensor_z = float(np.mean(data.site_xpos[sites, 2]))
+    axes = data.site_xmat[sites].reshape(-1, 3, 3)[:, :, 0]  # each site's x axis
+    sensor_yaw = np.arctan2(axes[:, 1], axes[:, 0])
+
+    sensors = [_named(model, obj.mjOBJ_SENSOR, BUMP_SENSOR)]
+    sensors += [_named(model, obj.mjOBJ_SENSOR, name) for name in LAMP_SENSORS]
+    contact_history = np.stack([_history_values(model, s, n_substeps) for s in sensors])
+
+    lamp_geoms = np.array([_named(model, obj.mjOBJ_GEOM, name) for name in LAMP_GEOMS])
+    obstacles = np.flatnonzero(
+        (model.geom_group == OBSTACLE_GROUP)
+        & (model.geom_type == mujoco.mjtGeom.mjGEOM_BOX)
+        & (model.body_weldid[model.geom_bodyid] == 0)
+    )
+    rot = data.geom_xmat[obstacles].reshape(-1, 3, 3)[:, :2, :2]
+    geomgroup = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
+    geomgroup[OBSTACLE_GROUP] = 1
+    wheel = _named(model, obj.mjOBJ_GEOM, WHEEL_GEOMS[0])
+    return Layout(
+        n_substeps=n_substeps,
+        free_qpos=free_qpos,
+        actuators=np.array([_named(model, obj.mjOBJ_ACTUATOR, name) for name in WHEEL_ACTUATORS]),
+        wheel_radius=float(model.geom_size[wheel, 0]),
+        sensor_xy=sensor_xy,
+        sensor_z=sensor_z,
+        sensor_yaw=sensor_yaw,
+        contact_history=contact_history,
+        lamp_xy=data.geom_xpos[lamp_geoms, :2].copy(),
+        lamp_geoms=lamp_geoms,
+        obstacle_center=data.geom_xpos[obstacles, :2].copy(),
+        obstacle_rot=rot.copy(),
+        obstacle_half=model.geom_size[obstacles, :2].copy(),
+        ray_geomgroup=geomgroup,
+        home_qpos=model.key_qpos[home].copy(),
+    )

@@ -1,0 +1,556 @@
+"""The world core: readings, lamps, energy, collisions and the eight sensations, batched over robots.
+
+One robot lives in each MjData (its own arena and lamps); every array here has a leading robot axis, so one
+robot and 150 robots run the same lines. Two doors open onto this code:
+
+- `BatchedWorld` steps N robots together with `mujoco.batch.Batch` (physics substeps in C) — the experiment's
+  door;
+- `task.SurvivalTask` (dm_control composer) runs a `WorldCore` with a batch of one on composer's physics.
+
+Both call `WorldCore.command` before the physics substeps and `WorldCore.observe` after them, so the logic of
+SPEC §1–3 exists once. The world knows no minds: the agent only tells it, per robot, when a behaviour was
+selected (the restlessness reset, SPEC §3).
+
+Order of a control step (SPEC §1–3), for every robot:
+    1. command: clip the normalised wheel commands to [−1, 1]; motor usage u from them; wheel speeds × motor
+       noise become the servo targets.
+    2. physics: n_substeps substeps (10 ms each), contacts recorded on every substep.
+    3. observe: pose; collision (chassis contact on any substep); bumps (contact with a lamp on any substep);
+       a bump on a lit lamp with no open window opens one (W steps) and spends one of its K windows;
+       IR and light readings (rays, with the lamps' lit state after the bump); energy gain through the two
+       rear light sensors from lamps with an open window; window countdown, a lamp whose K-th window closes
+       goes dark for R steps; energy spent; the eight sensations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from khepera_emo import model as model_lib
+from khepera_emo.config import WorldConfig
+
+# Readings of Michel's Khepera simulator (SPEC §1).
+PROXIMITY_MAX = 1023.0  # IR reading when touching
+LIGHT_DARK = 500.0  # ambient-light reading in the dark
+LIGHT_BRIGHTEST = 50.0  # ambient-light reading at its brightest
+LIGHT_DROP = LIGHT_DARK - LIGHT_BRIGHTEST  # the most a lamp can lower a reading
+REAR_SENSORS = (6, 7)  # the two rear sensors, through which energy is taken (§3.1)
+N_SENSORS = 8
+# Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
+_N_NOISE = 2 + 2 * N_SENSORS
+
+
+def robot_seed_sequence(seed: int | None, robot: int, stream: int) -> np.random.SeedSequence:
+    """The seed of one random stream of one robot (SPEC §2: spawned per robot from one SeedSequence(seed)).
+
+    The result depends only on (seed, robot, stream), never on which robots share a batch.
+
+    Args:
+        seed: the experiment's seed; None draws fresh entropy.
+        robot: the robot's global index (robot 0 is `make_env(seed=seed)`).
+        stream: 0 for the world (start poses, sensor and motor noise), 1 for the agent.
+    """
+    if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"seed={seed!r}: expected a non-negative integer or None")
+    return np.random.SeedSequence(seed, spawn_key=(int(robot), int(stream)))
+
+
+def world_generators(seed: int | None, robots: Sequence[int]) -> list[np.random.Generator]:
+    """One world generator per robot (see `robot_seed_sequence`)."""
+    return [np.random.Generator(np.random.PCG64(robot_seed_sequence(seed, r, 0))) for r in robots]
+
+
+@dataclasses.dataclass
+class Observation:
+    """What one control step gives, per robot (leading axis N).
+
+    Attributes:
+        xy: (N, 2) robot centre, m.
+        heading: (N,) yaw, rad.
+        proximity: (N, 8) normalised IR readings in [0, 1] (reading / 1023).
+        light: (N, 8) normalised light readings in [0, 1] ((500 − reading) / 450).
+        sensations: (N, 8) the eight sensations of SPEC §3, in config.FEELING_NAMES order.
+        energy: (N,) in [0, 1].
+        collision: (N,) the chassis touched an obstacle on some substep of this step.
+        bumped: (N, n_lamps) the chassis touched that lamp on some substep of this step.
+        lamp_lit: (N, n_lamps) the lamp is lit (not exhausted).
+        window_open: (N, n_lamps) the lamp's release window is open (odour released).
+        gained: (N,) energy gained this step.
+        motor_usage: (N,) u in [0, 1].
+        dead: (N,) energy reached 0 on this step.
+    """
+
+    xy: np.ndarray
+    heading: np.ndarray
+    proximity: np.ndarray
+    light: np.ndarray
+    sensations: np.ndarray
+    energy: np.ndarray
+    collision: np.ndarray
+    bumped: np.ndarray
+    lamp_lit: np.ndarray
+    window_open: np.ndarray
+    gained: np.ndarray
+    motor_usage: np.ndarray
+    dead: np.ndarray
+
+
+@dataclasses.dataclass
+class CoreState:
+    """The world core's own state per robot (physics state lives in MjData). Arrays of leading axis N.
+
+    Attributes:
+        energy: (N,) E in [0, 1].
+        restlessness: (N,) in [0, 1].
+        temperature: (N,) in [0, 1].
+        windows_left: (N, n_lamps) release windows a lamp still gives before it is exhausted.
+        window_steps_left: (N, n_lamps) steps left in the open window, 0 when closed.
+        recovery_steps_left: (N, n_lamps) steps until an exhausted lamp is lit again, 0 when lit.
+        prev_xy: (N, 2) the centre at the end of the previous step, m.
+        selected: (N,) a behaviour was selected since the last step (restlessness resets at the next step).
+    """
+
+    energy: np.ndarray
+    restlessness: np.ndarray
+    temperature: np.ndarray
+    windows_left: np.ndarray
+    window_steps_left: np.ndarray
+    recovery_steps_left: np.ndarray
+    prev_xy: np.ndarray
+    selected: np.ndarray
+
+
+def yaw_quaternion(yaw: np.ndarray) -> np.ndarray:
+    """(N,) yaw, rad → (N, 4) quaternions (w, x, y, z) of a rotation about z."""
+    half = 0.5 * np.asarray(yaw, dtype=float)
+    return np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], axis=-1)
+
+
+def heading_of(quat: np.ndarray) -> np.ndarray:
+    """(N, 4) quaternions (w, x, y, z) → (N,) yaw, rad: the heading of the robot's x axis in the plane."""
+    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+class WorldCore:
+    """The task's logic over MuJoCo arrays for N robots; it does not step physics itself.
+
+    Args:
+        model: the compiled world model (`model.build_world_mjcf` + `model.compile_mjcf`).
+        n_robots: N.
+        config: the world parameters.
+        generators: one numpy Generator per robot (see `world_generators`).
+        ray_batch: a `mujoco.batch.Batch` of N simulations of `model`, used to cast rays. Rays see only the
+            static obstacles (geom group 0), so the state of its simulations does not matter.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        n_robots: int,
+        config: WorldConfig,
+        generators: Sequence[np.random.Generator],
+        ray_batch: mujoco.batch.Batch,
+    ):
+        if len(generators) != n_robots:
+            raise ValueError(f"got {len(generators)} generators: expected one per robot ({n_robots})")
+        self.config = config
+        self.n_robots = n_robots
+        self.layout = model_lib.read_layout(model, model_lib.substeps(model.opt.timestep, config.control_dt))
+        self.generators = list(generators)
+        self._rays = ray_batch
+        self._noise = np.empty((n_robots, _N_NOISE))
+        self._usage = np.zeros(n_robots)
+        n_lamps = self.layout.n_lamps
+        self.state = CoreState(
+            energy=np.ones(n_robots),
+            restlessness=np.zeros(n_robots),
+            temperature=np.zeros(n_robots),
+            windows_left=np.full((n_robots, n_lamps), config.windows_per_lamp),
+            window_steps_left=np.zeros((n_robots, n_lamps), dtype=int),
+            recovery_steps_left=np.zeros((n_robots, n_lamps), dtype=int),
+            prev_xy=np.zeros((n_robots, 2)),
+            selected=np.zeros(n_robots, dtype=bool),
+        )
+        ray_angles = np.radians(np.asarray(config.proximity_ray_angles, dtype=float))
+        # (8 · n_rays,) ray directions in the robot frame, grouped by sensor.
+        self._ir_ray_yaw = (self.layout.sensor_yaw[:, None] + ray_angles[None, :]).ravel()
+        self._ir_ray_sensor = np.repeat(np.arange(N_SENSORS), len(ray_angles))
+        self._n_ir_rays = len(self._ir_ray_yaw)
+
+    # --- resets -------------------------------------------------------------------------------------------
+
+    def random_free_poses(self, robots: np.ndarray) -> np.ndarray:
+        """Draws a start pose for each listed robot from its own generator (SPEC §2).
+
+        x, y are uniform over the arena and rejected until the centre is `start_clearance` from every
+        obstacle; yaw is uniform in [−π, π).
+
+        Returns:
+            (len(robots), 3) poses (x, y, yaw), m and rad.
+        """
+        layout, clearance = self.layout, self.config.start_clearance
+        low = layout.obstacle_center.min(axis=0)
+        high = layout.obstacle_center.max(axis=0)
+        poses = np.empty((len(robots), 3))
+        for row, robot in enumerate(robots):
+            rng = self.generators[robot]
+            for _ in range(10_000):
+                xy = rng.uniform(low, high)
+                if obstacle_distance(layout, xy[None])[0] >= clearance:
+                    break
+            else:
+                raise RuntimeError(f"start_clearance={clearance!r}: no free start pose found in the arena")
+            poses[row] = (*xy, rng.uniform(-np.pi, np.pi))
+        return poses
+
+    def reset(self, robots: np.ndarray, xy: np.ndarray, full: bool) -> None:
+        """Starts robots afresh: energy full, restlessness and temperature 0.
+
+        Args:
+            robots: indices of the robots.
+            xy: (len(robots), 2) their new centres, m.
+            full: also relight every lamp with K windows (a new trial); False keeps the lamps as they are
+                (a robot recharged after a death, SPEC §2).
+        """
+        s = self.state
+        s.energy[robots] = 1.0
+        s.restlessness[robots] = 0.0
+        s.temperature[robots] = 0.0
+        s.prev_xy[robots] = xy
+        s.selected[robots] = False
+        if full:
+            s.windows_left[robots] = self.config.windows_per_lamp
+            s.window_steps_left[robots] = 0
+            s.recovery_steps_left[robots] = 0
+
+    def behaviour_selected(self, robots: np.ndarray | slice) -> None:
+        """The agent selected a behaviour for these robots: restlessness restarts from 0 (SPEC §3).
+
+        The reset takes effect at the next step, before its restlessness update.
+        """
+        self.state.selected[robots] = True
+
+    # --- one step -----------------------------------------------------------------------------------------
+
+    def command(self, actions: np.ndarray) -> np.ndarray:
+        """Turns normalised wheel commands into servo targets, drawing this step's noise.
+
+        Args:
+            actions: (N, 2) left and right wheel speeds, in [−1, 1] (clipped).
+
+        Returns:
+            (N, 2) wheel angular velocity targets, rad/s, for ctrl[layout.actuators].
+
+        Raises:
+            ValueError: actions of the wrong shape, or not finite.
+        """
+        actions = np.asarray(actions, dtype=float)
+        if actions.shape != (self.n_robots, 2):
+            raise ValueError(f"actions of shape {actions.shape}: expected ({self.n_robots}, 2)")
+        if not np.all(np.isfinite(actions)):
+            raise ValueError(f"actions {actions[~np.isfinite(actions).all(axis=1)]}: expected finite numbers")
+        self._draw_noise()
+        clipped = np.clip(actions, -1.0, 1.0)
+        # SPEC §2: u = (|v_left| + |v_right|) / (2 v_max), from the commands after clipping.
+        self._usage = 0.5 * np.abs(clipped).sum(axis=1)
+        noise = 1.0 + self.config.motor_noise * (2.0 * self._noise[:, :2] - 1.0)
+        return clipped * noise * (self.config.v_max / self.layout.wheel_radius)
+
+    def _draw_noise(self) -> None:
+        for robot, rng in enumerate(self.generators):
+            rng.random(out=self._noise[robot])
+
+    def _pose(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        free = self.layout.free_qpos
+        return qpos[:, free : free + 2].copy(), qpos[:, free + 2], heading_of(qpos[:, free + 3 : free + 7])
+
+    def look(self, qpos: np.ndarray) -> Observation:
+        """Readings and sensations at the current poses without a step: a reset's first observation.
+
+        Nothing moved and nothing was bumped or eaten; it draws fresh sensor noise (as a step does) and
+        changes no other state.
+
+        Args:
+            qpos: (N, nq) MjData.qpos.
+        """
+        self._draw_noise()
+        self._usage = np.zeros(self.n_robots)
+        xy, z, heading = self._pose(qpos)
+        s = self.state
+        n, n_lamps = self.n_robots, self.layout.n_lamps
+        lit = s.recovery_steps_left == 0
+        proximity, light, _ = self._readings(xy, z, heading, lit, s.window_steps_left > 0)
+        none = np.zeros((n, n_lamps), dtype=bool)
+        return self._observation(xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n))
+
+    def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
+        """Completes a step after its physics substeps: readings, lamps, energy, sensations.
+
+        Args:
+            qpos: (N, nq) MjData.qpos after the substeps.
+            history: (N, nhistory) MjData.history after the substeps.
+        """
+        cfg, layout, s = self.config, self.layout, self.state
+        xy, z, heading = self._pose(qpos)
+        contacts = history[:, layout.contact_history].max(axis=2) > 0  # (N, 1 + n_lamps), any substep
+        collision, bumped = contacts[:, 0], contacts[:, 1:]
+
+        # Lamps (§3.1): a bump on a lit lamp with no open window opens one and spends one of its K windows.
+        lit = s.recovery_steps_left == 0
+        opens = bumped & lit & (s.window_steps_left == 0) & (s.windows_left > 0)
+        s.window_steps_left[opens] = cfg.window_steps
+        s.windows_left[opens] -= 1
+        window_open = s.window_steps_left > 0
+
+        proximity, light, window_light = self._readings(xy, z, heading, lit, window_open)
+
+        # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
+        gained = cfg.energy_gain * window_light[:, list(REAR_SENSORS)].mean(axis=1)
+        spent = cfg.c_idle + cfg.c_motor * self._usage
+        s.energy = np.clip(s.energy - spent + gained, 0.0, 1.0)
+
+        # Window countdown; a lamp whose last window closes is exhausted and dark for R steps.
+        s.window_steps_left[window_open] -= 1
+        exhausted = window_open & (s.window_steps_left == 0) & (s.windows_left == 0)
+        recovering = s.recovery_steps_left > 0
+        s.recovery_steps_left[recovering] -= 1
+        relit = recovering & (s.recovery_steps_left == 0)
+        s.windows_left[relit] = cfg.windows_per_lamp
+        s.recovery_steps_left[exhausted] = cfg.recovery_steps
+
+        # Restlessness (SPEC §3): reset by a selection, then up while standing still, down while moving.
+        s.restlessness[s.selected] = 0.0
+        s.selected[:] = False
+        still = np.hypot(*(xy - s.prev_xy).T) < cfg.still_threshold
+        s.restlessness = np.clip(
+            s.restlessness + np.where(still, cfg.restlessness_up, -cfg.restlessness_down), 0.0, 1.0
+        )
+        s.prev_xy = xy
+        s.temperature = s.temperature + cfg.temperature_rate * (self._usage - s.temperature)
+        return self._observation(xy, heading, proximity, light, collision, bumped, gained)
+
+    def _observation(
+        self,
+        xy: np.ndarray,
+        heading: np.ndarray,
+        proximity: np.ndarray,
+        light: np.ndarray,
+        collision: np.ndarray,
+        bumped: np.ndarray,
+        gained: np.ndarray,
+    ) -> Observation:
+        """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation."""
+        cfg, s = self.config, self.state
+        window_open = s.window_steps_left > 0
+        lamp_dist = np.linalg.norm(xy[:, None, :] - self.layout.lamp_xy[None], axis=2)
+        smell = (window_open & (lamp_dist < cfg.odour_radius)).any(axis=1)
+        sensations = np.stack(
+            [
+                1.0 - s.energy,  # hunger
+                collision.astype(float),  # pain
+                s.restlessness,  # restlessness
+                s.temperature,  # temperature
+                gained / cfg.energy_gain if cfg.energy_gain > 0 else np.zeros_like(gained),  # eating
+                smell.astype(float),  # smell
+                light.max(axis=1),  # warmth
+                proximity.max(axis=1),  # proximity
+            ],
+            axis=1,
+        )
+        return Observation(
+            xy=xy,
+            heading=heading,
+            proximity=proximity,
+            light=light,
+            sensations=sensations,
+            energy=s.energy.copy(),
+            collision=collision,
+            bumped=bumped,
+            lamp_lit=s.recovery_steps_left == 0,
+            window_open=window_open,
+            gained=gained,
+            motor_usage=self._usage.copy(),
+            dead=s.energy <= 0.0,
+        )
+
+    def _readings(
+        self, xy: np.ndarray, z: np.ndarray, heading: np.ndarray, lit: np.ndarray, window_open: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """IR and light readings of SPEC §1, with one batched ray cast for all robots.
+
+        Returns:
+            proximity (N, 8) and light (N, 8), normalised and noisy; and (N, 8) the noise-free normalised
+            light of the lamps whose window is open (what the rear sensors feed on).
+        """
+        cfg, layout = self.config, self.layout
+        n, n_lamps = self.n_robots, layout.n_lamps
+        cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
+        sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
+        sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
+        sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (N, 8)
+
+        # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
+        to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (N, 8, L, 2)
+        lamp_dist = np.linalg.norm(to_lamp, axis=3)
+        los_dir = to_lamp / lamp_dist[..., None]
+        angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
+        angle = (angle + np.pi) % (2 * np.pi) - np.pi
+        candidate = (
+            lit[:, None, :]
+            & (lamp_dist < cfg.light_range)
+            & (np.abs(angle) < np.radians(cfg.light_half_angle))
+        ).reshape(n, -1)
+
+        # One ray cast for all robots: the IR rays (8 sensors × n angles), then a line of sight from a sensor to
+        # a lamp for each (sensor, lamp) pair that could see light, packed to the batch's largest count.
+        n_los = int(candidate.sum(axis=1).max())
+        los = np.argsort(~candidate, axis=1, kind="stable")[:, :n_los]  # candidate pairs first
+        n_ir = self._n_ir_rays
+        pnt = np.empty((n, n_ir + n_los, 3))
+        vec = np.zeros((n, n_ir + n_los, 3))
+        pnt[:, :n_ir, :2] = sensor_xy[:, self._ir_ray_sensor]
+        pnt[:, n_ir:, :2] = np.take_along_axis(sensor_xy, los[..., None] // n_lamps, axis=1)
+        pnt[:, :, 2] = (z + layout.sensor_z)[:, None]
+        ir_yaw = heading[:, None] + self._ir_ray_yaw[None]
+        vec[:, :n_ir, 0], vec[:, :n_ir, 1] = np.cos(ir_yaw), np.sin(ir_yaw)
+        vec[:, n_ir:, :2] = np.take_along_axis(los_dir.reshape(n, -1, 2), los[..., None], axis=1)
+        dist, geom = self._rays.ray(pnt, vec, geomgroup=layout.ray_geomgroup)
+
+        noise = self._noise
+        # IR (SPEC §1): 1023 · max over rays of max(0, 1 − d / range), × U(0.9, 1.1), clipped to [0, 1023].
+        ir_dist = dist[:, :n_ir].reshape(n, N_SENSORS, -1)
+        closeness = np.where(ir_dist >= 0, np.maximum(0.0, 1.0 - ir_dist / cfg.proximity_range), 0.0)
+        ir_noise = 1.0 + cfg.proximity_noise * (2.0 * noise[:, 2 : 2 + N_SENSORS] - 1.0)
+        proximity = np.clip(closeness.max(axis=2) * ir_noise, 0.0, 1.0)
+
+        # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).
+        seen = np.zeros((n, N_SENSORS * n_lamps), dtype=bool)
+        if n_los:
+            hit_lamp = geom[:, n_ir:] == layout.lamp_geoms[los % n_lamps]
+            rows = np.broadcast_to(np.arange(n)[:, None], los.shape)
+            seen[rows, los] = hit_lamp & np.take_along_axis(candidate, los, axis=1)
+        seen = seen.reshape(n, N_SENSORS, n_lamps)
+
+        # Light (SPEC §1): a lit, visible lamp within range and ±60° lowers the reading by
+        # 450 · cos(1.5 · angle) · (range − dist) / range.
+        drop = np.where(
+            seen, LIGHT_DROP * np.cos(1.5 * angle) * (cfg.light_range - lamp_dist) / cfg.light_range, 0.0
+        )
+        reading = np.maximum(LIGHT_BRIGHTEST, LIGHT_DARK - drop.sum(axis=2))
+        light_noise = 1.0 + cfg.light_noise * (2.0 * noise[:, 2 + N_SENSORS :] - 1.0)
+        reading = np.clip(reading * light_noise, LIGHT_BRIGHTEST, LIGHT_DARK)
+        light = (LIGHT_DARK - reading) / LIGHT_DROP
+        window_light = np.minimum(1.0, (drop * window_open[:, None, :]).sum(axis=2) / LIGHT_DROP)
+        return proximity, light, window_light
+
+
+def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:
+    """(M, 2) points → (M,) distance to the nearest obstacle box in the plane, m (0 inside one)."""
+    local = np.einsum("oji,moj->moi", layout.obstacle_rot, xy[:, None, :] - layout.obstacle_center[None])
+    outside = np.maximum(np.abs(local) - layout.obstacle_half[None], 0.0)
+    return np.linalg.norm(outside, axis=2).min(axis=1)
+
+
+class BatchedWorld:
+    """N robots, each in its own arena, stepped together in C: the experiment's door onto the world.
+
+    Args:
+        n_robots: N.
+        seed: the experiment's seed (int ≥ 0) or None.
+        robots: the global indices of these robots (their random streams, SPEC §2); default 0 … N − 1.
+        config: world parameters; default `WorldConfig()`.
+        nthread: threads for the physics batch (1 per worker process is best; 0 means all CPUs).
+
+    Example:
+        world = BatchedWorld(4, seed=1)
+        obs = world.reset()
+        obs = world.step(np.ones((4, 2)))
+    """
+
+    def __init__(
+        self,
+        n_robots: int,
+        seed: int | None = None,
+        robots: Sequence[int] | None = None,
+        config: WorldConfig | None = None,
+        nthread: int = 1,
+    ):
+        if not isinstance(n_robots, (int, np.integer)) or n_robots < 1:
+            raise ValueError(f"n_robots={n_robots!r}: expected an integer >= 1")
+        robots = list(range(n_robots)) if robots is None else [int(r) for r in robots]
+        if len(robots) != n_robots:
+            raise ValueError(f"robots has {len(robots)} indices: expected n_robots={n_robots}")
+        self.config = config or WorldConfig()
+        self.robots = robots
+        self.model = model_lib.compile_mjcf(model_lib.build_world_mjcf(self.config.control_dt))
+        self.physics = mujoco.batch.Batch(self.model, n_robots, nthread=nthread)
+        self._qpos = self.physics.bind("qpos")
+        self._ctrl = self.physics.bind("ctrl")
+        self._history = self.physics.bind("history")
+        self.core = WorldCore(self.model, n_robots, self.config, world_generators(seed, robots), self.physics)
+        self.n_robots = n_robots
+        self.last: Observation | None = None
+
+    @property
+    def layout(self) -> model_lib.Layout:
+        return self.core.layout
+
+    def reset(self) -> Observation:
+        """Starts every robot on a new trial at a random free pose; returns the observation there."""
+        return self._place(np.arange(self.n_robots), full=True)
+
+    def respawn(self, mask: np.ndarray) -> None:
+        """Recharges the masked robots and puts them at random free poses; their lamps keep their state."""
+        robots = np.flatnonzero(mask)
+        if len(robots):
+            self._place(robots, full=False)
+
+    def _place(self, robots: np.ndarray, full: bool) -> Observation:
+        poses = self.core.random_free_poses(robots)
+        self.place(robots, poses, full=full)
+        return self.observe_still()
+
+    def place(self, robots: np.ndarray, poses: np.ndarray, full: bool = True) -> None:
+        """Puts robots at given poses, at rest, with energy full (for tests and scripted set-ups).
+
+        Args:
+            robots: indices of the robots.
+            poses: (len(robots), 3) x, y in m, yaw in rad.
+            full: also relight their lamps (see `WorldCore.reset`).
+        """
+        robots = np.asarray(robots, dtype=int)
+        poses = np.asarray(poses, dtype=float).reshape(len(robots), 3)
+        self.physics.reset(robots, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        free = self.layout.free_qpos
+        qpos = self._qpos
+        qpos[robots, free : free + 2] = poses[:, :2]
+        qpos[robots, free + 2] = 0.0
+        qpos[robots, free + 3 : free + 7] = yaw_quaternion(poses[:, 2])
+        self.physics.forward(robots)
+        self.core.reset(robots, poses[:, :2], full=full)
+
+    def observe_still(self) -> Observation:
+        """Readings and sensations at the current poses, without stepping (a reset's first observation)."""
+        self.last = self.core.look(np.asarray(self._qpos))
+        return self.last
+
+    def behaviour_selected(self, mask: np.ndarray) -> None:
+        """The agent selected a behaviour for the masked robots (restlessness reset, SPEC §3)."""
+        self.core.behaviour_selected(np.flatnonzero(mask))
+
+    def step(self, actions: np.ndarray) -> Observation:
+        """One control step of every robot.
+
+        Args:
+            actions: (N, 2) normalised wheel speeds in [−1, 1] (clipped).
+        """
+        self._ctrl[:, self.layout.actuators] = self.core.command(actions)
+        self.physics.step(nstep=self.layout.n_substeps)
+        self.last = self.core.observe(np.asarray(self._qpos), np.asarray(self._history))
+        return self.last
