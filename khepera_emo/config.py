@@ -262,7 +262,5 @@ def replace_checked(config: Any, overrides: Mapping[str, Any]) -> Any:
     fields = {f.name: f for f in dataclasses.fields(config)}
     unknown = sorted(set(overrides) - set(fields))
     if unknown:
-        raise ValueError(
-            f"unknown {type(config).__name__} parameter(s) {unknown}: expected one of {sorted(fields)}"
-        )
+        raise ValueError(f"unknown {type(config).__name__} parameter(s) {unknown}: expected one of {sorted(fields)}")
     return dataclasses.replace(config, **dict(overrides))

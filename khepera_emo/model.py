@@ -144,6 +144,7 @@ class Layout:
             chassis contact sensor (row 0) and the lamp contact sensors.
         lamp_xy: (n_lamps, 2) lamp centres, m.
         lamp_geoms: (n_lamps,) geom ids of the lamps.
+        lamp_axis: (n_lamps, 2) unit vectors from each lamp out through its nest's opening.
         obstacle_center: (n_obstacles, 2) centres of the obstacle boxes, m.
         obstacle_rot: (n_obstacles, 2, 2) box axes in world coordinates (columns).
         obstacle_half: (n_obstacles, 2) half extents along those axes, m.
@@ -161,6 +162,7 @@ class Layout:
     contact_history: np.ndarray
     lamp_xy: np.ndarray
     lamp_geoms: np.ndarray
+    lamp_axis: np.ndarray
     obstacle_center: np.ndarray
     obstacle_rot: np.ndarray
     obstacle_half: np.ndarray
@@ -244,6 +246,7 @@ def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
         contact_history=contact_history,
         lamp_xy=data.geom_xpos[lamp_geoms, :2].copy(),
         lamp_geoms=lamp_geoms,
+        lamp_axis=data.geom_xmat[lamp_geoms].reshape(-1, 3, 3)[:, :2, 0].copy(),
         obstacle_center=data.geom_xpos[obstacles, :2].copy(),
         obstacle_rot=rot.copy(),
         obstacle_half=model.geom_size[obstacles, :2].copy(),

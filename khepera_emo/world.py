@@ -270,6 +270,26 @@ class WorldCore:
         free = self.layout.free_qpos
         return qpos[:, free : free + 2].copy(), qpos[:, free + 2], heading_of(qpos[:, free + 3 : free + 7])
 
+    def blank_observation(self) -> Observation:
+        """An all-zero Observation of the right shapes, for code that needs shapes before the first reset."""
+        n, n_lamps = self.n_robots, self.layout.n_lamps
+        zeros = np.zeros
+        return Observation(
+            xy=zeros((n, 2)),
+            heading=zeros(n),
+            proximity=zeros((n, N_SENSORS)),
+            light=zeros((n, N_SENSORS)),
+            sensations=zeros((n, N_SENSORS)),
+            energy=zeros(n),
+            collision=zeros(n, dtype=bool),
+            bumped=zeros((n, n_lamps), dtype=bool),
+            lamp_lit=zeros((n, n_lamps), dtype=bool),
+            window_open=zeros((n, n_lamps), dtype=bool),
+            gained=zeros(n),
+            motor_usage=zeros(n),
+            dead=zeros(n, dtype=bool),
+        )
+
     def look(self, qpos: np.ndarray) -> Observation:
         """Readings and sensations at the current poses without a step: a reset's first observation.
 
@@ -402,9 +422,7 @@ class WorldCore:
         angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
         angle = (angle + np.pi) % (2 * np.pi) - np.pi
         candidate = (
-            lit[:, None, :]
-            & (lamp_dist < cfg.light_range)
-            & (np.abs(angle) < np.radians(cfg.light_half_angle))
+            lit[:, None, :] & (lamp_dist < cfg.light_range) & (np.abs(angle) < np.radians(cfg.light_half_angle))
         ).reshape(n, -1)
 
         # One ray cast for all robots: the IR rays (8 sensors × n angles), then a line of sight from a sensor to
@@ -439,9 +457,7 @@ class WorldCore:
 
         # Light (SPEC §1): a lit, visible lamp within range and ±60° lowers the reading by
         # 450 · cos(1.5 · angle) · (range − dist) / range.
-        drop = np.where(
-            seen, LIGHT_DROP * np.cos(1.5 * angle) * (cfg.light_range - lamp_dist) / cfg.light_range, 0.0
-        )
+        drop = np.where(seen, LIGHT_DROP * np.cos(1.5 * angle) * (cfg.light_range - lamp_dist) / cfg.light_range, 0.0)
         reading = np.maximum(LIGHT_BRIGHTEST, LIGHT_DARK - drop.sum(axis=2))
         light_noise = 1.0 + cfg.light_noise * (2.0 * noise[:, 2 + N_SENSORS :] - 1.0)
         reading = np.clip(reading * light_noise, LIGHT_BRIGHTEST, LIGHT_DARK)

@@ -1,0 +1,222 @@
+"""The dm_env door: the Khepera survival task as a dm_control composer environment.
+
+A thin adapter over `world.WorldCore` with a batch of one: composer steps the physics, the core computes the
+readings, lamps, energy and sensations exactly as it does for the batched runner (a test checks both doors
+give the same trajectory). The model is built from the same MJCF roots by the same functions (`model.py`).
+
+Example:
+    env = make_env(seed=1, time_limit=60.0)
+    timestep = env.reset()
+    while not timestep.last():
+        timestep = env.step(np.array([1.0, 1.0]))
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+from typing import Any
+
+import mujoco
+import mujoco.batch
+import numpy as np
+from dm_control import composer, mjcf
+from dm_control.composer.observation import observable
+from dm_env import specs
+
+from khepera_emo import model as model_lib
+from khepera_emo import world as world_lib
+from khepera_emo.config import WorldConfig, replace_checked
+from khepera_emo.emotion import sensation_reinforcement
+
+
+class Khepera(composer.Entity):
+    """The Khepera robot of `models/khepera.xml`, with its IR and light readings as observables.
+
+    The readings are computed by the world core (rays against the arena need the whole world); the task
+    hands each step's `world.Observation` to the robot through `readings`.
+    """
+
+    def _build(self, xml_path: pathlib.Path | str = model_lib.ROBOT_XML) -> None:
+        self._mjcf_root = model_lib.load_robot_mjcf(xml_path)
+        self.readings: world_lib.Observation | None = None
+
+    def _build_observables(self) -> KheperaObservables:
+        return KheperaObservables(self)
+
+    @property
+    def mjcf_model(self) -> mjcf.RootElement:
+        return self._mjcf_root
+
+
+class KheperaObservables(composer.Observables):
+    """The robot's sensors: proximity and light (normalised, SPEC §1), position (m) and heading (rad)."""
+
+    _entity: Khepera
+
+    @composer.observable
+    def proximity(self) -> observable.Generic:
+        return observable.Generic(lambda physics: self._entity.readings.proximity[0].copy())
+
+    @composer.observable
+    def light(self) -> observable.Generic:
+        return observable.Generic(lambda physics: self._entity.readings.light[0].copy())
+
+    @composer.observable
+    def position(self) -> observable.Generic:
+        return observable.Generic(lambda physics: self._entity.readings.xy[0].copy())
+
+    @composer.observable
+    def heading(self) -> observable.Generic:
+        return observable.Generic(lambda physics: self._entity.readings.heading[:1].copy())
+
+
+class SurvivalArena(composer.Arena):
+    """The arena of `models/arena.xml`, with its own options (not composer's default arena's)."""
+
+    def _build(self, xml_path: pathlib.Path | str = model_lib.ARENA_XML) -> None:
+        self._mjcf_root = model_lib.load_arena_mjcf(xml_path)
+
+
+class SurvivalTask(composer.Task):
+    """Survive: find lamps, take their energy, avoid collisions (§3.1).
+
+    Action: two normalised wheel speeds in [−1, 1]. Observations: `khepera/proximity` (8), `khepera/light`
+    (8), `khepera/position` (2, m), `khepera/heading` (1, rad), `sensations` (8, SPEC §3 order), `energy`
+    (1), `lamps` (n_lamps × 2: lit, window open). Reward: the sensation-dependent reinforcement R_s (Eq. 14).
+    The episode ends with discount 0 when energy reaches 0.
+
+    Args:
+        config: world parameters.
+        seed: the seed of robot 0's world stream (SPEC §2); None for fresh entropy.
+        arena_xml: the arena file.
+        robot_xml: the robot file.
+    """
+
+    def __init__(
+        self,
+        config: WorldConfig | None = None,
+        seed: int | None = None,
+        arena_xml: pathlib.Path | str = model_lib.ARENA_XML,
+        robot_xml: pathlib.Path | str = model_lib.ROBOT_XML,
+    ):
+        self.config = config or WorldConfig()
+        self._arena = SurvivalArena(xml_path=arena_xml)
+        self._robot = Khepera(xml_path=robot_xml)
+        self._arena.add_free_entity(self._robot)
+        timestep = float(self._arena.mjcf_model.option.timestep)
+        n_substeps = model_lib.substeps(timestep, self.config.control_dt)
+        model_lib.add_world_sensors(self._arena.mjcf_model, self._robot.mjcf_model, n_substeps)
+        self.set_timesteps(control_timestep=self.config.control_dt, physics_timestep=timestep)
+        self._generators = world_lib.world_generators(seed, [0])
+        self.core: world_lib.WorldCore | None = None
+        for obs in self._robot.observables.as_dict().values():
+            obs.enabled = True
+        self._task_observables = {
+            "sensations": observable.Generic(lambda physics: self._robot.readings.sensations[0].copy()),
+            "energy": observable.Generic(lambda physics: self._robot.readings.energy[:1].copy()),
+            "lamps": observable.Generic(
+                lambda physics: np.stack(
+                    [self._robot.readings.lamp_lit[0], self._robot.readings.window_open[0]], axis=1
+                ).astype(float)
+            ),
+        }
+        for obs in self._task_observables.values():
+            obs.enabled = True
+
+    @property
+    def root_entity(self) -> SurvivalArena:
+        return self._arena
+
+    @property
+    def robot(self) -> Khepera:
+        return self._robot
+
+    @property
+    def task_observables(self) -> dict[str, observable.Observable]:
+        return self._task_observables
+
+    def action_spec(self, physics: mjcf.Physics) -> specs.BoundedArray:
+        del physics  # Unused.
+        return specs.BoundedArray(
+            shape=(2,), dtype=np.float64, minimum=-1.0, maximum=1.0, name="left_wheel,right_wheel"
+        )
+
+    def after_compile(self, physics: mjcf.Physics, random_state: np.random.RandomState) -> None:
+        del random_state  # Unused: the world's randomness is seeded per robot (SPEC §2).
+        model = physics.model.ptr
+        # Rays see only the static obstacles, so a batch of one over the same model casts them for any state.
+        rays = mujoco.batch.Batch(model, 1, nthread=1)
+        self.core = world_lib.WorldCore(model, 1, self.config, self._generators, rays)
+        # Composer reads every observable once at compile time for its shape; no noise is drawn for that.
+        self._robot.readings = self.core.blank_observation()
+
+    def initialize_episode(self, physics: mjcf.Physics, random_state: np.random.RandomState) -> None:
+        del random_state  # Unused: start poses come from the robot's own stream (SPEC §2).
+        robots = np.array([0])
+        pose = self.core.random_free_poses(robots)[0]
+        free = self.core.layout.free_qpos
+        physics.data.qpos[free : free + 2] = pose[:2]
+        physics.data.qpos[free + 2] = 0.0
+        physics.data.qpos[free + 3 : free + 7] = world_lib.yaw_quaternion(pose[2:])[0]
+        physics.forward()
+        self.core.reset(robots, pose[None, :2], full=True)
+        self._robot.readings = self.core.look(physics.data.qpos[None])
+
+    def behaviour_selected(self) -> None:
+        """Tells the world the agent selected a behaviour: restlessness restarts at the next step (SPEC §3).
+
+        Agents that select behaviours (the paper's controllers) call this when they select one.
+        """
+        self.core.behaviour_selected(np.array([0]))
+
+    def before_step(self, physics: mjcf.Physics, action: np.ndarray, random_state: Any) -> None:
+        del random_state  # Unused.
+        action = np.asarray(action, dtype=float)
+        if action.shape != (2,):
+            raise ValueError(f"action of shape {action.shape}: expected (2,) wheel speeds in [-1, 1]")
+        physics.data.ctrl[self.core.layout.actuators] = self.core.command(action[None])[0]
+
+    def after_step(self, physics: mjcf.Physics, random_state: Any) -> None:
+        del random_state  # Unused.
+        self._robot.readings = self.core.observe(physics.data.qpos[None], physics.data.history[None])
+
+    def get_reward(self, physics: mjcf.Physics) -> float:
+        del physics  # Unused.
+        return float(sensation_reinforcement(self._robot.readings.sensations[0]))
+
+    def should_terminate_episode(self, physics: mjcf.Physics) -> bool:
+        del physics  # Unused.
+        return bool(self._robot.readings.dead[0])
+
+    def get_discount(self, physics: mjcf.Physics) -> float:
+        del physics  # Unused.
+        return 0.0 if self._robot.readings.dead[0] else 1.0
+
+
+def make_env(seed: int | None = None, time_limit: float | None = None, **overrides: Any) -> composer.Environment:
+    """The Khepera survival task as a dm_env environment (composer).
+
+    Args:
+        seed: an int ≥ 0 or None. With seed s the robot is robot 0 of `BatchedWorld(n, seed=s)` (SPEC §2).
+        time_limit: seconds of simulated time per episode (composer's convention), None for none.
+        **overrides: any `WorldConfig` field by name, e.g. `window_steps=60`.
+
+    Raises:
+        ValueError: an unknown override, a value out of range, a bad seed or time limit.
+    """
+    if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
+        raise ValueError(f"seed={seed!r}: expected a non-negative integer or None")
+    if time_limit is not None and (
+        not isinstance(time_limit, (int, float)) or not math.isfinite(time_limit) or time_limit <= 0
+    ):
+        raise ValueError(f"time_limit={time_limit!r}: expected seconds > 0, or None for no limit")
+    config = replace_checked(WorldConfig(), overrides)
+    task = SurvivalTask(config=config, seed=seed)
+    return composer.Environment(
+        task,
+        time_limit=float("inf") if time_limit is None else float(time_limit),
+        random_state=seed,
+        strip_singleton_obs_buffer_dim=True,
+        legacy_step=False,
+    )
