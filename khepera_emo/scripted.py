@@ -8,7 +8,8 @@ rules and differ only in the lamps they may use:
 - at a lamp, facing it: if it is lit and the robot is hungry enough that a window's energy is not wasted
   against the full battery (E ≤ `eat_below`), drive forward until the bump, spin round so the rear sensors
   face the lamp, stand still until the window closes, spin back; otherwise stand still and wait;
-- a touring forager leaves a dark lamp for the next one; a one-lamp forager waits by it until it is lit.
+- a touring forager leaves a dark lamp for the next one while another of its lamps is lit (else it waits,
+  standing still being the cheapest); a one-lamp forager waits by its lamp until it is lit again.
 
 The foragers read the robot's pose and the lamp states straight from the world (`world.Observation`); they
 are tools for tests and demos, not agents.
@@ -76,7 +77,8 @@ class Forager:
             else:
                 return _spin_to(heading, -axis)
         if self.phase == Phase.WAIT:
-            if not lit and len(self.lamps) > 1:
+            others_lit = any(obs.lamp_lit[robot, other] for other in self.lamps if other != lamp)
+            if not lit and others_lit:
                 self.phase = Phase.LEAVE
             elif lit and not window and obs.energy[robot] <= self.eat_below:
                 self.phase = Phase.APPROACH

@@ -79,7 +79,7 @@ class Observation:
         collision: (N,) the chassis touched an obstacle on some substep of this step.
         bumped: (N, n_lamps) the chassis touched that lamp on some substep of this step.
         lamp_lit: (N, n_lamps) the lamp is lit (not exhausted).
-        window_open: (N, n_lamps) the lamp's release window is open (odour released).
+        window_open: (N, n_lamps) the lamp's release window was open during this step (odour released).
         gained: (N,) energy gained this step.
         motor_usage: (N,) u in [0, 1].
         dead: (N,) energy reached 0 on this step.
@@ -307,7 +307,8 @@ class WorldCore:
         lit = s.recovery_steps_left == 0
         proximity, light, _ = self._readings(xy, z, heading, lit, s.window_steps_left > 0)
         none = np.zeros((n, n_lamps), dtype=bool)
-        return self._observation(xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n))
+        open_now = s.window_steps_left > 0
+        return self._observation(xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now)
 
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.
@@ -353,7 +354,7 @@ class WorldCore:
         )
         s.prev_xy = xy
         s.temperature = s.temperature + cfg.temperature_rate * (self._usage - s.temperature)
-        return self._observation(xy, heading, proximity, light, collision, bumped, gained)
+        return self._observation(xy, heading, proximity, light, collision, bumped, gained, window_open)
 
     def _observation(
         self,
@@ -364,10 +365,14 @@ class WorldCore:
         collision: np.ndarray,
         bumped: np.ndarray,
         gained: np.ndarray,
+        window_open: np.ndarray,
     ) -> Observation:
-        """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation."""
+        """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation.
+
+        `window_open` is the windows open during this step (a window's W steps all show it, the last one
+        included, as they all feed the robot).
+        """
         cfg, s = self.config, self.state
-        window_open = s.window_steps_left > 0
         lamp_dist = np.linalg.norm(xy[:, None, :] - self.layout.lamp_xy[None], axis=2)
         smell = (window_open & (lamp_dist < cfg.odour_radius)).any(axis=1)
         sensations = np.stack(

@@ -2,6 +2,8 @@
      No free joint here: the world core and the composer task attach the robot with one. -->
 <mujoco model="khepera">
   <compiler angle="degree" autolimits="true"/>
+  <!-- The wheel servos are stiff for the wheels' small inertia: they need implicit integration. -->
+  <option integrator="implicitfast"/>
 
   <default>
     <default class="khepera">
@@ -34,7 +36,7 @@
       </default>
       <!-- Velocity servos on the wheel joints; the world core sets ctrl = command * v_max / wheel radius. -->
       <default class="wheel_motor">
-        <velocity kv="0.0002"/>
+        <velocity kv="0.00005"/>
       </default>
     </default>
   </default>

@@ -1,0 +1,241 @@
+"""Layer 3: the world core with placed robots — readings, collisions, lamps, energy (SPEC §1–3)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from khepera_emo.config import WorldConfig
+from khepera_emo.world import BatchedWorld, obstacle_distance
+
+LAMP2 = np.array([0.0, -0.33])  # lamp_2, its nest open to the north (+y)
+TOUCH = 0.017 + 0.0275  # lamp half size + robot radius, m
+NORTH, SOUTH, EAST = np.pi / 2, -np.pi / 2, 0.0
+
+
+def placed(poses, **overrides) -> BatchedWorld:
+    """A world with one robot per pose (x, y, yaw), energy full, lamps lit."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    world = BatchedWorld(len(poses), seed=0, config=dataclasses.replace(WorldConfig(), **overrides))
+    world.reset()
+    world.place(np.arange(len(poses)), poses)
+    world.observe_still()
+    return world
+
+
+def run(world: BatchedWorld, action, steps: int):
+    actions = np.broadcast_to(np.asarray(action, dtype=float), (world.n_robots, 2))
+    return [world.step(actions) for _ in range(steps)]
+
+
+def test_full_speed_covers_5_mm_per_step():
+    world = placed([0.0, 0.1, EAST])
+    observations = run(world, [1, 1], 30)
+    per_step = np.linalg.norm(np.diff([o.xy[0] for o in observations[10:]], axis=0), axis=1)
+    assert per_step.mean() == pytest.approx(0.005, rel=0.1)
+    assert np.all(np.abs(per_step - 0.005) < 0.0005)
+    assert abs(observations[-1].xy[0, 1] - 0.1) < 0.005  # straight, within motor noise
+
+
+def test_opposite_speeds_turn_in_place():
+    world = placed([0.0, 0.1, EAST])
+    observations = run(world, [-1, 1], 16)
+    assert np.linalg.norm(observations[-1].xy[0] - [0.0, 0.1]) < 0.001
+    turned = (observations[-1].heading[0] - EAST) % (2 * np.pi)
+    assert np.degrees(turned) == pytest.approx(180, abs=20)  # ≈ 16 steps for half a turn (SPEC §2)
+
+
+def test_driving_into_a_wall_hurts_and_does_not_pass_through():
+    world = placed([0.45, 0.2, EAST])
+    observations = run(world, [1, 1], 60)
+    last = observations[-1]
+    assert last.collision[0] and last.sensations[0, 1] == 1.0  # pain
+    penetration = last.xy[0, 0] + 0.0275 - 0.5
+    assert penetration < 0.001
+    assert last.proximity[0, 2] > 0.8 and last.proximity[0, 3] > 0.8  # front sensors see the wall
+    assert not observations[0].collision[0]
+
+
+def test_no_tunnelling_through_a_brick_at_full_speed():
+    # Head-on into lamp_2's back bricks from the south at full speed.
+    world = placed([0.0, -0.45, NORTH])
+    observations = run(world, [1, 1], 80)
+    assert any(o.collision[0] for o in observations)
+    assert observations[-1].xy[0, 1] < -0.36 - 0.01 - 0.0275 + 0.001
+
+
+def test_lamp_ahead_is_seen_and_a_bricked_off_lamp_is_not():
+    world = placed([[0.0, LAMP2[1] + 0.12, SOUTH], [0.0, -0.46, NORTH]])
+    observation = world.step(np.zeros((2, 2)))
+    front = observation.light[:, 2:4].mean(axis=1)
+    assert front[0] > 0.4  # 120 mm from a lit lamp straight ahead
+    assert front[1] < 0.06  # the same distance behind the nest's bricks: only sensor noise
+    assert observation.light[0, 2:4].min() > observation.light[0, [0, 5, 6, 7]].max()
+
+
+def test_exhausted_lamp_is_dark():
+    world = placed([0.0, LAMP2[1] + 0.12, SOUTH])
+    world.core.state.recovery_steps_left[0, 2] = 100
+    observation = world.step(np.zeros((1, 2)))
+    assert observation.light[0].max() < 0.06
+    assert not observation.lamp_lit[0, 2]
+
+
+def _bump_and_soak(world: BatchedWorld):
+    """Drive at lamp_2 until a window opens; spin round; stand with the back to the lamp. Returns observations."""
+    observations = []
+    for _ in range(40):
+        observations.append(world.step(np.array([[0.5, 0.5]])))
+        if observations[-1].window_open[0, 2]:
+            break
+    for _ in range(60):
+        observations.append(world.step(np.array([[-1.0, 1.0]])))
+        if abs(np.cos(observations[-1].heading[0] - NORTH)) > 0.99 and np.sin(observations[-1].heading[0]) > 0:
+            break
+    while observations[-1].window_open[0, 2]:
+        observations.append(world.step(np.zeros((1, 2))))
+    return observations
+
+
+def test_bumping_a_lit_lamp_opens_a_window_and_backing_to_it_feeds():
+    world = placed([0.0, LAMP2[1] + TOUCH + 0.01, SOUTH])
+    world.core.state.energy[:] = 0.5  # hungry: a full battery cannot take more
+    observations = _bump_and_soak(world)
+    opened = next(i for i, o in enumerate(observations) if o.window_open[0, 2])
+    assert observations[opened].bumped[0, 2]
+    assert observations[opened].sensations[0, 5] == 1.0  # smell while the window is open
+    windowed = [o for o in observations if o.window_open[0, 2]]
+    assert len(windowed) == WorldConfig().window_steps
+    fed = [o for o in windowed if o.gained[0] > 0]
+    assert fed and all(o.sensations[0, 4] > 0 for o in fed)  # eating
+    # Facing away, the rear sensors are near the lamp: energy rises during the window.
+    tail = [o.energy[0] for o in windowed[-10:]]
+    assert tail[-1] > tail[0]
+    assert observations[-1].sensations[0, 5] == 0.0  # no smell once the window closed
+
+
+def test_after_k_windows_the_lamp_is_dark_until_it_recovers():
+    world = placed([0.0, LAMP2[1] + TOUCH + 0.01, SOUTH], recovery_steps=200)
+    world.core.state.energy[:] = 0.2  # hungry: nothing is lost to the full battery
+    for window in range(3):
+        _bump_and_soak(world)
+        run(world, [1.0, -1.0], 16)  # face the lamp again
+        assert world.core.state.windows_left[0, 2] == 2 - window
+    observation = world.step(np.zeros((1, 2)))
+    assert not observation.lamp_lit[0, 2]
+    assert observation.light[0].max() < 0.06
+    # Bumping a dark lamp opens nothing.
+    assert not any(o.window_open[0, 2] for o in run(world, [0.5, 0.5], 20))
+    observations = run(world, [0.0, 0.0], 200)
+    lit_again = next(i for i, o in enumerate(observations) if o.lamp_lit[0, 2])
+    assert 150 <= lit_again < 200
+    assert world.core.state.windows_left[0, 2] == 3
+
+
+def test_energy_falls_faster_at_full_speed_than_standing_still():
+    world = placed([[0.0, 0.1, EAST], [0.0, 0.2, EAST]])
+    observations = run(world, np.array([[0.0, 0.0], [1.0, 1.0]]), 20)
+    spent = 1.0 - observations[-1].energy
+    config = WorldConfig()
+    assert spent[0] == pytest.approx(20 * config.c_idle)
+    assert spent[1] == pytest.approx(20 * (config.c_idle + config.c_motor))
+
+
+def test_restlessness_rises_still_falls_moving_and_resets_on_selection():
+    world = placed([[0.0, 0.1, EAST], [0.0, 0.2, EAST]])
+    observations = run(world, np.array([[0.0, 0.0], [-1.0, 1.0]]), 10)
+    # Turning in place counts as staying (SPEC §3).
+    np.testing.assert_allclose(observations[-1].sensations[:, 2], 10 * WorldConfig().restlessness_up)
+    world.behaviour_selected(np.array([True, False]))
+    observation = world.step(np.zeros((2, 2)))
+    assert observation.sensations[0, 2] == pytest.approx(WorldConfig().restlessness_up)
+    assert observation.sensations[1, 2] == pytest.approx(11 * WorldConfig().restlessness_up)
+
+
+def test_sensations_are_in_range_and_in_order():
+    world = BatchedWorld(4, seed=3)
+    world.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        observation = world.step(rng.uniform(-1, 1, (4, 2)))
+        s = observation.sensations
+        assert s.shape == (4, 8) and np.all((s >= 0) & (s <= 1))
+        np.testing.assert_allclose(s[:, 0], 1 - observation.energy)
+        np.testing.assert_allclose(s[:, 6], observation.light.max(axis=1))
+        np.testing.assert_allclose(s[:, 7], observation.proximity.max(axis=1))
+
+
+def test_start_poses_are_free_and_random_per_robot():
+    world = BatchedWorld(20, seed=1)
+    observation = world.reset()
+    assert np.all(obstacle_distance(world.layout, observation.xy) >= WorldConfig().start_clearance)
+    assert len({tuple(np.round(xy, 6)) for xy in observation.xy}) == 20
+
+
+def test_a_robots_trajectory_does_not_depend_on_its_batch():
+    actions = np.random.default_rng(5).uniform(-1, 1, (50, 2))
+    alone = BatchedWorld(1, seed=7, robots=[4])
+    crowd = BatchedWorld(3, seed=7, robots=[9, 4, 0])
+    first = alone.reset(), crowd.reset()
+    np.testing.assert_array_equal(first[0].xy[0], first[1].xy[1])
+    for action in actions:
+        a = alone.step(action[None])
+        c = crowd.step(np.stack([-action, action, action]))
+        np.testing.assert_array_equal(a.xy[0], c.xy[1])
+        np.testing.assert_array_equal(a.sensations[0], c.sensations[1])
+
+
+def test_same_seed_same_trajectory_other_seed_another():
+    def trajectory(seed):
+        world = BatchedWorld(1, seed=seed)
+        world.reset()
+        return np.array([world.step(np.array([[1.0, 0.6]])).xy[0] for _ in range(20)])
+
+    np.testing.assert_array_equal(trajectory(1), trajectory(1))
+    assert not np.array_equal(trajectory(1), trajectory(2))
+
+
+@pytest.mark.parametrize(
+    "actions, match",
+    [
+        (np.zeros((2, 3)), r"actions of shape \(2, 3\): expected \(2, 2\)"),
+        (np.zeros(2), r"actions of shape \(2,\)"),
+        (np.array([[np.nan, 0.0], [0.0, 0.0]]), "expected finite numbers"),
+        (np.array([[np.inf, 0.0], [0.0, 0.0]]), "expected finite numbers"),
+    ],
+)
+def test_bad_actions_are_clear_errors(actions, match):
+    world = BatchedWorld(2, seed=0)
+    world.reset()
+    with pytest.raises(ValueError, match=match):
+        world.step(actions)
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        ({"window_steps": -5}, "window_steps=-5: expected an integer >= 1"),
+        ({"recovery_steps": 2.5}, "recovery_steps=2.5"),
+        ({"c_idle": float("nan")}, "c_idle=nan"),
+        ({"motor_noise": 1.5}, r"motor_noise=1.5: expected a number in \[0, 1\]"),
+        ({"control_dt": 0.0}, "control_dt=0.0"),
+    ],
+)
+def test_out_of_range_parameters_are_clear_errors(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        dataclasses.replace(WorldConfig(), **overrides)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"n_robots": 0}, "n_robots=0"),
+        ({"n_robots": 2, "robots": [1]}, "robots has 1 indices"),
+        ({"n_robots": 1, "seed": -1}, "seed=-1"),
+    ],
+)
+def test_bad_world_arguments_are_clear_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        BatchedWorld(**kwargs)
