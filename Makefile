@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/khepera-emo demo
+	$(VENV)/bin/khepera-emo trial --controller all --steps 20000 --period 5000 --out runs/make-run
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

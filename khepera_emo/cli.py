@@ -51,5 +51,56 @@ def demo(
     typer.echo(f"  alive: {not readings.dead[0]}; final position {np.round(readings.xy[0], 3).tolist()} m")
 
 
+def _fail(message: str) -> None:
+    """Prints a clear message and exits with code 2 (bad usage), as typer does for bad options."""
+    typer.echo(f"Error: {message}", err=True)
+    raise typer.Exit(code=2)
+
+
+@app.command()
+def trial(
+    controller: list[str] = typer.Option(  # noqa: B008
+        ["emotional"], help="controller name(s), or 'all' for the five of Table 3; repeat for several"
+    ),
+    steps: int = typer.Option(200_000, help="control steps per trial"),
+    trials: int = typer.Option(1, help="trials per controller"),
+    period: int = typer.Option(50_000, help="steps per statistics period (a multiple of 100 dividing --steps)"),
+    seed: int = typer.Option(1, help="the seed every robot's streams are spawned from"),
+    out: str = typer.Option("runs/trial", help="directory to write periods.csv, networks.npz, manifest.json"),
+) -> None:
+    """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
+    from khepera_emo import results
+    from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
+    from khepera_emo.trial import last_half_means, run_batch
+
+    names = list(PAPER_CONTROLLERS) if controller == ["all"] else controller
+    unknown = [name for name in names if name not in CONTROLLERS]
+    if unknown:
+        _fail(f"unknown controller {unknown[0]!r}: expected one of {', '.join(CONTROLLERS)} (or 'all')")
+    if steps <= 0:
+        _fail(f"--steps={steps}: expected a positive number of steps")
+    if trials <= 0:
+        _fail(f"--trials={trials}: expected a positive number of trials")
+    period = min(period, steps)
+    if period % 100 or steps % period:
+        _fail(f"--period={period}: expected a multiple of 100 that divides --steps={steps}")
+    try:
+        staging = results.staging_dir(out)
+    except OSError as error:
+        _fail(f"--out={out!r} is not writable: {error}")
+    robots_controllers = [name for name in names for _ in range(trials)]
+    trial_numbers = [k for _ in names for k in range(trials)]
+    from tqdm import tqdm
+
+    with tqdm(total=steps, unit="step", desc=f"{len(robots_controllers)} robots", disable=None) as bar:
+        result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, progress=bar.update)
+    results.write_trial(staging, result, {"controllers": names, "trials": trials, "steps": steps, "seed": seed})
+    results.publish(staging, out)
+    table = last_half_means(result.periods)
+    typer.echo(f"last-half means over {trials} trial(s) of {steps} steps (periods of {period}):")
+    typer.echo(table.to_string(float_format=lambda v: f"{v:.3f}"))
+    typer.echo(f"written to {out}/")
+
+
 if __name__ == "__main__":
     app()

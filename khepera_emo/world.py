@@ -99,6 +99,11 @@ class Observation:
     motor_usage: np.ndarray
     dead: np.ndarray
 
+    def replace_rows(self, rows: np.ndarray, other: Observation) -> None:
+        """Writes `other`'s rows (one per index in `rows`) into these arrays, in place."""
+        for field in dataclasses.fields(self):
+            getattr(self, field.name)[rows] = getattr(other, field.name)
+
 
 @dataclasses.dataclass
 class CoreState:
@@ -262,9 +267,10 @@ class WorldCore:
         noise = 1.0 + self.config.motor_noise * (2.0 * self._noise[:, :2] - 1.0)
         return clipped * noise * (self.config.v_max / self.layout.wheel_radius)
 
-    def _draw_noise(self) -> None:
-        for robot, rng in enumerate(self.generators):
-            rng.random(out=self._noise[robot])
+    def _draw_noise(self, robots: np.ndarray | None = None) -> None:
+        """Draws the next step's noise of each robot (all by default) from its own generator."""
+        for robot in range(self.n_robots) if robots is None else robots:
+            self.generators[robot].random(out=self._noise[robot])
 
     def _pose(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         free = self.layout.free_qpos
@@ -290,25 +296,29 @@ class WorldCore:
             dead=zeros(n, dtype=bool),
         )
 
-    def look(self, qpos: np.ndarray) -> Observation:
+    def look(self, qpos: np.ndarray, robots: np.ndarray | None = None) -> Observation:
         """Readings and sensations at the current poses without a step: a reset's first observation.
 
-        Nothing moved and nothing was bumped or eaten; it draws fresh sensor noise (as a step does) and
-        changes no other state.
+        Nothing moved and nothing was bumped or eaten; it draws fresh sensor noise for the robots it looks at
+        (as a step does) and changes no other state.
 
         Args:
-            qpos: (N, nq) MjData.qpos.
+            qpos: (N, nq) MjData.qpos of all robots.
+            robots: the robots to look at (default all); the Observation has one row per robot listed.
         """
-        self._draw_noise()
-        self._usage = np.zeros(self.n_robots)
-        xy, z, heading = self._pose(qpos)
+        robots = np.arange(self.n_robots) if robots is None else np.asarray(robots, dtype=int)
+        self._draw_noise(robots)
+        self._usage[robots] = 0.0
+        xy, z, heading = self._pose(qpos[robots])
         s = self.state
-        n, n_lamps = self.n_robots, self.layout.n_lamps
-        lit = s.recovery_steps_left == 0
-        proximity, light, _ = self._readings(xy, z, heading, lit, s.window_steps_left > 0)
+        n, n_lamps = len(robots), self.layout.n_lamps
+        lit = s.recovery_steps_left[robots] == 0
+        open_now = s.window_steps_left[robots] > 0
+        proximity, light, _ = self._readings(robots, xy, z, heading, lit, open_now)
         none = np.zeros((n, n_lamps), dtype=bool)
-        open_now = s.window_steps_left > 0
-        return self._observation(xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now)
+        return self._observation(
+            robots, xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now
+        )
 
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.
@@ -329,7 +339,8 @@ class WorldCore:
         s.windows_left[opens] -= 1
         window_open = s.window_steps_left > 0
 
-        proximity, light, window_light = self._readings(xy, z, heading, lit, window_open)
+        everyone = slice(None)
+        proximity, light, window_light = self._readings(everyone, xy, z, heading, lit, window_open)
 
         # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
         gained = cfg.energy_gain * window_light[:, list(REAR_SENSORS)].mean(axis=1)
@@ -354,10 +365,11 @@ class WorldCore:
         )
         s.prev_xy = xy
         s.temperature = s.temperature + cfg.temperature_rate * (self._usage - s.temperature)
-        return self._observation(xy, heading, proximity, light, collision, bumped, gained, window_open)
+        return self._observation(everyone, xy, heading, proximity, light, collision, bumped, gained, window_open)
 
     def _observation(
         self,
+        robots: np.ndarray | slice,
         xy: np.ndarray,
         heading: np.ndarray,
         proximity: np.ndarray,
@@ -370,17 +382,18 @@ class WorldCore:
         """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation.
 
         `window_open` is the windows open during this step (a window's W steps all show it, the last one
-        included, as they all feed the robot).
+        included, as they all feed the robot). `robots` selects the rows of the world's state described.
         """
         cfg, s = self.config, self.state
+        energy, usage = s.energy[robots], self._usage[robots]
         lamp_dist = np.linalg.norm(xy[:, None, :] - self.layout.lamp_xy[None], axis=2)
         smell = (window_open & (lamp_dist < cfg.odour_radius)).any(axis=1)
         sensations = np.stack(
             [
-                1.0 - s.energy,  # hunger
+                1.0 - energy,  # hunger
                 collision.astype(float),  # pain
-                s.restlessness,  # restlessness
-                s.temperature,  # temperature
+                s.restlessness[robots],  # restlessness
+                s.temperature[robots],  # temperature
                 gained / cfg.energy_gain if cfg.energy_gain > 0 else np.zeros_like(gained),  # eating
                 smell.astype(float),  # smell
                 light.max(axis=1),  # warmth
@@ -394,27 +407,36 @@ class WorldCore:
             proximity=proximity,
             light=light,
             sensations=sensations,
-            energy=s.energy.copy(),
+            energy=energy.copy(),
             collision=collision,
             bumped=bumped,
-            lamp_lit=s.recovery_steps_left == 0,
+            lamp_lit=s.recovery_steps_left[robots] == 0,
             window_open=window_open,
             gained=gained,
-            motor_usage=self._usage.copy(),
-            dead=s.energy <= 0.0,
+            motor_usage=usage.copy(),
+            dead=energy <= 0.0,
         )
 
     def _readings(
-        self, xy: np.ndarray, z: np.ndarray, heading: np.ndarray, lit: np.ndarray, window_open: np.ndarray
+        self,
+        robots: np.ndarray | slice,
+        xy: np.ndarray,
+        z: np.ndarray,
+        heading: np.ndarray,
+        lit: np.ndarray,
+        window_open: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """IR and light readings of SPEC §1, with one batched ray cast for all robots.
+        """IR and light readings of SPEC §1, with one batched ray cast for the robots described.
+
+        Args:
+            robots: the robots (index array, or slice(None) for all) whose poses and lamp states are given.
 
         Returns:
             proximity (N, 8) and light (N, 8), normalised and noisy; and (N, 8) the noise-free normalised
             light of the lamps whose window is open (what the rear sensors feed on).
         """
         cfg, layout = self.config, self.layout
-        n, n_lamps = self.n_robots, layout.n_lamps
+        n, n_lamps = len(xy), layout.n_lamps
         cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
         sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
         sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
@@ -443,9 +465,10 @@ class WorldCore:
         ir_yaw = heading[:, None] + self._ir_ray_yaw[None]
         vec[:, :n_ir, 0], vec[:, :n_ir, 1] = np.cos(ir_yaw), np.sin(ir_yaw)
         vec[:, n_ir:, :2] = np.take_along_axis(los_dir.reshape(n, -1, 2), los[..., None], axis=1)
-        dist, geom = self._rays.ray(pnt, vec, geomgroup=layout.ray_geomgroup)
+        ids = None if isinstance(robots, slice) else robots
+        dist, geom = self._rays.ray(pnt, vec, geomgroup=layout.ray_geomgroup, ids=ids)
 
-        noise = self._noise
+        noise = self._noise[robots]
         # IR (SPEC §1): 1023 · max over rays of max(0, 1 − d / range), × U(0.9, 1.1), clipped to [0, 1023].
         ir_dist = dist[:, :n_ir].reshape(n, N_SENSORS, -1)
         closeness = np.where(ir_dist >= 0, np.maximum(0.0, 1.0 - ir_dist / cfg.proximity_range), 0.0)
@@ -524,18 +547,21 @@ class BatchedWorld:
 
     def reset(self) -> Observation:
         """Starts every robot on a new trial at a random free pose; returns the observation there."""
-        return self._place(np.arange(self.n_robots), full=True)
+        robots = np.arange(self.n_robots)
+        self.place(robots, self.core.random_free_poses(robots), full=True)
+        return self.observe_still()
 
-    def respawn(self, mask: np.ndarray) -> None:
-        """Recharges the masked robots and puts them at random free poses; their lamps keep their state."""
+    def respawn(self, mask: np.ndarray) -> Observation:
+        """Recharges the masked robots and puts them at random free poses; their lamps keep their state.
+
+        Returns:
+            The last observation with the respawned robots' rows replaced by a look at their new poses.
+        """
         robots = np.flatnonzero(mask)
         if len(robots):
-            self._place(robots, full=False)
-
-    def _place(self, robots: np.ndarray, full: bool) -> Observation:
-        poses = self.core.random_free_poses(robots)
-        self.place(robots, poses, full=full)
-        return self.observe_still()
+            self.place(robots, self.core.random_free_poses(robots), full=False)
+            self.last.replace_rows(robots, self.core.look(np.asarray(self._qpos), robots))
+        return self.last
 
     def place(self, robots: np.ndarray, poses: np.ndarray, full: bool = True) -> None:
         """Puts robots at given poses, at rest, with energy full (for tests and scripted set-ups).

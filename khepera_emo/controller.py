@@ -1,0 +1,202 @@
+"""The adaptive controller (§3.3–3.4, SPEC §7–9): the five controllers of Table 3 as configurations of one
+batched coordinator.
+
+Every control step the coordinator steps the emotion model on the world's sensations, computes both
+reinforcements (R_e is also the "emotion" statistic of every controller), asks the trigger detector whether
+each robot decides again, and — for the triggered robots only, in one batched call — learns and selects a
+behaviour with the Q-networks (SPEC §7's order: target, update, then selection with the updated networks).
+Between triggers a robot's behaviour drives it every step.
+
+The choice of perception, reinforcement and triggering is per robot, so one batch may hold robots of several
+controllers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+from khepera_emo.behaviors import BEHAVIOURS
+from khepera_emo.config import ControllerConfig, EmotionConfig
+from khepera_emo.emotion import EmotionModel, EventDetector, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.qnetworks import QNetworks
+from khepera_emo.world import robot_seed_sequence
+
+__all__ = ["BEHAVIOURS", "CONTROLLERS", "ControllerSpec", "Coordinator", "Decision", "QNetworks", "agent_generators"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of Table 3.
+
+    Attributes:
+        perception: "feelings" (emotional perception: the emotion model's feelings) or "sensations".
+        reinforcement: "emotion" (R_e, Eq. 12–13) or "sensation" (R_s, Eq. 14).
+        triggering: "event" (§3.4.3's emotion events) or "interval" (every 35 steps).
+        learning: False for a baseline that never learns: its networks stay at 0 and Boltzmann selection over
+            equal values picks uniformly at random.
+    """
+
+    perception: str
+    reinforcement: str
+    triggering: str
+    learning: bool = True
+
+    def __post_init__(self) -> None:
+        for name, valid in (
+            ("perception", ("feelings", "sensations")),
+            ("reinforcement", ("emotion", "sensation")),
+            ("triggering", ("event", "interval")),
+        ):
+            if getattr(self, name) not in valid:
+                raise ValueError(f"{name}={getattr(self, name)!r}: expected one of {valid}")
+
+
+# Table 3 of the paper, plus a random baseline with the emotional controller's triggering (issue 4's test).
+CONTROLLERS: dict[str, ControllerSpec] = {
+    "emotional": ControllerSpec("feelings", "emotion", "event"),
+    "nonemotional-perception": ControllerSpec("sensations", "emotion", "event"),
+    "nonemotional-reinforcement": ControllerSpec("feelings", "sensation", "event"),
+    "nonemotional-triggering": ControllerSpec("feelings", "emotion", "interval"),
+    "nonemotional": ControllerSpec("sensations", "sensation", "interval"),
+    "random": ControllerSpec("feelings", "emotion", "event", learning=False),
+}
+PAPER_CONTROLLERS = tuple(name for name in CONTROLLERS if name != "random")
+
+
+def controller_spec(name: str) -> ControllerSpec:
+    """The named controller; a ValueError lists the valid names."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}: expected one of {', '.join(CONTROLLERS)}")
+    return CONTROLLERS[name]
+
+
+def agent_generators(seed: int | None, robots: Sequence[int]) -> list[np.random.Generator]:
+    """One agent generator per robot (SPEC §2: initial weights, then Boltzmann draws)."""
+    return [np.random.Generator(np.random.PCG64(robot_seed_sequence(seed, r, 1))) for r in robots]
+
+
+@dataclasses.dataclass
+class Decision:
+    """What the coordinator decided on one step, per robot (leading axis N).
+
+    Attributes:
+        behaviour: (N,) index into BEHAVIOURS of the behaviour that drives the robot this step.
+        triggered: (N,) the controller ran (a state transition) on this step.
+        cause: (N,) `emotion.TriggerCause` of each trigger (0 where none).
+        emotion_reward: (N,) R_e (Eq. 12–13).
+        reward: (N,) the reinforcement the robot's controller learns from (R_e or R_s).
+        dominant: (N,) dominant emotion, −1 for none.
+        intensities: (N, 4) emotion intensities.
+        feelings: (N, 8) feelings.
+        hormones: (N, 8) hormones.
+    """
+
+    behaviour: np.ndarray
+    triggered: np.ndarray
+    cause: np.ndarray
+    emotion_reward: np.ndarray
+    reward: np.ndarray
+    dominant: np.ndarray
+    intensities: np.ndarray
+    feelings: np.ndarray
+    hormones: np.ndarray
+
+
+class Coordinator:
+    """The batched adaptive controller: emotion model, triggering, Q-networks, Boltzmann selection.
+
+    Args:
+        controllers: one controller name per robot (see CONTROLLERS).
+        seed: the experiment's seed.
+        robots: the robots' global indices (their random streams); default 0 … N − 1.
+        controller_config: learning and triggering parameters.
+        emotion_config: the emotion model's parameters.
+    """
+
+    def __init__(
+        self,
+        controllers: Sequence[str],
+        seed: int | None = None,
+        robots: Sequence[int] | None = None,
+        controller_config: ControllerConfig | None = None,
+        emotion_config: EmotionConfig | None = None,
+    ):
+        specs = [controller_spec(name) for name in controllers]
+        n = len(specs)
+        if n == 0:
+            raise ValueError("controllers=[]: expected one controller name per robot")
+        robots = list(range(n)) if robots is None else [int(r) for r in robots]
+        if len(robots) != n:
+            raise ValueError(f"robots has {len(robots)} indices: expected one per controller ({n})")
+        self.names = list(controllers)
+        self.n_robots = n
+        self.config = controller_config or ControllerConfig()
+        self._feelings_in = np.array([s.perception == "feelings" for s in specs])
+        self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
+        self._learning = np.array([s.learning for s in specs])
+        self.generators = agent_generators(seed, robots)
+        self.emotions = EmotionModel(emotion_config, n_robots=n)
+        modes = ["event" if s.triggering == "event" else "interval" for s in specs]
+        self.detector = EventDetector(n, mode=modes, config=self.config)
+        self.networks = QNetworks(n, generators=self.generators, config=self.config)
+        self.behaviour = np.zeros(n, dtype=int)
+        self._prev_state = np.zeros((n, 8))
+        self._has_prev = np.zeros(n, dtype=bool)
+
+    def restart(self, mask: np.ndarray) -> None:
+        """A robot recharged after a death (SPEC §2): emotions and triggering start again, networks are kept.
+
+        Its next step triggers (a new behaviour is selected at once) without a learning update: the
+        transition into the death and out of the new start pose is not a transition of one world.
+        """
+        mask = np.asarray(mask, dtype=bool)
+        if mask.any():
+            self.emotions.reset(mask)
+            self.detector.reset(mask)
+            self._has_prev[mask] = False
+
+    def decide(self, sensations: np.ndarray) -> Decision:
+        """One control step of the agent side, for every robot.
+
+        Args:
+            sensations: (N, 8) the world's sensations at this step (SPEC §3).
+
+        Returns:
+            The decision; `behaviour` is what drives each robot now. The caller tells the world which robots
+            selected (`triggered`) so their restlessness resets.
+        """
+        state = self.emotions.step(sensations, validate=False)
+        emotion_reward = emotion_reinforcement(state)
+        reward = np.where(self._emotion_reward, emotion_reward, sensation_reinforcement(sensations, validate=False))
+        triggered, cause = self.detector.update(state.dominant, state.dominant_intensity, validate=False)
+        robots = np.flatnonzero(triggered)
+        if len(robots):
+            perceived = np.where(self._feelings_in[robots, None], state.feelings[robots], sensations[robots])
+            learn = self._has_prev[robots] & self._learning[robots]
+            uniforms = np.array([self.generators[r].random() for r in robots])
+            chosen, _ = self.networks.trigger(
+                robots,
+                perceived,
+                reward[robots],
+                uniforms,
+                prev_states=self._prev_state[robots],
+                prev_behaviours=self.behaviour[robots],
+                learn=learn,
+            )
+            self.behaviour[robots] = chosen
+            self._prev_state[robots] = perceived
+            self._has_prev[robots] = True
+        return Decision(
+            behaviour=self.behaviour.copy(),
+            triggered=triggered,
+            cause=np.asarray(cause),
+            emotion_reward=np.asarray(emotion_reward, dtype=float),
+            reward=np.asarray(reward, dtype=float),
+            dominant=np.asarray(state.dominant),
+            intensities=np.asarray(state.intensities),
+            feelings=np.asarray(state.feelings),
+            hormones=np.asarray(state.hormones),
+        )

@@ -1,0 +1,116 @@
+"""Learning trials through the batched runner: world + coordinator + behaviours, per-period statistics.
+
+`run_batch` steps a batch of robots — each its own trial, possibly of different controllers — for a number of
+steps and returns the per-period statistics (SPEC §10) and the final networks. The experiment (issue 5)
+schedules such batches; the `khepera-emo trial` command runs one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from khepera_emo import behaviors
+from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.controller import Coordinator
+from khepera_emo.statistics import PeriodStatistics
+from khepera_emo.world import BatchedWorld
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """What a batch of trials produced.
+
+    Attributes:
+        periods: one row per (robot, period): controller, trial, robot, period (1-based) and the statistics
+            of `statistics.PeriodStatistics.close`.
+        weights: the final networks, {"hidden": (N, 3, 10, 9), "output": (N, 3, 10)}.
+    """
+
+    periods: pd.DataFrame
+    weights: dict[str, np.ndarray]
+
+
+def run_batch(
+    controllers: Sequence[str],
+    steps: int,
+    period: int,
+    seed: int,
+    robots: Sequence[int] | None = None,
+    trials: Sequence[int] | None = None,
+    world_config: WorldConfig | None = None,
+    controller_config: ControllerConfig | None = None,
+    emotion_config: EmotionConfig | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> BatchResult:
+    """Runs one trial per robot, all stepped together, from a fresh start.
+
+    Args:
+        controllers: the controller of each robot (names of `controller.CONTROLLERS`).
+        steps: control steps per trial (a multiple of `period`).
+        period: steps per statistics period (a multiple of 100).
+        seed: the experiment's seed.
+        robots: each robot's global index (its random streams); default 0 … N − 1.
+        trials: each robot's trial number within its controller, for the table; default = robots.
+        world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours).
+        progress: called with the number of steps done since the last call (a progress bar's update).
+
+    Raises:
+        ValueError: steps or period out of range, an unknown controller.
+    """
+    if not isinstance(steps, (int, np.integer)) or steps <= 0:
+        raise ValueError(f"steps={steps!r}: expected a positive number of steps")
+    if not isinstance(period, (int, np.integer)) or period <= 0 or steps % period:
+        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+    n = len(controllers)
+    robots = list(range(n)) if robots is None else list(robots)
+    trials = robots if trials is None else list(trials)
+    coordinator = Coordinator(controllers, seed, robots, controller_config, emotion_config)
+    world = BatchedWorld(n, seed=seed, robots=robots, config=world_config)
+    statistics = PeriodStatistics(n, period)
+    observation = world.reset()
+    tables = []
+    reported = 0
+    for step in range(1, steps + 1):
+        decision = coordinator.decide(observation.sensations)
+        world.behaviour_selected(decision.triggered)
+        readings = np.concatenate([observation.proximity, observation.light], axis=1)
+        observation = world.step(behaviors.act(decision.behaviour, readings))
+        dead = observation.dead.copy()
+        statistics.record(
+            observation.xy,
+            observation.energy,
+            observation.collision,
+            decision.emotion_reward,
+            decision.triggered,
+            decision.cause,
+            decision.behaviour,
+            decision.dominant,
+            dead,
+        )
+        if dead.any():  # SPEC §2: recharged at a random free pose, emotions restart, networks kept
+            observation = world.respawn(dead)
+            coordinator.restart(dead)
+        if step % period == 0:
+            columns = statistics.close()
+            table = pd.DataFrame({"controller": list(controllers), "trial": trials, "robot": robots})
+            table["period"] = step // period
+            tables.append(table.assign(**columns))
+        if progress is not None and (step % 1000 == 0 or step == steps):
+            progress(step - reported)
+            reported = step
+    return BatchResult(periods=pd.concat(tables, ignore_index=True), weights=coordinator.networks.get_weights())
+
+
+def last_half_means(periods: pd.DataFrame) -> pd.DataFrame:
+    """Per controller: the mean over trials of each trial's mean over the last half of its periods (Table 4)."""
+    last = periods["period"].max()
+    half = periods[periods["period"] > last // 2]
+    columns = ["emotion", "events_pct", "energy", "collisions_pct", "distance", "deaths"]
+    per_trial = half.groupby(["controller", "trial"])[columns].mean()
+    deaths = half.groupby(["controller", "trial"])["deaths"].sum()
+    per_trial["deaths"] = deaths
+    return per_trial.groupby("controller").mean()
