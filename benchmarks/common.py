@@ -1,0 +1,155 @@
+"""Helpers shared by the benchmarks: timing for a fixed wall time, aligned and Markdown tables, machine facts.
+
+No dependencies beyond the standard library, so `run_all.py` can import it before numpy (and set the thread
+variables first).
+"""
+
+from __future__ import annotations
+
+import datetime
+import importlib.metadata
+import os
+import platform
+import time
+from collections.abc import Callable, Sequence
+
+# Columns printed with these headers (and units); any other key is printed under its own name.
+HEADERS = {
+    "robot_steps_per_s": "robot-steps/s",
+    "pct_of_raw": "% of raw",
+    "pct_of_batch": "% of raw batch",
+    "pct_of_total": "% of total",
+    "cpu_pct": "CPU % of wall",
+    "tottime_s": "own s",
+    "cumtime_s": "cumulative s",
+    "us_per_step": "µs/step",
+}
+
+
+def time_for(
+    step: Callable[[], object], seconds: float, warmup: float = 0.5, sync: Callable[[], object] | None = None
+) -> tuple[int, float, float]:
+    """Calls ``step`` repeatedly for about ``seconds`` of wall time, after ``warmup`` seconds of untimed calls.
+
+    Args:
+        step: the call to time.
+        seconds: wall time of the timed part.
+        warmup: wall time of untimed calls first.
+        sync: called between the warm-up and the timed part (e.g. a barrier, so processes time together).
+
+    Returns:
+        (calls, elapsed wall seconds, CPU seconds of this process) of the timed part; CPU below wall time means
+        the process waited for a core (a busy machine).
+    """
+    end = time.perf_counter() + warmup
+    while time.perf_counter() < end:
+        step()
+    if sync is not None:
+        sync()
+    calls = 0
+    cpu = time.process_time()
+    start = time.perf_counter()
+    end = start + seconds
+    now = start
+    while now < end:
+        step()
+        calls += 1
+        now = time.perf_counter()
+    return calls, now - start, time.process_time() - cpu
+
+
+def _cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "yes" if value else "NO"
+    if isinstance(value, float):
+        if abs(value) >= 1000:
+            return f"{value:,.0f}"
+        if abs(value) >= 10:
+            return f"{value:.1f}"
+        return f"{value:.3g}"
+    return str(value)
+
+
+def _columns(rows: Sequence[dict], skip: Sequence[str] = ("table",)) -> list[str]:
+    columns: list[str] = []
+    for row in rows:
+        columns += [key for key in row if key not in columns and key not in skip]
+    return columns
+
+
+def _grid(rows: Sequence[dict]) -> tuple[list[str], list[list[str]], list[bool]]:
+    columns = _columns(rows)
+    headers = [HEADERS.get(c, c) for c in columns]
+    cells = [[_cell(row.get(c)) for c in columns] for row in rows]
+    numeric = [
+        all(
+            row.get(c) is None or (isinstance(row.get(c), (int, float)) and not isinstance(row.get(c), bool))
+            for row in rows
+        )
+        for c in columns
+    ]
+    return headers, cells, numeric
+
+
+def format_table(rows: Sequence[dict]) -> str:
+    """Rows of dicts as an aligned plain-text table (columns in first-seen order; numbers right-aligned)."""
+    if not rows:
+        return "(no rows)"
+    headers, cells, numeric = _grid(rows)
+    widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(headers)]
+
+    def line(values: Sequence[str]) -> str:
+        return "  ".join(v.rjust(w) if num else v.ljust(w) for v, w, num in zip(values, widths, numeric, strict=True))
+
+    out = [line(headers), "  ".join("-" * w for w in widths)]
+    out += [line(r) for r in cells]
+    return "\n".join(s.rstrip() for s in out)
+
+
+def markdown_table(rows: Sequence[dict]) -> str:
+    """Rows of dicts as a GitHub Markdown table."""
+    if not rows:
+        return "(no rows)"
+    headers, cells, numeric = _grid(rows)
+    out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---:" if n else ":---" for n in numeric) + "|"]
+    out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in cells]
+    return "\n".join(out)
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _version(package: str) -> str:
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def machine_info() -> dict[str, str]:
+    """Facts about the machine and software that the numbers depend on."""
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        usable = os.cpu_count() or 0
+    return {
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "cpu": _cpu_model(),
+        "cores": f"{usable} usable of {os.cpu_count()}",
+        "python": platform.python_version(),
+        "mujoco": _version("mujoco"),
+        "dm_control": _version("dm_control"),
+        "numpy": _version("numpy"),
+        "torch": _version("torch"),
+        "threads": ", ".join(f"{k}={os.environ.get(k, '')}" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")),
+    }
