@@ -23,6 +23,7 @@ HEADERS = {
     "tottime_s": "own s",
     "cumtime_s": "cumulative s",
     "us_per_step": "µs/step",
+    "us_per_call": "µs/call",
 }
 
 

@@ -10,11 +10,13 @@ sensations) plus a constant bias input to ``Q(s, b)``, the expected discounted r
 It learns by one back-propagation step on ``E = ½ (T − Q(s_{n−1}, b))²`` towards ``T = R_n + γ · max_k Q(s_n, k)``
 (Eq. 10), and the next behaviour is drawn with probability ``∝ exp(Q(s_n, b)/τ)`` (Eq. 11).
 
-Networks are per robot (trials never share weights) but stored stacked, ``(N, 3, 10, 9)`` and ``(N, 3, 10)``
-torch float64 tensors, so all robots triggered on one step are evaluated or updated in one batched call; they
-run only on trigger steps. The sums are elementwise products reduced over a fixed trailing axis (not a BLAS
-matrix product, which picks kernels by batch size), so a robot's values and updates do not depend on which
-robots share its call (SPEC §2).
+Networks are per robot (trials never share weights) but stored stacked in one torch float64 tensor
+``params`` (N, 3, 10, 10) — W_h and w_o side by side, exposed as the views ``hidden`` (N, 3, 10, 9) and
+``output`` (N, 3, 10) — so all robots triggered on one step are evaluated or updated in one batched call of a
+fixed number of torch operations, without Python loops over robots; the networks run only on trigger steps.
+Every sum is an elementwise product reduced over a trailing axis, never a BLAS matrix product (torch's bmm picks
+batch-size-dependent kernels once a matrix has more than about 400 entries, e.g. at 20 hidden units), so a
+robot's values and updates are the same to the last bit whichever robots share its call (SPEC §2).
 
 Public interface::
 
@@ -63,11 +65,13 @@ def _float_array(name: str, value: Any, shape: tuple[int | None, ...]) -> np.nda
         arr = np.ascontiguousarray(value, dtype=np.float64)
     except (TypeError, ValueError) as err:
         raise ValueError(f"{name}: expected an array of numbers of shape {_shape_str(shape)}; got {value!r}") from err
-    if arr.ndim != len(shape) or any(want is not None and got != want for got, want in zip(arr.shape, shape)):
+    if arr.ndim != len(shape) or any(
+        want is not None and got != want for got, want in zip(arr.shape, shape, strict=False)
+    ):
         raise ValueError(f"{name} has shape {arr.shape}: expected {_shape_str(shape)}")
     if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0]
-        raise ValueError(f"{name}[{', '.join(map(str, bad))}]={arr[tuple(bad)]!r}: expected finite numbers")
+        raise ValueError(f"{name}[{', '.join(map(str, bad))}]={float(arr[tuple(bad)])!r}: expected finite numbers")
     return arr
 
 
@@ -78,16 +82,16 @@ def _shape_str(shape: tuple[int | None, ...]) -> str:
 def _index_array(name: str, value: Any, high: int, what: str) -> np.ndarray:
     """``value`` as a 1-D int64 array of indices in [0, high)."""
     arr = np.asarray(value)
-    if arr.dtype == bool:
+    if arr.dtype.kind == "b":
         raise ValueError(f"{name} is a boolean mask: expected {what} indices (use np.flatnonzero(mask))")
     if arr.ndim != 1:
         raise ValueError(f"{name} has shape {arr.shape}: expected a 1-D array of {what} indices")
-    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+    if arr.dtype.kind not in "iu" and arr.size:
         raise ValueError(f"{name} has dtype {arr.dtype}: expected integer {what} indices")
     arr = arr.astype(np.int64, copy=False)
-    out = (arr < 0) | (arr >= high)
-    if out.any():
-        k = int(np.flatnonzero(out)[0])
+    # One comparison catches both ends: a negative index read as unsigned is huge.
+    if (arr.view(np.uint64) >= high).any():
+        k = int(np.flatnonzero((arr < 0) | (arr >= high))[0])
         raise ValueError(f"{name}[{k}]={int(arr[k])}: expected {what} indices in [0, {high})")
     return arr
 
@@ -143,15 +147,25 @@ def select(q_values: Any, rng_uniforms: Any, temperature: float = ControllerConf
         ValueError: a shape, a non-finite value, a uniform outside [0, 1) or the temperature is wrong.
     """
     Q = _float_array("q_values", q_values, (None, None))
-    u = _float_array("rng_uniforms", rng_uniforms, (None,))
+    u = _uniforms(rng_uniforms)
     _same_length(q_values=Q, rng_uniforms=u)
     if Q.shape[1] < 1:
         raise ValueError(f"q_values has shape {Q.shape}: expected at least one behaviour column")
-    if ((u < 0) | (u >= 1)).any():
-        k = int(np.flatnonzero((u < 0) | (u >= 1))[0])
-        raise ValueError(f"rng_uniforms[{k}]={u[k]!r}: expected uniforms in [0, 1)")
     if not (isinstance(temperature, (int, float, np.floating)) and np.isfinite(temperature) and temperature > 0):
         raise ValueError(f"temperature={temperature!r}: expected a finite number > 0")
+    return _boltzmann(Q, u, float(temperature))
+
+
+def _uniforms(value: Any) -> np.ndarray:
+    u = _float_array("rng_uniforms", value, (None,))
+    if ((u < 0) | (u >= 1)).any():
+        k = int(np.flatnonzero((u < 0) | (u >= 1))[0])
+        raise ValueError(f"rng_uniforms[{k}]={float(u[k])!r}: expected uniforms in [0, 1)")
+    return u
+
+
+def _boltzmann(Q: np.ndarray, u: np.ndarray, temperature: float) -> np.ndarray:
+    """``select`` without its checks."""
     # Subtracting the row maximum keeps exp() in (0, 1]; the largest term is exactly 1, so the sum is ≥ 1.
     weights = np.exp((Q - Q.max(axis=1, keepdims=True)) / temperature)  # Eq. 11, unnormalised
     cumulative = np.cumsum(weights, axis=1)
@@ -168,12 +182,17 @@ def select(q_values: Any, rng_uniforms: Any, temperature: float = ControllerConf
 class QNetworks:
     """One 9-10-1 network per behaviour for each of ``n_robots`` robots, stored stacked (SPEC §7).
 
+    All weights live in one torch float64 tensor ``params`` of shape (N, 3, H, 10): columns 0–8 of hidden unit
+    j's row are its input weights (``W_h[j]``, the bias weight last) and column 9 is its weight into the output
+    (``w_o[j]``), so gathering or writing back a robot's network is one indexing call.
+
     Attributes:
         n_robots: N, the number of robots (batch slots).
         config: the ControllerConfig in use (hidden_units, beta, learning_rate, discount, temperature,
             init_output_scale).
-        hidden: W_h of every network, torch float64 (N, 3, H, 9); the last input column is the bias weight.
-        output: w_o of every network, torch float64 (N, 3, H).
+        params: every weight, torch float64 (N, 3, H, 10).
+        hidden: W_h, a view of ``params``, torch float64 (N, 3, H, 9); the last input column is the bias weight.
+        output: w_o, a view of ``params``, torch float64 (N, 3, H).
     """
 
     def __init__(
@@ -183,6 +202,9 @@ class QNetworks:
         *,
         generators: Sequence[np.random.Generator] | None = None,
         config: ControllerConfig | None = None,
+        beta: float | None = None,
+        lr: float | None = None,
+        hidden_units: int | None = None,
         **overrides: Any,
     ) -> None:
         """Creates fresh networks: W_h = 0, w_o ~ U[−init_output_scale, init_output_scale] (SPEC §7).
@@ -196,8 +218,11 @@ class QNetworks:
                 ``generators[i]`` (3 × H uniforms, behaviour-major), so they do not depend on the batch. The
                 generators are kept and drawn from again by ``reset`` when it is given none.
             config: the controller parameters; ControllerConfig() by default.
-            **overrides: ControllerConfig fields to replace (e.g. ``beta=0.5``, ``learning_rate=0.1``,
-                ``hidden_units=4``), checked by ``config.replace_checked``.
+            beta: β of f(x) = tanh(β x) (ControllerConfig.beta, §3.3: 0.25).
+            lr: the back-propagation step size (ControllerConfig.learning_rate, §3.3: 0.3).
+            hidden_units: H (ControllerConfig.hidden_units, §3.3: 10).
+            **overrides: any other ControllerConfig field (e.g. ``init_output_scale=0.05``, ``discount=0.8``).
+                All overrides go through ``config.replace_checked``.
 
         Raises:
             ValueError: a bad n_robots, seed, generator list or parameter.
@@ -207,10 +232,18 @@ class QNetworks:
         cfg = config if config is not None else ControllerConfig()
         if not isinstance(cfg, ControllerConfig):
             raise ValueError(f"config={cfg!r}: expected a ControllerConfig or None")
+        named = {"beta": beta, "learning_rate": lr, "hidden_units": hidden_units}
+        for name, value in named.items():
+            if value is not None:
+                if name in overrides:
+                    raise ValueError(f"{name} given twice (lr is learning_rate): expected it once")
+                overrides[name] = value
         if overrides:
             cfg = _config.replace_checked(cfg, overrides)
         self.config: ControllerConfig = cfg
         self.n_robots = int(n_robots)
+        self._beta = float(cfg.beta)
+        self._lr = float(cfg.learning_rate)
         if generators is None:
             if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
                 raise ValueError(f"seed={seed!r}: expected a non-negative integer or None")
@@ -222,11 +255,12 @@ class QNetworks:
             generators = self._check_generators("generators", generators, self.n_robots)
         self._generators: list[np.random.Generator] = list(generators)
         H = cfg.hidden_units
-        self.hidden = torch.zeros((self.n_robots, len(BEHAVIOURS), H, N_INPUTS), dtype=_DTYPE)
-        self.output = torch.zeros((self.n_robots, len(BEHAVIOURS), H), dtype=_DTYPE)
+        self.params = torch.zeros((self.n_robots, len(BEHAVIOURS), H, N_INPUTS + 1), dtype=_DTYPE)
+        self.hidden = self.params[..., :N_INPUTS]
+        self.output = self.params[..., N_INPUTS]
+        # Spreads (gradient of hidden unit j, gradient of w_o[j]) over the 10 columns of its row (see _update).
+        self._spread = torch.tensor([0] * N_INPUTS + [1])
         self.reset(np.arange(self.n_robots))
-        self._beta = float(cfg.beta)
-        self._lr = float(cfg.learning_rate)
 
     # ------------------------------------------------------------------------------------------------------
 
@@ -239,6 +273,13 @@ class QNetworks:
             if not isinstance(g, np.random.Generator):
                 raise ValueError(f"{name}[{k}]={g!r}: expected a numpy.random.Generator")
         return gens
+
+    def _robots(self, robots: Any, *, distinct: bool = False) -> np.ndarray:
+        r = _index_array("robots", robots, self.n_robots, "robot")
+        if distinct and len(set(r.tolist())) != len(r):
+            # Two steps on one network in one call would have no defined order.
+            raise ValueError(f"robots={r.tolist()}: expected distinct robot indices (one per robot)")
+        return r
 
     def reset(self, robots: Any, generators: Sequence[np.random.Generator] | None = None) -> None:
         """Re-initialises the networks of some robots, e.g. when a new trial takes over a batch slot (SPEC §7).
@@ -254,34 +295,80 @@ class QNetworks:
         Raises:
             ValueError: bad or repeated robot indices, or a generator list of the wrong length.
         """
-        r = _index_array("robots", robots, self.n_robots, "robot")
-        if len(np.unique(r)) != len(r):
-            raise ValueError(f"robots={r.tolist()}: expected distinct robot indices")
+        r = self._robots(robots, distinct=True)
         if generators is not None:
             gens = self._check_generators("generators", generators, len(r))
-            for i, g in zip(r.tolist(), gens):
+            for i, g in zip(r.tolist(), gens, strict=True):
                 self._generators[i] = g
         H, scale = self.config.hidden_units, self.config.init_output_scale
-        shape = (len(BEHAVIOURS), H)
         # One robot at a time: each robot's draws come from its own generator (SPEC §2). Reset is rare.
-        draws = [self._generators[i].uniform(-scale, scale, size=shape) for i in r.tolist()]
-        idx = torch.from_numpy(r)
-        self.hidden[idx] = 0.0  # SPEC §7: input→hidden weights start at 0, so every network starts neutral
+        draws = [self._generators[i].uniform(-scale, scale, size=(len(BEHAVIOURS), H)) for i in r.tolist()]
         if draws:
+            idx = torch.from_numpy(r)
+            self.hidden[idx] = 0.0  # SPEC §7: input→hidden weights start at 0, so every network starts neutral
             self.output[idx] = torch.from_numpy(np.stack(draws))
 
     # ------------------------------------------------------------------------------------------------------
+    # The unchecked computations; the public methods check their arguments and call these.
 
-    def _inputs(self, states: np.ndarray) -> torch.Tensor:
-        """[s, 1]: the states with the constant bias input appended last, torch (M, 9)."""
-        return torch.nn.functional.pad(torch.from_numpy(states), (0, 1), value=1.0)
+    def _inputs(self, states: np.ndarray) -> np.ndarray:
+        """``[β s, β, 1]``, shape (M, 10): the scaled network input β·[s, 1] and a 1 for the output column.
 
-    def _check_states(self, states: Any, robots: Any) -> tuple[np.ndarray, np.ndarray | None]:
+        Folding β into the input computes tanh(W_h (β x)) for tanh(β (W_h x)); with β = 0.25, a power of two,
+        the two are equal to the last bit.
+        """
+        out = np.empty((len(states), N_INPUTS + 1))
+        np.multiply(states, self._beta, out=out[:, :N_STATE])
+        out[:, N_STATE] = self._beta  # the bias input 1, scaled
+        out[:, N_INPUTS] = 1.0
+        return out
+
+    def _values(self, states: np.ndarray, robots: np.ndarray | None) -> np.ndarray:
+        """Eq. 9's network for all 3 behaviours of each robot: (M, 8) states → (M, 3) Q-values."""
+        m, H = len(states), self.config.hidden_units
+        P = self.params if robots is None else self.params.index_select(0, torch.from_numpy(robots))
+        P = P.view(m, len(BEHAVIOURS) * H, N_INPUTS + 1)  # (M, 3H, 10): the three hidden layers side by side
+        x = torch.from_numpy(self._inputs(states)[:, None, :N_INPUTS])  # (M, 1, 9), β·[s, 1]
+        # Product and trailing-axis sum, not bmm: the order of additions is the same for every M (SPEC §2).
+        h = torch.tanh((P[..., :N_INPUTS] * x).sum(2, keepdim=True))  # (M, 3H, 1): h = tanh(β W_h [s, 1])
+        z = (P[..., N_INPUTS:] * h).view(m, len(BEHAVIOURS), H).sum(-1)  # (M, 3): w_o · h, no output bias
+        return torch.tanh(z.mul_(self._beta)).numpy()  # Q = tanh(β w_o · h)
+
+    def _update(
+        self, robots: np.ndarray, states: np.ndarray, behaviours: np.ndarray, targets: np.ndarray
+    ) -> np.ndarray:
+        """One gradient step on E = ½ (T − Q)² for network ``behaviours[m]`` of robot ``robots[m]``; T − Q."""
+        m = len(states)
+        index = (torch.from_numpy(robots), torch.from_numpy(behaviours))
+        P = self.params[index]  # (M, H, 10): a gathered copy of each chosen network
+        inputs = self._inputs(states)  # (M, 10): [β s, β, 1]
+        # Forward pass, as in _values.
+        x = torch.from_numpy(inputs[:, None, :N_INPUTS])  # (M, 1, 9), β·[s, 1]
+        h = torch.tanh((P[..., :N_INPUTS] * x).sum(2, keepdim=True))  # (M, H, 1)
+        wo = P[..., N_INPUTS:]  # (M, H, 1)
+        q = torch.tanh((wo * h).sum(1).mul_(self._beta)).numpy().reshape(m)  # (M,): Q(s, b)
+        # Chain rule, with y = β w_o · h the output's net input and Q = tanh(y):
+        #   ∂E/∂y = −(T − Q)(1 − Q²);  ∂E/∂w_o[j] = ∂E/∂y · β h_j;
+        #   ∂E/∂W_h[j, i] = ∂E/∂y · β w_o[j] · β (1 − h_j²) · x_i = [β ∂E/∂y] · w_o[j] (1 − h_j²) · (β x_i).
+        # The per-robot factor β ∂E/∂y is M numbers: numpy does that arithmetic with less call overhead.
+        err = targets - q
+        g = (-self._beta) * err * (1.0 - q * q)  # (M,): β ∂E/∂y
+        g_inputs = torch.from_numpy((inputs * g[:, None])[:, None, :])  # (M, 1, 10): β ∂E/∂y · [β x, 1]
+        per_unit = torch.cat((torch.addcmul(wo, wo * h, h, value=-1.0), h), dim=2)  # (M, H, 2): w_o (1 − h²), h
+        # Row j of the gradient: per_unit[j, 0] · g_inputs[i] for the 9 input weights, per_unit[j, 1] · g for
+        # w_o[j]; the step w ← w − lr ∂E/∂w (SPEC §7) is fused into one addcmul.
+        new = torch.addcmul(P, per_unit.index_select(2, self._spread), g_inputs, value=-self._lr)
+        self.params.index_put_(index, new)
+        return err
+
+    # ------------------------------------------------------------------------------------------------------
+
+    def _check_states(self, name: str, states: Any, robots: Any) -> tuple[np.ndarray, np.ndarray | None]:
         if robots is None:
-            return _float_array("states", states, (self.n_robots, N_STATE)), None
-        r = _index_array("robots", robots, self.n_robots, "robot")
-        s = _float_array("states", states, (None, N_STATE))
-        _same_length(robots=r, states=s)
+            return _float_array(name, states, (self.n_robots, N_STATE)), None
+        r = self._robots(robots)
+        s = _float_array(name, states, (None, N_STATE))
+        _same_length(robots=r, **{name: s})
         return s, r
 
     def values(self, states: Any, robots: Any = None) -> np.ndarray:
@@ -297,17 +384,8 @@ class QNetworks:
         Raises:
             ValueError: a wrong shape, a non-finite state, a robot out of range, or unequal lengths.
         """
-        s, r = self._check_states(states, robots)
-        if r is None:
-            Wh, wo = self.hidden, self.output
-        else:
-            idx = torch.from_numpy(r)
-            Wh, wo = self.hidden.index_select(0, idx), self.output.index_select(0, idx)
-        x = self._inputs(s)
-        # Product-and-sum over the trailing axis: the same per-robot order of additions whatever M is.
-        h = torch.tanh(self._beta * (Wh * x[:, None, None, :]).sum(-1))  # (M, 3, H): h = tanh(β W_h [s, 1])
-        q = torch.tanh(self._beta * (wo * h).sum(-1))  # (M, 3): Q = tanh(β w_o · h), no output bias
-        return q.numpy()
+        s, r = self._check_states("states", states, robots)
+        return self._values(s, r)
 
     def update(self, robots: Any, states: Any, behaviours: Any, targets: Any) -> np.ndarray:
         """One back-propagation step for the chosen behaviour's network of each listed robot (SPEC §7, Eq. 10).
@@ -322,38 +400,18 @@ class QNetworks:
             targets: T = R_n + γ max_k Q(s_n, k) (see ``q_targets``), shape (M,).
 
         Returns:
-            The errors T − Q(s, b) before the step, shape (M,), float64.
+            The errors T − Q(s, b) before the step, shape (M,), float64 (for learning curves).
 
         Raises:
             ValueError: a wrong shape, a non-finite value, an index out of range, a repeated robot, or unequal
                 lengths.
         """
-        r = _index_array("robots", robots, self.n_robots, "robot")
+        r = self._robots(robots, distinct=True)
         b = _index_array("behaviours", behaviours, len(BEHAVIOURS), "behaviour")
         s = _float_array("states", states, (None, N_STATE))
         T = _float_array("targets", targets, (None,))
         _same_length(robots=r, states=s, behaviours=b, targets=T)
-        if len(np.unique(r)) != len(r):
-            # Two steps on one network in one call would have no defined order.
-            raise ValueError(f"robots={r.tolist()}: expected distinct robot indices (one update per robot)")
-        ri, bi = torch.from_numpy(r), torch.from_numpy(b)
-        Wh = self.hidden[ri, bi]  # (M, H, 9), a gathered copy
-        wo = self.output[ri, bi]  # (M, H)
-        x = self._inputs(s)  # (M, 9)
-        beta = self._beta
-        # Forward pass (Eq. 9's network), as in values().
-        h = torch.tanh(beta * (Wh * x[:, None, :]).sum(-1))  # (M, H)
-        q = torch.tanh(beta * (wo * h).sum(-1))  # (M,)
-        err = torch.from_numpy(T) - q  # T − Q
-        # Chain rule of E = ½ (T − Q)²: ∂E/∂z = −(T − Q)(1 − Q²) at the output's net input z = β w_o · h.
-        dz = -err * (1.0 - q * q)  # (M,)
-        grad_o = (dz * beta)[:, None] * h  # ∂E/∂w_o = ∂E/∂z · β h
-        # ∂E/∂W_h[j, i] = ∂E/∂z · β w_o[j] · (1 − h_j²) · β x_i  (tanh(βa)' = β (1 − tanh²)).
-        da = (dz * (beta * beta))[:, None] * wo * (1.0 - h * h)  # (M, H)
-        grad_h = da[:, :, None] * x[:, None, :]  # (M, H, 9)
-        self.hidden.index_put_((ri, bi), Wh - self._lr * grad_h)  # plain gradient step, lr = 0.3
-        self.output.index_put_((ri, bi), wo - self._lr * grad_o)
-        return err.numpy()
+        return self._update(r, s, b, T)
 
     def targets(self, rewards: Any, next_states: Any, robots: Any = None, discount: float | None = None) -> np.ndarray:
         """``T = R_n + γ · max_k Q(s_n, k)`` with the current networks (Eq. 10).
@@ -387,8 +445,8 @@ class QNetworks:
         """Everything SPEC §7 does at trigger n, in its order, for the robots triggered on this step.
 
         1. T = R_n + γ max_k Q(s_n, k) with the networks as they are (Eq. 10);
-        2. update the network of b_{n−1} at s_{n−1} towards T (robots with ``learn`` only: not at the first
-           trigger of a trial);
+        2. update the network of b_{n−1} at s_{n−1} towards T (robots with ``learn`` only: there is no update
+           at the first trigger of a trial);
         3. with the updated networks, choose b_n with probability ∝ exp(Q(s_n, b)/τ) (Eq. 11).
 
         Args:
@@ -399,31 +457,35 @@ class QNetworks:
             prev_states: s_{n−1}, shape (M, 8); may be None when no robot learns.
             prev_behaviours: b_{n−1}, shape (M,); may be None when no robot learns.
             learn: bool mask, shape (M,): which robots have a previous trigger to learn from; None means all.
-                Entries of prev_states/prev_behaviours where it is False are ignored.
+                Rows of prev_states/prev_behaviours where it is False are ignored (they must still be valid).
 
         Returns:
             (b_n, Q(s_n, ·) after the update): shapes (M,) int64 and (M, 3) float64.
 
         Raises:
-            ValueError: as ``values``, ``update`` and ``select``.
+            ValueError: as ``values``, ``update`` and ``select``; every argument is checked before any weight
+                changes.
         """
-        r = _index_array("robots", robots, self.n_robots, "robot")
-        q_next = self.values(states, r)
+        r = self._robots(robots, distinct=True)
+        s = _float_array("states", states, (None, N_STATE))
         R = _float_array("rewards", rewards, (None,))
-        _same_length(robots=r, rewards=R)
+        _same_length(robots=r, states=s, rewards=R)
+        u = _uniforms(rng_uniforms)
+        _same_length(robots=r, rng_uniforms=u)
         mask = np.ones(len(r), dtype=bool) if learn is None else np.asarray(learn)
         if mask.dtype != bool or mask.shape != r.shape:
             raise ValueError(f"learn has dtype {mask.dtype} and shape {mask.shape}: expected a bool mask {r.shape}")
+        q_next = self._values(s, r)
         if mask.any():
             if prev_states is None or prev_behaviours is None:
                 raise ValueError("prev_states/prev_behaviours=None: expected arrays when some robot learns")
-            ps = _float_array("prev_states", prev_states, (len(r), N_STATE))
-            pb = np.asarray(prev_behaviours)
-            _same_length(robots=r, prev_behaviours=pb)
-            T = q_targets(R[mask], q_next[mask], self.config.discount)  # step 1, before any update
-            self.update(r[mask], ps[mask], pb[mask], T)  # step 2
-            q_next = self.values(states, r)  # step 3 uses the updated networks
-        return self.select(q_next, rng_uniforms), q_next
+            ps = _float_array("prev_states", prev_states, (None, N_STATE))
+            pb = _index_array("prev_behaviours", prev_behaviours, len(BEHAVIOURS), "behaviour")
+            _same_length(robots=r, prev_states=ps, prev_behaviours=pb)
+            T = R[mask] + self.config.discount * q_next[mask].max(axis=1)  # step 1 (Eq. 10), before any update
+            self._update(r[mask], ps[mask], pb[mask], T)  # step 2
+            q_next = self._values(s, r)  # step 3 uses the updated networks
+        return _boltzmann(q_next, u, self.config.temperature), q_next  # step 3 (Eq. 11)
 
     # ------------------------------------------------------------------------------------------------------
 
