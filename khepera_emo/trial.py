@@ -15,9 +15,9 @@ import pandas as pd
 
 from khepera_emo import behaviors
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
-from khepera_emo.controller import Coordinator
+from khepera_emo.controller import Coordinator, Decision
 from khepera_emo.statistics import PeriodStatistics
-from khepera_emo.world import BatchedWorld
+from khepera_emo.world import BatchedWorld, Observation
 
 
 @dataclasses.dataclass
@@ -45,6 +45,8 @@ def run_batch(
     controller_config: ControllerConfig | None = None,
     emotion_config: EmotionConfig | None = None,
     progress: Callable[[int], None] | None = None,
+    initial_weights: dict[str, np.ndarray] | None = None,
+    on_step: Callable[[int, Observation, Decision], None] | None = None,
 ) -> BatchResult:
     """Runs one trial per robot, all stepped together, from a fresh start.
 
@@ -57,6 +59,10 @@ def run_batch(
         trials: each robot's trial number within its controller, for the table; default = robots.
         world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours).
         progress: called with the number of steps done since the last call (a progress bar's update).
+        initial_weights: networks to start from (`QNetworks.get_weights()` layout, one row per robot), e.g. a
+            trained trial's; default fresh networks.
+        on_step: called after every step with (step, the observation after it, the decision that drove it),
+            before a dead robot is respawned — a recorder's hook.
 
     Raises:
         ValueError: steps or period out of range, an unknown controller.
@@ -69,6 +75,8 @@ def run_batch(
     robots = list(range(n)) if robots is None else list(robots)
     trials = robots if trials is None else list(trials)
     coordinator = Coordinator(controllers, seed, robots, controller_config, emotion_config)
+    if initial_weights is not None:
+        coordinator.networks.set_weights(initial_weights)
     world = BatchedWorld(n, seed=seed, robots=robots, config=world_config)
     statistics = PeriodStatistics(n, period)
     observation = world.reset()
@@ -80,6 +88,8 @@ def run_batch(
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
         observation = world.step(behaviors.act(decision.behaviour, readings))
         dead = observation.dead.copy()
+        if on_step is not None:
+            on_step(step, observation, decision)
         statistics.record(
             observation.xy,
             observation.energy,
