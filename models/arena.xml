@@ -49,35 +49,43 @@
     <geom name="inner_wall_west" class="wall" pos="-0.4 -0.05 0.025" size="0.1 0.01 0.025"/>
     <geom name="inner_wall_east" class="wall" pos="0.4 -0.05 0.025" size="0.1 0.01 0.025"/>
 
-    <!-- Each lamp sits in a U of bricks whose opening faces the body's +x axis. Local layout: the lamp at the
-         origin; a back wall of two bricks at x = -0.03; two side walls of two bricks each at y = +-0.055
-         (inner faces 45 mm from the axis: room for the 27.5 mm robot to turn in place). -->
-    <body name="lamp_0_nest" pos="-0.3 0.3 0" euler="0 0 -45">
+    <!-- Each lamp sits in a U of bricks whose opening faces the body's +x axis, its back against an outer
+         wall, so that a robot following the walls passes the opening. Local layout: the lamp at the origin; a
+         back wall of four bricks at x = -0.03 (its back face at x = -0.04, on the outer wall); two side walls
+         of two bricks each at y = +-0.09, reaching x = 0.06. The side walls' inner faces are 0.08 from the
+         axis: a robot on the axis does not see them (IR range 0.05 from sensors 0.023 off its centre). -->
+    <body name="lamp_0_nest" pos="-0.25 0.46 0" euler="0 0 -90">
       <geom name="lamp_0" class="lamp" pos="0 0 0.025"/>
-      <geom name="lamp_0_back_l" class="brick" pos="-0.03 0.025 0.025"/>
-      <geom name="lamp_0_back_r" class="brick" pos="-0.03 -0.025 0.025"/>
-      <geom name="lamp_0_left_a" class="brick" pos="-0.015 0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_0_left_b" class="brick" pos="0.035 0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_0_right_a" class="brick" pos="-0.015 -0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_0_right_b" class="brick" pos="0.035 -0.055 0.025" euler="0 0 90"/>
+      <geom name="lamp_0_back_0" class="brick" pos="-0.03 0.075 0.025"/>
+      <geom name="lamp_0_back_1" class="brick" pos="-0.03 0.025 0.025"/>
+      <geom name="lamp_0_back_2" class="brick" pos="-0.03 -0.025 0.025"/>
+      <geom name="lamp_0_back_3" class="brick" pos="-0.03 -0.075 0.025"/>
+      <geom name="lamp_0_left_a" class="brick" pos="-0.015 0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_0_left_b" class="brick" pos="0.035 0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_0_right_a" class="brick" pos="-0.015 -0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_0_right_b" class="brick" pos="0.035 -0.09 0.025" euler="0 0 90"/>
     </body>
-    <body name="lamp_1_nest" pos="0.3 0.3 0" euler="0 0 -135">
+    <body name="lamp_1_nest" pos="0.46 0.2 0" euler="0 0 180">
       <geom name="lamp_1" class="lamp" pos="0 0 0.025"/>
-      <geom name="lamp_1_back_l" class="brick" pos="-0.03 0.025 0.025"/>
-      <geom name="lamp_1_back_r" class="brick" pos="-0.03 -0.025 0.025"/>
-      <geom name="lamp_1_left_a" class="brick" pos="-0.015 0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_1_left_b" class="brick" pos="0.035 0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_1_right_a" class="brick" pos="-0.015 -0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_1_right_b" class="brick" pos="0.035 -0.055 0.025" euler="0 0 90"/>
+      <geom name="lamp_1_back_0" class="brick" pos="-0.03 0.075 0.025"/>
+      <geom name="lamp_1_back_1" class="brick" pos="-0.03 0.025 0.025"/>
+      <geom name="lamp_1_back_2" class="brick" pos="-0.03 -0.025 0.025"/>
+      <geom name="lamp_1_back_3" class="brick" pos="-0.03 -0.075 0.025"/>
+      <geom name="lamp_1_left_a" class="brick" pos="-0.015 0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_1_left_b" class="brick" pos="0.035 0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_1_right_a" class="brick" pos="-0.015 -0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_1_right_b" class="brick" pos="0.035 -0.09 0.025" euler="0 0 90"/>
     </body>
-    <body name="lamp_2_nest" pos="0 -0.33 0" euler="0 0 90">
+    <body name="lamp_2_nest" pos="0.15 -0.46 0" euler="0 0 90">
       <geom name="lamp_2" class="lamp" pos="0 0 0.025"/>
-      <geom name="lamp_2_back_l" class="brick" pos="-0.03 0.025 0.025"/>
-      <geom name="lamp_2_back_r" class="brick" pos="-0.03 -0.025 0.025"/>
-      <geom name="lamp_2_left_a" class="brick" pos="-0.015 0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_2_left_b" class="brick" pos="0.035 0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_2_right_a" class="brick" pos="-0.015 -0.055 0.025" euler="0 0 90"/>
-      <geom name="lamp_2_right_b" class="brick" pos="0.035 -0.055 0.025" euler="0 0 90"/>
+      <geom name="lamp_2_back_0" class="brick" pos="-0.03 0.075 0.025"/>
+      <geom name="lamp_2_back_1" class="brick" pos="-0.03 0.025 0.025"/>
+      <geom name="lamp_2_back_2" class="brick" pos="-0.03 -0.025 0.025"/>
+      <geom name="lamp_2_back_3" class="brick" pos="-0.03 -0.075 0.025"/>
+      <geom name="lamp_2_left_a" class="brick" pos="-0.015 0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_2_left_b" class="brick" pos="0.035 0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_2_right_a" class="brick" pos="-0.015 -0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_2_right_b" class="brick" pos="0.035 -0.09 0.025" euler="0 0 90"/>
     </body>
   </worldbody>
 </mujoco>

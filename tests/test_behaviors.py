@@ -145,7 +145,7 @@ def test_with_nothing_in_range_avoid_and_seek_stand_still_and_wall_following_goe
 def test_avoid_turns_away_from_a_wall_ahead_and_moves_off():
     # 12.5 mm from the east wall, facing it straight or at ±30°; one with the wall behind it.
     headings = np.radians([0.0, 30.0, -30.0, 180.0])
-    world = placed([[WALL - RADIUS - 0.0125, 0.2, h] for h in headings])
+    world = placed([[WALL - RADIUS - 0.0125, -0.25, h] for h in headings])
     observations, commands = drive(world, avoid_obstacles, 60)
     last = observations[-1]
     assert not any(o.collision.any() for o in observations)
@@ -187,8 +187,8 @@ def test_seek_light_turns_towards_a_lit_lamp_it_sees_and_reaches_it():
 
 
 def test_seek_light_stands_still_in_the_dark():
-    # Far from every lamp; and right behind lamp_2's nest, whose bricks hide it.
-    world = placed([[0.0, 0.1, 0.5], [0.0, -0.41, np.pi / 2], [0.3, -0.3, 2.0]])
+    # Far from every lamp; and beside lamp_2's nest facing the lamp, whose side bricks hide it.
+    world = placed([[0.0, 0.1, 0.5], [0.36, -0.44, np.pi], [-0.3, -0.3, 2.0]])
     start = world.last.xy.copy()
     observations, commands = drive(world, seek_light, 20)
     assert all(np.all(o.light < behaviors.LIGHT_THRESHOLD) for o in observations)
@@ -206,13 +206,13 @@ def test_wall_following_goes_full_speed_on_open_floor():
 
 
 def test_wall_following_keeps_along_a_wall():
-    # Along the south wall, 20 mm from it, with the wall on the right (heading east) and on the left (west); and
-    # one coming at it at 30°, 20 mm off.
-    south = -WALL + RADIUS + 0.02
-    world = placed([[-0.3, south, 0.0], [0.3, south, np.pi], [-0.2, south, np.radians(-30.0)]])
+    # Along the north wall between lamp_0's nest and the east wall, 20 mm from it, with the wall on the left
+    # (heading east) and on the right (west); and one coming at it at 30°, 20 mm off.
+    north = WALL - RADIUS - 0.02
+    world = placed([[-0.1, north, 0.0], [0.4, north, np.pi], [-0.05, north, np.radians(30.0)]])
     start = world.last.xy.copy()
     observations, _ = drive(world, wall_following, 100)
-    gap = np.array([o.xy[:, 1] for o in observations]) - RADIUS + WALL  # body to wall, m, (steps, N)
+    gap = WALL - RADIUS - np.array([o.xy[:, 1] for o in observations])  # body to wall, m, (steps, N)
     along = np.array([o.xy[:, 0] for o in observations]) - start[:, 0]
     assert not any(o.collision.any() for o in observations)
     assert np.all((gap > 0.005) & (gap < 0.045)), "in the side sensors' range all along"

@@ -58,7 +58,7 @@ def test_contact_history_layout_reads_each_substep():
     layout = model_lib.read_layout(model, 5)
     data = mujoco.MjData(model)
     free = layout.free_qpos
-    data.qpos[free : free + 3] = [0.5 - 0.0275 - 0.01, 0.2, 0.0]  # 10 mm from the east wall, facing it
+    data.qpos[free : free + 3] = [0.5 - 0.0275 - 0.01, -0.25, 0.0]  # 10 mm from the east wall, facing it
     data.ctrl[layout.actuators] = 15.0
     seen = []
     for _ in range(12):

@@ -10,9 +10,9 @@ import pytest
 from khepera_emo.config import WorldConfig
 from khepera_emo.world import BatchedWorld, obstacle_distance
 
-LAMP2 = np.array([0.0, -0.33])  # lamp_2, its nest open to the north (+y)
+LAMP2 = np.array([0.15, -0.46])  # lamp_2, its nest open to the north (+y), its back on the south wall
 TOUCH = 0.017 + 0.0275  # lamp half size + robot radius, m
-NORTH, SOUTH, EAST = np.pi / 2, -np.pi / 2, 0.0
+NORTH, SOUTH, EAST, WEST = np.pi / 2, -np.pi / 2, 0.0, np.pi
 
 
 def placed(poses, **overrides) -> BatchedWorld:
@@ -48,7 +48,7 @@ def test_opposite_speeds_turn_in_place():
 
 
 def test_driving_into_a_wall_hurts_and_does_not_pass_through():
-    world = placed([0.45, 0.2, EAST])
+    world = placed([0.45, -0.25, EAST])
     observations = run(world, [1, 1], 60)
     last = observations[-1]
     assert last.collision[0] and last.sensations[0, 1] == 1.0  # pain
@@ -59,24 +59,25 @@ def test_driving_into_a_wall_hurts_and_does_not_pass_through():
 
 
 def test_no_tunnelling_through_a_brick_at_full_speed():
-    # Head-on into lamp_2's back bricks from the south at full speed.
-    world = placed([0.0, -0.45, NORTH])
+    # Head-on into the east side wall of lamp_2's nest (outer face at x = 0.25) at full speed.
+    world = placed([0.36, -0.44, WEST])
     observations = run(world, [1, 1], 80)
     assert any(o.collision[0] for o in observations)
-    assert observations[-1].xy[0, 1] < -0.36 - 0.01 - 0.0275 + 0.001
+    assert observations[-1].xy[0, 0] > 0.25 + 0.0275 - 0.001
 
 
 def test_lamp_ahead_is_seen_and_a_bricked_off_lamp_is_not():
-    world = placed([[0.0, LAMP2[1] + 0.12, SOUTH], [0.0, -0.46, NORTH]])
+    # 120 mm from lamp_2 on its axis; and 210 mm from it beside the nest, facing it through a side wall.
+    world = placed([[LAMP2[0], LAMP2[1] + 0.12, SOUTH], [0.36, LAMP2[1] + 0.02, WEST]])
     observation = world.step(np.zeros((2, 2)))
     front = observation.light[:, 2:4].mean(axis=1)
     assert front[0] > 0.4  # 120 mm from a lit lamp straight ahead
-    assert front[1] < 0.06  # the same distance behind the nest's bricks: only sensor noise
+    assert front[1] < 0.06  # behind the nest's bricks: only sensor noise
     assert observation.light[0, 2:4].min() > observation.light[0, [0, 5, 6, 7]].max()
 
 
 def test_exhausted_lamp_is_dark():
-    world = placed([0.0, LAMP2[1] + 0.12, SOUTH])
+    world = placed([LAMP2[0], LAMP2[1] + 0.12, SOUTH])
     world.core.state.recovery_steps_left[0, 2] = 100
     observation = world.step(np.zeros((1, 2)))
     assert observation.light[0].max() < 0.06
@@ -100,7 +101,7 @@ def _bump_and_soak(world: BatchedWorld):
 
 
 def test_bumping_a_lit_lamp_opens_a_window_and_backing_to_it_feeds():
-    world = placed([0.0, LAMP2[1] + TOUCH + 0.01, SOUTH])
+    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.01, SOUTH])
     world.core.state.energy[:] = 0.5  # hungry: a full battery cannot take more
     observations = _bump_and_soak(world)
     opened = next(i for i, o in enumerate(observations) if o.window_open[0, 2])
@@ -117,7 +118,7 @@ def test_bumping_a_lit_lamp_opens_a_window_and_backing_to_it_feeds():
 
 
 def test_after_k_windows_the_lamp_is_dark_until_it_recovers():
-    world = placed([0.0, LAMP2[1] + TOUCH + 0.01, SOUTH], recovery_steps=200)
+    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.01, SOUTH], recovery_steps=200)
     world.core.state.energy[:] = 0.2  # hungry: nothing is lost to the full battery
     for window in range(3):
         _bump_and_soak(world)
