@@ -256,11 +256,25 @@ class QNetworks:
         self._generators: list[np.random.Generator] = list(generators)
         H = cfg.hidden_units
         self.params = torch.zeros((self.n_robots, len(BEHAVIOURS), H, N_INPUTS + 1), dtype=_DTYPE)
-        self.hidden = self.params[..., :N_INPUTS]
-        self.output = self.params[..., N_INPUTS]
+        self._bind_views()
         # Spreads (gradient of hidden unit j, gradient of w_o[j]) over the 10 columns of its row (see _update).
         self._spread = torch.tensor([0] * N_INPUTS + [1])
         self.reset(np.arange(self.n_robots))
+
+    def _bind_views(self) -> None:
+        # hidden and output are views of params, so that one indexing call fetches or writes a whole network.
+        self.hidden = self.params[..., :N_INPUTS]
+        self.output = self.params[..., N_INPUTS]
+
+    def __getstate__(self) -> dict:
+        # Views do not survive pickling as views: keep params only and rebind them on load (checkpoints).
+        state = self.__dict__.copy()
+        del state["hidden"], state["output"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     # ------------------------------------------------------------------------------------------------------
 

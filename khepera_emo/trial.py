@@ -34,6 +34,118 @@ class BatchResult:
     weights: dict[str, np.ndarray]
 
 
+class TrialBatch:
+    """A batch of trials, one per robot, all stepped together from a fresh start; resumable.
+
+    A TrialBatch pickles whole (world, coordinator, statistics, random streams, tables so far) between steps,
+    and a restored one continues bit for bit: the experiment's checkpoints are pickles of it.
+
+    Args:
+        controllers: the controller of each robot (names of `controller.CONTROLLERS`).
+        steps: control steps per trial (a multiple of `period`).
+        period: steps per statistics period (a multiple of 100).
+        seed: the experiment's seed.
+        robots: each robot's global index (its random streams); default 0 … N − 1.
+        trials: each robot's trial number within its controller, for the table; default = robots.
+        world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours).
+        initial_weights: networks to start from (`QNetworks.get_weights()` layout, one row per robot), e.g. a
+            trained trial's; default fresh networks.
+
+    Raises:
+        ValueError: steps or period out of range, an unknown controller.
+    """
+
+    def __init__(
+        self,
+        controllers: Sequence[str],
+        steps: int,
+        period: int,
+        seed: int,
+        robots: Sequence[int] | None = None,
+        trials: Sequence[int] | None = None,
+        world_config: WorldConfig | None = None,
+        controller_config: ControllerConfig | None = None,
+        emotion_config: EmotionConfig | None = None,
+        initial_weights: dict[str, np.ndarray] | None = None,
+    ):
+        if not isinstance(steps, (int, np.integer)) or steps <= 0:
+            raise ValueError(f"steps={steps!r}: expected a positive number of steps")
+        if not isinstance(period, (int, np.integer)) or period <= 0 or steps % period:
+            raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+        n = len(controllers)
+        self.controllers = list(controllers)
+        self.robots = list(range(n)) if robots is None else [int(r) for r in robots]
+        self.trials = self.robots if trials is None else [int(t) for t in trials]
+        self.steps, self.period = int(steps), int(period)
+        self.coordinator = Coordinator(controllers, seed, self.robots, controller_config, emotion_config)
+        if initial_weights is not None:
+            self.coordinator.networks.set_weights(initial_weights)
+        self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=world_config)
+        self.statistics = PeriodStatistics(n, period)
+        self.observation = self.world.reset()
+        self.step = 0
+        self.tables: list[pd.DataFrame] = []
+
+    @property
+    def done(self) -> bool:
+        return self.step >= self.steps
+
+    def run(
+        self,
+        until: int | None = None,
+        progress: Callable[[int], None] | None = None,
+        on_step: Callable[[int, Observation, Decision], None] | None = None,
+    ) -> None:
+        """Steps every robot up to step `until` (default: the end of the trials).
+
+        Args:
+            until: the step to stop after (clipped to `steps`).
+            progress: called with the number of steps done since the last call (a progress bar's update).
+            on_step: called after every step with (step, the observation after it, the decision that drove
+                it), before a dead robot is respawned — a recorder's hook.
+        """
+        until = self.steps if until is None else min(int(until), self.steps)
+        coordinator, world, statistics = self.coordinator, self.world, self.statistics
+        observation = self.observation
+        reported = self.step
+        while self.step < until:
+            self.step += 1
+            decision = coordinator.decide(observation.sensations)
+            world.behaviour_selected(decision.triggered)
+            readings = np.concatenate([observation.proximity, observation.light], axis=1)
+            observation = world.step(behaviors.act(decision.behaviour, readings))
+            dead = observation.dead.copy()
+            if on_step is not None:
+                on_step(self.step, observation, decision)
+            statistics.record(
+                observation.xy,
+                observation.energy,
+                observation.collision,
+                decision.emotion_reward,
+                decision.triggered,
+                decision.cause,
+                decision.behaviour,
+                decision.dominant,
+                dead,
+            )
+            if dead.any():  # SPEC §2: recharged at a random free pose, emotions restart, networks kept
+                observation = world.respawn(dead)
+                coordinator.restart(dead)
+            if self.step % self.period == 0:
+                table = pd.DataFrame({"controller": self.controllers, "trial": self.trials, "robot": self.robots})
+                table["period"] = self.step // self.period
+                self.tables.append(table.assign(**statistics.close()))
+            if progress is not None and (self.step % 1000 == 0 or self.step == until):
+                progress(self.step - reported)
+                reported = self.step
+        self.observation = observation
+
+    def result(self) -> BatchResult:
+        """The periods closed so far and the networks as they are."""
+        periods = pd.concat(self.tables, ignore_index=True) if self.tables else pd.DataFrame()
+        return BatchResult(periods=periods, weights=self.coordinator.networks.get_weights())
+
+
 def run_batch(
     controllers: Sequence[str],
     steps: int,
@@ -48,71 +160,21 @@ def run_batch(
     initial_weights: dict[str, np.ndarray] | None = None,
     on_step: Callable[[int, Observation, Decision], None] | None = None,
 ) -> BatchResult:
-    """Runs one trial per robot, all stepped together, from a fresh start.
-
-    Args:
-        controllers: the controller of each robot (names of `controller.CONTROLLERS`).
-        steps: control steps per trial (a multiple of `period`).
-        period: steps per statistics period (a multiple of 100).
-        seed: the experiment's seed.
-        robots: each robot's global index (its random streams); default 0 … N − 1.
-        trials: each robot's trial number within its controller, for the table; default = robots.
-        world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours).
-        progress: called with the number of steps done since the last call (a progress bar's update).
-        initial_weights: networks to start from (`QNetworks.get_weights()` layout, one row per robot), e.g. a
-            trained trial's; default fresh networks.
-        on_step: called after every step with (step, the observation after it, the decision that drove it),
-            before a dead robot is respawned — a recorder's hook.
-
-    Raises:
-        ValueError: steps or period out of range, an unknown controller.
-    """
-    if not isinstance(steps, (int, np.integer)) or steps <= 0:
-        raise ValueError(f"steps={steps!r}: expected a positive number of steps")
-    if not isinstance(period, (int, np.integer)) or period <= 0 or steps % period:
-        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
-    n = len(controllers)
-    robots = list(range(n)) if robots is None else list(robots)
-    trials = robots if trials is None else list(trials)
-    coordinator = Coordinator(controllers, seed, robots, controller_config, emotion_config)
-    if initial_weights is not None:
-        coordinator.networks.set_weights(initial_weights)
-    world = BatchedWorld(n, seed=seed, robots=robots, config=world_config)
-    statistics = PeriodStatistics(n, period)
-    observation = world.reset()
-    tables = []
-    reported = 0
-    for step in range(1, steps + 1):
-        decision = coordinator.decide(observation.sensations)
-        world.behaviour_selected(decision.triggered)
-        readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        observation = world.step(behaviors.act(decision.behaviour, readings))
-        dead = observation.dead.copy()
-        if on_step is not None:
-            on_step(step, observation, decision)
-        statistics.record(
-            observation.xy,
-            observation.energy,
-            observation.collision,
-            decision.emotion_reward,
-            decision.triggered,
-            decision.cause,
-            decision.behaviour,
-            decision.dominant,
-            dead,
-        )
-        if dead.any():  # SPEC §2: recharged at a random free pose, emotions restart, networks kept
-            observation = world.respawn(dead)
-            coordinator.restart(dead)
-        if step % period == 0:
-            columns = statistics.close()
-            table = pd.DataFrame({"controller": list(controllers), "trial": trials, "robot": robots})
-            table["period"] = step // period
-            tables.append(table.assign(**columns))
-        if progress is not None and (step % 1000 == 0 or step == steps):
-            progress(step - reported)
-            reported = step
-    return BatchResult(periods=pd.concat(tables, ignore_index=True), weights=coordinator.networks.get_weights())
+    """Runs one trial per robot, all stepped together, from a fresh start, to the end (see `TrialBatch`)."""
+    batch = TrialBatch(
+        controllers,
+        steps,
+        period,
+        seed,
+        robots,
+        trials,
+        world_config,
+        controller_config,
+        emotion_config,
+        initial_weights,
+    )
+    batch.run(progress=progress, on_step=on_step)
+    return batch.result()
 
 
 def last_half_means(periods: pd.DataFrame) -> pd.DataFrame:
