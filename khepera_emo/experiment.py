@@ -1,0 +1,441 @@
+"""The paper's experiment (§3.5, SPEC §10): controllers × trials × steps, in checkpointed batches of robots.
+
+Every (controller, trial) is one robot with its own random streams (SPEC §2): robot id = the controller's
+position in `controller.CONTROLLERS` × 100,000 + the trial number, so a trial's statistics do not depend on
+its batch, the worker count or the backend. Trials are dealt round-robin into batches that mix controllers,
+at least one batch per worker. Each batch is a `trial.TrialBatch`, pickled atomically into `checkpoints/` at
+period boundaries; a killed run resumed with `resume=True` gives the same statistics as an uninterrupted one.
+
+Run directory layout:
+    manifest.json        the full config, seeds, package versions, git commit, machine, state and wall time
+    checkpoints/NNN.pkl  each batch's latest checkpoint (removed once the run is finished)
+    parts/NNN.csv, NNN.npz   each finished batch's periods and networks
+    periods.csv          every trial's per-period statistics (controller, trial, robot, period, ...)
+    networks.npz         every trial's final networks (hidden, output, controller, trial)
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import json
+import math
+import multiprocessing
+import os
+import pathlib
+import pickle
+import shutil
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from khepera_emo import results
+from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig, replace_checked
+from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
+from khepera_emo.trial import TrialBatch
+
+ROBOTS_PER_CONTROLLER = 100_000  # robot id = controller position × this + trial
+
+
+@dataclasses.dataclass(frozen=True)
+class ExperimentConfig:
+    """One experiment.
+
+    Attributes:
+        controllers: the controllers compared.
+        trials: trials per controller.
+        steps: control steps per trial.
+        period: steps per statistics period (a multiple of 100 dividing steps).
+        seed: the seed every robot's streams are spawned from.
+        workers: worker processes (local) or tasks at once (Ray); 0 means one per CPU.
+        max_batch: the most robots stepped together in one batch.
+        checkpoint_periods: periods between checkpoints of a batch.
+        overrides: `--set` values, "section.field" → value (sections: world, emotion, controller).
+    """
+
+    controllers: tuple[str, ...] = PAPER_CONTROLLERS
+    trials: int = 30
+    steps: int = 3_000_000
+    period: int = 50_000
+    seed: int = 1
+    workers: int = 0
+    max_batch: int = 75
+    checkpoint_periods: int = 1
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        unknown = [name for name in self.controllers if name not in CONTROLLERS]
+        if unknown or not self.controllers:
+            raise ValueError(f"controllers={list(self.controllers)!r}: expected names among {', '.join(CONTROLLERS)}")
+        for name in ("trials", "steps", "period", "max_batch", "checkpoint_periods"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
+        if self.period % 100 or self.steps % self.period:
+            raise ValueError(f"period={self.period}: expected a multiple of 100 that divides steps={self.steps}")
+        if not isinstance(self.workers, int) or self.workers < 0:
+            raise ValueError(f"workers={self.workers!r}: expected an integer >= 0 (0: one per CPU)")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
+        section_configs(self.overrides)  # validates the overrides
+
+    @property
+    def n_workers(self) -> int:
+        return self.workers or os.cpu_count() or 1
+
+
+_SECTIONS = {"world": WorldConfig, "emotion": EmotionConfig, "controller": ControllerConfig}
+
+
+def _as_field_value(value: Any) -> Any:
+    # JSON lists become tuples: the config dataclasses are frozen and hold tuples.
+    if isinstance(value, list):
+        return tuple(_as_field_value(v) for v in value)
+    return value
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parses `--set key=value`: key "section.field" or a field name unique among the sections; value JSON.
+
+    Raises:
+        ValueError: no "=", an unknown or ambiguous key.
+    """
+    if "=" not in text:
+        raise ValueError(f"--set {text!r}: expected key=value, e.g. world.c_idle=2e-4")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    if "." not in key:
+        owners = [s for s, cls in _SECTIONS.items() if key in {f.name for f in dataclasses.fields(cls)}]
+        if len(owners) != 1:
+            fields = sorted(f"{s}.{f.name}" for s, cls in _SECTIONS.items() for f in dataclasses.fields(cls))
+            raise ValueError(f"--set {key!r}: expected one of {', '.join(fields)}")
+        key = f"{owners[0]}.{key}"
+    return key, _as_field_value(value)
+
+
+def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
+    """The world, emotion and controller configs with the overrides applied (validated)."""
+    grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
+    for key, value in overrides:
+        section, _, field = key.partition(".")
+        if section not in _SECTIONS:
+            raise ValueError(f"--set {key!r}: expected a key starting with one of {', '.join(_SECTIONS)}")
+        grouped[section][field] = value
+    return {name: replace_checked(cls(), grouped[name]) for name, cls in _SECTIONS.items()}
+
+
+PRESETS: dict[str, ExperimentConfig] = {
+    # SPEC §10 exactly: 5 controllers × 30 trials × 3,000,000 steps, 60 periods of 50,000 steps.
+    "paper": ExperimentConfig(),
+    # About 10 minutes on 2 cores: the same 60-period structure, scaled.
+    "quick": ExperimentConfig(trials=4, steps=150_000, period=2_500, checkpoint_periods=6),
+    # About 30 s.
+    "smoke": ExperimentConfig(trials=2, steps=6_000, period=100, checkpoint_periods=10),
+    # A few seconds, for tests.
+    "tiny": ExperimentConfig(trials=1, steps=1_200, period=100, checkpoint_periods=3),
+}
+
+
+def robot_id(controller: str, trial: int) -> int:
+    """The global robot index of a (controller, trial): its random streams (SPEC §2)."""
+    return list(CONTROLLERS).index(controller) * ROBOTS_PER_CONTROLLER + trial
+
+
+def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:
+    """Deals every (controller, trial) round-robin into batches: at least one per worker, each mixing
+    controllers, none larger than max_batch."""
+    jobs = [(name, trial) for trial in range(config.trials) for name in config.controllers]
+    n_batches = max(min(config.n_workers, len(jobs)), math.ceil(len(jobs) / config.max_batch))
+    return [jobs[i::n_batches] for i in range(n_batches)]
+
+
+def _write_atomic(path: pathlib.Path, data: bytes) -> None:
+    """Writes a file so that a reader, or a crash, sees the old contents or the new, never a part."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def _load_checkpoint(path: pathlib.Path) -> TrialBatch:
+    try:
+        batch = pickle.loads(path.read_bytes())
+    except Exception as error:  # a truncated or foreign file: say which
+        raise RuntimeError(
+            f"checkpoint {str(path)!r} is corrupt ({error}); delete it to rerun that batch from its start "
+            "(the other batches are kept)"
+        ) from error
+    if not isinstance(batch, TrialBatch):
+        raise RuntimeError(f"checkpoint {str(path)!r} does not hold a trial batch")
+    return batch
+
+
+def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
+    """Runs (or resumes) batch `index` of the run in `run_dir` to its end; returns the robot-steps done now.
+
+    Called in a worker process (local backend) or as a Ray task. Writes checkpoints/NNN.pkl at every
+    `checkpoint_periods` periods and parts/NNN.csv + NNN.npz at the end.
+    """
+    import torch
+
+    torch.set_num_threads(1)  # one core per worker: the networks are tiny
+    run = pathlib.Path(run_dir)
+    manifest = json.loads((run / "manifest.json").read_text())
+    config = config_from_manifest(manifest)
+    jobs = plan_batches(config)[index]
+    part = run / "parts" / f"{index:03d}.csv"
+    if part.exists():
+        return 0
+    checkpoint = run / "checkpoints" / f"{index:03d}.pkl"
+    configs = section_configs(config.overrides)
+    if checkpoint.exists():
+        batch = _load_checkpoint(checkpoint)
+    else:
+        controllers = [name for name, _ in jobs]
+        batch = TrialBatch(
+            controllers,
+            config.steps,
+            config.period,
+            config.seed,
+            robots=[robot_id(name, trial) for name, trial in jobs],
+            trials=[trial for _, trial in jobs],
+            world_config=configs["world"],
+            controller_config=configs["controller"],
+            emotion_config=configs["emotion"],
+        )
+    start = batch.step
+    n = len(jobs)
+
+    def report(steps: int) -> None:
+        if progress is not None:
+            progress.put(steps * n)
+
+    every = config.period * config.checkpoint_periods
+    while not batch.done:
+        batch.run(until=(batch.step // every + 1) * every, progress=report)
+        _write_atomic(checkpoint, pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL))
+    result = batch.result()
+    buffer = pathlib.Path(str(part) + ".tmp")
+    result.periods.to_csv(buffer, index=False)
+    np.savez_compressed(
+        run / "parts" / f"{index:03d}.npz",
+        **result.weights,
+        controller=np.array(batch.controllers),
+        trial=np.array(batch.trials),
+    )
+    os.replace(buffer, part)
+    return (batch.step - start) * n
+
+
+def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
+    data = dict(manifest["config"])
+    data["controllers"] = tuple(data["controllers"])
+    data["overrides"] = tuple((key, _as_field_value(value)) for key, value in data["overrides"])
+    return ExperimentConfig(**data)
+
+
+def _manifest(config: ExperimentConfig, backend: str) -> dict:
+    configs = section_configs(config.overrides)
+    return {
+        "config": dataclasses.asdict(config),
+        "resolved": {name: dataclasses.asdict(value) for name, value in configs.items()},
+        "robots": {f"{name}/{trial}": robot_id(name, trial) for name, trial in sum(plan_batches(config), [])},
+        "backend": backend,
+        "state": "running",
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "wall_seconds": 0.0,
+        **results.provenance(),
+    }
+
+
+class _Progress:
+    """robot-steps done, robot-steps/s and time left: a tqdm bar on a terminal, plain log lines otherwise."""
+
+    def __init__(self, total: int, done: int = 0):
+        from tqdm import tqdm
+
+        self.total, self.done, self.start, self._last_line = total, done, time.time(), 0.0
+        self.interactive = sys.stderr.isatty() and not os.environ.get("CI")
+        self.bar = tqdm(total=total, initial=done, unit="robot-step", unit_scale=True) if self.interactive else None
+
+    def add(self, steps: int) -> None:
+        self.done += steps
+        if self.bar is not None:
+            self.bar.update(steps)
+        elif time.time() - self._last_line > 30 or self.done >= self.total:
+            self._last_line = time.time()
+            rate = self.done / max(time.time() - self.start, 1e-9)
+            left = (self.total - self.done) / rate if rate > 0 else float("inf")
+            print(
+                f"[experiment] {self.done:,}/{self.total:,} robot-steps, {rate:,.0f} robot-steps/s, {left:,.0f} s left",
+                flush=True,
+            )
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _Direct:
+    """A progress queue for batches run in this process."""
+
+    def __init__(self, progress: _Progress):
+        self._progress = progress
+
+    def put(self, steps: int) -> None:
+        self._progress.add(steps)
+
+
+def _run_local(run_dir: pathlib.Path, pending: list[int], workers: int, progress: _Progress) -> None:
+    if workers == 1:  # one worker: this process, no start-up cost of another interpreter
+        for index in pending:
+            run_batch_job(str(run_dir), index, _Direct(progress))
+        return
+    context = multiprocessing.get_context("spawn")  # no fork of a process holding torch/MuJoCo threads
+    with context.Manager() as manager:
+        queue = manager.Queue()
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = [pool.submit(run_batch_job, str(run_dir), index, queue) for index in pending]
+            while True:
+                done = all(f.done() for f in futures)
+                while not queue.empty():
+                    progress.add(queue.get())
+                for future in futures:
+                    if future.done() and future.exception() is not None:
+                        raise future.exception()
+                if done:
+                    break
+                time.sleep(0.2)
+
+
+def _run_ray(run_dir: pathlib.Path, pending: list[int], address: str | None, progress: _Progress) -> None:
+    try:
+        import ray
+    except ImportError as error:
+        raise RuntimeError(
+            "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
+        ) from error
+    if not ray.is_initialized():
+        ray.init(address=address)
+    task = ray.remote(num_cpus=1)(run_batch_job)
+    refs = {task.remote(str(run_dir), index): index for index in pending}
+    while refs:
+        ready, _ = ray.wait(list(refs), num_returns=1)
+        for ref in ready:
+            progress.add(ray.get(ref))
+            del refs[ref]
+
+
+def run_experiment(
+    config: ExperimentConfig,
+    out: str | os.PathLike,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    backend: str = "local",
+    address: str | None = None,
+    on_start: Callable[[pathlib.Path], None] | None = None,
+) -> pathlib.Path:
+    """Runs (or resumes) an experiment into a run directory; returns its path.
+
+    Args:
+        config: the experiment (ignored when resuming: the manifest's is used).
+        out: the run directory.
+        resume: continue the unfinished run in `out`.
+        force: replace an existing `out`.
+        backend: "local" (worker processes) or "ray".
+        address: the Ray cluster's address ("auto", "HOST:PORT"); None starts a local Ray.
+
+    Raises:
+        FileExistsError: `out` exists and neither resume nor force was given, or the run there is finished.
+        FileNotFoundError: resume without a run in `out`.
+        RuntimeError: a corrupt checkpoint (named), Ray requested but not installed.
+    """
+    if backend not in ("local", "ray"):
+        raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
+    run = pathlib.Path(out)
+    manifest_path = run / "manifest.json"
+    if resume:
+        if not manifest_path.exists():
+            raise FileNotFoundError(f"--resume {str(run)!r}: no run there (no manifest.json)")
+        manifest = json.loads(manifest_path.read_text())
+        if manifest["state"] == "finished" and not force:
+            raise FileExistsError(f"the run in {str(run)!r} is finished; use --force to run it again")
+        config = config_from_manifest(manifest)
+    else:
+        if run.exists() and any(run.iterdir()):
+            if not force:
+                raise FileExistsError(
+                    f"--out {str(run)!r} exists: use --resume to continue it or --force to replace it"
+                )
+            shutil.rmtree(run)
+        (run / "checkpoints").mkdir(parents=True, exist_ok=True)
+        (run / "parts").mkdir(exist_ok=True)
+        manifest = _manifest(config, backend)
+        _write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError as error:
+            raise RuntimeError(
+                "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
+            ) from error
+    if on_start is not None:
+        on_start(run)
+    batches = plan_batches(config)
+    pending = [i for i in range(len(batches)) if not (run / "parts" / f"{i:03d}.csv").exists()]
+    # Progress already made counts towards the bar: finished batches and checkpointed steps.
+    done = sum(len(batches[i]) * config.steps for i in range(len(batches)) if i not in pending)
+    for i in pending:
+        checkpoint = run / "checkpoints" / f"{i:03d}.pkl"
+        if checkpoint.exists():
+            done += _load_checkpoint(checkpoint).step * len(batches[i])
+    total = config.trials * len(config.controllers) * config.steps
+    progress = _Progress(total, done)
+    started = time.time()
+    try:
+        if backend == "local":
+            _run_local(run, pending, min(config.n_workers, max(len(pending), 1)), progress)
+        else:
+            _run_ray(run, pending, address, progress)
+    finally:
+        progress.close()
+        manifest = json.loads(manifest_path.read_text())
+        manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
+        _write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+    _finish(run, len(batches))
+    return run
+
+
+def _finish(run: pathlib.Path, n_batches: int) -> None:
+    """Joins the batches' parts into periods.csv and networks.npz, marks the run finished."""
+    parts = [pd.read_csv(run / "parts" / f"{i:03d}.csv") for i in range(n_batches)]
+    periods = pd.concat(parts, ignore_index=True).sort_values(["controller", "trial", "period"], kind="stable")
+    periods.to_csv(run / "periods.csv.tmp", index=False)
+    os.replace(run / "periods.csv.tmp", run / "periods.csv")
+    arrays = [np.load(run / "parts" / f"{i:03d}.npz") for i in range(n_batches)]
+    joined = {key: np.concatenate([a[key] for a in arrays]) for key in ("hidden", "output", "controller", "trial")}
+    np.savez_compressed(run / "networks.npz", **joined)
+    shutil.rmtree(run / "checkpoints", ignore_errors=True)
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["state"] = "finished"
+    manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    _write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
+
+
+def load_periods(run_dir: str | os.PathLike) -> pd.DataFrame:
+    """The per-period statistics of a finished run (or of a trial directory)."""
+    path = pathlib.Path(run_dir) / "periods.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{str(path)!r} does not exist: expected a finished run directory")
+    return pd.read_csv(path)
