@@ -18,7 +18,9 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/khepera-emo trial --controller all --steps 20000 --period 5000 --out runs/make-run
+	$(VENV)/bin/khepera-emo experiment --preset quick --out runs/quick --force
+	$(VENV)/bin/khepera-emo report runs/quick
+	@echo "Table 4: runs/quick/table4.md   Figure 11: runs/quick/figure11.png"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -102,5 +102,73 @@ def trial(
     typer.echo(f"written to {out}/")
 
 
+@app.command()
+def experiment(
+    preset: str = typer.Option("quick", help="paper | quick | smoke | tiny"),
+    controllers: list[str] = typer.Option(None, "--controllers", help="controllers to compare (default: the five)"),  # noqa: B008
+    trials: int = typer.Option(None, help="trials per controller (default: the preset's)"),
+    steps: int = typer.Option(None, help="control steps per trial (default: the preset's)"),
+    period: int = typer.Option(None, help="steps per statistics period (default: the preset's)"),
+    seed: int = typer.Option(None, help="the seed every robot's streams are spawned from"),
+    out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
+    backend: str = typer.Option("local", help="local (worker processes) | ray"),
+    address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
+    workers: int = typer.Option(None, help="worker processes (default: one per core)"),
+    set_: list[str] = typer.Option(None, "--set", help="override a config field: section.field=value (JSON)"),  # noqa: B008
+    resume: str = typer.Option(None, help="continue the interrupted run in this directory"),
+    force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+) -> None:
+    """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
+    import dataclasses
+
+    from khepera_emo import experiment as experiment_lib
+
+    if backend not in ("local", "ray"):
+        _fail(f"--backend={backend!r}: expected local or ray")
+    if preset not in experiment_lib.PRESETS:
+        _fail(f"unknown preset {preset!r}: expected one of {', '.join(experiment_lib.PRESETS)}")
+    try:
+        config = experiment_lib.PRESETS[preset]
+        changes = {
+            key: value
+            for key, value in {
+                "trials": trials,
+                "steps": steps,
+                "period": period,
+                "seed": seed,
+                "workers": workers,
+                "controllers": tuple(controllers) if controllers else None,
+                "overrides": tuple(experiment_lib.parse_override(text) for text in set_) if set_ else None,
+            }.items()
+            if value is not None
+        }
+        if "steps" in changes and "period" not in changes:
+            changes["period"] = max(100, changes["steps"] // 60 // 100 * 100)
+        config = dataclasses.replace(config, **changes)
+    except ValueError as error:
+        _fail(str(error))
+    directory = resume or out or f"runs/{preset}"
+    try:
+        run = experiment_lib.run_experiment(
+            config, directory, resume=resume is not None, force=force, backend=backend, address=address
+        )
+    except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
+        _fail(str(error))
+    typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run}")
+
+
+@app.command()
+def report(run_dir: str = typer.Argument(..., help="a finished run directory")) -> None:
+    """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory."""
+    from khepera_emo.report import write_report
+
+    try:
+        text = write_report(run_dir)
+    except FileNotFoundError as error:
+        _fail(str(error))
+    typer.echo(text)
+    typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png")
+
+
 if __name__ == "__main__":
     app()

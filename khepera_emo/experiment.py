@@ -363,6 +363,13 @@ def run_experiment(
     """
     if backend not in ("local", "ray"):
         raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError as error:
+            raise RuntimeError(
+                "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
+            ) from error
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
     if resume:
@@ -383,13 +390,6 @@ def run_experiment(
         (run / "parts").mkdir(exist_ok=True)
         manifest = _manifest(config, backend)
         _write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
-    if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError as error:
-            raise RuntimeError(
-                "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
-            ) from error
     if on_start is not None:
         on_start(run)
     batches = plan_batches(config)

@@ -1,0 +1,223 @@
+"""Table 4 beside the paper's, Figure 11, and a verdict per claim, from a run directory (SPEC §10).
+
+Table 4: per controller, the mean over trials of each trial's mean over the last half of the periods, with a
+95 % confidence interval over trials (Student's t). Figure 11: each statistic per period, mean over trials
+with 95 % error bars. Verdicts: event triggering ≈ six-fold fewer triggers; the emotional controller has the
+fewest collisions; all controllers learn — each stated from the numbers, with Welch's t-test between the
+emotional controller and each other one, after a convergence check (no trend across the last half).
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from scipy import stats  # noqa: E402
+
+STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
+EXTRA = ("deaths",)
+LABELS = {
+    "emotion": "emotion",
+    "events_pct": "events %",
+    "energy": "energy",
+    "collisions_pct": "collisions %",
+    "distance": "distance",
+    "deaths": "deaths",
+}
+# The paper's Table 4: mean ± 95 % CI (SPEC §10).
+_PAPER_ROWS = (  # controller: emotion, events %, energy, collisions %, distance — each (mean, 95 % CI)
+    ("emotional", (0.24, 0.01), (0.5, 0.0), (0.63, 0.01), (0.6, 0.3), (1.0, 0.2)),
+    ("nonemotional-perception", (0.22, 0.03), (0.5, 0.0), (0.61, 0.03), (1.2, 0.7), (1.0, 0.2)),
+    ("nonemotional-reinforcement", (0.22, 0.02), (0.5, 0.0), (0.70, 0.02), (1.6, 1.1), (1.4, 0.1)),
+    ("nonemotional-triggering", (0.21, 0.02), (2.9, 0.0), (0.62, 0.04), (1.7, 0.1), (0.9, 0.0)),
+    ("nonemotional", (0.21, 0.02), (2.9, 0.0), (0.64, 0.04), (1.4, 0.1), (0.9, 0.0)),
+)
+PAPER_TABLE4 = {row[0]: dict(zip(STATISTICS, row[1:], strict=True)) for row in _PAPER_ROWS}
+
+
+def confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Mean and half-width of the Student-t confidence interval of the mean (0 half-width for one value)."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if len(values) == 0:
+        return float("nan"), float("nan")
+    mean = float(values.mean())
+    if len(values) < 2:
+        return mean, float("nan")
+    half = stats.t.ppf(0.5 + level / 2, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values))
+    return mean, float(half)
+
+
+def last_half(periods: pd.DataFrame) -> pd.DataFrame:
+    """Each trial's mean of every statistic over the last half of its periods (periods 31–60 of 60)."""
+    n_periods = int(periods["period"].max())
+    half = periods[periods["period"] > n_periods // 2]
+    columns = [c for c in (*STATISTICS, *EXTRA) if c in half]
+    return half.groupby(["controller", "trial"], sort=False)[columns].mean().reset_index()
+
+
+def table4(periods: pd.DataFrame) -> pd.DataFrame:
+    """One row per controller: mean and 95 % CI half-width of each statistic, and the paper's values."""
+    per_trial = last_half(periods)
+    rows = []
+    for controller, group in per_trial.groupby("controller", sort=False):
+        row = {"controller": controller, "trials": len(group)}
+        for column in (*STATISTICS, *EXTRA):
+            row[column], row[f"{column}_ci"] = confidence_interval(group[column].to_numpy())
+            paper = PAPER_TABLE4.get(controller, {}).get(column)
+            row[f"{column}_paper"], row[f"{column}_paper_ci"] = paper if paper else (np.nan, np.nan)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def table4_markdown(table: pd.DataFrame) -> str:
+    """Table 4 as Markdown: ours (mean ± CI) beside the paper's."""
+    header = "| controller | trials | " + " | ".join(f"{LABELS[c]} (ours) | {LABELS[c]} (paper)" for c in STATISTICS)
+    header += " | deaths per trial (ours) |"
+    lines = [header, "|" + "---|" * (2 + 2 * len(STATISTICS) + 1)]
+    for _, row in table.iterrows():
+        cells = [row["controller"], str(row["trials"])]
+        for column in STATISTICS:
+            cells.append(f"{row[column]:.2f} ± {row[f'{column}_ci']:.2f}")
+            paper = row[f"{column}_paper"]
+            cells.append("—" if np.isnan(paper) else f"{paper:.2f} ± {row[f'{column}_paper_ci']:.2f}")
+        cells.append(f"{row['deaths']:.1f} ± {row['deaths_ci']:.1f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def convergence(periods: pd.DataFrame) -> pd.DataFrame:
+    """Per controller and statistic: the trend across the last half's periods (slope per period, p-value).
+
+    Each trial's least-squares slope over the last half is tested against 0 with a one-sample t-test over
+    trials; p < 0.05 flags a statistic that is still moving, and its Table 4 entry is not to be trusted.
+    """
+    n_periods = int(periods["period"].max())
+    half = periods[periods["period"] > n_periods // 2]
+    rows = []
+    for controller, group in half.groupby("controller", sort=False):
+        for column in STATISTICS:
+            slopes = [
+                np.polyfit(t["period"], t[column], 1)[0] if t[column].notna().sum() > 1 and t[column].std() > 0 else 0.0
+                for _, t in group.groupby("trial")
+            ]
+            slopes = np.array(slopes)
+            testable = len(slopes) > 1 and slopes.std() > 0
+            p = float(stats.ttest_1samp(slopes, 0.0).pvalue) if testable else float("nan")
+            rows.append({"controller": controller, "statistic": column, "slope": slopes.mean(), "p": p})
+    return pd.DataFrame(rows)
+
+
+def welch(periods: pd.DataFrame, reference: str = "emotional") -> pd.DataFrame:
+    """Welch's t-test of each statistic between the reference controller and each other one (last half)."""
+    per_trial = last_half(periods)
+    ref = per_trial[per_trial.controller == reference]
+    rows = []
+    for controller, group in per_trial.groupby("controller", sort=False):
+        if controller == reference:
+            continue
+        for column in STATISTICS:
+            a, b = ref[column].dropna(), group[column].dropna()
+            p = float(stats.ttest_ind(a, b, equal_var=False).pvalue) if len(a) > 1 and len(b) > 1 else float("nan")
+            rows.append({"other": controller, "statistic": column, "reference": a.mean(), "value": b.mean(), "p": p})
+    return pd.DataFrame(rows)
+
+
+def verdicts(periods: pd.DataFrame) -> list[str]:
+    """The paper's claims, each stated from the numbers."""
+    table = table4(periods).set_index("controller")
+    tests = welch(periods)
+    trend = convergence(periods)
+    lines = []
+    moving = trend[(trend.p < 0.05)]
+    if len(moving):
+        pairs = ", ".join(f"{r.controller}/{r.statistic}" for r in moving.itertuples())
+        lines.append(f"Convergence: NOT converged — trend over the last half (p < 0.05) in {pairs}.")
+    else:
+        lines.append("Convergence: no significant trend across the last half's periods (p ≥ 0.05 for all).")
+    event = [c for c in table.index if c in ("emotional", "nonemotional-perception", "nonemotional-reinforcement")]
+    interval = [c for c in table.index if c in ("nonemotional-triggering", "nonemotional")]
+    if event and interval:
+        event_pct, interval_pct = table.loc[event, "events_pct"].mean(), table.loc[interval, "events_pct"].mean()
+        if event_pct > 0:
+            ratio = interval_pct / event_pct
+            holds = 4.0 <= ratio <= 9.0
+            lines.append(
+                f"Event triggering cuts controller iterations {ratio:.1f}-fold ({interval_pct:.2f} % vs "
+                f"{event_pct:.2f} %; paper: ≈ 6-fold, 2.9 % vs 0.5 %): {'holds' if holds else 'does not hold'}."
+            )
+        else:
+            lines.append("Event triggering: no event triggers in the last half (the run is too short to tell).")
+    if "emotional" in table.index and len(table) > 1:
+        fewest = table["collisions_pct"].idxmin()
+        worse = tests[(tests.statistic == "collisions_pct") & (tests.value > tests.reference) & (tests.p < 0.05)]
+        lines.append(
+            f"Fewest collisions: {fewest} ({table.loc[fewest, 'collisions_pct']:.2f} %); the emotional controller "
+            f"collides significantly less (Welch p < 0.05) than {len(worse)} of {len(table) - 1} others: "
+            f"{'holds' if fewest == 'emotional' else 'does not hold'}."
+        )
+    first = periods[periods.period == periods.period.min()].groupby("controller")[["energy", "collisions_pct"]].mean()
+    learned = [
+        c
+        for c in table.index
+        if table.loc[c, "energy"] >= first.loc[c, "energy"] - 0.01
+        and table.loc[c, "collisions_pct"] <= first.loc[c, "collisions_pct"] + 0.1
+    ]
+    lines.append(
+        f"All learn (last-half energy not below and collisions not above the first period's): "
+        f"{len(learned)} of {len(table)} ({', '.join(learned) or 'none'}): "
+        f"{'holds' if len(learned) == len(table) else 'does not hold'}."
+    )
+    return lines
+
+
+def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
+    """Each statistic per period, mean over trials with 95 % error bars, one line per controller."""
+    columns = [c for c in (*STATISTICS, *EXTRA) if c in periods]
+    fig, axes = plt.subplots(len(columns), 1, figsize=(8, 2.2 * len(columns)), sharex=True)
+    for ax, column in zip(np.atleast_1d(axes), columns, strict=True):
+        for controller, group in periods.groupby("controller", sort=False):
+            by_period = group.groupby("period")[column]
+            means = by_period.mean()
+            half = by_period.apply(lambda v: confidence_interval(v.to_numpy())[1])
+            ax.errorbar(means.index, means.to_numpy(), yerr=np.nan_to_num(half.to_numpy()), label=controller, capsize=2)
+        ax.set_ylabel(LABELS[column])
+    np.atleast_1d(axes)[-1].set_xlabel("period")
+    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=2)
+    fig.suptitle("Figure 11: statistics per period (mean over trials, 95 % CI)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def write_report(run_dir: str | os.PathLike) -> str:
+    """Writes table4.md, table4.csv, figure11.png and verdicts into the run directory; returns the text."""
+    run = pathlib.Path(run_dir)
+    path = run / "periods.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{str(path)!r} does not exist: expected a finished run directory")
+    periods = pd.read_csv(path)
+    table = table4(periods)
+    table.to_csv(run / "table4.csv", index=False)
+    text = "\n".join(
+        [
+            f"# Table 4 ({run.name}): last half of {int(periods.period.max())} periods, mean ± 95 % CI over trials",
+            "",
+            table4_markdown(table),
+            "",
+            "## Verdicts",
+            "",
+            *[f"- {line}" for line in verdicts(periods)],
+            "",
+            "Figure 11: figure11.png",
+        ]
+    )
+    (run / "table4.md").write_text(text + "\n")
+    figure11(periods, run / "figure11.png")
+    return text
