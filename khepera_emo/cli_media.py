@@ -100,6 +100,7 @@ def replay(
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
+        replay_lib.stop(vis)
         typer.echo("stopped")
 
 

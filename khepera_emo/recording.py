@@ -832,8 +832,18 @@ def read_recording(path: str | os.PathLike) -> Recording:
     if not path.is_file():
         raise FileNotFoundError(f"recording {str(path)!r} does not exist")
     channels, metadata, messages, complete = _scan(path)
+    if not complete and metadata:
+        warnings.warn(
+            f"recording {str(path)!r} is truncated (its writer stopped mid-run): reading its complete steps only",
+            TruncatedRecordingWarning,
+            stacklevel=2,
+        )
     if METADATA_NAME not in metadata:
-        raise RecordingError(f"{str(path)!r} is an MCAP file but not a khepera-emo recording (no {METADATA_NAME!r})")
+        if complete:
+            raise RecordingError(
+                f"{str(path)!r} is an MCAP file but not a khepera-emo recording (no {METADATA_NAME!r})"
+            )
+        raise RecordingError(f"recording {str(path)!r} is truncated before its first complete step")
     info = {key: json.loads(value) for key, value in metadata[METADATA_NAME].items()}
     by_topic: dict[str, list[dict[str, Any]]] = {topic: [] for topic in TOPICS}
     for message in messages:
@@ -841,12 +851,6 @@ def read_recording(path: str | os.PathLike) -> Recording:
         if channel is not None and channel.topic in by_topic:
             by_topic[channel.topic].append(json.loads(message.data))
     n = min(len(by_topic[topic]) for topic in ("/tf", *STEP_TOPICS))
-    if not complete:
-        warnings.warn(
-            f"recording {str(path)!r} is truncated (its writer stopped mid-run): read the {n} complete steps it holds",
-            TruncatedRecordingWarning,
-            stacklevel=2,
-        )
     if n == 0:
         raise RecordingError(f"recording {str(path)!r} holds no complete step")
     dt = float(info["settings"]["control_dt"])

@@ -309,7 +309,8 @@ def serve(log_path: str | os.PathLike, max_frames: int = DEFAULT_MAX_FRAMES, spe
     """Starts a meshcat server on this machine's loopback and loads the replay into it.
 
     Returns:
-        The `meshcat.Visualizer`; `.url()` is the page to open. The server runs until this process exits.
+        The `meshcat.Visualizer`; `.url()` is the page to open. The server runs until `stop(vis)` or until this
+        process exits.
 
     Raises:
         FileNotFoundError, recording.RecordingError: see `recording.read_recording`.
@@ -322,3 +323,19 @@ def serve(log_path: str | os.PathLike, max_frames: int = DEFAULT_MAX_FRAMES, spe
     for command in commands:
         vis.window.send(_Lowered(command))
     return vis
+
+
+def stop(vis) -> None:
+    """Stops the meshcat server `serve` started and closes the connection to it.
+
+    (meshcat's own `Visualizer.close` calls a method its window lacks, in meshcat 0.3.2.)
+    """
+    window = vis.window
+    window.zmq_socket.close(linger=0)
+    process = getattr(window, "server_proc", None)
+    if process is not None:
+        process.kill()
+        process.wait(timeout=10)
+        for pipe in (process.stdout, process.stderr):
+            if pipe is not None:
+                pipe.close()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import warnings
 
 import matplotlib
 
@@ -39,6 +40,17 @@ _PAPER_ROWS = (  # controller: emotion, events %, energy, collisions %, distance
     ("nonemotional", (0.21, 0.02), (2.9, 0.0), (0.64, 0.04), (1.4, 0.1), (0.9, 0.0)),
 )
 PAPER_TABLE4 = {row[0]: dict(zip(STATISTICS, row[1:], strict=True)) for row in _PAPER_ROWS}
+
+
+def _quiet_pvalue(test, *samples) -> float:
+    """A scipy test's p-value; NaN when the samples are (nearly) constant and the test says nothing."""
+    if all(np.std(sample) < 1e-12 for sample in samples):
+        return float("nan")
+    with warnings.catch_warnings():
+        # Nearly identical values (e.g. 2.857 % events for every interval-triggered trial) make scipy warn of
+        # precision loss; the p-value is then reported as it comes.
+        warnings.filterwarnings("ignore", message="Precision loss occurred", category=RuntimeWarning)
+        return float(test(*samples).pvalue)
 
 
 def confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -108,8 +120,7 @@ def convergence(periods: pd.DataFrame) -> pd.DataFrame:
                 for _, t in group.groupby("trial")
             ]
             slopes = np.array(slopes)
-            testable = len(slopes) > 1 and slopes.std() > 0
-            p = float(stats.ttest_1samp(slopes, 0.0).pvalue) if testable else float("nan")
+            p = _quiet_pvalue(lambda x: stats.ttest_1samp(x, 0.0), slopes) if len(slopes) > 1 else float("nan")
             rows.append({"controller": controller, "statistic": column, "slope": slopes.mean(), "p": p})
     return pd.DataFrame(rows)
 
@@ -124,7 +135,8 @@ def welch(periods: pd.DataFrame, reference: str = "emotional") -> pd.DataFrame:
             continue
         for column in STATISTICS:
             a, b = ref[column].dropna(), group[column].dropna()
-            p = float(stats.ttest_ind(a, b, equal_var=False).pvalue) if len(a) > 1 and len(b) > 1 else float("nan")
+            welch_test = lambda x, y: stats.ttest_ind(x, y, equal_var=False)  # noqa: E731
+            p = _quiet_pvalue(welch_test, a, b) if len(a) > 1 and len(b) > 1 else float("nan")
             rows.append({"other": controller, "statistic": column, "reference": a.mean(), "value": b.mean(), "p": p})
     return pd.DataFrame(rows)
 

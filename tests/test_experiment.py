@@ -1,0 +1,243 @@
+"""Layer 5: the experiment — presets, batches, checkpoints, resume, backends, statistics, report."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+from typer.testing import CliRunner
+
+from khepera_emo import experiment as experiment_lib
+from khepera_emo.cli import app
+from khepera_emo.experiment import PRESETS, ExperimentConfig, plan_batches, run_experiment
+from khepera_emo.report import confidence_interval, table4, write_report
+from khepera_emo.statistics import PeriodStatistics
+
+TINY = dataclasses.replace(PRESETS["tiny"], workers=1)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory) -> pathlib.Path:
+    return run_experiment(TINY, tmp_path_factory.mktemp("runs") / "tiny")
+
+
+def _periods(run: pathlib.Path) -> pd.DataFrame:
+    return pd.read_csv(run / "periods.csv")
+
+
+def test_paper_preset_is_spec_section_10():
+    paper = PRESETS["paper"]
+    assert (paper.trials, paper.steps, paper.period) == (30, 3_000_000, 50_000)
+    assert len(paper.controllers) == 5
+    for name in ("quick", "smoke", "tiny"):
+        assert PRESETS[name].steps // PRESETS[name].period in (12, 60)
+
+
+def test_tiny_run_writes_its_files(tiny_run):
+    names = {p.name for p in tiny_run.iterdir()}
+    assert {"manifest.json", "periods.csv", "networks.npz", "parts"} <= names
+    assert "checkpoints" not in names  # removed once finished
+    manifest = json.loads((tiny_run / "manifest.json").read_text())
+    assert manifest["state"] == "finished"
+    assert manifest["config"]["steps"] == TINY.steps and "git_commit" in manifest and "versions" in manifest
+    periods = _periods(tiny_run)
+    assert len(periods) == 5 * TINY.trials * (TINY.steps // TINY.period)
+    for column in ("controller", "trial", "period", "emotion", "events_pct", "energy", "collisions_pct", "distance"):
+        assert column in periods
+    networks = np.load(tiny_run / "networks.npz")
+    assert networks["hidden"].shape == (5, 3, 10, 9)
+
+
+def test_batches_mix_controllers_and_cover_every_trial():
+    config = dataclasses.replace(PRESETS["paper"], workers=2)
+    batches = plan_batches(config)
+    assert len(batches) == 2 and {len(b) for b in batches} == {75}
+    assert all(len({name for name, _ in b}) == 5 for b in batches)
+    assert sorted(sum(batches, [])) == sorted((c, t) for c in config.controllers for t in range(30))
+
+
+def test_statistics_do_not_depend_on_the_worker_count(tiny_run, tmp_path):
+    two = run_experiment(dataclasses.replace(TINY, workers=2), tmp_path / "two")
+    pd.testing.assert_frame_equal(_periods(tiny_run), _periods(two))
+
+
+def test_kill_and_resume_gives_the_same_statistics(tmp_path):
+    arguments = ["--preset", "tiny", "--steps", "3000", "--period", "100", "--workers", "1"]
+    killed = tmp_path / "killed"
+    command = [sys.executable, "-m", "khepera_emo.cli", "experiment", *arguments, "--out", str(killed)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = killed / "checkpoints" / "000.pkl"
+    deadline = time.time() + 120
+    while not checkpoint.exists() and time.time() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    assert process.poll() is None, "the run ended before it could be killed"
+    time.sleep(0.3)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not (killed / "periods.csv").exists()
+    result = CliRunner().invoke(app, ["experiment", "--resume", str(killed)])
+    assert result.exit_code == 0, result.output
+    whole = tmp_path / "whole"
+    result = CliRunner().invoke(app, ["experiment", *arguments, "--out", str(whole)])
+    assert result.exit_code == 0, result.output
+    pd.testing.assert_frame_equal(_periods(killed), _periods(whole))
+    np.testing.assert_array_equal(np.load(killed / "networks.npz")["output"], np.load(whole / "networks.npz")["output"])
+
+
+def test_ray_backend_matches_local(tiny_run, tmp_path):
+    ray = pytest.importorskip("ray", reason="the cluster extra (ray) is not installed")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        on_ray = run_experiment(dataclasses.replace(TINY, workers=2), tmp_path / "ray", backend="ray")
+    finally:
+        ray.shutdown()
+    pd.testing.assert_frame_equal(_periods(tiny_run), _periods(on_ray))
+
+
+def test_smoke_end_to_end_with_report(tmp_path):
+    out = tmp_path / "smoke"
+    result = CliRunner().invoke(app, ["experiment", "--preset", "smoke", "--workers", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(app, ["report", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "Table 4" in result.output and "Verdicts" in result.output and "emotional" in result.output
+    png = (out / "figure11.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert (out / "table4.md").exists() and (out / "table4.csv").exists()
+
+
+def test_overrides_are_applied_and_recorded(tmp_path):
+    config = dataclasses.replace(TINY, overrides=(experiment_lib.parse_override("world.c_idle=0.002"),))
+    run = run_experiment(config, tmp_path / "hungry")
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["resolved"]["world"]["c_idle"] == 0.002
+    assert _periods(run).deaths.sum() > 0  # 0.002 per step empties a full battery in 500 steps
+    assert experiment_lib.parse_override("temperature=0.2") == ("controller.temperature", 0.2)
+    assert experiment_lib.parse_override("emotion.bias=[0.1, 0, 0, 0]") == ("emotion.bias", (0.1, 0, 0, 0))
+
+
+def test_distance_collisions_events_by_hand():
+    stats_ = PeriodStatistics(2, period=200)
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-0.4, 0.4, (200, 2, 2))
+    collision = rng.random((200, 2)) < 0.1
+    triggered = rng.random((200, 2)) < 0.05
+    dead = np.zeros((200, 2), dtype=bool)
+    dead[150, 1] = True  # robot 1 is teleported in the second interval
+    for t in range(200):
+        stats_.record(
+            xy[t], np.full(2, 0.5), collision[t], np.zeros(2), triggered[t], np.where(triggered[t], 1, 0),
+            np.zeros(2, dtype=int), np.full(2, -1), dead[t],
+        )  # fmt: skip
+    columns = stats_.close()
+
+    def box_distance(points):  # (1/100)·√(Δx² + Δy²), in mm
+        extent = (points.max(axis=0) - points.min(axis=0)) * 1000
+        return np.hypot(*extent) / 100
+
+    expected0 = np.mean([box_distance(xy[:100, 0]), box_distance(xy[100:, 0])])
+    assert columns["distance"][0] == pytest.approx(expected0, rel=1e-12)
+    assert columns["distance"][1] == pytest.approx(box_distance(xy[:100, 1]), rel=1e-12)  # interval 2 left out
+    np.testing.assert_allclose(columns["collisions_pct"], 100 * collision.mean(axis=0))
+    np.testing.assert_allclose(columns["events_pct"], 100 * triggered.mean(axis=0))
+    onsets = (collision[0] + (collision[1:] & ~collision[:-1]).sum(axis=0)).astype(float)
+    np.testing.assert_allclose(columns["collision_onsets"], onsets)
+
+
+def test_confidence_interval_is_students_t():
+    values = np.array([0.61, 0.64, 0.58, 0.66, 0.63])
+    mean, half = confidence_interval(values)
+    assert mean == pytest.approx(values.mean())
+    assert half == pytest.approx(stats.t.ppf(0.975, 4) * values.std(ddof=1) / np.sqrt(5))
+
+
+def test_table4_uses_the_last_half_of_the_periods():
+    rows = [
+        {"controller": "emotional", "trial": k, "period": p, "emotion": 0.0, "events_pct": 1.0, "energy": e,
+         "collisions_pct": 1.0, "distance": 1.0, "deaths": 0.0}
+        for k in range(3)
+        for p, e in zip(range(1, 5), (0.1, 0.2, 0.5 + 0.1 * k, 0.7 + 0.1 * k), strict=True)
+    ]  # fmt: skip
+    table = table4(pd.DataFrame(rows)).set_index("controller")
+    assert table.loc["emotional", "energy"] == pytest.approx(np.mean([0.6, 0.7, 0.8]))
+    assert table.loc["emotional", "energy_paper"] == 0.63
+
+
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        (["--preset", "huge"], "unknown preset 'huge'"),
+        (["--preset", "tiny", "--controllers", "calm"], "controllers=['calm']"),
+        (["--preset", "tiny", "--trials", "0"], "trials=0: expected an integer >= 1"),
+        (["--preset", "tiny", "--set", "world.c_idel=1"], "unknown WorldConfig parameter(s) ['c_idel']"),
+        (["--preset", "tiny", "--set", "nonsense"], "expected key=value"),
+        (["--preset", "tiny", "--backend", "slurm"], "--backend='slurm'"),
+    ],
+)
+def test_experiment_bad_input_exits_2(tmp_path, arguments, message):
+    result = CliRunner().invoke(app, ["experiment", *arguments, "--out", str(tmp_path / "x")])
+    assert result.exit_code == 2
+    assert message in result.output
+
+
+def test_existing_out_needs_resume_or_force(tiny_run):
+    result = CliRunner().invoke(app, ["experiment", "--preset", "tiny", "--out", str(tiny_run)])
+    assert result.exit_code == 2 and "--resume" in result.output and "--force" in result.output
+    result = CliRunner().invoke(app, ["experiment", "--resume", str(tiny_run)])
+    assert result.exit_code == 2 and "is finished" in result.output
+
+
+class _AbortError(Exception):
+    pass
+
+
+def _abort(run):
+    raise _AbortError
+
+
+def test_corrupt_checkpoint_is_named_and_other_batches_are_kept(tiny_run, tmp_path):
+    config = dataclasses.replace(TINY, workers=2)
+    run = tmp_path / "run"
+    with pytest.raises(_AbortError):
+        run_experiment(config, run, on_start=_abort)  # a run directory with its manifest, nothing run yet
+    experiment_lib.run_batch_job(str(run), 0)  # batch 0 finishes
+    (run / "checkpoints" / "001.pkl").write_bytes(b"garbage")  # batch 1's checkpoint is damaged
+    with pytest.raises(RuntimeError, match=r"checkpoints/001\.pkl' is corrupt"):
+        run_experiment(config, run, resume=True)
+    assert (run / "parts" / "000.csv").exists()  # the rest of the run is not lost
+    (run / "checkpoints" / "001.pkl").unlink()
+    run_experiment(config, run, resume=True)
+    pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
+
+
+def test_ray_requested_but_missing_says_which_extra(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(RuntimeError, match=r"khepera-emo\[cluster\]"):
+        run_experiment(TINY, tmp_path / "r", backend="ray")
+    assert not (tmp_path / "r").exists()
+
+
+def test_report_on_a_missing_run_exits_2(tmp_path):
+    result = CliRunner().invoke(app, ["report", str(tmp_path / "none")])
+    assert result.exit_code == 2 and "periods.csv" in result.output
+
+
+def test_report_writes_files(tiny_run):
+    text = write_report(tiny_run)
+    assert "| emotional |" in text
+    assert (tiny_run / "figure11.png").exists()
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="period=150"):
+        ExperimentConfig(steps=3000, period=150)
