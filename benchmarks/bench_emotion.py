@@ -8,11 +8,10 @@ The experiment runner calls ``EmotionModel.step`` once per control step for ever
 
 from __future__ import annotations
 
-import statistics
-import time
 from collections.abc import Callable
 
 import numpy as np
+from common import us_per_call
 
 from khepera_emo.emotion import EmotionModel, EventDetector, emotion_reinforcement, sensation_reinforcement
 
@@ -20,16 +19,8 @@ SIZES = (1, 30, 150)
 TARGET_US = 100.0  # one step, N = 150
 
 
-def _us_per_call(fn: Callable[[], object], calls: int = 2000, repeats: int = 7) -> float:
-    """Median over ``repeats`` of the mean time of ``calls`` calls, in microseconds."""
-    fn()  # warm up (first-step allocation, caches)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        times.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(times)
+def _us_per_call(fn: Callable[[], object]) -> float:
+    return us_per_call(fn, calls=2000)
 
 
 def run() -> list[dict]:

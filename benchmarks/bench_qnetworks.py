@@ -11,12 +11,11 @@ with torch on one thread (one worker process per core). Run::
 from __future__ import annotations
 
 import functools
-import statistics
-import time
 from collections.abc import Callable
 
 import numpy as np
 import torch
+from common import us_per_call
 
 from khepera_emo.qnetworks import QNetworks, select
 
@@ -24,16 +23,8 @@ N = 150
 SIZES = (1, 10, 75)
 
 
-def _us_per_call(fn: Callable[[], object], calls: int = 500, repeats: int = 7) -> float:
-    """Median over ``repeats`` of the mean time of ``calls`` calls, in microseconds."""
-    fn()  # warm up (first-call allocation, caches)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        times.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(times)
+def _us_per_call(fn: Callable[[], object]) -> float:
+    return us_per_call(fn, calls=500)
 
 
 def run() -> list[dict]:

@@ -10,6 +10,7 @@ import datetime
 import importlib.metadata
 import os
 import platform
+import statistics
 import time
 from collections.abc import Callable, Sequence
 
@@ -25,6 +26,18 @@ HEADERS = {
     "us_per_step": "µs/step",
     "us_per_call": "µs/call",
 }
+
+
+def us_per_call(fn: Callable[[], object], calls: int, repeats: int = 7) -> float:
+    """Median over ``repeats`` of the mean time of ``calls`` calls of ``fn``, in microseconds (after a warm-up)."""
+    fn()  # warm up (first-call allocation, caches)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        times.append((time.perf_counter() - start) / calls * 1e6)
+    return statistics.median(times)
 
 
 def time_for(
