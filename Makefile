@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= disable
 
-.PHONY: run test lint bench setup clean
+.PHONY: run test lint bench setup clean browser
 
 setup: $(STAMP)
 
@@ -26,7 +26,12 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
-test: lint
+# Headless Chromium for the replay test (Debian's package; installed when missing and running as root, as CI does).
+browser:
+	@if [ ! -x /usr/bin/chromium ] && [ "$$(id -u)" = 0 ]; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; fi
+
+test: lint browser
 	$(PY) -m pytest -q -n 2 -m "not slow"
 	$(PY) -m pytest -q -m slow
 

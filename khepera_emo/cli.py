@@ -170,5 +170,13 @@ def report(run_dir: str = typer.Argument(..., help="a finished run directory")) 
     typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png")
 
 
+def _register_media_commands() -> None:
+    from khepera_emo import cli_media
+
+    cli_media.register(app)
+
+
+_register_media_commands()
+
 if __name__ == "__main__":
     app()

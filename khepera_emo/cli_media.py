@@ -7,6 +7,7 @@ value out of range) prints one line naming the problem and exits with code 2, as
 from __future__ import annotations
 
 import pathlib
+import signal
 import time
 import warnings
 
@@ -96,12 +97,20 @@ def replay(
         typer.echo(f"replay written to {written} ({written.stat().st_size / 1e6:.1f} MB); open it in a browser")
         return
     typer.echo(f"replay of {log} served at {vis.url()} (Ctrl-C to stop)")
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    # A terminal closed or a `kill` must not leave meshcat's server process behind (it runs in its own session).
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, interrupt)
     try:
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
-        replay_lib.stop(vis)
         typer.echo("stopped")
+    finally:
+        replay_lib.stop(vis)
 
 
 def register(app: typer.Typer) -> None:

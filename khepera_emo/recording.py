@@ -33,7 +33,6 @@ truncated file (a writer killed mid-run) gives the complete messages it holds, w
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import io
 import json
@@ -41,14 +40,17 @@ import math
 import os
 import pathlib
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import mujoco
 import numpy as np
 import pandas as pd
+from mcap.records import Channel, Footer, Message, Metadata
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
 
-from khepera_emo import behaviors
+from khepera_emo import behaviors, results, trial
 from khepera_emo import model as model_lib
 from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.controller import controller_spec
@@ -406,36 +408,13 @@ def _config_json(config: Any) -> str:
     return json.dumps(dataclasses.asdict(config))
 
 
-@contextlib.contextmanager
-def _capture_actions() -> Iterator[dict[str, np.ndarray]]:
-    """Keeps the wheel commands `behaviors.act` returns while the run is inside this block.
-
-    `trial.run_batch`'s hook sees the observation and the decision but not the wheel commands the behaviour
-    computed from the readings; wrapping the one function that computes them records exactly what drove the
-    world, without recomputing it. (If run_batch ever hands the actions to on_step, use those instead.)
-    """
-    original = behaviors.act
-    captured: dict[str, np.ndarray] = {}
-
-    def act(behaviour: np.ndarray, readings: np.ndarray) -> np.ndarray:
-        captured["actions"] = actions = original(behaviour, readings)
-        return actions
-
-    behaviors.act = act
-    try:
-        yield captured
-    finally:
-        behaviors.act = original
-
-
 class _StepWriter:
     """The on_step hook: writes one message per step per topic, and the scene updates when they change."""
 
-    def __init__(self, writer: Any, channels: dict[str, int], dt_ns: int, geoms: list[SceneGeom], actions):
+    def __init__(self, writer: Any, channels: dict[str, int], dt_ns: int, geoms: list[SceneGeom]):
         self._writer = writer
         self._channels = channels
         self._dt_ns = dt_ns
-        self._actions = actions
         self._lamps = [g for g in geoms if g.part == "lamp"]
         self._robot = [g for g in geoms if g.part in ("robot", "chassis")]
         self._lamp_state: tuple[int, ...] | None = None
@@ -446,7 +425,7 @@ class _StepWriter:
     def _write(self, topic: str, t_ns: int, message: dict[str, Any]) -> None:
         self._writer.add_message(self._channels[topic], log_time=t_ns, publish_time=t_ns, data=_dumps(message))
 
-    def __call__(self, step: int, observation: Any, decision: Any) -> None:
+    def __call__(self, step: int, observation: Any, decision: Any, actions: np.ndarray) -> None:
         t_ns = step * self._dt_ns
         stamp = _time(t_ns)
         write = self._write
@@ -484,7 +463,7 @@ class _StepWriter:
         write("/behaviour", t_ns, {**head, "index": behaviour, "name": name, "triggered": triggered})
         energy = {"energy": float(observation.energy[0]), "gained": float(observation.gained[0])}
         write("/energy", t_ns, {**head, **energy, "dead": bool(observation.dead[0])})
-        left, right = self._actions["actions"][0].tolist()
+        left, right = actions[0].tolist()
         write("/wheels", t_ns, {**head, "left": left, "right": right, "motor_usage": float(observation.motor_usage[0])})
         lit = observation.lamp_lit[0].tolist()
         window = observation.window_open[0].tolist()
@@ -533,7 +512,7 @@ def record(
     controller_config: ControllerConfig | None = None,
     emotion_config: EmotionConfig | None = None,
     progress: Callable[[int], None] | None = None,
-    on_step: Callable[[int, Any, Any], None] | None = None,
+    on_step: Callable[[int, Any, Any, np.ndarray], None] | None = None,
     chunk_size: int = 1 << 20,
 ) -> pd.DataFrame:
     """Runs one robot through `trial.run_batch` and writes every step of it to an MCAP file.
@@ -560,15 +539,15 @@ def record(
         ValueError: steps not a multiple of 100, an unknown controller, weights of the wrong shape.
         OSError: `out` cannot be written.
     """
-    from mcap.writer import CompressionType, Writer
-
-    from khepera_emo import results, trial
-
     period = recording_period(steps)
     world_config = world_config or WorldConfig()
     controller_config = controller_config or ControllerConfig()
     emotion_config = emotion_config or EmotionConfig()
     controller_spec(controller)  # fail before the file is created
+    if initial_weights is not None:
+        rows = {key: np.shape(initial_weights.get(key))[:1] for key in ("hidden", "output")}
+        if rows != {"hidden": (1,), "output": (1,)}:
+            raise ValueError(f"initial_weights with leading shapes {rows}: expected one robot's networks (1, ...)")
     model = model_lib.compile_mjcf(model_lib.build_world_mjcf(world_config.control_dt))
     geoms = scene_geoms(model)
     dt_ns = round(world_config.control_dt * NS_PER_S)
@@ -610,27 +589,26 @@ def record(
             data=_dumps({"deletions": [], "entities": [_entity(0, WORLD_FRAME, "arena", arena)]}),
         )
         try:
-            with _capture_actions() as actions:
-                hook = _StepWriter(writer, channels, dt_ns, geoms, actions)
-                if on_step is not None:
-                    inner = hook
+            hook = _StepWriter(writer, channels, dt_ns, geoms)
+            if on_step is not None:
+                inner = hook
 
-                    def hook(step, observation, decision):
-                        inner(step, observation, decision)
-                        on_step(step, observation, decision)
+                def hook(step, observation, decision, actions):
+                    inner(step, observation, decision, actions)
+                    on_step(step, observation, decision, actions)
 
-                result = trial.run_batch(
-                    [controller],
-                    steps,
-                    period,
-                    seed,
-                    world_config=world_config,
-                    controller_config=controller_config,
-                    emotion_config=emotion_config,
-                    progress=progress,
-                    initial_weights=initial_weights,
-                    on_step=hook,
-                )
+            result = trial.run_batch(
+                [controller],
+                steps,
+                period,
+                seed,
+                world_config=world_config,
+                controller_config=controller_config,
+                emotion_config=emotion_config,
+                progress=progress,
+                initial_weights=initial_weights,
+                on_step=hook,
+            )
             writer.add_metadata(STATISTICS_NAME, {"periods_csv": result.periods.to_csv(index=False)})
         finally:
             writer.finish()  # an interrupted run still leaves a valid file of the steps done
@@ -645,6 +623,19 @@ def _is_trial_directory(directory: pathlib.Path) -> bool:
     return (directory / "networks.npz").is_file() and (directory / "manifest.json").is_file()
 
 
+def _is_experiment_directory(directory: pathlib.Path) -> bool:
+    """An `experiment.run_experiment` directory: its networks.npz names each row's controller and trial."""
+    if not _is_trial_directory(directory):
+        return False
+    with np.load(directory / "networks.npz", allow_pickle=False) as networks:
+        return "trial" in networks.files and "controller" in networks.files
+
+
+def _rows(directory: pathlib.Path, row: int) -> dict[str, np.ndarray]:
+    with np.load(directory / "networks.npz", allow_pickle=False) as networks:
+        return {key: np.asarray(networks[key][row : row + 1], dtype=float) for key in ("hidden", "output")}
+
+
 def _trial_directory_weights(directory: pathlib.Path, controller: str, trial: int) -> dict[str, np.ndarray]:
     """Trial K of a controller in a `khepera-emo trial --out DIR` directory (robot rows: controllers × trials)."""
     manifest = json.loads((directory / "manifest.json").read_text())
@@ -654,14 +645,26 @@ def _trial_directory_weights(directory: pathlib.Path, controller: str, trial: in
         raise ValueError(f"run {str(directory)!r} has no controller {controller!r}: it holds {', '.join(controllers)}")
     if not 0 <= trial < trials:
         raise ValueError(f"--trial={trial}: run {str(directory)!r} holds trials 0 … {trials - 1} of {controller!r}")
-    row = controllers.index(controller) * trials + trial
+    return _rows(directory, controllers.index(controller) * trials + trial)
+
+
+def _experiment_directory_weights(directory: pathlib.Path, controller: str, trial: int) -> dict[str, np.ndarray]:
+    """Trial K of a controller in an experiment directory (each row of networks.npz says whose it is)."""
     with np.load(directory / "networks.npz", allow_pickle=False) as networks:
-        weights = {key: np.asarray(networks[key][row : row + 1], dtype=float) for key in ("hidden", "output")}
-    return weights
+        controllers, trials = networks["controller"].astype(str), networks["trial"].astype(int)
+    names = list(dict.fromkeys(controllers.tolist()))
+    if controller not in names:
+        raise ValueError(f"run {str(directory)!r} has no controller {controller!r}: it holds {', '.join(names)}")
+    rows = np.flatnonzero((controllers == controller) & (trials == trial))
+    if len(rows) != 1:
+        held = sorted(trials[controllers == controller].tolist())
+        raise ValueError(f"--trial={trial}: run {str(directory)!r} holds trials {held} of {controller!r}")
+    return _rows(directory, int(rows[0]))
 
 
-# Run-directory layouts: (recognise, read). An experiment directory (issue 5) adds one pair here.
+# Run-directory layouts, most specific first: (recognise, read). Another layout adds one pair here.
 RUN_LAYOUTS: list[tuple[Callable[[pathlib.Path], bool], Callable[[pathlib.Path, str, int], dict]]] = [
+    (_is_experiment_directory, _experiment_directory_weights),
     (_is_trial_directory, _trial_directory_weights),
 ]
 
@@ -670,7 +673,8 @@ def trained_weights(directory: str | os.PathLike, controller: str, trial: int) -
     """The final networks of one trial of a run, as `initial_weights` for one robot.
 
     Args:
-        directory: a trial directory (`khepera-emo trial --out DIR`) or another layout of RUN_LAYOUTS.
+        directory: an experiment directory (`experiment.run_experiment`), a trial directory
+            (`khepera-emo trial --out DIR`) or another layout of RUN_LAYOUTS.
         controller: the trial's controller.
         trial: K, the trial number within its controller (0-based).
 
@@ -688,7 +692,7 @@ def trained_weights(directory: str | os.PathLike, controller: str, trial: int) -
         if recognise(directory):
             return read(directory, controller, trial)
     raise ValueError(
-        f"{str(directory)!r} is not a run directory: expected networks.npz and manifest.json (from `khepera-emo trial`)"
+        f"{str(directory)!r} is not a run directory: expected networks.npz and manifest.json (an experiment or trial)"
     )
 
 
@@ -786,9 +790,6 @@ def _scan(path: pathlib.Path) -> tuple[dict[int, Any], dict[str, dict[str, str]]
     A file that stops early (no footer) or whose tail is damaged yields what precedes the damage: a chunk is
     only used whole, so every message returned is complete.
     """
-    from mcap.records import Channel, Footer, Message, Metadata
-    from mcap.stream_reader import StreamReader
-
     data = path.read_bytes()
     if not data.startswith(_MCAP_MAGIC):
         raise RecordingError(f"{str(path)!r} is not an MCAP file: it does not start with the MCAP magic bytes")

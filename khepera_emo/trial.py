@@ -94,7 +94,7 @@ class TrialBatch:
         self,
         until: int | None = None,
         progress: Callable[[int], None] | None = None,
-        on_step: Callable[[int, Observation, Decision], None] | None = None,
+        on_step: Callable[[int, Observation, Decision, np.ndarray], None] | None = None,
     ) -> None:
         """Steps every robot up to step `until` (default: the end of the trials).
 
@@ -102,7 +102,8 @@ class TrialBatch:
             until: the step to stop after (clipped to `steps`).
             progress: called with the number of steps done since the last call (a progress bar's update).
             on_step: called after every step with (step, the observation after it, the decision that drove
-                it), before a dead robot is respawned — a recorder's hook.
+                it, the (N, 2) wheel commands of the behaviours), before a dead robot is respawned — a recorder's
+                hook. The observation's arrays are reused: a hook that keeps them must copy them.
         """
         until = self.steps if until is None else min(int(until), self.steps)
         coordinator, world, statistics = self.coordinator, self.world, self.statistics
@@ -113,10 +114,11 @@ class TrialBatch:
             decision = coordinator.decide(observation.sensations)
             world.behaviour_selected(decision.triggered)
             readings = np.concatenate([observation.proximity, observation.light], axis=1)
-            observation = world.step(behaviors.act(decision.behaviour, readings))
+            actions = behaviors.act(decision.behaviour, readings)
+            observation = world.step(actions)
             dead = observation.dead.copy()
             if on_step is not None:
-                on_step(self.step, observation, decision)
+                on_step(self.step, observation, decision, actions)
             statistics.record(
                 observation.xy,
                 observation.energy,
@@ -158,7 +160,7 @@ def run_batch(
     emotion_config: EmotionConfig | None = None,
     progress: Callable[[int], None] | None = None,
     initial_weights: dict[str, np.ndarray] | None = None,
-    on_step: Callable[[int, Observation, Decision], None] | None = None,
+    on_step: Callable[[int, Observation, Decision, np.ndarray], None] | None = None,
 ) -> BatchResult:
     """Runs one trial per robot, all stepped together, from a fresh start, to the end (see `TrialBatch`)."""
     batch = TrialBatch(

@@ -8,18 +8,16 @@ up once per module) and reused, so that the three test files together stay fast.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import pathlib
-import shutil
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from khepera_emo import recording, results  # noqa: E402
-from khepera_emo.trial import run_batch  # noqa: E402
+from khepera_emo import recording  # noqa: E402
+from khepera_emo.experiment import ExperimentConfig, run_experiment  # noqa: E402
 
 TRAINED_CONTROLLERS = ("emotional", "nonemotional")
 TRAINED_TRIALS = 2
@@ -42,19 +40,16 @@ class SmallLog:
 
 
 def _build_trained_run(directory: pathlib.Path) -> pathlib.Path:
-    controllers = [name for name in TRAINED_CONTROLLERS for _ in range(TRAINED_TRIALS)]
-    trials = [k for _ in TRAINED_CONTROLLERS for k in range(TRAINED_TRIALS)]
-    result = run_batch(controllers, TRAINED_STEPS, TRAINED_PERIOD, seed=1, trials=trials)
-    staging = results.staging_dir(directory)
-    settings = {
-        "controllers": list(TRAINED_CONTROLLERS),
-        "trials": TRAINED_TRIALS,
-        "steps": TRAINED_STEPS,
-        "seed": 1,
-    }
-    results.write_trial(staging, result, settings)
-    results.publish(staging, directory)
-    return directory
+    """A tiny experiment through the real runner (one worker: in this process)."""
+    config = ExperimentConfig(
+        controllers=TRAINED_CONTROLLERS,
+        trials=TRAINED_TRIALS,
+        steps=TRAINED_STEPS,
+        period=TRAINED_PERIOD,
+        seed=1,
+        workers=1,
+    )
+    return run_experiment(config, directory)
 
 
 class _Capture:
@@ -87,8 +82,9 @@ class _Capture:
         self.rows: dict[str, list] = {name: [] for name in self.FIELDS}
         self.rows["step"] = []
 
-    def __call__(self, step, observation, decision):
+    def __call__(self, step, observation, decision, actions):
         self.rows["step"].append(step)
+        self.rows.setdefault("wheels", []).append(np.array(actions[0], copy=True))
         sources = {"observation": observation, "decision": decision}
         for name, (source, field) in self.FIELDS.items():
             self.rows[name].append(np.array(getattr(sources[source], field)[0], copy=True))
@@ -99,7 +95,7 @@ class _Capture:
 
 @pytest.fixture(scope="session")
 def trained_run(tmp_path_factory) -> pathlib.Path:
-    """A trial directory: emotional and nonemotional, 2 trials each, 2,000 steps in periods of 500."""
+    """An experiment directory: emotional and nonemotional, 2 trials each, 2,000 steps in periods of 500."""
     if "trained_run" not in _cache:
         _cache["trained_run"] = _build_trained_run(tmp_path_factory.mktemp("media") / "trained")
     return _cache["trained_run"]
@@ -130,12 +126,3 @@ def truncated_copy(source: pathlib.Path, target: pathlib.Path, fraction: float) 
     data = source.read_bytes()
     target.write_bytes(data[: int(len(data) * fraction)])
     return target
-
-
-def copy_of(source: pathlib.Path, target: pathlib.Path) -> pathlib.Path:
-    shutil.copyfile(source, target)
-    return target
-
-
-def manifest(directory: pathlib.Path) -> dict:
-    return json.loads((directory / "manifest.json").read_text())

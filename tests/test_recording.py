@@ -78,6 +78,7 @@ def test_read_back_equals_what_the_hook_saw(small_log):
         "lamp_lit",
         "window_open",
         "bumped",
+        "wheels",
     ):
         np.testing.assert_array_equal(getattr(log, name), expected[name], err_msg=name)
     # The wheel commands drove the step: the motor usage is their mean magnitude (SPEC §2).
@@ -170,20 +171,40 @@ def test_metadata_records_the_configs_and_the_commit(small_log, trained_run):
 # Trained networks
 
 
-def test_trained_weights_pick_the_trial_row(trained_run):
+def test_trained_weights_pick_the_trial_row_of_an_experiment(trained_run):
     with np.load(trained_run / "networks.npz") as networks:
+        rows = {
+            (str(c), int(k)): i for i, (c, k) in enumerate(zip(networks["controller"], networks["trial"], strict=True))
+        }
         hidden, output = networks["hidden"], networks["output"]
-    weights = recording.trained_weights(trained_run, "emotional", LOG_TRIAL)
-    np.testing.assert_array_equal(weights["hidden"], hidden[LOG_TRIAL : LOG_TRIAL + 1])
-    row = 1 * TRAINED_TRIALS + 0  # nonemotional is the second controller
-    np.testing.assert_array_equal(recording.trained_weights(trained_run, "nonemotional", 0)["output"], output[row:][:1])
+    for controller in ("emotional", "nonemotional"):
+        for trial in range(TRAINED_TRIALS):
+            weights = recording.trained_weights(trained_run, controller, trial)
+            row = rows[(controller, trial)]
+            np.testing.assert_array_equal(weights["hidden"], hidden[row : row + 1])
+            np.testing.assert_array_equal(weights["output"], output[row : row + 1])
     assert weights["hidden"].shape == (1, 3, 10, 9) and weights["output"].shape == (1, 3, 10)
+
+
+def test_trained_weights_pick_the_trial_row_of_a_trial_directory(tmp_path):
+    """`khepera-emo trial --out DIR` rows are controllers × trials, robot = controller index × trials + k."""
+    controllers, trials = ["emotional", "random"], 3
+    hidden = np.arange(6 * 3 * 10 * 9, dtype=float).reshape(6, 3, 10, 9)
+    output = np.arange(6 * 3 * 10, dtype=float).reshape(6, 3, 10)
+    np.savez_compressed(tmp_path / "networks.npz", hidden=hidden, output=output, controllers=controllers)
+    manifest = {"settings": {"controllers": controllers, "trials": trials, "steps": 100, "seed": 1}}
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    weights = recording.trained_weights(tmp_path, "random", 2)
+    np.testing.assert_array_equal(weights["hidden"], hidden[5:6])
+    np.testing.assert_array_equal(weights["output"], output[5:6])
+    with pytest.raises(ValueError, match="--trial=3.*trials 0 … 2"):
+        recording.trained_weights(tmp_path, "emotional", 3)
 
 
 def test_trained_weights_errors_name_the_problem(trained_run, tmp_path):
     with pytest.raises(ValueError, match="no controller 'random'.*emotional, nonemotional"):
         recording.trained_weights(trained_run, "random", 0)
-    with pytest.raises(ValueError, match="--trial=5.*trials 0 … 1"):
+    with pytest.raises(ValueError, match=r"--trial=5.*trials \[0, 1\]"):
         recording.trained_weights(trained_run, "emotional", 5)
     with pytest.raises(FileNotFoundError, match="nowhere"):
         recording.trained_weights(tmp_path / "nowhere", "emotional", 0)
@@ -239,14 +260,12 @@ def test_missing_file_and_not_mcap_are_errors_naming_the_file(tmp_path):
 def test_an_interrupted_run_still_leaves_a_finished_file(tmp_path):
     path = tmp_path / "stopped.mcap"
 
-    def stop(step, observation, decision):
+    def stop(step, observation, decision, actions):
         if step == 150:
             raise KeyboardInterrupt
 
-    original = behaviors.act
     with pytest.raises(KeyboardInterrupt):
         recording.record(path, "random", steps=1000, seed=0, on_step=stop)
-    assert behaviors.act is original  # the wheel-command capture is undone
     log = recording.read_recording(path)  # finished in `finally`: no warning
     assert log.complete and len(log) == 150 and log.statistics is None
 
@@ -300,3 +319,11 @@ def test_cli_record_trial_out_of_range_exits_2(trained_run, tmp_path):
     args = ["record", "--from-run", str(trained_run), "--trial", "7", "--out", str(tmp_path / "x.mcap")]
     result = CliRunner().invoke(_app(), args)
     assert result.exit_code == 2 and "--trial=7" in result.output
+
+
+def test_weights_for_several_robots_are_refused_before_writing(trained_run, tmp_path):
+    weights = recording.trained_weights(trained_run, "emotional", 0)
+    doubled = {key: np.concatenate([value, value]) for key, value in weights.items()}
+    with pytest.raises(ValueError, match="one robot's networks"):
+        recording.record(tmp_path / "two.mcap", steps=100, initial_weights=doubled)
+    assert not (tmp_path / "two.mcap").exists()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import html
 import json
+import os
 import pathlib
 import re
 import subprocess
@@ -160,7 +161,10 @@ def _chromium(*args: str) -> subprocess.CompletedProcess:
 
 def test_standalone_page_renders_the_arena_in_headless_chromium(small_log, tmp_path):
     if not CHROMIUM.exists():
-        pytest.skip("Chromium is not installed (/usr/bin/chromium): `apt-get install -y chromium` runs this test")
+        message = "Chromium is not installed (/usr/bin/chromium): `apt-get install -y chromium` runs this test"
+        if os.environ.get("CI") or os.environ.get("KHEPERA_REQUIRE_CHROMIUM"):
+            pytest.fail(message + " (and CI / KHEPERA_REQUIRE_CHROMIUM asks for it)")
+        pytest.skip(message)
     from PIL import Image
 
     page = replay.write_html(small_log.path, tmp_path / "replay.html")
