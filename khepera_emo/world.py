@@ -187,6 +187,8 @@ class WorldCore:
         self._ir_ray_yaw = (self.layout.sensor_yaw[:, None] + ray_angles[None, :]).ravel()
         self._ir_ray_sensor = np.repeat(np.arange(N_SENSORS), len(ray_angles))
         self._n_ir_rays = len(self._ir_ray_yaw)
+        # Beyond this distance from every obstacle a robot's IR rays cannot read anything (see _cast), m.
+        self._ir_reach = config.proximity_range + float(np.linalg.norm(self.layout.sensor_xy, axis=1).max()) + 0.005
 
     def __getstate__(self) -> dict:
         # The ray batch holds C memory and is rebuilt by the owner (see BatchedWorld.__setstate__).
@@ -423,6 +425,32 @@ class WorldCore:
             dead=energy <= 0.0,
         )
 
+    def _cast(
+        self, robots: np.ndarray | slice, xy: np.ndarray, pnt: np.ndarray, vec: np.ndarray, n_ir: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Casts the rays (the first n_ir are IR rays), skipping the IR rays of robots far from every obstacle.
+
+        A robot whose centre is farther than the IR range plus its sensors' offset from every obstacle reads 0
+        on every IR sensor whatever its rays hit, so its IR rays are not cast: the readings are the same, bit
+        for bit, and the ray cast — after physics the largest cost of a step — shrinks.
+
+        Returns:
+            dist, geom: (n, rays) as `mujoco.batch.Batch.ray` gives them (−1 where not cast).
+        """
+        n, n_rays = pnt.shape[:2]
+        sims = np.arange(self.n_robots)[robots]
+        near = obstacle_distance(self.layout, xy) < self._ir_reach
+        dist = np.full((n, n_rays), -1.0)
+        geom = np.full((n, n_rays), -1, dtype=np.int32)
+        group = self.layout.ray_geomgroup
+        if near.any():
+            dist[near], geom[near] = self._rays.ray(pnt[near], vec[near], geomgroup=group, ids=sims[near])
+        far = ~near
+        if far.any() and n_rays > n_ir:
+            d, g = self._rays.ray(pnt[far, n_ir:], vec[far, n_ir:], geomgroup=group, ids=sims[far])
+            dist[far, n_ir:], geom[far, n_ir:] = d, g
+        return dist, geom
+
     def _readings(
         self,
         robots: np.ndarray | slice,
@@ -471,8 +499,7 @@ class WorldCore:
         ir_yaw = heading[:, None] + self._ir_ray_yaw[None]
         vec[:, :n_ir, 0], vec[:, :n_ir, 1] = np.cos(ir_yaw), np.sin(ir_yaw)
         vec[:, n_ir:, :2] = np.take_along_axis(los_dir.reshape(n, -1, 2), los[..., None], axis=1)
-        ids = None if isinstance(robots, slice) else robots
-        dist, geom = self._rays.ray(pnt, vec, geomgroup=layout.ray_geomgroup, ids=ids)
+        dist, geom = self._cast(robots, xy, pnt, vec, n_ir)
 
         noise = self._noise[robots]
         # IR (SPEC §1): 1023 · max over rays of max(0, 1 − d / range), × U(0.9, 1.1), clipped to [0, 1023].
