@@ -13,13 +13,10 @@ import os
 import pathlib
 import warnings
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only: no display needed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
+from scipy import stats
 
 STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
 EXTRA = ("deaths",)
@@ -192,7 +189,8 @@ def verdicts(periods: pd.DataFrame) -> list[str]:
 def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
     """Each statistic per period, mean over trials with 95 % error bars, one line per controller."""
     columns = [c for c in (*STATISTICS, *EXTRA) if c in periods]
-    fig, axes = plt.subplots(len(columns), 1, figsize=(8, 2.2 * len(columns)), sharex=True)
+    fig = Figure(figsize=(8, 2.2 * len(columns)))
+    axes = fig.subplots(len(columns), 1, sharex=True)
     for ax, column in zip(np.atleast_1d(axes), columns, strict=True):
         for controller, group in periods.groupby("controller", sort=False):
             by_period = group.groupby("period")[column]
@@ -205,7 +203,6 @@ def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
     fig.suptitle("Figure 11: statistics per period (mean over trials, 95 % CI)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def write_report(run_dir: str | os.PathLike) -> str:
