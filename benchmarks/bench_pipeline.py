@@ -40,7 +40,7 @@ from collections.abc import Callable
 import numpy as np
 from bench_world import SETUPS as RAW_SETUPS  # the raw physics of bench_world, the same model
 from bench_world import _function_name, _set_thread_env
-from common import format_table, time_for
+from common import format_table, init_worker, interleaved_rates, time_for
 
 from khepera_emo.experiment import PRESETS
 from khepera_emo.trial import TrialBatch
@@ -62,8 +62,6 @@ ROBOTS_PER_PROCESS = 1_000  # process p's robots are p × this + 0 … N − 1
 AIM_PCT_OF_RAW = 70.0
 AIM_STEPS_PER_S = 15_000.0
 AIM_PAPER_HOURS = 9.0
-
-_barrier = None  # set in each pool worker: the processes start timing together
 
 
 def _setup_pipeline(n: int, process: int = 0) -> Callable[[], None]:
@@ -90,29 +88,12 @@ def _setup(benchmark: str, n: int, process: int) -> tuple[Callable[[], None], in
 def measure_group(
     configs: list[tuple[str, int]], seconds: float = SECONDS, process: int = 0
 ) -> list[tuple[float, float]]:
-    """Robot-steps/s of several configurations in this process, measured interleaved (as bench_world's).
+    """Robot-steps/s of several configurations in this process, measured interleaved (`common.interleaved_rates`).
 
     Returns:
         Per configuration: (robot-steps/s, CPU time of this process as % of wall time).
     """
-    setups = [_setup(benchmark, n, process) for benchmark, n in configs]
-    for step, _ in setups:
-        time_for(step, 0.0, warmup=WARMUP)
-    if _barrier is not None:
-        _barrier.wait()
-    totals = np.zeros((len(configs), 3))  # calls, wall s, CPU s
-    for _ in range(max(1, round(seconds / SLICE))):
-        for i, (step, _) in enumerate(setups):
-            totals[i] += time_for(step, SLICE, warmup=0.0)
-    per_call = np.array([robot_steps for _, robot_steps in setups])
-    rates = totals[:, 0] * per_call / totals[:, 1]
-    cpu = 100.0 * totals[:, 2] / totals[:, 1]
-    return [(float(r), float(c)) for r, c in zip(rates, cpu, strict=True)]
-
-
-def _init_worker(barrier: multiprocessing.synchronize.Barrier) -> None:
-    global _barrier
-    _barrier = barrier
+    return interleaved_rates([_setup(benchmark, n, process) for benchmark, n in configs], seconds, SLICE, WARMUP)
 
 
 def _measure_group_args(args: tuple[list[tuple[str, int]], float, int]) -> list[tuple[float, float]]:
@@ -138,7 +119,7 @@ def throughput(seconds: float = SECONDS) -> list[dict]:
         else:
             context = multiprocessing.get_context("spawn")
             barrier = context.Barrier(processes)
-            with context.Pool(processes, initializer=_init_worker, initargs=(barrier,)) as pool:
+            with context.Pool(processes, initializer=init_worker, initargs=(barrier,)) as pool:
                 # Each worker takes one task and blocks at the barrier, so they all run together.
                 tasks = [(configs, seconds, p) for p in range(processes)]
                 per_process = pool.map(_measure_group_args, tasks, chunksize=1)

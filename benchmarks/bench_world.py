@@ -32,7 +32,7 @@ from collections.abc import Callable
 import mujoco
 import mujoco.batch
 import numpy as np
-from common import format_table, time_for
+from common import format_table, init_worker, interleaved_rates, time_for
 
 from khepera_emo import model as model_lib
 from khepera_emo import world as world_lib
@@ -46,8 +46,6 @@ SIZES = (1, 30, 150)
 PROCESSES = (1, 2)
 AIM_PCT_OF_RAW = 70.0
 AIM_STEPS_PER_S = 10_000.0
-
-_barrier = None  # set in each pool worker: the processes of one configuration start timing together
 
 
 def braitenberg(proximity: np.ndarray) -> np.ndarray:
@@ -173,33 +171,15 @@ SETUPS = {
 
 
 def measure_group(configs: list[tuple[str, int]], seconds: float = SECONDS) -> list[tuple[float, float]]:
-    """Robot-steps/s of several configurations in this process, measured interleaved.
-
-    All are set up and warmed up first; then they take turns of ``SLICE`` seconds until each has run
-    ``seconds``, so a load that comes and goes on a shared machine slows them all alike and their ratios hold.
-    In a pool worker, timing starts at the pool's barrier.
+    """Robot-steps/s of several configurations in this process, measured interleaved (`common.interleaved_rates`).
 
     Returns:
         Per configuration: (robot-steps/s, CPU time of this process as % of wall time).
     """
-    steps = [SETUPS[benchmark](n) for benchmark, n in configs]
-    for step in steps:
-        time_for(step, 0.0, warmup=WARMUP)
-    if _barrier is not None:
-        _barrier.wait()
-    totals = np.zeros((len(configs), 3))  # calls, wall s, CPU s
-    for _ in range(max(1, round(seconds / SLICE))):
-        for i, step in enumerate(steps):
-            totals[i] += time_for(step, SLICE, warmup=0.0)
-    robots = np.array([n if benchmark in ("raw batch", "batched world") else 1 for benchmark, n in configs])
-    rates = totals[:, 0] * robots / totals[:, 1]
-    cpu = 100.0 * totals[:, 2] / totals[:, 1]
-    return [(float(r), float(c)) for r, c in zip(rates, cpu, strict=True)]
-
-
-def _init_worker(barrier: multiprocessing.synchronize.Barrier) -> None:
-    global _barrier
-    _barrier = barrier
+    setups = [
+        (SETUPS[benchmark](n), n if benchmark in ("raw batch", "batched world") else 1) for benchmark, n in configs
+    ]
+    return interleaved_rates(setups, seconds, SLICE, WARMUP)
 
 
 def _measure_group_args(args: tuple[list[tuple[str, int]], float]) -> list[tuple[float, float]]:
@@ -233,7 +213,7 @@ def throughput(seconds: float = SECONDS) -> list[dict]:
         else:
             context = multiprocessing.get_context("spawn")
             barrier = context.Barrier(processes)
-            with context.Pool(processes, initializer=_init_worker, initargs=(barrier,)) as pool:
+            with context.Pool(processes, initializer=init_worker, initargs=(barrier,)) as pool:
                 # Each worker takes one task and blocks at the barrier, so they all run together.
                 per_process = pool.map(_measure_group_args, [(configs, seconds)] * processes, chunksize=1)
             both = np.array(per_process)  # (processes, configs, 2): rates add, CPU shares average

@@ -14,6 +14,8 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 
+import numpy as np
+
 # Columns printed with these headers (and units); any other key is printed under its own name.
 HEADERS = {
     "robot_steps_per_s": "robot-steps/s",
@@ -38,6 +40,44 @@ def us_per_call(fn: Callable[[], object], calls: int, repeats: int = 7) -> float
             fn()
         times.append((time.perf_counter() - start) / calls * 1e6)
     return statistics.median(times)
+
+
+_barrier = None  # set in each pool worker by init_worker: the processes of one configuration start timing together
+
+
+def init_worker(barrier) -> None:
+    """Pool initializer: keeps the barrier at which `interleaved_rates` starts timing."""
+    global _barrier
+    _barrier = barrier
+
+
+def interleaved_rates(
+    setups: Sequence[tuple[Callable[[], object], int]], seconds: float, slice_s: float, warmup: float
+) -> list[tuple[float, float]]:
+    """Robot-steps/s of several configurations in this process, measured interleaved.
+
+    All are warmed up first; then they take turns of ``slice_s`` seconds until each has run ``seconds``, so a
+    load that comes and goes on a shared machine slows them all alike and their ratios hold. In a pool worker
+    (see `init_worker`), timing starts at the pool's barrier.
+
+    Args:
+        setups: per configuration, its step and the robot-steps one call of it does.
+
+    Returns:
+        Per configuration: (robot-steps/s, CPU time of this process as % of wall time).
+    """
+    for step, _ in setups:
+        time_for(step, 0.0, warmup=warmup)
+    if _barrier is not None:
+        _barrier.wait()
+    totals = np.zeros((len(setups), 3))  # calls, wall s, CPU s
+    for _ in range(max(1, round(seconds / slice_s))):
+        for i, (step, _) in enumerate(setups):
+            totals[i] += time_for(step, slice_s, warmup=0.0)
+    per_call = np.array([robot_steps for _, robot_steps in setups])
+    rates = totals[:, 0] * per_call / totals[:, 1]
+    cpu = 100.0 * totals[:, 2] / totals[:, 1]
+    return [(float(r), float(c)) for r, c in zip(rates, cpu, strict=True)]
 
 
 def time_for(
