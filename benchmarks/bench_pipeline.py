@@ -31,7 +31,6 @@ cores would give (an estimate: it ignores the caches and memory bandwidth a busy
 
 from __future__ import annotations
 
-import cProfile
 import multiprocessing
 import os
 import pstats
@@ -39,8 +38,15 @@ from collections.abc import Callable
 
 import numpy as np
 from bench_world import SETUPS as RAW_SETUPS  # the raw physics of bench_world, the same model
-from bench_world import _function_name, _set_thread_env
-from common import format_table, init_worker, interleaved_rates, time_for
+from common import (
+    format_table,
+    function_name,
+    init_worker,
+    interleaved_rates,
+    profile_step,
+    set_thread_env,
+    top_functions,
+)
 
 from khepera_emo.experiment import PRESETS
 from khepera_emo.trial import TrialBatch
@@ -110,7 +116,7 @@ def _configurations(processes: int) -> list[tuple[str, int]]:
 
 def throughput(seconds: float = SECONDS) -> list[dict]:
     """Robot-steps/s of the pipeline and of raw physics, one and two processes, with the ratios."""
-    _set_thread_env()
+    set_thread_env()
     results: dict[tuple[str, int, int], tuple[float, float, float]] = {}
     for processes in PROCESSES:
         configs = _configurations(processes)
@@ -233,7 +239,7 @@ def _stages(stats: pstats.Stats, parent: tuple[str, int, str], label: str, total
     out = [
         {
             "table": title,
-            "stage": f"{label} → {_function_name(func)}",
+            "stage": f"{label} → {function_name(func)}",
             "calls": ncalls,
             "cumtime_s": round(cumtime, 3),
             "pct_of_total": round(100.0 * cumtime / total, 1),
@@ -254,33 +260,15 @@ def _stages(stats: pstats.Stats, parent: tuple[str, int, str], label: str, total
 
 def profile(n: int = N_PAPER, seconds: float = PROFILE_SECONDS, top: int = 10) -> list[dict]:
     """The top functions by own time of the full pipeline (one process, cProfile), and its stages."""
-    _set_thread_env()
-    step = _setup_pipeline(n)
-    time_for(step, 0.0, warmup=WARMUP)
-    profiler = cProfile.Profile()
-    profiler.enable()
-    calls, wall, cpu = time_for(step, seconds, warmup=0.0)
-    profiler.disable()
-    stats = pstats.Stats(profiler)
+    set_thread_env()
+    stats, calls, wall, cpu = profile_step(_setup_pipeline(n), seconds, WARMUP)
     total = stats.total_tt
     steps = calls * CHUNK
     title = (
         f"profile: full pipeline, N = {n}, 1 process, cProfile, {steps:,} steps in {total:.1f} s "
         f"(CPU {100.0 * cpu / wall:.0f} % of wall)"
     )
-    entries = sorted(stats.stats.items(), key=lambda item: item[1][2], reverse=True)[:top]
-    rows = [
-        {
-            "table": f"{title} (top {top} by own time)",
-            "function": _function_name(func),
-            "calls": ncalls,
-            "tottime_s": round(tottime, 3),
-            "pct_of_total": round(100.0 * tottime / total, 1),
-            "cumtime_s": round(cumtime, 3),
-            "us_per_step": round(1e6 * tottime / steps, 1),
-        }
-        for func, (_, ncalls, tottime, cumtime, _) in entries
-    ]
+    rows = top_functions(stats, top, f"{title} (top {top} by own time)", steps=steps)
     stage_title = "profile: stages of one step (same profile, cumulative time under each caller, >= 1 %)"
     parents = (
         ("trial.py", "run", "run"),
@@ -303,7 +291,7 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    _set_thread_env()
+    set_thread_env()
     results = run()
     tables: dict[str, list[dict]] = {}
     for r in results:

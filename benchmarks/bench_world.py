@@ -22,17 +22,14 @@ A cProfile of the batched world (N = 150, one process) lists the top costs. Run:
 
 from __future__ import annotations
 
-import cProfile
 import multiprocessing
 import os
-import pathlib
-import pstats
 from collections.abc import Callable
 
 import mujoco
 import mujoco.batch
 import numpy as np
-from common import format_table, init_worker, interleaved_rates, time_for
+from common import format_table, init_worker, interleaved_rates, profile_step, set_thread_env, top_functions
 
 from khepera_emo import model as model_lib
 from khepera_emo import world as world_lib
@@ -186,13 +183,6 @@ def _measure_group_args(args: tuple[list[tuple[str, int]], float]) -> list[tuple
     return measure_group(*args)
 
 
-def _set_thread_env() -> None:
-    """One thread per process for BLAS/OpenMP (inherited by the spawned workers)."""
-    for key in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[key] = "1"
-    os.environ.setdefault("MUJOCO_GL", "disable")
-
-
 def _configurations(processes: int) -> list[tuple[str, int]]:
     configs = [("mj_step", 1)]
     configs += [("raw batch", n) for n in SIZES]
@@ -204,7 +194,7 @@ def _configurations(processes: int) -> list[tuple[str, int]]:
 
 def throughput(seconds: float = SECONDS) -> list[dict]:
     """Robot-steps/s of every configuration, one and two processes, with the ratios to raw physics."""
-    _set_thread_env()
+    set_thread_env()
     results: dict[tuple[str, int, int], tuple[float, float]] = {}
     for processes in PROCESSES:
         configs = _configurations(processes)
@@ -238,39 +228,12 @@ def throughput(seconds: float = SECONDS) -> list[dict]:
     return rows
 
 
-def _function_name(func: tuple[str, int, str]) -> str:
-    file, line, name = func
-    if file == "~":  # a built-in
-        return name
-    path = pathlib.Path(file)
-    where = f"{path.parent.name}/{path.name}" if "site-packages" in path.parts else path.name
-    return f"{where}:{line}({name})"
-
-
 def profile(n: int = 150, seconds: float = PROFILE_SECONDS, top: int = 8) -> list[dict]:
     """The top functions by own time of the batched world with the scripted policy (one process)."""
-    step = _setup_world(n)
-    time_for(step, 0.0, warmup=WARMUP)
-    profiler = cProfile.Profile()
-    profiler.enable()
-    calls, _, _ = time_for(step, seconds, warmup=0.0)
-    profiler.disable()
-    stats = pstats.Stats(profiler)
-    total = stats.total_tt
-    entries = sorted(stats.stats.items(), key=lambda item: item[1][2], reverse=True)[:top]
-    rows = []
-    for func, (_, ncalls, tottime, cumtime, _) in entries:
-        rows.append(
-            {
-                "table": f"profile: batched world, N = {n}, 1 process, {calls} steps (top {top} by own time)",
-                "function": _function_name(func),
-                "calls": ncalls,
-                "tottime_s": round(tottime, 3),
-                "pct_of_total": round(100.0 * tottime / total, 1),
-                "cumtime_s": round(cumtime, 3),
-            }
-        )
-    return rows
+    stats, calls, _, _ = profile_step(_setup_world(n), seconds, WARMUP)
+    return top_functions(
+        stats, top, f"profile: batched world, N = {n}, 1 process, {calls} steps (top {top} by own time)"
+    )
 
 
 def aims(rows: list[dict]) -> list[dict]:
@@ -311,7 +274,7 @@ def run() -> list[dict]:
 
 
 if __name__ == "__main__":
-    _set_thread_env()
+    set_thread_env()
     results = run()
     tables: dict[str, list[dict]] = {}
     for r in results:

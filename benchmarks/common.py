@@ -6,10 +6,13 @@ variables first).
 
 from __future__ import annotations
 
+import cProfile
 import datetime
 import importlib.metadata
 import os
+import pathlib
 import platform
+import pstats
 import statistics
 import time
 from collections.abc import Callable, Sequence
@@ -78,6 +81,53 @@ def interleaved_rates(
     rates = totals[:, 0] * per_call / totals[:, 1]
     cpu = 100.0 * totals[:, 2] / totals[:, 1]
     return [(float(r), float(c)) for r, c in zip(rates, cpu, strict=True)]
+
+
+def set_thread_env() -> None:
+    """One thread per process for BLAS/OpenMP (inherited by spawned workers); headless MuJoCo."""
+    for key in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[key] = "1"
+    os.environ.setdefault("MUJOCO_GL", "disable")
+
+
+def function_name(func: tuple[str, int, str]) -> str:
+    """A cProfile function key as a short label: file:line(name), built-ins by name."""
+    file, line, name = func
+    if file == "~":  # a built-in
+        return name
+    path = pathlib.Path(file)
+    where = f"{path.parent.name}/{path.name}" if "site-packages" in path.parts else path.name
+    return f"{where}:{line}({name})"
+
+
+def profile_step(step: Callable[[], object], seconds: float, warmup: float) -> tuple[pstats.Stats, int, float, float]:
+    """Runs ``step`` under cProfile for about ``seconds`` after ``warmup``; returns (stats, calls, wall s, CPU s)."""
+    time_for(step, 0.0, warmup=warmup)
+    profiler = cProfile.Profile()
+    profiler.enable()
+    calls, wall, cpu = time_for(step, seconds, warmup=0.0)
+    profiler.disable()
+    return pstats.Stats(profiler), calls, wall, cpu
+
+
+def top_functions(stats: pstats.Stats, top: int, table: str, steps: int | None = None) -> list[dict]:
+    """The ``top`` functions by own time, as rows of the table named ``table`` (µs per step given ``steps``)."""
+    total = stats.total_tt
+    entries = sorted(stats.stats.items(), key=lambda item: item[1][2], reverse=True)[:top]
+    rows = []
+    for func, (_, ncalls, tottime, cumtime, _) in entries:
+        row = {
+            "table": table,
+            "function": function_name(func),
+            "calls": ncalls,
+            "tottime_s": round(tottime, 3),
+            "pct_of_total": round(100.0 * tottime / total, 1),
+            "cumtime_s": round(cumtime, 3),
+        }
+        if steps:
+            row["us_per_step"] = round(1e6 * tottime / steps, 1)
+        rows.append(row)
+    return rows
 
 
 def time_for(
