@@ -39,10 +39,10 @@ from collections.abc import Callable
 import numpy as np
 from bench_world import SETUPS as RAW_SETUPS  # the raw physics of bench_world, the same model
 from common import (
-    format_table,
     function_name,
     init_worker,
     interleaved_rates,
+    print_tables,
     profile_step,
     set_thread_env,
     top_functions,
@@ -292,9 +292,4 @@ def run() -> list[dict]:
 
 if __name__ == "__main__":
     set_thread_env()
-    results = run()
-    tables: dict[str, list[dict]] = {}
-    for r in results:
-        tables.setdefault(r.get("table", "throughput"), []).append(r)
-    for title, table in tables.items():
-        print(f"\n{title}\n{format_table(table)}")
+    print_tables(run())

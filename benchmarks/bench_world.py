@@ -29,7 +29,14 @@ from collections.abc import Callable
 import mujoco
 import mujoco.batch
 import numpy as np
-from common import format_table, init_worker, interleaved_rates, profile_step, set_thread_env, top_functions
+from common import (
+    init_worker,
+    interleaved_rates,
+    print_tables,
+    profile_step,
+    set_thread_env,
+    top_functions,
+)
 
 from khepera_emo import model as model_lib
 from khepera_emo import world as world_lib
@@ -275,9 +282,4 @@ def run() -> list[dict]:
 
 if __name__ == "__main__":
     set_thread_env()
-    results = run()
-    tables: dict[str, list[dict]] = {}
-    for r in results:
-        tables.setdefault(r.get("table", "throughput"), []).append(r)
-    for title, table in tables.items():
-        print(f"\n{title}\n{format_table(table)}")
+    print_tables(run())

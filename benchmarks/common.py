@@ -257,3 +257,12 @@ def machine_info() -> dict[str, str]:
         "torch": _version("torch"),
         "threads": ", ".join(f"{k}={os.environ.get(k, '')}" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")),
     }
+
+
+def print_tables(rows: Sequence[dict]) -> None:
+    """Prints rows as tables: those with a "table" key under that title, the rest as "throughput"."""
+    tables: dict[str, list[dict]] = {}
+    for row in rows:
+        tables.setdefault(row.get("table", "throughput"), []).append(row)
+    for title, table in tables.items():
+        print(f"\n{title}\n{format_table(table)}")
