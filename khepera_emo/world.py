@@ -529,9 +529,15 @@ class WorldCore:
 
 def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:
     """(M, 2) points → (M,) distance to the nearest obstacle box in the plane, m (0 inside one)."""
-    local = np.einsum("oji,moj->moi", layout.obstacle_rot, xy[:, None, :] - layout.obstacle_center[None])
-    outside = np.maximum(np.abs(local) - layout.obstacle_half[None], 0.0)
-    return np.linalg.norm(outside, axis=2).min(axis=1)
+    # Written out elementwise: the same sums as the rotation matrix product, without einsum's overhead (this
+    # runs every step, to skip IR rays far from obstacles).
+    d = xy[:, None, :] - layout.obstacle_center[None]
+    rot = layout.obstacle_rot
+    along = d[..., 0] * rot[:, 0, 0] + d[..., 1] * rot[:, 1, 0]
+    across = d[..., 0] * rot[:, 0, 1] + d[..., 1] * rot[:, 1, 1]
+    out_along = np.maximum(np.abs(along) - layout.obstacle_half[:, 0], 0.0)
+    out_across = np.maximum(np.abs(across) - layout.obstacle_half[:, 1], 0.0)
+    return np.sqrt(out_along * out_along + out_across * out_across).min(axis=1)
 
 
 class BatchedWorld:
