@@ -434,8 +434,26 @@ def _finish(run: pathlib.Path, n_batches: int) -> None:
 
 
 def load_periods(run_dir: str | os.PathLike) -> pd.DataFrame:
-    """The per-period statistics of a finished run (or of a trial directory)."""
-    path = pathlib.Path(run_dir) / "periods.csv"
-    if not path.exists():
-        raise FileNotFoundError(f"{str(path)!r} does not exist: expected a finished run directory")
-    return pd.read_csv(path)
+    """The per-period statistics of a run: a finished run's (or a trial directory's) periods.csv, or for an
+    unfinished run the periods closed so far (finished batches' parts and every checkpoint's tables).
+
+    Raises:
+        FileNotFoundError: neither periods.csv nor a run's manifest.json is there.
+        RuntimeError: a corrupt checkpoint (named).
+    """
+    run = pathlib.Path(run_dir)
+    path = run / "periods.csv"
+    if path.exists():
+        return pd.read_csv(path)
+    if not (run / "manifest.json").exists():
+        raise FileNotFoundError(f"{str(path)!r} does not exist: expected a run directory")
+    tables = [pd.read_csv(part) for part in sorted((run / "parts").glob("*.csv"))]
+    for checkpoint in sorted((run / "checkpoints").glob("*.pkl")):
+        part = run / "parts" / f"{checkpoint.stem}.csv"
+        if not part.exists():
+            tables.append(_load_checkpoint(checkpoint).result().periods)
+    tables = [t for t in tables if len(t)]
+    if not tables:
+        raise FileNotFoundError(f"the run in {str(run)!r} has not closed a period yet")
+    periods = pd.concat(tables, ignore_index=True)
+    return periods.sort_values(["controller", "trial", "period"], kind="stable", ignore_index=True)

@@ -9,6 +9,7 @@ emotional controller and each other one, after a convergence check (no trend acr
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
 import warnings
@@ -205,19 +206,40 @@ def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
     fig.savefig(path, dpi=100)
 
 
+def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """For an unfinished run: the periods every trial has closed, and a line saying how far it got.
+
+    A finished run (or a trial directory) comes back whole, with an empty line.
+    """
+    manifest_path = run / "manifest.json"
+    if not manifest_path.exists():
+        return periods, ""
+    manifest = json.loads(manifest_path.read_text())
+    if manifest.get("state") == "finished":
+        return periods, ""
+    config = manifest["config"]
+    planned = config["steps"] // config["period"]
+    common = int(periods.groupby(["controller", "trial"]).period.max().min())
+    note = (
+        f"**Unfinished run**: every trial has closed {common} of its {planned} periods of {config['period']:,} "
+        "steps; this table is over the last half of those, not over the last half of the planned run."
+    )
+    return periods[periods.period <= common], note
+
+
 def write_report(run_dir: str | os.PathLike) -> str:
     """Writes table4.md, table4.csv, figure11.png and verdicts into the run directory; returns the text."""
+    from khepera_emo.experiment import load_periods  # here: the experiment imports torch and MuJoCo
+
     run = pathlib.Path(run_dir)
-    path = run / "periods.csv"
-    if not path.exists():
-        raise FileNotFoundError(f"{str(path)!r} does not exist: expected a finished run directory")
-    periods = pd.read_csv(path)
+    periods, partial = _closed_by_all(run, load_periods(run))
     table = table4(periods)
     table.to_csv(run / "table4.csv", index=False)
     text = "\n".join(
         [
             f"# Table 4 ({run.name}): last half of {int(periods.period.max())} periods, mean ± 95 % CI over trials",
             "",
+            *([partial, ""] if partial else []),
             table4_markdown(table),
             "",
             "## Verdicts",

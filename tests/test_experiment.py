@@ -85,6 +85,8 @@ def test_kill_and_resume_gives_the_same_statistics(tmp_path):
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     assert not (killed / "periods.csv").exists()
+    partial = write_report(killed)  # an unfinished run reports the periods every trial has closed
+    assert "Unfinished run" in partial and "| emotional |" in partial
     result = CliRunner().invoke(app, ["experiment", "--resume", str(killed)])
     assert result.exit_code == 0, result.output
     whole = tmp_path / "whole"
