@@ -71,7 +71,8 @@ def trial(
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from khepera_emo import results
     from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
-    from khepera_emo.trial import last_half_means, run_batch
+    from khepera_emo.report import last_half_means
+    from khepera_emo.trial import run_batch
 
     names = list(PAPER_CONTROLLERS) if controller == ["all"] else controller
     unknown = [name for name in names if name not in CONTROLLERS]

@@ -72,6 +72,15 @@ def last_half(periods: pd.DataFrame) -> pd.DataFrame:
     return half.groupby(["controller", "trial"], sort=False)[columns].mean().reset_index()
 
 
+def last_half_means(periods: pd.DataFrame) -> pd.DataFrame:
+    """Per controller: the mean over trials of `last_half`, with deaths summed over the last half (not averaged
+    per period) — the short table `khepera-emo trial` prints."""
+    per_trial = last_half(periods)
+    n_periods = int(periods["period"].max())
+    per_trial["deaths"] *= n_periods - n_periods // 2  # periods in the last half
+    return per_trial.drop(columns="trial").groupby("controller").mean()
+
+
 def table4(periods: pd.DataFrame) -> pd.DataFrame:
     """One row per controller: mean and 95 % CI half-width of each statistic, and the paper's values."""
     per_trial = last_half(periods)

@@ -177,14 +177,3 @@ def run_batch(
     )
     batch.run(progress=progress, on_step=on_step)
     return batch.result()
-
-
-def last_half_means(periods: pd.DataFrame) -> pd.DataFrame:
-    """Per controller: the mean over trials of each trial's mean over the last half of its periods (Table 4)."""
-    last = periods["period"].max()
-    half = periods[periods["period"] > last // 2]
-    columns = ["emotion", "events_pct", "energy", "collisions_pct", "distance", "deaths"]
-    per_trial = half.groupby(["controller", "trial"])[columns].mean()
-    deaths = half.groupby(["controller", "trial"])["deaths"].sum()
-    per_trial["deaths"] = deaths
-    return per_trial.groupby("controller").mean()
