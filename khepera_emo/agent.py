@@ -17,7 +17,6 @@ import dm_env
 import numpy as np
 from dm_control import composer
 
-from khepera_emo import behaviors
 from khepera_emo.controller import Coordinator, Decision
 
 
@@ -40,8 +39,8 @@ class ControllerAgent:
         if timestep.first():
             self.coordinator.restart(np.array([True]))
         observation = timestep.observation
-        self.last = self.coordinator.decide(observation["sensations"][None])
+        readings = np.concatenate([observation["khepera/proximity"], observation["khepera/light"]])[None]
+        wheels, self.last = self.coordinator.step(observation["sensations"][None], readings)
         if self.last.triggered[0]:
             self.env.task.behaviour_selected()
-        readings = np.concatenate([observation["khepera/proximity"], observation["khepera/light"]])[None]
-        return behaviors.act(self.last.behaviour, readings)[0]
+        return wheels[0]

@@ -2,18 +2,23 @@
 
 Each behaviour maps the 16 normalised readings of a control step — the 8 proximity values, then the 8 light values
 (`np.concatenate([obs.proximity, obs.light], axis=1)`) — to the two wheel commands (left, right) in [−1, 1]. They are
-reactive (no state) and Braitenberg-style: weighted sums of the readings, with a few clips.
+Braitenberg-style: weighted sums of the readings, with a few clips.
 
 Every behaviour makes a forward speed `fwd` and a turn `turn` (positive: to the left, counter-clockwise); the wheels
 are `(fwd − turn, fwd + turn)`, both divided by `max(1, |fwd| + |turn|)` so that they stay in [−1, 1] and the
 curve is kept. Full speed (1) covers 5 mm per control step; opposite wheels spin the robot in place.
 
-- **avoid obstacles** heads *away from* the obstacles seen. The proximity readings, each on its sensor's axis θ_i,
-  average to a direction `(c, s) = Σ p_i (cos θ_i, sin θ_i) / Σ p_i` that points at the obstacles, the nearest
-  (highest readings) weighing most; the robot steers towards `(−c, −s)`: it spins in place while the obstacle is
-  ahead, drives off on an arc while it is beside, and straight on at full speed once it is behind (the rear
-  sensors). It turns left from an obstacle dead ahead (`AVOID_TIE`). With no obstacle in range (every proximity
-  reading 0) it stands still, so it stops as soon as it has moved out of the sensors' 50 mm.
+- **avoid obstacles** turns its back on the obstacles seen and moves away (SPEC §6). It keeps a little per-robot
+  memory (`BehaviourMemory`), which a behaviour selection resets, because a purely reactive turn stops half-way: no
+  sensor sees a near obstacle between the right side (−90°) and the rear (about −110° … −130°). On its first step
+  after a reset with an obstacle in range it takes the obstacles' bearing — the proximity readings, each on its
+  sensor's axis θ_i, average to `(c, s) = Σ p_i (cos θ_i, sin θ_i)`, the nearest weighing most — and commits to
+  the spin in place that puts that bearing straight behind (the shorter way round; left from an obstacle dead
+  ahead), as a number of full-speed steps (`SPIN_RATE`, `SPIN_LAG`). It then flees straight ahead at full speed
+  until nothing is in range or a front, diagonal or side sensor reads `FLEE_STOP` (about to scrape something),
+  and then stands still until the next selection. With nothing in range on its first step it stands still and
+  looks again on the next. From a bump on a lamp in its nest this leaves the robot standing with the lamp straight
+  behind it, its rear light sensors lit: how it feeds (§2).
 - **seek light** heads *towards* the direction of the light readings (each less `LIGHT_THRESHOLD`, so the dark's
   noise steers nothing; the brightest weigh most) with the same steering law: it spins towards a light beside or
   behind it and drives at one ahead, faster the straighter ahead it is. A lamp is an obstacle, so seeking one ends in
@@ -35,6 +40,8 @@ whatever the batch, to the last bit (SPEC §2: a robot's trajectory does not dep
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 # The index order of the behaviours, as the learner numbers them (SPEC §6, §7).
@@ -53,21 +60,37 @@ SENSOR_ANGLES = np.radians([90.0, 45.0, 0.0, 0.0, -45.0, -90.0, 180.0, 180.0])
 # dark. Lower is better: a lamp's light falls to 0 at 60° off a sensor's axis, so at some bearings (about 130° off the
 # heading, between a side and a rear sensor) a near lamp reads little on every sensor.
 LIGHT_THRESHOLD = 0.08
-# An IR sensor reads exactly 0 with nothing within its 50 mm (the noise multiplies the reading): any reading above
-# this is an obstacle in range. Avoid obstacles subtracts it from every proximity reading.
-PROXIMITY_THRESHOLD = 0.0
+# Michel's IR model (SPEC §1) reads a random integer 0 … 6 with nothing within its 58 mm: any reading above 6/1023 is
+# an obstacle in range. Every behaviour subtracts this from the proximity readings (floored at 0), so noise steers
+# nothing.
+PROXIMITY_THRESHOLD = 6.0 / 1023.0
 
-# The steering law of avoid obstacles and seek light, towards a direction (c, s) (cosine and sine of its angle off
-# the heading, as averaged over the sensors):
+# The steering law of seek light, towards a direction (c, s) (cosine and sine of its angle off the heading, as
+# averaged over the sensors):
 #   fwd  = clip((c − cos SPIN) / (cos FULL − cos SPIN), 0, 1)   stop at SPIN degrees off, full speed within FULL,
 #   turn = TURN · s + TIE · max(−c, 0)                          turn towards its side; straight behind: left.
-AVOID_SPIN_ANGLE = 120.0  # spin in place while an obstacle is within about ±60° ahead …
-AVOID_FULL_ANGLE = 60.0  # … and flee at full speed from one within about ±60° behind; arc away from one beside
-AVOID_TURN = 2.0  # turn 1 (the wheels at full speed, opposite) once the escape direction is 30° to a side
-AVOID_TIE = 1.0  # spin left at full speed from an obstacle dead ahead (the quickest way to turn a back to a lamp)
+# Avoid obstacles' committed spin: turning by an angle φ takes round((|φ| + SPIN_LAG) / SPIN_RATE) steps with the
+# wheels at full speed, opposite. Full speed spins 2 · 5 mm / 50 mm = 0.2 rad a step (SPEC §1); measured in the arena
+# (wheel servos of models/khepera.xml), n steps of spin turn the robot 0.197 · n − 0.133 rad, the servos' lag on
+# starting net of the coast after stopping (tests/test_behaviors.py checks a committed spin lands within 15°).
+SPIN_RATE = 0.197  # rad per step
+SPIN_LAG = 0.133  # rad
+# The flee stops when a front, diagonal or side sensor reads this (an obstacle about 32 mm ahead of it, Michel's
+# table): it stands still rather than scrape a nest's brick or run into a wall.
+FLEE_STOP = 0.5
+_FLEE_STOP_SENSORS = [0, 1, 2, 3, 4, 5]  # the six front sensors (side, diagonal, front)
+# The bearing of the nearest obstacle averages the sensors that read at least this share of the highest reading.
+NEAREST_SHARE = 0.5
+LIT_WEIGHT = 10.0  # … and a sensor that sees a lamp's light weighs up to 10 times more
+_COS, _SIN = np.cos(SENSOR_ANGLES), np.sin(SENSOR_ANGLES)
+
 SEEK_SPIN_ANGLE = 45.0  # spin towards a light more than 45° off the heading (a side or rear sensor's) …
 SEEK_FULL_ANGLE = 0.0  # … and drive faster the nearer it is ahead: the robot turns as it goes and enters a nest
 SEEK_TURN = 4.0  # turn 1 at 15° off: steering hard lines the robot up with a nest's opening before the bricks
+# Seek light turns away from obstacles its light sensors do not see lit: by SEEK_AVOID × Σ q_i sin θ_i, with
+# q_i = p_i · max(0, 1 − light_i / SEEK_LIT) (a sensor touching a lamp reads light ≈ 0.9: q = 0).
+SEEK_AVOID = 2.0
+SEEK_LIT = 0.8
 SEEK_TIE = 1.0  # the two rear sensors cannot tell the sides apart: a light straight behind is sought to the left
 
 # Wall following, for a wall on the left (the mirror image for a wall on the right):
@@ -97,27 +120,28 @@ def _steering_weights(sign: float, spin_angle: float, full_angle: float, turn: f
 
 
 def _build_weights() -> np.ndarray:
-    """(12, 16) weights of every linear term of the three behaviours, one row each; see `_forward_and_turn`.
+    """(10, 16) weights of every linear term of the behaviours, one row each; see `_forward_and_turn`.
 
-    Rows 0–7 interleave avoid obstacles (even rows, on the proximity readings) and seek light (odd rows, on the light
-    readings), so that each term of both is one contiguous (2, N) block: forward, turn, tie, total.
-    Rows 8–11 are wall following's, on the proximity readings. With u_left = WALL_SIDE · p0 + WALL_DIAGONAL · p1 +
-    WALL_FRONT · front (all that turns it from a wall on the left) and u_right its mirror image:
-        8: (u_left + u_right) / 2,  9: (u_left − u_right) / 2,
-        10: (p0 + p1) − (p4 + p5) + WALL_TIE · front (which side sees more),
-        11: WALL_SLOW · front.
+    Rows 0–3 are seek light's steering law on the light readings: forward, turn, tie, total. Rows 4–7 are wall
+    following's, on the proximity readings. With u_left = WALL_SIDE · p0 + WALL_DIAGONAL · p1 + WALL_FRONT · front
+    (all that turns it from a wall on the left) and u_right its mirror image:
+        4: (u_left + u_right) / 2,  5: (u_left − u_right) / 2,
+        6: (p0 + p1) − (p4 + p5) + WALL_TIE · front (which side sees more),
+        7: WALL_SLOW · front.
+    Rows 8–9 are avoid obstacles' bearing of the obstacles, Σ p_i cos θ_i and Σ p_i sin θ_i.
     """
-    weights = np.zeros((12, N_READINGS))
+    weights = np.zeros((10, N_READINGS))
     proximity, light = slice(0, N_SENSORS), slice(N_SENSORS, N_READINGS)
-    weights[0:8:2, proximity] = _steering_weights(-1.0, AVOID_SPIN_ANGLE, AVOID_FULL_ANGLE, AVOID_TURN, AVOID_TIE)
-    weights[1:8:2, light] = _steering_weights(+1.0, SEEK_SPIN_ANGLE, SEEK_FULL_ANGLE, SEEK_TURN, SEEK_TIE)
+    weights[0:4, light] = _steering_weights(+1.0, SEEK_SPIN_ANGLE, SEEK_FULL_ANGLE, SEEK_TURN, SEEK_TIE)
     u_left, u_right = np.zeros(N_SENSORS), np.zeros(N_SENSORS)
     u_left[[0, 1, 2, 3]] = WALL_SIDE, WALL_DIAGONAL, WALL_FRONT / 2, WALL_FRONT / 2
     u_right[[5, 4, 2, 3]] = WALL_SIDE, WALL_DIAGONAL, WALL_FRONT / 2, WALL_FRONT / 2
-    weights[8, proximity] = (u_left + u_right) / 2
-    weights[9, proximity] = (u_left - u_right) / 2
-    weights[10, proximity] = [1.0, 1.0, WALL_TIE / 2, WALL_TIE / 2, -1.0, -1.0, 0.0, 0.0]
-    weights[11, proximity] = [0.0, 0.0, WALL_SLOW / 2, WALL_SLOW / 2, 0.0, 0.0, 0.0, 0.0]
+    weights[4, proximity] = (u_left + u_right) / 2
+    weights[5, proximity] = (u_left - u_right) / 2
+    weights[6, proximity] = [1.0, 1.0, WALL_TIE / 2, WALL_TIE / 2, -1.0, -1.0, 0.0, 0.0]
+    weights[7, proximity] = [0.0, 0.0, WALL_SLOW / 2, WALL_SLOW / 2, 0.0, 0.0, 0.0, 0.0]
+    weights[8, proximity] = np.cos(SENSOR_ANGLES)
+    weights[9, proximity] = np.sin(SENSOR_ANGLES)
     # On the grid of _WEIGHT_QUANTUM (this also makes cos(±90°) = 6e-17 exactly 0); see _READING_QUANTUM.
     weights = np.rint(weights / _WEIGHT_QUANTUM) * _WEIGHT_QUANTUM
     if np.abs(weights).max() >= _WEIGHT_BOUND:
@@ -152,31 +176,147 @@ def _check_readings(readings: np.ndarray) -> np.ndarray:
     return readings
 
 
-def _forward_and_turn(readings: np.ndarray) -> np.ndarray:
-    """(N, 16) readings → (2, 3, N) forward speeds (row 0) and turns (row 1) of the three behaviours, BEHAVIOURS order.
+class Phase:
+    """Avoid obstacles' phases (`BehaviourMemory.phase`)."""
 
-    Forward speeds are in [0, 1], turns in about [−4, 4] (positive: left), before `_wheels` scales them together.
+    LOOK = 0  # after a reset: take the bearing on the next step with an obstacle in range
+    SPIN = 1  # spinning in place, the committed number of steps
+    FLEE = 2  # straight ahead at full speed until out of range or close to something ahead
+    DONE = 3  # standing still until the next selection
+
+
+@dataclasses.dataclass
+class BehaviourMemory:
+    """The behaviours' per-robot state (SPEC §6): avoid obstacles' committed spin. Arrays of leading axis N.
+
+    A behaviour selection resets a robot's row (`act`'s `selected`); the memory is part of every checkpoint.
+
+    Attributes:
+        phase: (N,) avoid obstacles' phase (`Phase`).
+        spin_steps: (N,) steps of the committed spin still to go.
+        spin_direction: (N,) +1 to spin left (counter-clockwise), −1 right.
     """
-    n = len(readings)
+
+    phase: np.ndarray
+    spin_steps: np.ndarray
+    spin_direction: np.ndarray
+
+    @classmethod
+    def fresh(cls, n_robots: int) -> BehaviourMemory:
+        """The memory of N robots that have just selected a behaviour."""
+        if not isinstance(n_robots, (int, np.integer)) or n_robots < 0:
+            raise ValueError(f"n_robots={n_robots!r}: expected an integer >= 0")
+        return cls(
+            phase=np.full(n_robots, Phase.LOOK, dtype=np.int8),
+            spin_steps=np.zeros(n_robots, dtype=np.int64),
+            spin_direction=np.ones(n_robots, dtype=np.int8),
+        )
+
+    def reset(self, mask: np.ndarray) -> None:
+        """Forgets the masked robots' state (a behaviour selection)."""
+        self.phase[mask] = Phase.LOOK
+        self.spin_steps[mask] = 0
+        self.spin_direction[mask] = 1
+
+    def __len__(self) -> int:
+        return len(self.phase)
+
+
+def _terms(readings: np.ndarray) -> np.ndarray:
+    """(N, 16) readings → (10, N) linear terms of `_build_weights`, exact whatever N (see _READING_QUANTUM)."""
     # The readings less their thresholds, floored at 0, in units of _READING_QUANTUM (whole numbers); the product
     # with the weights is then exact (see _READING_QUANTUM), and scaling it by a power of 2 is exact too.
     units = np.rint(np.maximum(readings - _FLOOR, 0.0) * (1.0 / _READING_QUANTUM))
-    terms = (_WEIGHTS @ units.T) * _READING_QUANTUM  # (12, N), see _build_weights
-    plan = np.empty((2, len(BEHAVIOURS), n))
+    return (_WEIGHTS @ units.T) * _READING_QUANTUM
 
-    # Avoid obstacles and seek light, side by side in (2, N) blocks: each term over the total of its readings.
-    per_total = 1.0 / np.maximum(terms[6:8], _TINY)
-    forward, turn, tie = terms[0:6].reshape(3, 2, n) * per_total
-    np.minimum(np.maximum(forward, 0.0), 1.0, out=plan[0, :2])
-    np.add(turn, np.maximum(tie, 0.0), out=plan[1, :2])
+
+def _forward_and_turn(readings: np.ndarray, terms: np.ndarray) -> np.ndarray:
+    """(N, 16) readings and their `_terms` → (2, 2, N) forward speeds (row 0) and turns (row 1, positive: left) of
+    seek light and wall following.
+
+    Forward speeds are in [0, 1], turns in about [−4, 4], before `_wheels` scales them together.
+    """
+    n = len(readings)
+    plan = np.empty((2, 2, n))
+    # Seek light: each term over the total of its readings.
+    per_total = 1.0 / np.maximum(terms[3], _TINY)
+    forward, turn, tie = terms[0:3] * per_total
+    np.minimum(np.maximum(forward, 0.0), 1.0, out=plan[0, 0])
+    np.add(turn, np.maximum(tie, 0.0), out=plan[1, 0])
+    # … and, while it sees a light, away from the side where an obstacle that is not lit (a brick, not the lamp) is
+    # near, so that it slides round a nest's corner instead of pushing against it from outside.
+    proximity, light = readings[:, :N_SENSORS], readings[:, N_SENSORS:]
+    unlit = np.maximum(proximity - PROXIMITY_THRESHOLD, 0.0) * np.maximum(1.0 - light / SEEK_LIT, 0.0)
+    sideways = np.zeros(n)
+    for sensor in range(N_SENSORS):  # sensor by sensor: exact whatever the batch
+        sideways += unlit[:, sensor] * _SIN[sensor]
+    plan[1, 0] -= np.where(terms[3] > 0.0, SEEK_AVOID * sideways, 0.0)
 
     # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front sensors
     # (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
-    side = np.sign(terms[10])
-    away = terms[8] + side * terms[9]  # u_left or u_right
-    np.multiply(side, WALL_SIDE * WALL_TARGET - away, out=plan[1, 2])
-    np.maximum(1.0 - terms[11], 0.0, out=plan[0, 2])
+    side = np.sign(terms[6])
+    away = terms[4] + side * terms[5]  # u_left or u_right
+    np.multiply(side, WALL_SIDE * WALL_TARGET - away, out=plan[1, 1])
+    np.maximum(1.0 - terms[7], 0.0, out=plan[0, 1])
     return plan
+
+
+def _nearest_bearing(proximity: np.ndarray, light: np.ndarray) -> np.ndarray:
+    """(M, 8) proximity and light readings → (M,) bearing of the nearest obstacle, rad off the heading (+: left).
+
+    The readings of at least NEAREST_SHARE of the highest one, each on its sensor's axis, averaged by weight: the
+    nearest obstacle's direction, not that of everything in range. Where two obstacles are equally near (a lamp on one
+    side, a brick of its nest on the other), the one that also lights its sensors wins: each weight is multiplied by
+    1 + LIT_WEIGHT · light. Written out sensor by sensor, so that a robot's bearing does not depend on the robots
+    beside it, to the last bit.
+    """
+    weight = np.maximum(proximity - PROXIMITY_THRESHOLD, 0.0)
+    weight = np.where(weight >= NEAREST_SHARE * weight.max(axis=1, keepdims=True), weight, 0.0)
+    weight = weight * (1.0 + LIT_WEIGHT * np.maximum(light - LIGHT_THRESHOLD, 0.0))
+    c = np.zeros(len(proximity))
+    s = np.zeros(len(proximity))
+    for sensor in range(N_SENSORS):
+        c += weight[:, sensor] * _COS[sensor]
+        s += weight[:, sensor] * _SIN[sensor]
+    return np.arctan2(s, c)
+
+
+def _avoid(readings: np.ndarray, terms: np.ndarray, memory: BehaviourMemory, rows: np.ndarray) -> np.ndarray:
+    """Avoid obstacles' wheel commands (len(rows), 2) for the listed robots, advancing their memory by one step.
+
+    Args:
+        readings: (N, 16) readings of all robots; terms: their `_terms`.
+        memory: the memory of all N robots; only `rows` are read and changed.
+        rows: indices of the robots driven by avoid obstacles this step.
+    """
+    proximity = readings[rows, :N_SENSORS]
+    in_range = (proximity > PROXIMITY_THRESHOLD).any(axis=1)
+    phase = memory.phase[rows]
+    # LOOK with an obstacle in range: commit to the spin that puts its bearing straight behind (the shorter way;
+    # left from dead ahead, where the bearing's angle is 0 and the spin ±π).
+    commit = (phase == Phase.LOOK) & in_range
+    bearing = _nearest_bearing(proximity, readings[rows, N_SENSORS:])
+    spin = np.where(bearing > 0.0, bearing - np.pi, bearing + np.pi)  # in (−π, π]: left when positive
+    steps = np.rint((np.abs(spin) + SPIN_LAG) / SPIN_RATE).astype(np.int64)
+    steps = np.where(np.abs(spin) * 2.0 < SPIN_RATE, 0, steps)  # already behind, within half a step's turn
+    memory.spin_steps[rows] = np.where(commit, steps, memory.spin_steps[rows])
+    memory.spin_direction[rows] = np.where(commit, np.where(spin >= 0.0, 1, -1), memory.spin_direction[rows])
+    phase = np.where(commit, Phase.SPIN, phase)
+    # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
+    spin_steps = memory.spin_steps[rows]
+    phase = np.where((phase == Phase.SPIN) & (spin_steps <= 0), Phase.FLEE, phase)
+    blocked = (proximity[:, _FLEE_STOP_SENSORS] >= FLEE_STOP).any(axis=1)
+    phase = np.where((phase == Phase.FLEE) & (~in_range | blocked), Phase.DONE, phase)
+
+    wheels = np.zeros((len(rows), 2))
+    spinning = phase == Phase.SPIN
+    direction = memory.spin_direction[rows].astype(float)
+    wheels[spinning, 0] = -direction[spinning]
+    wheels[spinning, 1] = direction[spinning]
+    wheels[phase == Phase.FLEE] = 1.0
+    memory.spin_steps[rows] = spin_steps - spinning
+    memory.phase[rows] = phase
+    return wheels
 
 
 def _wheels(plan: np.ndarray) -> np.ndarray:
@@ -194,23 +334,26 @@ def _wheels(plan: np.ndarray) -> np.ndarray:
     return wheels
 
 
-def _behaviour(readings: np.ndarray, index: int) -> np.ndarray:
-    return _wheels(_forward_and_turn(_check_readings(readings))[:, index])
+def _behaviour(readings: np.ndarray, index: int, memory: BehaviourMemory | None = None) -> np.ndarray:
+    readings = _check_readings(readings)
+    n = len(readings)
+    return act(np.full(n, index, dtype=np.intp), readings, memory)
 
 
-def avoid_obstacles(readings: np.ndarray) -> np.ndarray:
-    """Avoid obstacles (SPEC §6): turn away from the nearest obstacle and move away; none in range: stand still.
+def avoid_obstacles(readings: np.ndarray, memory: BehaviourMemory | None = None) -> np.ndarray:
+    """Avoid obstacles (SPEC §6): turn its back on the obstacle seen and move away; none in range: stand still.
 
     Args:
         readings: (N, 16) the 8 normalised proximity readings then the 8 normalised light readings, in [0, 1].
+        memory: the robots' memory, advanced by this step; default a fresh one (the first step after a selection).
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1] (1: full speed, 5 mm per control step).
 
     Raises:
-        ValueError: readings not of shape (N, 16).
+        ValueError: readings not of shape (N, 16), or a memory of another length.
     """
-    return _behaviour(readings, AVOID_OBSTACLES)
+    return _behaviour(readings, AVOID_OBSTACLES, memory)
 
 
 def seek_light(readings: np.ndarray) -> np.ndarray:
@@ -243,18 +386,27 @@ def wall_following(readings: np.ndarray) -> np.ndarray:
     return _behaviour(readings, WALL_FOLLOWING)
 
 
-def act(behaviour: np.ndarray, readings: np.ndarray) -> np.ndarray:
+def act(
+    behaviour: np.ndarray,
+    readings: np.ndarray,
+    memory: BehaviourMemory | None = None,
+    selected: np.ndarray | None = None,
+) -> np.ndarray:
     """Each robot's wheel commands under its chosen behaviour: the learner's action, every control step (SPEC §7).
 
     Args:
         behaviour: (N,) integer indices into BEHAVIOURS.
         readings: (N, 16) the 8 normalised proximity readings then the 8 normalised light readings, in [0, 1].
+        memory: the robots' behaviour memory, advanced by this step (changed in place); default a fresh one, as
+            if every robot had just selected its behaviour.
+        selected: (N,) bool, the robots that selected a behaviour this step: their memory is reset first.
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1]; row i is `BEHAVIOURS[behaviour[i]]` of row i of readings.
 
     Raises:
-        ValueError: readings not of shape (N, 16); behaviour not of shape (N,), not integers, or out of range.
+        ValueError: readings not of shape (N, 16); behaviour not of shape (N,), not integers, or out of range; a
+            memory or selected mask of another length.
     """
     readings = _check_readings(readings)
     n = len(readings)
@@ -266,5 +418,22 @@ def act(behaviour: np.ndarray, readings: np.ndarray) -> np.ndarray:
     if n and behaviour.view(np.uintp).max() >= len(BEHAVIOURS):
         bad = np.unique(behaviour[(behaviour < 0) | (behaviour >= len(BEHAVIOURS))])
         raise ValueError(f"behaviour indices {bad}: expected 0 … {len(BEHAVIOURS) - 1} (the indices of BEHAVIOURS)")
-    plan = _forward_and_turn(readings).reshape(2, len(BEHAVIOURS) * n)
-    return _wheels(np.take(plan, behaviour * n + np.arange(n), axis=1))
+    if memory is None:
+        memory = BehaviourMemory.fresh(n)
+    elif len(memory) != n:
+        raise ValueError(f"a behaviour memory of {len(memory)} robots: expected one row per robot ({n})")
+    if selected is not None:
+        selected = np.asarray(selected, dtype=bool)
+        if selected.shape != (n,):
+            raise ValueError(f"selected of shape {selected.shape}: expected ({n},) booleans")
+        memory.reset(selected)
+    terms = _terms(readings)
+    plan = _forward_and_turn(readings, terms).reshape(2, 2 * n)
+    reactive = behaviour != AVOID_OBSTACLES
+    rows = np.flatnonzero(reactive)
+    wheels = np.empty((n, 2))
+    wheels[rows] = _wheels(np.take(plan, (behaviour[rows] - 1) * n + rows, axis=1))
+    avoiding = np.flatnonzero(~reactive)
+    if len(avoiding):
+        wheels[avoiding] = _avoid(readings, terms, memory, avoiding)
+    return wheels

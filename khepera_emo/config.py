@@ -57,9 +57,8 @@ class WorldConfig:
         control_dt: simulated seconds per control step [chosen: 0.05 s].
         v_max: wheel rim speed at full command, m/s; 0.1 m/s covers 5 mm per control step (SPEC §1).
         motor_noise: each wheel command is multiplied by U(1 − x, 1 + x) every step [chosen: 0.05].
-        proximity_range: distance at which an IR reading falls to 0, m (SPEC §1: about 50 mm).
-        proximity_ray_angles: the 3 rays of an IR sensor about its axis, degrees [chosen: −15, 0, +15].
-        proximity_noise: IR reading × U(1 − x, 1 + x) [SPEC §1: ±10 %].
+        proximity_noise: an IR reading of 7 … 1022 × U(1 − x, 1 + x) [SPEC §1: ±10 %]; the probe table itself
+            (Michel's simulator, SPEC §1) is in `world.IR_PROBE_POINTS_MM` and `world.IR_PROBE_VALUES`.
         light_range: a lamp farther than this is not seen, m (Michel's simulator: 250 mm).
         light_half_angle: a lamp farther off the sensor axis than this is not seen, degrees (±60°).
         light_noise: ambient-light reading × U(1 − x, 1 + x) [SPEC §1: ±5 %].
@@ -80,8 +79,6 @@ class WorldConfig:
     control_dt: float = 0.05
     v_max: float = 0.1
     motor_noise: float = 0.05
-    proximity_range: float = 0.05
-    proximity_ray_angles: tuple[float, ...] = (-15.0, 0.0, 15.0)
     proximity_noise: float = 0.10
     light_range: float = 0.25
     light_half_angle: float = 60.0
@@ -100,7 +97,7 @@ class WorldConfig:
     start_clearance: float = 0.06
 
     def __post_init__(self) -> None:
-        positive = ("control_dt", "v_max", "proximity_range", "light_range", "odour_radius")
+        positive = ("control_dt", "v_max", "light_range", "odour_radius")
         for name in positive:
             value = getattr(self, name)
             _check(_is_number(value) and value > 0, name, value, "a finite number > 0")
@@ -133,13 +130,6 @@ class WorldConfig:
                 value,
                 "an integer >= 1",
             )
-        angles = self.proximity_ray_angles
-        _check(
-            isinstance(angles, tuple) and len(angles) >= 1 and all(_is_number(a) for a in angles),
-            "proximity_ray_angles",
-            angles,
-            "a non-empty tuple of angles in degrees",
-        )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from khepera_emo import behaviors
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import ControllerConfig, EmotionConfig
 from khepera_emo.emotion import EmotionModel, EventDetector, emotion_reinforcement, sensation_reinforcement
@@ -143,6 +144,7 @@ class Coordinator:
         self.detector = EventDetector(n, mode=modes, config=self.config)
         self.networks = QNetworks(n, generators=self.generators, config=self.config)
         self.behaviour = np.zeros(n, dtype=int)
+        self.memory = behaviors.BehaviourMemory.fresh(n)
         self._prev_state = np.zeros((n, 8))
         self._has_prev = np.zeros(n, dtype=bool)
 
@@ -157,6 +159,21 @@ class Coordinator:
             self.emotions.reset(mask)
             self.detector.reset(mask)
             self._has_prev[mask] = False
+
+    def step(self, sensations: np.ndarray, readings: np.ndarray) -> tuple[np.ndarray, Decision]:
+        """One control step of the agent: decide, then drive with the chosen behaviours (the loop of SPEC §7).
+
+        Args:
+            sensations: (N, 8) the world's sensations at this step (SPEC §3).
+            readings: (N, 16) the normalised proximity then light readings at this step.
+
+        Returns:
+            The (N, 2) wheel commands and the decision. The caller tells the world which robots selected
+            (`decision.triggered`) so their restlessness resets.
+        """
+        decision = self.decide(sensations)
+        wheels = behaviors.act(decision.behaviour, readings, self.memory, decision.triggered)
+        return wheels, decision
 
     def decide(self, sensations: np.ndarray) -> Decision:
         """One control step of the agent side, for every robot.

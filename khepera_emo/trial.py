@@ -13,7 +13,6 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from khepera_emo import behaviors
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.controller import Coordinator, Decision
 from khepera_emo.statistics import PeriodStatistics
@@ -111,10 +110,9 @@ class TrialBatch:
         reported = self.step
         while self.step < until:
             self.step += 1
-            decision = coordinator.decide(observation.sensations)
-            world.behaviour_selected(decision.triggered)
             readings = np.concatenate([observation.proximity, observation.light], axis=1)
-            actions = behaviors.act(decision.behaviour, readings)
+            actions, decision = coordinator.step(observation.sensations, readings)
+            world.behaviour_selected(decision.triggered)
             observation = world.step(actions)
             dead = observation.dead.copy()
             if on_step is not None:

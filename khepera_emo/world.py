@@ -41,6 +41,23 @@ LIGHT_BRIGHTEST = 50.0  # ambient-light reading at its brightest
 LIGHT_DROP = LIGHT_DARK - LIGHT_BRIGHTEST  # the most a lamp can lower a reading
 REAR_SENSORS = (6, 7)  # the two rear sensors, through which energy is taken (§3.1)
 N_SENSORS = 8
+
+# Michel's IR probe model (SPEC §1, the 2-D simulator's IRSensorDistanceValue): three chains of five probe points
+# in the sensor's frame (forward, lateral; mm), nearest first, and the value each point gives when it is the chain's
+# first point inside an obstacle. The reading is the sum of the three chains' values, capped at 1023.
+IR_PROBE_POINTS_MM = np.array(
+    [
+        [(4, 4), (8, 8), (16, 10), (26, 14), (40, 18)],  # left
+        [(12, 0), (20, 0), (32, 0), (44, 0), (58, 0)],  # centre
+        [(4, -4), (8, -8), (16, -10), (26, -14), (40, -18)],  # right
+    ],
+    dtype=float,
+)
+IR_PROBE_VALUES = np.array(
+    [[1023, 800, 600, 400, 60], [900, 750, 650, 160, 40], [1023, 800, 600, 400, 60]], dtype=float
+)
+# A reading below this is noise: replaced by a random integer 0 … IR_NOISE_FLOOR − 1 (SPEC §1).
+IR_NOISE_FLOOR = 7
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
 _N_NOISE = 2 + 2 * N_SENSORS
 
@@ -182,13 +199,14 @@ class WorldCore:
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
-        ray_angles = np.radians(np.asarray(config.proximity_ray_angles, dtype=float))
+        probes = ir_probe_rays()
         # (8 · n_rays,) ray directions in the robot frame, grouped by sensor.
-        self._ir_ray_yaw = (self.layout.sensor_yaw[:, None] + ray_angles[None, :]).ravel()
-        self._ir_ray_sensor = np.repeat(np.arange(N_SENSORS), len(ray_angles))
+        self._ir_ray_yaw = (self.layout.sensor_yaw[:, None] + probes.angle[None, :]).ravel()
+        self._ir_ray_sensor = np.repeat(np.arange(N_SENSORS), len(probes.angle))
         self._n_ir_rays = len(self._ir_ray_yaw)
+        self._probes = probes
         # Beyond this distance from every obstacle a robot's IR rays cannot read anything (see _cast), m.
-        self._ir_reach = config.proximity_range + float(np.linalg.norm(self.layout.sensor_xy, axis=1).max()) + 0.005
+        self._ir_reach = probes.reach + float(np.linalg.norm(self.layout.sensor_xy, axis=1).max()) + 0.005
 
     def __getstate__(self) -> dict:
         # The ray batch holds C memory and is rebuilt by the owner (see BatchedWorld.__setstate__).
@@ -502,11 +520,8 @@ class WorldCore:
         dist, geom = self._cast(robots, xy, pnt, vec, n_ir)
 
         noise = self._noise[robots]
-        # IR (SPEC §1): 1023 · max over rays of max(0, 1 − d / range), × U(0.9, 1.1), clipped to [0, 1023].
-        ir_dist = dist[:, :n_ir].reshape(n, N_SENSORS, -1)
-        closeness = np.where(ir_dist >= 0, np.maximum(0.0, 1.0 - ir_dist / cfg.proximity_range), 0.0)
-        ir_noise = 1.0 + cfg.proximity_noise * (2.0 * noise[:, 2 : 2 + N_SENSORS] - 1.0)
-        proximity = np.clip(closeness.max(axis=2) * ir_noise, 0.0, 1.0)
+        reading = self._probes.reading(dist[:, :n_ir].reshape(n, N_SENSORS, -1))
+        proximity = ir_noisy(reading, noise[:, 2 : 2 + N_SENSORS], cfg.proximity_noise) / PROXIMITY_MAX
 
         # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).
         seen = np.zeros((n, N_SENSORS * n_lamps), dtype=bool)
@@ -525,6 +540,60 @@ class WorldCore:
         light = (LIGHT_DARK - reading) / LIGHT_DROP
         window_light = np.minimum(1.0, (drop * window_open[:, None, :]).sum(axis=2) / LIGHT_DROP)
         return proximity, light, window_light
+
+
+@dataclasses.dataclass(frozen=True)
+class IRProbeRays:
+    """Michel's probe points as rays from the sensor: one ray per distinct probe direction (SPEC §1).
+
+    A probe point counts as inside an obstacle when the ray towards it hits an obstacle at or before the point's
+    distance (in the plane, for convex obstacles, the same as the point lying inside or behind the obstacle's
+    near face).
+
+    Attributes:
+        angle: (n_rays,) ray directions off the sensor's axis, rad (9 rays: the centre chain's axis and four
+            directions on each side).
+        ray: (3, 5) the ray of each probe point (index into angle).
+        distance: (3, 5) each probe point's distance from the sensor, m.
+        reach: the farthest probe point, m: a sensor reads nothing with no obstacle this near.
+    """
+
+    angle: np.ndarray
+    ray: np.ndarray
+    distance: np.ndarray
+    reach: float
+
+    def reading(self, ray_dist: np.ndarray) -> np.ndarray:
+        """(N, 8, n_rays) hit distances (m, negative for no hit) → (N, 8) noise-free readings in 0 … 1023.
+
+        Each chain gives the value of its first probe point inside an obstacle (0 if none); the reading is the sum
+        of the three chains' values, capped at 1023.
+        """
+        hit = np.where(ray_dist >= 0, ray_dist, np.inf)[..., self.ray]  # (N, 8, 3, 5)
+        inside = hit <= self.distance
+        first = inside.argmax(axis=3)  # the nearest point inside (0 when none is; masked below)
+        value = np.where(inside.any(axis=3), IR_PROBE_VALUES[np.arange(3), first], 0.0)
+        return np.minimum(value.sum(axis=2), PROXIMITY_MAX)
+
+
+def ir_probe_rays() -> IRProbeRays:
+    """The rays that sample Michel's probe points (see `IRProbeRays`)."""
+    points = IR_PROBE_POINTS_MM / 1000.0
+    angles = np.round(np.degrees(np.arctan2(points[..., 1], points[..., 0])), 9)
+    unique, ray = np.unique(angles, return_inverse=True)
+    distance = np.hypot(points[..., 0], points[..., 1])
+    return IRProbeRays(np.radians(unique), ray.reshape(points.shape[:2]), distance, float(distance.max()))
+
+
+def ir_noisy(reading: np.ndarray, uniforms: np.ndarray, noise: float) -> np.ndarray:
+    """Michel's IR noise (SPEC §1) on noise-free readings, from one U(0, 1) draw per reading.
+
+    A reading below 7 becomes a random integer 0 … 6, one of 1023 stays 1023, any other is multiplied by
+    U(1 − noise, 1 + noise) and capped at 1023.
+    """
+    floor = np.floor(uniforms * IR_NOISE_FLOOR)
+    scaled = np.minimum(reading * (1.0 + noise * (2.0 * uniforms - 1.0)), PROXIMITY_MAX)
+    return np.where(reading < IR_NOISE_FLOOR, floor, np.where(reading >= PROXIMITY_MAX, PROXIMITY_MAX, scaled))
 
 
 def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@
         <geom group="3"/>
         <!-- The chassis touches obstacles (contype 2) and never the floor. -->
         <default class="chassis">
-          <geom type="cylinder" size="0.0275 0.0125" pos="0 0 0.0175" contype="2" conaffinity="2" mass="0.07"
+          <geom type="cylinder" size="0.0275 0.0125" pos="0 0 0.0175" contype="2" conaffinity="2" condim="1" priority="1" mass="0.07"
             rgba="0.2 0.5 0.8 1"/>
         </default>
         <!-- Wheels and skids touch the floor (contype 1) and never obstacles. -->
@@ -36,7 +36,7 @@
       </default>
       <!-- Velocity servos on the wheel joints; the world core sets ctrl = command * v_max / wheel radius. -->
       <default class="wheel_motor">
-        <velocity kv="0.00005"/>
+        <velocity kv="0.00002"/>
       </default>
     </default>
   </default>

@@ -31,11 +31,14 @@ def placed(poses) -> BatchedWorld:
 
 
 def drive(world: BatchedWorld, behaviour, steps: int) -> tuple[list[Observation], list[np.ndarray]]:
-    """Runs `behaviour` on every robot for `steps` control steps: the observations after each, and the commands."""
+    """Runs `behaviour` on every robot for `steps` control steps, selected at the first: the observations after each,
+    and the commands."""
     observations, commands = [], []
     obs = world.last
+    index = np.full(world.n_robots, BEHAVIOURS.index(behaviour.__name__))
+    memory = behaviors.BehaviourMemory.fresh(world.n_robots)
     for _ in range(steps):
-        command = behaviour(readings_of(obs))
+        command = act(index, readings_of(obs), memory)
         obs = world.step(command)
         observations.append(obs)
         commands.append(command)
@@ -154,7 +157,7 @@ def test_avoid_turns_away_from_a_wall_ahead_and_moves_off():
     assert abs(angle(last.heading[3] - np.pi)) < np.radians(10)
     # … moved off, out of the sensors' range, and then stood still.
     assert np.all(WALL - RADIUS - last.xy[:, 0] > 0.03)
-    assert np.all(last.proximity == 0.0)
+    assert np.all(last.proximity <= behaviors.PROXIMITY_THRESHOLD)
     np.testing.assert_array_equal(commands[-1], 0.0)
 
 
@@ -162,7 +165,7 @@ def test_avoid_stands_still_with_no_obstacle_in_range():
     world = placed([[0.0, 0.1, 0.3], [-0.1, 0.3, -2.0]])
     start = world.last.xy.copy()
     observations, commands = drive(world, avoid_obstacles, 20)
-    assert all(np.all(o.proximity == 0.0) for o in observations)
+    assert all(np.all(o.proximity <= behaviors.PROXIMITY_THRESHOLD) for o in observations)
     np.testing.assert_array_equal(np.array(commands), 0.0)
     np.testing.assert_allclose(observations[-1].xy, start, atol=1e-4)
 

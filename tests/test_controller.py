@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from khepera_emo import behaviors
 from khepera_emo.agent import ControllerAgent
 from khepera_emo.cli import app
 from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS, Coordinator
@@ -69,10 +68,10 @@ def test_restlessness_restarts_after_every_selection():
     observation = world.reset()
     selections = 0
     for _ in range(400):
-        decision = coordinator.decide(observation.sensations)
-        world.behaviour_selected(decision.triggered)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        observation = world.step(behaviors.act(decision.behaviour, readings))
+        actions, decision = coordinator.step(observation.sensations, readings)
+        world.behaviour_selected(decision.triggered)
+        observation = world.step(actions)
         restlessness = observation.sensations[decision.triggered, 2]
         assert np.all(restlessness <= world.config.restlessness_up + 1e-12)
         selections += decision.triggered.sum()
@@ -90,10 +89,10 @@ def test_same_controller_through_both_doors_gives_the_same_trajectory():
     for _ in range(300):
         action = agent.step(timestep)
         timestep = env.step(action)
-        decision = coordinator.decide(observation.sensations)
-        world.behaviour_selected(decision.triggered)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        observation = world.step(behaviors.act(decision.behaviour, readings))
+        actions, decision = coordinator.step(observation.sensations, readings)
+        world.behaviour_selected(decision.triggered)
+        observation = world.step(actions)
         assert agent.last.behaviour[0] == decision.behaviour[0]
         np.testing.assert_array_equal(timestep.observation["khepera/position"], observation.xy[0])
         np.testing.assert_array_equal(timestep.observation["sensations"], observation.sensations[0])
