@@ -14,7 +14,7 @@ controllers.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -160,26 +160,37 @@ class Coordinator:
             self.detector.reset(mask)
             self._has_prev[mask] = False
 
-    def step(self, sensations: np.ndarray, readings: np.ndarray) -> tuple[np.ndarray, Decision]:
+    def step(
+        self,
+        sensations: np.ndarray,
+        readings: np.ndarray,
+        choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    ) -> tuple[np.ndarray, Decision]:
         """One control step of the agent: decide, then drive with the chosen behaviours (the loop of SPEC §7).
 
         Args:
             sensations: (N, 8) the world's sensations at this step (SPEC §3).
             readings: (N, 16) the normalised proximity then light readings at this step.
+            choose: for scripted coordinators (`scripted.Oracle`): given the indices of the robots triggered on
+                this step and the networks' choice for them, the behaviours they select (the networks' choice is
+                drawn either way, so every robot's random stream stays as it is).
 
         Returns:
             The (N, 2) wheel commands and the decision. The caller tells the world which robots selected
             (`decision.triggered`) so their restlessness resets.
         """
-        decision = self.decide(sensations)
+        decision = self.decide(sensations, choose)
         wheels = behaviors.act(decision.behaviour, readings, self.memory, decision.triggered)
         return wheels, decision
 
-    def decide(self, sensations: np.ndarray) -> Decision:
+    def decide(
+        self, sensations: np.ndarray, choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    ) -> Decision:
         """One control step of the agent side, for every robot.
 
         Args:
             sensations: (N, 8) the world's sensations at this step (SPEC §3).
+            choose: see `step`.
 
         Returns:
             The decision; `behaviour` is what drives each robot now. The caller tells the world which robots
@@ -203,7 +214,7 @@ class Coordinator:
                 prev_behaviours=self.behaviour[robots],
                 learn=learn,
             )
-            self.behaviour[robots] = chosen
+            self.behaviour[robots] = chosen if choose is None else choose(robots, chosen)
             self._prev_state[robots] = perceived
             self._has_prev[robots] = True
         return Decision(

@@ -146,3 +146,162 @@ def standing_still(obs: world_lib.Observation, robot: int, layout) -> np.ndarray
     """The policy that never moves."""
     del obs, robot, layout  # Unused.
     return np.zeros(2)
+
+
+# --- coordinators that choose among the three behaviours at the emotional controller's triggers (SPEC §2 (4), (5)) ---
+
+
+@dataclasses.dataclass(frozen=True)
+class Oracle:
+    """A privileged coordinator that chooses among the three behaviours only (SPEC §2, condition (4)).
+
+    It selects only where the emotional controller's event detector triggers (as a learner would), and a selection
+    resets restlessness and the behaviours' memory as a learner's does. Its rules, at a trigger, from the world's
+    observation (privileged: it reads the energy and which lamps' windows are open):
+
+    1. a release window is open at a lamp within the odour radius (it can eat): avoid obstacles, which turns the
+       robot's back to the lamp it has just bumped and stands there;
+    2. else, hungry (E ≤ `eat_below`) and a lamp's light seen (only lit lamps shine): seek light, which ends in a
+       bump (a new window);
+    3. else, hungry: wall following, to find a lamp;
+    4. else (not hungry): avoid obstacles, which stands still once out of range (standing is the cheapest).
+
+    Args:
+        eat_below: energy at or below which it looks for food [chosen: 0.7, about 1 − a window's yield, so that a
+            window is not wasted against the full battery].
+    """
+
+    eat_below: float = 0.7
+
+    def choose(self, observation: world_lib.Observation, robots: np.ndarray) -> np.ndarray:
+        """(M,) behaviours (indices into behaviors.BEHAVIOURS) for the listed robots."""
+        from khepera_emo import behaviors  # the world's tools do not otherwise need the agent side
+
+        smell = observation.sensations[robots, 5] > 0
+        hungry = observation.energy[robots] <= self.eat_below
+        sees_light = observation.light[robots].max(axis=1) > behaviors.LIGHT_THRESHOLD
+        return np.select(
+            [smell, hungry & sees_light, hungry],
+            [behaviors.AVOID_OBSTACLES, behaviors.SEEK_LIGHT, behaviors.WALL_FOLLOWING],
+            behaviors.AVOID_OBSTACLES,
+        )
+
+
+@dataclasses.dataclass
+class Budget:
+    """The food budget measured over a run of coordinators (SPEC §2), per coordinator.
+
+    Attributes:
+        robots: robots run with it; steps: control steps each.
+        mean_energy: mean E over all steps and robots.
+        deaths_per_100k: deaths per robot per 100,000 steps.
+        windows: release windows opened, all robots.
+        yield_per_window: ȳ, energy gained per window opened (all gain / windows).
+        motor_usage: ū, mean motor usage.
+        contact_pct: % of steps in contact with an obstacle.
+        behaviour_share: {behaviour: share of steps it drove the robot}.
+        spend_per_10k: {behaviour: energy spent per 10,000 steps driven by it}.
+    """
+
+    robots: int
+    steps: int
+    mean_energy: float
+    deaths_per_100k: float
+    windows: int
+    yield_per_window: float
+    motor_usage: float
+    contact_pct: float
+    behaviour_share: dict[str, float]
+    spend_per_10k: dict[str, float]
+
+
+def run_at_triggers(
+    oracle_robots: int,
+    random_robots: int,
+    steps: int,
+    seed: int,
+    world_config=None,
+    oracle: Oracle | None = None,
+) -> dict[str, Budget]:
+    """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
+
+    The random coordinator is the `random` controller (`controller.CONTROLLERS`): the same triggers, uniform choices.
+    A robot that dies is recharged and respawned as in a learning trial (SPEC §2), and the death counted.
+
+    Args:
+        oracle_robots, random_robots: how many robots each coordinator drives (robots 0 … are the oracle's).
+        steps: control steps.
+        seed: the seed of every robot's streams.
+        world_config: the task's parameters (default `WorldConfig()`).
+        oracle: the oracle's rules (default `Oracle()`).
+
+    Returns:
+        {"oracle": Budget, "random": Budget} (a coordinator with no robots is left out).
+    """
+    from khepera_emo import behaviors
+    from khepera_emo.controller import Coordinator
+
+    n = oracle_robots + random_robots
+    if oracle_robots < 0 or random_robots < 0 or n == 0:
+        raise ValueError(
+            f"oracle_robots={oracle_robots}, random_robots={random_robots}: expected counts >= 0, not both 0"
+        )
+    oracle = oracle or Oracle()
+    world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
+    coordinator = Coordinator(["random"] * n, seed=seed)
+    is_oracle = np.arange(n) < oracle_robots
+    cfg = world.config
+    energy = np.zeros(n)
+    deaths = np.zeros(n)
+    gained = np.zeros(n)
+    windows = np.zeros(n)
+    usage = np.zeros(n)
+    contact = np.zeros(n)
+    by_behaviour = np.zeros((n, len(behaviors.BEHAVIOURS)))
+    spent = np.zeros((n, len(behaviors.BEHAVIOURS)))
+    observation = world.reset()
+    rows = np.arange(n)
+    for _ in range(steps):
+        last = observation
+
+        def choose(robots: np.ndarray, chosen: np.ndarray, last=last) -> np.ndarray:
+            return np.where(is_oracle[robots], oracle.choose(last, robots), chosen)
+
+        readings = np.concatenate([observation.proximity, observation.light], axis=1)
+        actions, decision = coordinator.step(observation.sensations, readings, choose)
+        world.behaviour_selected(decision.triggered)
+        before = observation.window_open.copy()
+        observation = world.step(actions)
+        energy += observation.energy
+        gained += observation.gained
+        windows += (observation.window_open & ~before).sum(axis=1)
+        usage += observation.motor_usage
+        contact += observation.collision
+        by_behaviour[rows, decision.behaviour] += 1
+        spent[rows, decision.behaviour] += cfg.c_idle + cfg.c_motor * observation.motor_usage
+        dead = observation.dead.copy()
+        deaths += dead
+        if dead.any():
+            observation = world.respawn(dead)
+            coordinator.restart(dead)
+    budgets = {}
+    for name, mask in (("oracle", is_oracle), ("random", ~is_oracle)):
+        if not mask.any():
+            continue
+        total = steps * mask.sum()
+        driven = by_behaviour[mask].sum(axis=0)
+        budgets[name] = Budget(
+            robots=int(mask.sum()),
+            steps=steps,
+            mean_energy=float(energy[mask].sum() / total),
+            deaths_per_100k=float(deaths[mask].sum() / total * 100_000),
+            windows=int(windows[mask].sum()),
+            yield_per_window=float(gained[mask].sum() / max(windows[mask].sum(), 1)),
+            motor_usage=float(usage[mask].sum() / total),
+            contact_pct=float(100 * contact[mask].sum() / total),
+            behaviour_share={b: float(driven[i] / total) for i, b in enumerate(behaviors.BEHAVIOURS)},
+            spend_per_10k={
+                b: float(spent[mask, i].sum() / max(driven[i], 1) * 10_000) for i, b in enumerate(behaviors.BEHAVIOURS)
+            },
+        )
+    return budgets

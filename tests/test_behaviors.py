@@ -8,7 +8,7 @@ import pytest
 from khepera_emo import behaviors
 from khepera_emo.behaviors import BEHAVIOURS, act, avoid_obstacles, seek_light, wall_following
 from khepera_emo.config import WorldConfig
-from khepera_emo.world import LIGHT_DARK, LIGHT_DROP, BatchedWorld, Observation
+from khepera_emo.world import LIGHT_DARK, LIGHT_DROP, BatchedWorld, Observation, obstacle_distance
 
 FUNCTIONS = (avoid_obstacles, seek_light, wall_following)
 WALL = 0.5  # the inner faces of the outer walls are at x, y = ±0.5 m
@@ -136,7 +136,9 @@ def test_light_threshold_is_above_the_noise_in_the_dark():
 
 def test_with_nothing_in_range_avoid_and_seek_stand_still_and_wall_following_goes_full_speed():
     readings = np.zeros((5, 16))
-    readings[:, 8:] = np.random.default_rng(4).uniform(0.0, 0.056, (5, 8))  # the dark's noise
+    rng = np.random.default_rng(4)
+    readings[:, :8] = rng.integers(0, 7, (5, 8)) / 1023  # Michel's IR noise with nothing in range
+    readings[:, 8:] = rng.uniform(0.0, 0.056, (5, 8))  # the dark's noise
     np.testing.assert_array_equal(avoid_obstacles(readings), 0.0)
     np.testing.assert_array_equal(seek_light(readings), 0.0)
     np.testing.assert_array_equal(wall_following(readings), 1.0)
@@ -221,3 +223,140 @@ def test_wall_following_keeps_along_a_wall():
     assert np.all((gap > 0.005) & (gap < 0.045)), "in the side sensors' range all along"
     assert along[-1, 0] > 0.35 and along[-1, 1] < -0.35 and along[-1, 2] > 0.3, "most of full speed, along the wall"
     assert np.all(np.abs(np.sin(observations[-1].heading)) < np.sin(np.radians(15))), "parallel to it"
+
+
+# --- avoid obstacles' memory ------------------------------------------------------------------------------------------
+
+
+def test_avoid_commits_to_a_spin_and_a_selection_resets_it():
+    memory = behaviors.BehaviourMemory.fresh(2)
+    ahead = np.zeros((2, 16))
+    ahead[:, 2:4] = 0.9  # an obstacle dead ahead: spin left, half a turn
+    first = act(np.zeros(2, dtype=int), ahead, memory)
+    np.testing.assert_array_equal(first, [[-1.0, 1.0], [-1.0, 1.0]])
+    steps = int(memory.spin_steps[0]) + 1
+    assert steps == round((np.pi + behaviors.SPIN_RATE * 0 + behaviors.SPIN_LAG) / behaviors.SPIN_RATE)
+    nothing = np.zeros((2, 16))
+    for _ in range(steps - 1):  # the spin goes on whatever it sees now
+        np.testing.assert_array_equal(act(np.zeros(2, dtype=int), nothing, memory), [[-1.0, 1.0], [-1.0, 1.0]])
+    # Spin done, nothing in range: the flee ends at once and it stands still …
+    np.testing.assert_array_equal(act(np.zeros(2, dtype=int), nothing, memory), 0.0)
+    np.testing.assert_array_equal(act(np.zeros(2, dtype=int), ahead, memory), 0.0)  # … until a selection
+    right = np.zeros((2, 16))
+    right[:, 4:6] = 0.9  # an obstacle on the right: spin left, a little less than half a turn
+    wheels = act(np.zeros(2, dtype=int), right, memory, selected=np.array([True, False]))
+    np.testing.assert_array_equal(wheels, [[-1.0, 1.0], [0.0, 0.0]])
+
+
+def test_avoid_with_memory_does_not_depend_on_the_robots_beside_it():
+    rng = np.random.default_rng(7)
+    sequence = [random_readings(40, seed=s) for s in range(30)]
+    selected = rng.uniform(size=(30, 40)) < 0.1
+    behaviour = rng.integers(0, 3, 40)
+
+    def run(rows):
+        memory = behaviors.BehaviourMemory.fresh(len(rows))
+        return np.array(
+            [act(behaviour[rows], r[rows], memory, sel[rows]) for r, sel in zip(sequence, selected, strict=True)]
+        )
+
+    together = run(np.arange(40))
+    for start, n in [(0, 1), (5, 7), (13, 27)]:
+        np.testing.assert_array_equal(run(np.arange(start, start + n)), together[:, start : start + n])
+
+
+def test_memory_of_the_wrong_length_is_refused():
+    with pytest.raises(ValueError, match=r"a behaviour memory of 3 robots: expected one row per robot \(2\)"):
+        act(np.zeros(2, dtype=int), np.zeros((2, 16)), behaviors.BehaviourMemory.fresh(3))
+    with pytest.raises(ValueError, match=r"selected of shape \(3,\): expected \(2,\) booleans"):
+        act(np.zeros(2, dtype=int), np.zeros((2, 16)), selected=np.zeros(3, dtype=bool))
+
+
+def test_avoid_next_to_a_wall_ends_facing_away_out_of_range_and_still():
+    # 10 mm from the east wall at bearings all round; the committed spin lands within 35° of facing away (the bearing
+    # of a flat wall from the sensors that see it most is off by up to about 30°).
+    headings = np.radians(np.arange(-180.0, 180.0, 30.0))
+    world = placed([[WALL - RADIUS - 0.01, -0.3, h] for h in headings])
+    observations, commands = drive(world, avoid_obstacles, 50)
+    last = observations[-1]
+    assert np.all(np.abs(angle(last.heading - np.pi)) < np.radians(35))
+    assert np.all(last.proximity <= behaviors.PROXIMITY_THRESHOLD)
+    np.testing.assert_array_equal(commands[-1], 0.0)
+    assert sum(o.collision.sum() for o in observations) == 0
+
+
+def nest_bumps(n: int, seed: int):
+    """Robots driven straight at a lamp from its nest's opening (head-on and oblique, ±35°) until they bump it, then
+    avoid obstacles alone, selected at the step after the bump. Returns, for the robots that bumped their lamp first
+    (and no brick), (steps since the bump, robot) arrays of the rear light fed on and of contact, over 60 steps."""
+    rng = np.random.default_rng(seed)
+    world = BatchedWorld(n, seed=seed)
+    world.reset()
+    layout = world.layout
+    lamp = rng.integers(0, layout.n_lamps, n)
+    centre, axis = layout.lamp_xy[lamp], layout.lamp_axis[lamp]
+    across = np.stack([-axis[:, 1], axis[:, 0]], axis=1)
+    xy = centre + rng.uniform(0.07, 0.11, (n, 1)) * axis + rng.uniform(-0.03, 0.03, (n, 1)) * across
+    to_lamp = centre - xy
+    heading = np.arctan2(to_lamp[:, 1], to_lamp[:, 0]) + np.radians(rng.uniform(-35, 35, n))
+    world.place(np.arange(n), np.c_[xy, heading])
+    obs = world.observe_still()
+    memory = behaviors.BehaviourMemory.fresh(n)
+    bumped_at = np.full(n, -1)
+    wrong = np.zeros(n, dtype=bool)
+    rear, contact = np.zeros((60, n)), np.zeros((60, n), dtype=bool)
+    for step in range(160):
+        avoiding = bumped_at >= 0
+        commands = act(np.where(avoiding, 0, 2), readings_of(obs), memory, selected=bumped_at == step - 1)
+        commands[~avoiding] = 1.0  # straight ahead until the bump
+        obs = world.step(commands)
+        new = (bumped_at < 0) & obs.bumped.any(axis=1)
+        wrong |= new & ~obs.bumped[np.arange(n), lamp]
+        bumped_at[new] = step
+        since = step - bumped_at
+        rows = np.flatnonzero(avoiding & (since < 60))
+        rear[since[rows], rows] = obs.gained[rows] / world.config.energy_gain  # the bumped lamp's rear light
+        contact[since[rows], rows] = obs.collision[rows]
+    good = (bumped_at >= 0) & (bumped_at < 100) & ~wrong
+    return rear[:, good], contact[:, good], world.config.window_steps
+
+
+def test_avoid_from_a_bump_on_a_lamp_in_its_nest_turns_its_back_and_feeds():
+    rear, contact, window = nest_bumps(90, seed=5)
+    assert rear.shape[1] >= 50, "at least 50 bumps on a lamp"
+    # The rear light (mean of light_6 and light_7 from the bumped lamp) from step 20 until the window closes.
+    held = (rear[20 : window - 1] >= 0.5).all(axis=0)
+    assert held.mean() >= 0.9, f"rear light held >= 0.5 in {held.mean():.0%} of bumps"
+    energy_gain = WorldConfig().energy_gain
+    assert (rear[:window].sum(axis=0) * energy_gain).mean() >= 0.22, "mean yield per window"
+    assert contact[:window].mean() < 0.05, "in contact on under 5 % of its steps"
+
+
+# --- seek light does not pin ------------------------------------------------------------------------------------------
+
+
+def test_seek_light_from_random_poses_bumps_the_lamp_and_is_never_pinned_against_a_brick():
+    rng = np.random.default_rng(11)
+    m = 400
+    world = BatchedWorld(m, seed=4)
+    world.reset()
+    layout = world.layout
+    lamp = rng.integers(0, layout.n_lamps, m)
+    bearing, distance = rng.uniform(-np.pi, np.pi, m), rng.uniform(0.06, 0.24, m)
+    xy = layout.lamp_xy[lamp] + distance[:, None] * np.c_[np.cos(bearing), np.sin(bearing)]
+    free = (obstacle_distance(layout, xy) > 0.035) & (np.abs(xy) < 0.47).all(axis=1)
+    world.place(np.arange(m), np.c_[xy, rng.uniform(-np.pi, np.pi, m)])
+    obs = world.observe_still()
+    in_view = free & (obs.light.max(axis=1) > behaviors.LIGHT_THRESHOLD)
+    assert in_view.sum() >= 50, "at least 50 random poses with a lit lamp in view"
+    bumped = np.zeros(m, dtype=bool)
+    run_length = np.zeros(m, dtype=int)
+    longest = np.zeros(m, dtype=int)
+    for _ in range(300):
+        obs = world.step(seek_light(readings_of(obs)))
+        bumped |= obs.bumped.any(axis=1)
+        on_brick = obs.collision & ~obs.bumped.any(axis=1)
+        run_length = np.where(on_brick, run_length + 1, 0)
+        longest = np.maximum(longest, run_length)
+    assert bumped[in_view].mean() >= 0.8, f"bumped a lamp within 300 steps from {bumped[in_view].mean():.0%}"
+    assert longest[in_view].max() <= 50, f"in contact with a brick for {longest[in_view].max()} steps in a row"

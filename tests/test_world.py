@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from khepera_emo.config import WorldConfig
-from khepera_emo.world import BatchedWorld, obstacle_distance
+from khepera_emo.world import IR_PROBE_POINTS_MM, IR_PROBE_VALUES, BatchedWorld, obstacle_distance
 
 LAMP2 = np.array([0.15, -0.46])  # lamp_2, its nest open to the north (+y), its back on the south wall
 TOUCH = 0.017 + 0.0275  # lamp half size + robot radius, m
@@ -240,3 +240,83 @@ def test_out_of_range_parameters_are_clear_errors(overrides, match):
 def test_bad_world_arguments_are_clear_errors(kwargs, match):
     with pytest.raises(ValueError, match=match):
         BatchedWorld(**kwargs)
+
+
+# --- Michel's IR probe model (SPEC §1) -------------------------------------------------------------------------------
+
+
+def probe_table_reading(world: BatchedWorld, xy: np.ndarray, heading: float, sensor: int) -> float:
+    """A sensor's noise-free reading by the 2-D simulator's rule, from the layout's obstacle boxes: each chain gives
+    the value of its first probe point that lies inside an obstacle, or behind one as seen from the sensor (ours,
+    SPEC §1: the sensor's light does not pass through a brick's corner); the sum, capped at 1023."""
+    layout = world.layout
+    yaw = heading + layout.sensor_yaw[sensor]
+    c, s = np.cos(heading), np.sin(heading)
+    origin = xy + [c * layout.sensor_xy[sensor, 0] - s * layout.sensor_xy[sensor, 1],
+                   s * layout.sensor_xy[sensor, 0] + c * layout.sensor_xy[sensor, 1]]  # fmt: skip
+    forward, lateral = IR_PROBE_POINTS_MM[..., 0] / 1000, IR_PROBE_POINTS_MM[..., 1] / 1000
+    points = origin + np.stack([np.cos(yaw) * forward - np.sin(yaw) * lateral,
+                                np.sin(yaw) * forward + np.cos(yaw) * lateral], axis=-1)  # fmt: skip
+    along = np.linspace(0.0, 1.0, 400)[:, None, None, None]  # the sight line from the sensor to each point
+    sight = origin + along * (points - origin)
+    inside = (obstacle_distance(layout, sight.reshape(-1, 2)).reshape(400, 3, 5) == 0).any(axis=0)
+    first = [IR_PROBE_VALUES[chain][np.argmax(inside[chain])] if inside[chain].any() else 0.0 for chain in range(3)]
+    return min(sum(first), 1023.0)
+
+
+def assert_reads_the_probe_table(world: BatchedWorld, poses: np.ndarray, repeats: int = 4) -> list[float]:
+    """Every sensor of every robot reads the probe table's value within Michel's noise, over a few looks."""
+    expected = np.array([[probe_table_reading(world, p[:2], p[2], i) for i in range(8)] for p in poses])
+    for _ in range(repeats):
+        reading = world.observe_still().proximity * 1023
+        low = np.where(expected < 7, 0, np.where(expected >= 1023, 1023, np.floor(expected * 0.9)))
+        high = np.where(expected < 7, 6, np.minimum(np.ceil(expected * 1.1), 1023))
+        bad = (reading < low - 1e-9) | (reading > high + 1e-9)
+        assert not bad.any(), f"readings {reading[bad]} where the probe table gives {expected[bad]}"
+    return expected
+
+
+def test_a_flat_wall_ahead_reads_the_probe_table():
+    # The front sensors s2, s3 (24.5 mm ahead of the centre) facing the east wall at known distances.
+    distances = np.array([0.002, 0.006, 0.010, 0.018, 0.029, 0.036, 0.043, 0.050, 0.057, 0.065])
+    poses = np.array([[0.5 - 0.0245 - d, -0.3, EAST] for d in distances])
+    world = placed(poses)
+    expected = assert_reads_the_probe_table(world, poses)
+    # SPEC §1's worked values: a flat wall 29 mm ahead reads ≈ 770, 36 mm ≈ 280, 50 mm ≈ 40; beyond 58 mm nothing.
+    assert expected[[4, 5, 7, 9], 2].tolist() == [770.0, 280.0, 40.0, 0.0]
+    assert expected[0, 2] == 1023.0
+
+
+def test_a_corner_a_lamp_and_bricks_read_the_probe_table():
+    rng = np.random.default_rng(3)
+    corner = [[0.5 - rng.uniform(0.03, 0.07), 0.5 - rng.uniform(0.03, 0.07), rng.uniform(0, np.pi / 2)]
+              for _ in range(6)]  # fmt: skip
+    # Facing lamp_2 from its nest's opening, straight and oblique, and beside its nest's outer side wall.
+    lamp = [[LAMP2[0] + dx, LAMP2[1] + 0.0445 + gap, SOUTH + turn]
+            for dx, gap, turn in [(0, 0.002, 0), (0, 0.02, 0), (0.01, 0.01, 0.4), (-0.015, 0.005, -0.6)]]  # fmt: skip
+    bricks = [[0.25 + 0.0275 + 0.01, LAMP2[1] + 0.03, WEST + 0.3]]
+    poses = np.array(corner + lamp + bricks)
+    world = placed(poses)
+    expected = assert_reads_the_probe_table(world, poses)
+    assert (expected > 0).sum(axis=1).min() >= 2  # every pose sees its obstacle on two sensors or more
+
+
+def test_with_nothing_in_range_every_sensor_reads_noise_below_7():
+    world = placed([[0.0, 0.1, 0.3], [-0.1, 0.3, -2.0]])
+    readings = np.array([world.step(np.zeros((2, 2))).proximity * 1023 for _ in range(200)])
+    assert set(np.unique(readings)) == set(range(7))  # a random integer 0 … 6
+
+
+# --- the wheel servos ------------------------------------------------------------------------------------------------
+
+
+def test_a_stop_from_full_speed_does_not_spring_back():
+    world = placed([[0.0, 0.1, EAST], [-0.2, 0.3, NORTH]])
+    run(world, [1, 1], 30)
+    xy = np.array([o.xy for o in run(world, [0, 0], 10)])  # (10, N, 2)
+    heading = np.array([EAST, NORTH])
+    along = xy @ np.array([np.cos(heading), np.sin(heading)])  # (10, N, N): each robot along each heading
+    along = along[:, np.arange(2), np.arange(2)]
+    back = along.max(axis=0) - along[-1]
+    assert np.all(back < 0.001), f"moved back {back * 1000} mm after stopping"
+    assert np.all(np.abs(np.diff(along[-3:], axis=0)) < 1e-4), "and is at rest"
