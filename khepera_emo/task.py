@@ -86,9 +86,15 @@ class SurvivalTask(composer.Task):
     (1), `lamps` (n_lamps × 2: lit, window open). Reward: the sensation-dependent reinforcement R_s (Eq. 14).
     The episode ends with discount 0 when energy reaches 0.
 
+    Randomness (SPEC §2): the first episode's world stream (start pose, sensor and motor noise) is robot 0's
+    stream of `SeedSequence(seed)`, so that episode equals robot 0 of `BatchedWorld(n, seed=seed)`. Every later
+    episode, and any episode after the environment's `random_state` was replaced (gymnasium's `reset(seed=k)`
+    through shimmy replaces it), draws its stream's entropy from that `random_state` (`episode_generator`), so
+    reseeding the environment reproduces the episode.
+
     Args:
         config: world parameters.
-        seed: the seed of robot 0's world stream (SPEC §2); None for fresh entropy.
+        seed: the seed of robot 0's world stream for the first episode (SPEC §2); None for fresh entropy.
         arena_xml: the arena file.
         robot_xml: the robot file.
     """
@@ -109,6 +115,10 @@ class SurvivalTask(composer.Task):
         model_lib.add_world_sensors(self._arena.mjcf_model, self._robot.mjcf_model, n_substeps)
         self.set_timesteps(control_timestep=self.config.control_dt, physics_timestep=timestep)
         self._generators = world_lib.world_generators(seed, [0])
+        # The random_state the environment was built with (seen by the first after_compile), and whether an
+        # episode began: the seeded stream serves only a first episode run under that random_state.
+        self._built_random_state: Any = None
+        self._episodes = 0
         self.core: world_lib.WorldCore | None = None
         for obs in self._robot.observables.as_dict().values():
             obs.enabled = True
@@ -143,7 +153,8 @@ class SurvivalTask(composer.Task):
         )
 
     def after_compile(self, physics: mjcf.Physics, random_state: np.random.RandomState) -> None:
-        del random_state  # Unused: the world's randomness is seeded per robot (SPEC §2).
+        if self._built_random_state is None:
+            self._built_random_state = random_state
         model = physics.model.ptr
         # Rays see only the static obstacles, so a batch of one over the same model casts them for any state.
         rays = mujoco.batch.Batch(model, 1, nthread=1)
@@ -152,7 +163,11 @@ class SurvivalTask(composer.Task):
         self._robot.readings = self.core.blank_observation()
 
     def initialize_episode(self, physics: mjcf.Physics, random_state: np.random.RandomState) -> None:
-        del random_state  # Unused: start poses come from the robot's own stream (SPEC §2).
+        if self._episodes > 0 or random_state is not self._built_random_state:
+            self._generators[0] = episode_generator(random_state)
+        # Composer recompiles (a new core) before every episode; the core must draw from this episode's stream.
+        self.core.generators[0] = self._generators[0]
+        self._episodes += 1
         robots = np.array([0])
         pose = self.core.random_free_poses(robots)[0]
         free = self.core.layout.free_qpos
@@ -194,11 +209,37 @@ class SurvivalTask(composer.Task):
         return 0.0 if self._robot.readings.dead[0] else 1.0
 
 
+def episode_generator(random_state: np.random.RandomState | np.random.Generator) -> np.random.Generator:
+    """A world stream for one episode, its entropy drawn from an environment's random state (SPEC §2).
+
+    The same random state (e.g. `np.random.RandomState(k)`, as gymnasium's `reset(seed=k)` through shimmy sets
+    it) gives the same stream, so reseeding reproduces an episode; the state advances, so the next episode
+    gets a new stream.
+
+    Args:
+        random_state: composer's legacy `np.random.RandomState`, or a `np.random.Generator`.
+
+    Returns:
+        A PCG64 generator seeded with 128 bits drawn from `random_state`.
+
+    Raises:
+        TypeError: random_state is neither.
+    """
+    if isinstance(random_state, np.random.RandomState):
+        entropy = random_state.randint(0, 2**32, size=4, dtype=np.uint64)
+    elif isinstance(random_state, np.random.Generator):
+        entropy = random_state.integers(0, 2**32, size=4, dtype=np.uint64)
+    else:
+        raise TypeError(f"random_state={random_state!r}: expected a numpy RandomState or Generator")
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(e) for e in entropy])))
+
+
 def make_env(seed: int | None = None, time_limit: float | None = None, **overrides: Any) -> composer.Environment:
     """The Khepera survival task as a dm_env environment (composer).
 
     Args:
-        seed: an int ≥ 0 or None. With seed s the robot is robot 0 of `BatchedWorld(n, seed=s)` (SPEC §2).
+        seed: an int ≥ 0 or None. With seed s the first episode's robot is robot 0 of `BatchedWorld(n, seed=s)`;
+            later episodes draw their streams from the environment's `random_state`, `RandomState(s)` (SPEC §2).
         time_limit: seconds of simulated time per episode (composer's convention), None for none.
         **overrides: any `WorldConfig` field by name, e.g. `window_steps=60`.
 

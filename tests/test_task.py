@@ -10,7 +10,7 @@ from dm_env import test_utils
 from khepera_emo import model as model_lib
 from khepera_emo.config import WorldConfig
 from khepera_emo.emotion import sensation_reinforcement
-from khepera_emo.task import make_env
+from khepera_emo.task import episode_generator, make_env
 from khepera_emo.world import BatchedWorld
 
 
@@ -146,3 +146,48 @@ def test_bad_action_shape_through_the_env():
         env.step(np.zeros(3))
     with pytest.raises(ValueError, match="expected finite numbers"):
         env.step(np.array([np.nan, 0.0]))
+
+
+def _episode(env, steps=30):
+    """Positions and sensations of one episode under fixed actions (a reset, then `steps` steps)."""
+    timestep = env.reset()
+    rows = [np.concatenate([timestep.observation["khepera/position"], timestep.observation["sensations"]])]
+    for step in range(steps):
+        timestep = env.step(np.array([1.0, 0.3 if step % 2 else -0.2]))
+        rows.append(np.concatenate([timestep.observation["khepera/position"], timestep.observation["sensations"]]))
+    return np.array(rows)
+
+
+def test_later_episodes_draw_from_the_random_state():
+    """SPEC §2: episode 1 is robot 0 of SeedSequence(s); later ones come from RandomState(s), reproducibly."""
+    first, second = make_env(seed=6), make_env(seed=6)
+    episodes = [_episode(first), _episode(first)]
+    np.testing.assert_array_equal(_episode(second), episodes[0])
+    np.testing.assert_array_equal(_episode(second), episodes[1])
+    assert not np.array_equal(episodes[0][0], episodes[1][0])  # a new start pose
+    # The second episode's stream is the one episode_generator draws from the environment's RandomState(6).
+    expected = episode_generator(np.random.RandomState(6))
+    world = BatchedWorld(1, seed=0)
+    world.core.generators[0] = expected
+    np.testing.assert_array_equal(world.reset().xy[0], episodes[1][0, :2])
+
+
+def test_a_replaced_random_state_reproduces_the_first_episode():
+    """Replacing the random_state before a reset (what shimmy's reset(seed=k) does) makes it reproducible."""
+    env = make_env(seed=6)
+    seeded = _episode(env)
+    episodes = []
+    for _ in range(2):
+        env._random_state = np.random.RandomState(42)  # shimmy's np_random setter does exactly this
+        episodes.append(_episode(env))
+    np.testing.assert_array_equal(episodes[0], episodes[1])
+    assert not np.array_equal(episodes[0], seeded)
+
+
+def test_episode_generator_is_a_function_of_the_random_state():
+    a = episode_generator(np.random.RandomState(3)).random(4)
+    np.testing.assert_array_equal(a, episode_generator(np.random.RandomState(3)).random(4))
+    assert not np.array_equal(a, episode_generator(np.random.RandomState(4)).random(4))
+    assert episode_generator(np.random.default_rng(3)).random() == episode_generator(np.random.default_rng(3)).random()
+    with pytest.raises(TypeError, match="random_state=7: expected a numpy RandomState or Generator"):
+        episode_generator(7)
