@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,notebooks,cluster]"
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,notebooks,cluster,gym]"
 	touch $(STAMP)
 
 run: $(STAMP)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+from collections.abc import Callable
 from typing import Any
 
 import mujoco
@@ -49,6 +50,34 @@ class Khepera(composer.Entity):
         return self._mjcf_root
 
 
+# What each observable reads from the world core's Observation, batched (leading robot axis N): the one owner of
+# the observations, for the composer observables (row 0) and the batched gymnasium environment (all rows).
+ROBOT_OBSERVABLES: dict[str, Callable[[world_lib.Observation], np.ndarray]] = {
+    "proximity": lambda o: o.proximity,
+    "light": lambda o: o.light,
+    "position": lambda o: o.xy,
+    "heading": lambda o: o.heading[:, None],
+}
+TASK_OBSERVABLES: dict[str, Callable[[world_lib.Observation], np.ndarray]] = {
+    "sensations": lambda o: o.sensations,
+    "energy": lambda o: o.energy[:, None],
+    "lamps": lambda o: np.stack([o.lamp_lit, o.window_open], axis=2).astype(float),
+}
+ROBOT_NAME = "khepera"  # the robot's MJCF model name: composer prefixes the robot's observables with it
+
+
+def observations(readings: world_lib.Observation) -> dict[str, np.ndarray]:
+    """The environment's observations of every robot, keyed as `make_env()`'s observation_spec (leading axis N)."""
+    out = {f"{ROBOT_NAME}/{name}": read(readings) for name, read in ROBOT_OBSERVABLES.items()}
+    out.update((name, read(readings)) for name, read in TASK_OBSERVABLES.items())
+    return out
+
+
+def _row0(read: Callable[[world_lib.Observation], np.ndarray], owner: Khepera) -> observable.Generic:
+    """A composer observable of robot 0's row of `read(owner.readings)`."""
+    return observable.Generic(lambda physics: read(owner.readings)[0].copy())
+
+
 class KheperaObservables(composer.Observables):
     """The robot's sensors: proximity and light (normalised, SPEC §1), position (m) and heading (rad)."""
 
@@ -56,19 +85,19 @@ class KheperaObservables(composer.Observables):
 
     @composer.observable
     def proximity(self) -> observable.Generic:
-        return observable.Generic(lambda physics: self._entity.readings.proximity[0].copy())
+        return _row0(ROBOT_OBSERVABLES["proximity"], self._entity)
 
     @composer.observable
     def light(self) -> observable.Generic:
-        return observable.Generic(lambda physics: self._entity.readings.light[0].copy())
+        return _row0(ROBOT_OBSERVABLES["light"], self._entity)
 
     @composer.observable
     def position(self) -> observable.Generic:
-        return observable.Generic(lambda physics: self._entity.readings.xy[0].copy())
+        return _row0(ROBOT_OBSERVABLES["position"], self._entity)
 
     @composer.observable
     def heading(self) -> observable.Generic:
-        return observable.Generic(lambda physics: self._entity.readings.heading[:1].copy())
+        return _row0(ROBOT_OBSERVABLES["heading"], self._entity)
 
 
 class SurvivalArena(composer.Arena):
@@ -122,15 +151,7 @@ class SurvivalTask(composer.Task):
         self.core: world_lib.WorldCore | None = None
         for obs in self._robot.observables.as_dict().values():
             obs.enabled = True
-        self._task_observables = {
-            "sensations": observable.Generic(lambda physics: self._robot.readings.sensations[0].copy()),
-            "energy": observable.Generic(lambda physics: self._robot.readings.energy[:1].copy()),
-            "lamps": observable.Generic(
-                lambda physics: np.stack(
-                    [self._robot.readings.lamp_lit[0], self._robot.readings.window_open[0]], axis=1
-                ).astype(float)
-            ),
-        }
+        self._task_observables = {name: _row0(read, self._robot) for name, read in TASK_OBSERVABLES.items()}
         for obs in self._task_observables.values():
             obs.enabled = True
 
