@@ -11,6 +11,11 @@ by meshcat), `write_html` into a page that inlines meshcat's JavaScript bundle a
 from disk with no network. Long runs are down-sampled to at most `max_frames` animation frames (the lamps'
 and the emotion's changes are sampled on the same frames), which keeps the page small.
 
+Under the 3-D view the page draws time-series panels of the same frames: the four emotion intensities, the
+dominant emotion as a coloured band, energy, and the chosen behaviour. A cursor follows the animation; a click
+on a panel pauses the replay at that step (the play/pause button resumes it). The page's script exposes
+`window.khepera.jump(step)`, `xOfStep(step)` and `stepAtX(x)` for tests and for the console.
+
     from khepera_emo import replay
     replay.write_html("run.mcap", "run.html")
     vis = replay.serve("run.mcap"); print(vis.url())
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import base64
 import html
+import json
 import os
 import pathlib
 from typing import Any
@@ -33,8 +39,12 @@ DEFAULT_MAX_FRAMES = 10_000
 DEFAULT_SPEED = 10.0  # playback speed, × simulated time (a 50 ms step lasts 5 ms)
 ROOT = "/meshcat"
 # The default camera, in meshcat's y-up "rotated" frame: world (x, y, z) = (x, −z', y'). Looks down at the
-# 1 m arena from the south, 1.2 m up.
-CAMERA_POSITION = (0.0, 1.2, 0.75)
+# 1 m arena from the south, 0.95 m up: the whole arena fills the view above the panels.
+CAMERA_POSITION = (0.0, 0.95, 0.55)
+# Panel colours (r, g, b in [0, 1]) of the behaviours, in BEHAVIOURS order: orange, gold, teal.
+BEHAVIOUR_COLOURS = ((0.90, 0.45, 0.10), (0.85, 0.70, 0.05), (0.10, 0.60, 0.60))
+PANEL_HEIGHTS = {"emotions": 80, "dominant": 16, "energy": 50, "behaviour": 36}  # CSS px of each panel's plot
+PANELS_HEIGHT = sum(PANEL_HEIGHTS.values()) + 4 * len(PANEL_HEIGHTS) + 20  # the panel area: plots, margins, key
 # three.js's discrete interpolation: a value holds until the next key (emotion colours, lamp looks).
 _DISCRETE = 2300
 
@@ -203,7 +213,7 @@ def _pack(command: dict[str, Any]) -> bytes:
     return umsgpack.packb(command, force_float_precision="single")
 
 
-def _legend(log: rec.Recording, fps: float, first_step: int) -> str:
+def _legend(log: rec.Recording, first_step: int) -> str:
     chips = "".join(
         f'<span class="chip" style="background:#{_hex(rec.DOMINANT_COLOURS[name]):06x}"></span>{name} '
         for name in rec.DOMINANT_NAMES
@@ -215,13 +225,130 @@ def _legend(log: rec.Recording, fps: float, first_step: int) -> str:
 <div id="khepera-legend">
   <b>{title}{truncated}</b><br>chassis colour = dominant emotion: {chips}<br>
   lamps: dim = exhausted, yellow = lit, white = releasing energy · step <span id="khepera-step">{first_step}</span>
-</div>
+  <button id="khepera-play" type="button">play/pause</button>
+</div>"""
+
+
+def panel_data(log: rec.Recording, frames: np.ndarray, fps: float) -> dict[str, Any]:
+    """What the time-series panels draw: the animation's frames of the log, rounded for a small page.
+
+    Args:
+        log: the recording.
+        frames: indices of the recorded steps that are animation frames (`frame_indices`).
+        fps: animation keys (steps) per second of playback.
+
+    Returns:
+        A JSON-ready dict: steps, intensities (frames × 4), dominant (−1 for none), energy, behaviour, and the
+        names and colours the panels use.
+    """
+    from khepera_emo.behaviors import BEHAVIOURS
+
+    return {
+        "fps": fps,
+        "steps": log.step[frames].astype(int).tolist(),
+        "intensities": np.round(log.intensities[frames], 4).tolist(),
+        "dominant": log.dominant[frames].astype(int).tolist(),
+        "energy": np.round(log.energy[frames], 4).tolist(),
+        "behaviour": log.behaviour[frames].astype(int).tolist(),
+        "emotion_names": list(rec.DOMINANT_NAMES[:-1]),
+        "dominant_colours": [f"#{_hex(rec.DOMINANT_COLOURS[name]):06x}" for name in rec.DOMINANT_NAMES],
+        "behaviour_names": list(BEHAVIOURS),
+        "behaviour_colours": [f"#{_hex(colour):06x}" for colour in BEHAVIOUR_COLOURS],
+    }
+
+
+def _panels(data: dict[str, Any]) -> str:
+    """The panels' HTML and the script that draws them, moves the cursor and jumps on a click."""
+    rows = "".join(
+        f'<div class="panel-row"><span class="panel-label">{name}</span>'
+        f'<canvas id="panel-{name}" style="height:{height}px"></canvas></div>'
+        for name, height in PANEL_HEIGHTS.items()
+    )
+    behaviours = " ".join(
+        f'<span class="chip" style="background:{colour}"></span>{name}'
+        for name, colour in zip(data["behaviour_names"], data["behaviour_colours"], strict=True)
+    )
+    # "</" cannot occur in the JSON of numbers and plain names; escape it anyway so it can never end the script.
+    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    return _PANELS.format(rows=rows, behaviours=behaviours, data=payload)
+
+
+_PANELS = """
+<div id="khepera-panels">{rows}<div id="khepera-behaviours">behaviour rows, top to bottom: {behaviours}</div>
+<div id="khepera-cursor"></div></div>
 <script>
-  setInterval(function () {{
+(function () {{
+  var data = {data};
+  var steps = data.steps, first = steps[0], last = steps[steps.length - 1], span = Math.max(1, last - first);
+  var canvases = Array.prototype.slice.call(document.querySelectorAll("#khepera-panels canvas"));
+  var cursor = document.getElementById("khepera-cursor"), counter = document.getElementById("khepera-step");
+  function width() {{ return canvases[0].width; }}
+  function xOfStep(step) {{ return (step - first) / span * (width() - 1); }}
+  function stepAtX(x) {{  // the recorded frame nearest to x
+    var target = first + x / (width() - 1) * span, lo = 0, hi = steps.length - 1;
+    while (hi - lo > 1) {{ var mid = (lo + hi) >> 1; if (steps[mid] <= target) lo = mid; else hi = mid; }}
+    return target - steps[lo] <= steps[hi] - target ? steps[lo] : steps[hi];
+  }}
+  function band(ctx, values, colours, rowOf, rows, h) {{  // one coloured run per value, in row rowOf(value)
+    for (var i = 0; i < steps.length; i++) {{
+      var x0 = xOfStep(steps[i]), x1 = i + 1 < steps.length ? xOfStep(steps[i + 1]) : x0 + 1;
+      ctx.fillStyle = colours[values[i]];
+      ctx.fillRect(x0, rowOf(values[i]) * h / rows, Math.max(1, x1 - x0), h / rows);
+    }}
+  }}
+  function line(ctx, value, colour, h, fill) {{  // a polyline of value(i) in [0, 1]; fill: the area under it
+    ctx.beginPath();
+    for (var i = 0; i < steps.length; i++) {{
+      var x = xOfStep(steps[i]), y = h - 1 - value(i) * (h - 2);
+      if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y);
+    }}
+    if (fill) {{
+      ctx.lineTo(xOfStep(last), h); ctx.lineTo(0, h); ctx.closePath(); ctx.fillStyle = fill; ctx.fill();
+    }} else {{
+      ctx.strokeStyle = colour; ctx.lineWidth = 1.5; ctx.stroke();
+    }}
+  }}
+  function draw() {{
+    canvases.forEach(function (c) {{ c.width = c.clientWidth; c.height = c.clientHeight; }});
+    var ctx = canvases.map(function (c) {{ return c.getContext("2d"); }}), h = canvases.map(function (c) {{
+      return c.height; }});
+    data.emotion_names.forEach(function (name, e) {{
+      line(ctx[0], function (i) {{ return data.intensities[i][e]; }}, data.dominant_colours[e], h[0]);
+    }});
+    var neutral = data.dominant_colours.length - 1;
+    band(ctx[1], data.dominant.map(function (d) {{ return d < 0 ? neutral : d; }}), data.dominant_colours,
+      function () {{ return 0; }}, 1, h[1]);
+    line(ctx[2], function (i) {{ return data.energy[i]; }}, null, h[2], "rgba(40, 140, 40, 0.35)");
+    line(ctx[2], function (i) {{ return data.energy[i]; }}, "#1b6b1b", h[2]);
+    band(ctx[3], data.behaviour, data.behaviour_colours, function (b) {{ return b; }}, data.behaviour_names.length,
+      h[3]);
+  }}
+  function show(step) {{
+    counter.textContent = String(step);
+    cursor.style.left = (canvases[0].offsetLeft + xOfStep(step)) + "px";
+  }}
+  function jump(step) {{  // pause the replay at a recorded step
+    var animator = viewer.animator, t = (step - first) / data.fps;
+    animator.pause(); animator.seek(t); animator.display_progress(t); show(step);
+  }}
+  canvases.forEach(function (c) {{
+    c.addEventListener("click", function (event) {{
+      jump(stepAtX(event.clientX - c.getBoundingClientRect().left));
+    }});
+  }});
+  document.getElementById("khepera-play").addEventListener("click", function () {{
     var animator = viewer.animator;
-    if (animator) document.getElementById("khepera-step").textContent =
-      String(Math.round({first_step} + animator.time * {fps}));
-  }}, 200);
+    if (animator.playing) animator.pause(); else animator.play();
+  }});
+  (function follow() {{
+    var animator = viewer.animator;
+    if (animator && animator.playing) show(Math.round(first + animator.time * data.fps));
+    requestAnimationFrame(follow);
+  }})();
+  window.addEventListener("resize", draw);
+  draw(); show(first);
+  window.khepera = {{ jump: jump, xOfStep: xOfStep, stepAtX: stepAtX, canvases: canvases }};
+}})();
 </script>"""
 
 
@@ -229,18 +356,30 @@ _PAGE = """<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>{title}</title>
 <style>
-  body {{ margin: 0; }}
-  #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-  #khepera-legend {{ position: absolute; left: 8px; bottom: 8px; padding: 6px 10px; font: 13px sans-serif;
+  body {{ margin: 0; font: 12px sans-serif; }}
+  #meshcat-pane {{ position: relative; width: 100vw; height: calc(100vh - {panels_height}px); overflow: hidden; }}
+  #khepera-legend {{ position: absolute; left: 8px; top: 8px; padding: 6px 10px; font: 13px sans-serif;
     background: rgba(255, 255, 255, 0.85); border-radius: 4px; }}
   .chip {{ display: inline-block; width: 10px; height: 10px; margin: 0 3px 0 6px; border: 1px solid #333; }}
+  #khepera-panels {{ position: relative; height: {panels_height}px; background: #fff; overflow: hidden; }}
+  .panel-row {{ display: flex; align-items: center; margin: 2px 0; }}
+  .panel-label {{ width: 70px; padding-left: 6px; flex: none; color: #333; }}
+  #khepera-panels canvas {{ flex: 1 1 auto; min-width: 0; display: block; background: #fafafa; cursor: pointer; }}
+  #khepera-behaviours {{ padding-left: 76px; color: #333; }}
+  #khepera-cursor {{ position: absolute; top: 0; bottom: 16px; width: 2px; margin-left: -1px; background: #000;
+    pointer-events: none; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
 <script>{bundle}</script>
 <script>
-  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+  var pane = document.getElementById("meshcat-pane"), viewer = new MeshCat.Viewer(pane);
+  // meshcat sizes its view to the window's height; the panels take the bottom of the window, so size it to the
+  // pane (meshcat calls this method on load and on every resize).
+  viewer.set_3d_pane_size = (function (size) {{
+    return function (width, height) {{ size.call(viewer, width, height === undefined ? pane.offsetHeight : height); }};
+  }})(viewer.set_3d_pane_size);
   (function (commands) {{
     for (var i = 0; i < commands.length; i++) {{
       var text = atob(commands[i]), bytes = new Uint8Array(text.length);
@@ -250,6 +389,7 @@ _PAGE = """<!DOCTYPE html>
   }})([{commands}]);
 </script>
 {legend}
+{panels}
 </body>
 </html>
 """
@@ -270,11 +410,14 @@ def render_html(
     commands = scene_commands(log, max_frames, speed, model)
     packed = ",".join(f'"{base64.b64encode(_pack(c)).decode()}"' for c in commands)
     fps = speed / float(log.metadata["settings"]["control_dt"])
+    panels = panel_data(log, frame_indices(len(log), max_frames), fps)
     return _PAGE.format(
         title=html.escape(f"khepera-emo replay: {log.path.name}"),
         bundle=_bundle(),
         commands=packed,
-        legend=_legend(log, fps, int(log.step[0])),
+        legend=_legend(log, int(log.step[0])),
+        panels=_panels(panels),
+        panels_height=PANELS_HEIGHT,
     )
 
 

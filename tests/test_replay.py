@@ -190,6 +190,101 @@ def test_standalone_page_renders_the_arena_in_headless_chromium(small_log, tmp_p
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50
 
 
+# After load: click the energy panel where `target` is drawn, then report the step counter, the robot's pose in
+# the scene (right after the click and half a second later: a click pauses the replay) and the panels' rectangles.
+JUMP_HOOK = """<script>
+window.addEventListener("load", function () {
+  setTimeout(function () {
+    var k = window.khepera, canvas = k.canvases[2], rect = canvas.getBoundingClientRect();
+    var x = Math.round(k.xOfStep(TARGET));
+    canvas.dispatchEvent(new MouseEvent("click", {clientX: rect.left + x, clientY: rect.top + 5, bubbles: true}));
+    function pose() {
+      var robot = viewer.scene_tree.find(["meshcat", "robot"]).object;
+      return {step: Number(document.getElementById("khepera-step").textContent), x: robot.position.x,
+              y: robot.position.y, yaw: 2 * Math.atan2(robot.quaternion.z, robot.quaternion.w)};
+    }
+    var now = pose();
+    setTimeout(function () {
+      var out = document.createElement("pre");
+      out.id = "jump-result";
+      out.textContent = "JUMP:" + JSON.stringify({clicked: k.stepAtX(x), now: now, later: pose(),
+        viewport: window.innerHeight,
+        rects: k.canvases.map(function (c) { var r = c.getBoundingClientRect();
+          return [r.left, r.top, r.width, r.height]; })}) + ":END";
+      document.body.appendChild(out);
+    }, 500);
+  }, 1000);
+});
+</script>"""
+
+
+def _require_chromium() -> None:
+    if not CHROMIUM.exists():
+        message = "Chromium is not installed (/usr/bin/chromium): `apt-get install -y chromium` runs this test"
+        if os.environ.get("CI") or os.environ.get("KHEPERA_REQUIRE_CHROMIUM"):
+            pytest.fail(message + " (and CI / KHEPERA_REQUIRE_CHROMIUM asks for it)")
+        pytest.skip(message)
+
+
+def test_panel_data_are_the_animation_frames(log):
+    frames = replay.frame_indices(len(log), 300)
+    data = replay.panel_data(log, frames, 200.0)
+    assert data["steps"] == log.step[frames].tolist()
+    np.testing.assert_allclose(data["intensities"], log.intensities[frames], atol=5e-5)
+    np.testing.assert_allclose(data["energy"], log.energy[frames], atol=5e-5)
+    assert data["dominant"] == log.dominant[frames].tolist() and data["behaviour"] == log.behaviour[frames].tolist()
+    assert len(data["dominant_colours"]) == 5 and len(data["behaviour_colours"]) == 3
+
+
+def test_panels_jump_and_draw_in_headless_chromium(small_log, log, tmp_path):
+    """The panels under the 3-D view are drawn; a click jumps the counter and the robot to the log's step."""
+    _require_chromium()
+    from PIL import Image
+
+    target = int(log.step[437])
+    page = replay.write_html(small_log.path, tmp_path / "replay.html")
+    hooked = tmp_path / "hooked.html"
+    hooks = ERROR_HOOK + JUMP_HOOK.replace("TARGET", str(target))
+    hooked.write_text(page.read_text().replace("<head>", "<head>" + hooks, 1))
+    dom = _chromium("--dump-dom", hooked.as_uri())
+    errors = re.search(r'<pre id="js-errors">JS-ERRORS:(.*?):END</pre>', dom.stdout, re.DOTALL)
+    assert errors and json.loads(html.unescape(errors.group(1))) == [], dom.stderr[-2000:]
+    found = re.search(r'<pre id="jump-result">JUMP:(.*?):END</pre>', dom.stdout, re.DOTALL)
+    assert found, f"the jump hook did not report:\n{dom.stderr[-2000:]}"
+    result = json.loads(html.unescape(found.group(1)))
+
+    clicked = result["clicked"]
+    assert abs(clicked - target) <= 2  # the click lands on the frame drawn there (1,000 steps on ~720 px)
+    for when in ("now", "later"):  # the counter and the robot show the clicked step, and the replay stays there
+        shown = result[when]
+        assert shown["step"] == clicked, when
+        (row,) = np.flatnonzero(log.step == clicked)
+        np.testing.assert_allclose([shown["x"], shown["y"]], log.xy[row], atol=1e-5, err_msg=when)
+        turn = (shown["yaw"] - log.heading[row] + np.pi) % (2 * np.pi) - np.pi
+        assert abs(turn) < 1e-4, when
+
+    shot = tmp_path / "panels.png"
+    _chromium(f"--screenshot={shot}", page.as_uri())
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=int)
+    # --dump-dom's viewport is shorter than the screenshot's (it keeps room for a window's frame); the panels sit
+    # at the bottom of the viewport, so they move down by the difference.
+    shift = pixels.shape[0] - result["viewport"]
+    drawn = {}
+    for name, (left, top, width, height) in zip(replay.PANEL_HEIGHTS, result["rects"], strict=True):
+        top += shift
+        assert width > 600 and top > 300, (name, width, top)  # under the 3-D view, across the page
+        region = pixels[round(top) : round(top + height), round(left) : round(left + width)]
+        drawn[name] = (np.abs(region - 250).max(axis=2) > 12).mean()  # pixels off the canvas background
+    assert drawn["emotions"] > 0.01, drawn  # four polylines
+    assert drawn["dominant"] > 0.95, drawn  # a band with a colour on every frame
+    assert drawn["energy"] > 0.3, drawn  # the area under energy, near 1 early on
+    assert drawn["behaviour"] > 0.25, drawn  # one of three rows coloured on every frame
+    top = round(result["rects"][0][1] + shift)
+    panels = pixels[top : top + replay.PANEL_HEIGHTS["emotions"]]
+    dark_columns = (panels.max(axis=2) < 60).mean(axis=0)
+    assert dark_columns.max() > 0.9, "no cursor across the emotions panel"
+
+
 # ----------------------------------------------------------------------------------------------------------
 # The live server
 
