@@ -21,6 +21,11 @@ work (gymnasium imports the module named before the colon). It needs the optiona
   that step (R_e or R_s). With the same choices at the same triggers it follows robot 0 of the batched runner
   (`trial.TrialBatch`) with the same seed step for step, so an off-the-shelf agent faces exactly the problem the
   paper's Q-learning coordinator faces.
+
+Coordinate-v0 has no batched form: its steps last a different number of control steps for each robot, and the
+batched world steps every robot on every call, so a synchronous vector of it would have to hold the robots that
+have triggered while the others run, which `BatchedWorld` cannot. Vectorise it with gymnasium's `SyncVectorEnv`
+or Stable-Baselines3's `DummyVecEnv`/`SubprocVecEnv` of `CoordinateEnv`s.
 """
 
 from __future__ import annotations
