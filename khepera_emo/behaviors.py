@@ -20,21 +20,24 @@ curve is kept. Full speed (1) covers 5 mm per control step; opposite wheels spin
   looks again on the next. From a bump on a lamp in its nest this leaves the robot standing with the lamp straight
   behind it, its rear light sensors lit: how it feeds (§2).
 - **seek light** heads *towards* the direction of the light readings (each less `LIGHT_THRESHOLD`, so the dark's
-  noise steers nothing; the brightest weigh most) with the same steering law: it spins towards a light beside or
-  behind it and drives at one ahead, faster the straighter ahead it is. A lamp is an obstacle, so seeking one ends in
-  a bump against it (which is how a robot feeds, SPEC §2) — from a nest's opening, or from inside it with the robot's
-  back to the lamp; from beside a nest it may instead end pushing against the nest's bricks. With no light seen it
-  stands still; that includes a few bearings of a lamp very near (see LIGHT_THRESHOLD).
+  noise steers nothing; the brightest weigh most) with a steering law (below): it spins towards a light beside or
+  behind it and drives at one ahead, faster the straighter ahead it is. While it sees a light it also turns away
+  from obstacles that do not light their sensors (a brick, not the lamp: `SEEK_AVOID`), so that from beside a nest
+  it slides round the corner of its bricks instead of pushing against them. A lamp is an obstacle, so seeking one
+  ends in a bump against it (which is how a robot feeds, SPEC §2) — from a nest's opening, or from inside it with
+  the robot's back to the lamp. With no light seen it stands still; that includes a few bearings of a lamp very near
+  (see LIGHT_THRESHOLD).
 - **wall following** keeps the wall on the side where the side and diagonal sensors see more of it, left or right
   (a wall met head-on, which the front sensors alone see, on the left: `WALL_TIE`; the turn that follows confirms
-  the choice). It holds the side sensor at `WALL_TARGET` (the body about 20 mm from the wall) by turning towards the
+  the choice). It holds the side sensor at `WALL_TARGET` (the wall about 32 mm from it) by turning towards the
   wall in proportion to the shortfall, turns away as the diagonal sensor sees the wall closing in, and spins away
   from a wall ahead (an inner corner), slowing down for it; it rounds the end of a thin wall (the inner walls). With
   no wall in sight on the six front sensors it drives straight on at full speed. It can get stuck against a wall;
   that is expected (SPEC §6: avoid obstacles gets it out).
 
-All three are computed together, for every robot, by one weighted sum of the readings and a few element-wise
-operations (`_forward_and_turn`); `act` then picks each robot's chosen one. Every robot's commands are computed alike
+Seek light and wall following are computed together, for every robot, by one weighted sum of the readings and a few
+element-wise operations (`_forward_and_turn`); avoid obstacles steps its memory for the robots it drives (`_avoid`);
+`act` picks each robot's chosen one. Every robot's commands are computed alike
 whatever the batch, to the last bit (SPEC §2: a robot's trajectory does not depend on the robots beside it).
 """
 
@@ -96,11 +99,11 @@ SEEK_TIE = 1.0  # the two rear sensors cannot tell the sides apart: a light stra
 # Wall following, for a wall on the left (the mirror image for a wall on the right):
 #   turn = WALL_SIDE · (WALL_TARGET − p0) − WALL_DIAGONAL · p1 − WALL_FRONT · front,   front = (p2 + p3) / 2,
 #   fwd  = max(1 − WALL_SLOW · front, 0).
-WALL_TARGET = 0.5  # side reading held: the wall 25 mm from the side sensor, 20 mm from the body
+WALL_TARGET = 0.5  # side reading held: about 32 mm from the side sensor under Michel's table
 WALL_SIDE = 1.5  # turn towards a receding wall, away from one too near
 WALL_DIAGONAL = 3.0  # turn away as the wall ahead on that side closes in (less and it often hits corners)
 WALL_FRONT = 3.0  # spin away from a wall ahead (an inner corner) …
-WALL_SLOW = 1.5  # … slowing down to stop when it is 17 mm from the front sensors
+WALL_SLOW = 1.5  # … slowing down to stop when the front reads 0.67 (≈ 30 mm under Michel's table)
 # A wall seen by the front sensors only (met head-on, beyond the diagonal sensors' reach) is kept on the left, so
 # that the robot turns right rather than stopping against it; any reading of a side or diagonal sensor outweighs it.
 WALL_TIE = 1e-3

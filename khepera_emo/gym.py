@@ -360,6 +360,7 @@ class CoordinateEnv(gymnasium.Env):
         self.world = world_lib.BatchedWorld(1, config=config)
         self.emotions = EmotionModel(emotion_config, n_robots=1)
         self.detector = EventDetector(1, mode="event", config=controller_config)
+        self.memory = behaviors.BehaviourMemory.fresh(1)  # avoid obstacles' committed spin (SPEC §6)
         self.action_space = spaces.Discrete(len(behaviors.BEHAVIOURS))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(len(FEELING_NAMES),), dtype=np.float64)
         self._observation: world_lib.Observation | None = None  # the world's last observation
@@ -476,7 +477,9 @@ class CoordinateEnv(gymnasium.Env):
         while True:
             observation = self._observation
             readings = np.concatenate([observation.proximity, observation.light], axis=1)
-            self._observation = observation = self.world.step(behaviors.act(behaviour, readings))
+            # The selection resets the behaviours' memory on the first step (SPEC §6), as the coordinator's does.
+            wheels = behaviors.act(behaviour, readings, self.memory, selected=np.array([steps == 0]))
+            self._observation = observation = self.world.step(wheels)
             steps += 1
             self._episode_steps += 1
             triggered, cause = self._perceive()

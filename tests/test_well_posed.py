@@ -1,7 +1,9 @@
-"""SPEC §2: before any learning, the task is well posed — three scripted policies, run as one batch.
+"""SPEC §2: before any learning, the task is well posed — its five conditions, with scripted coordinators.
 
-Standing still dies; a forager that stays at one lamp dies within 200,000 steps; a forager that tours the
-lamps, following the same rules, survives 100,000 steps.
+(1) Standing still dies; (2) a forager that stays at one lamp dies within 200,000 steps, and one lamp's K windows
+give less than standing by it for R steps costs; (3) a forager that tours the lamps, following the same rules,
+survives 100,000 steps; (4) an oracle that only chooses among the three behaviours, at the emotional controller's
+triggers, keeps its energy; (5) choosing at random at the same triggers does clearly worse.
 """
 
 from __future__ import annotations
@@ -9,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from khepera_emo import scripted
+from khepera_emo.config import WorldConfig
 from khepera_emo.scripted import Forager
 from khepera_emo.world import BatchedWorld
 
@@ -41,3 +45,45 @@ def test_one_lamp_cannot_keep_a_robot_alive_but_three_can():
     assert death.get(1, np.inf) <= 200_000  # one lamp
     assert 2 not in death  # three lamps
     assert windows[1] >= 3 and windows[2] > 3 * 3  # both foragers really ate, the tourer at every lamp
+
+
+# --- the behaviours' food budget: an oracle and a random coordinator at the emotional triggers (SPEC §2 (2), (4), (5))
+
+
+@pytest.fixture(scope="module")
+def budgets() -> dict[str, scripted.Budget]:
+    """30 robots driven by the oracle and 10 by the random coordinator, 100,000 steps, seed 8 (one batch)."""
+    return scripted.run_at_triggers(30, 10, 100_000, seed=8)
+
+
+@pytest.mark.slow
+def test_one_lamp_gives_less_than_standing_by_it_costs(budgets):
+    # SPEC §2 (2): K · ȳ < c_idle · R for the yield ȳ the behaviours measure, with a margin of 15 %.
+    cfg = WorldConfig()
+    y = budgets["oracle"].yield_per_window
+    assert cfg.windows_per_lamp * y < cfg.c_idle * cfg.recovery_steps / 1.15
+
+
+@pytest.mark.slow
+def test_three_lamps_feed_a_robot_that_moves_with_a_margin(budgets):
+    cfg = WorldConfig()
+    oracle = budgets["oracle"]
+    spend = (cfg.c_idle + cfg.c_motor * oracle.motor_usage) * cfg.recovery_steps
+    assert 3 * cfg.windows_per_lamp * oracle.yield_per_window > 1.15 * spend
+
+
+@pytest.mark.slow
+def test_an_oracle_choosing_at_the_emotional_triggers_keeps_its_energy(budgets):
+    # SPEC §2 (4): the learner has something to find.
+    oracle = budgets["oracle"]
+    assert oracle.mean_energy >= 0.6
+    assert oracle.deaths_per_100k < 1.0
+
+
+@pytest.mark.slow
+def test_choosing_at_random_at_the_same_triggers_does_clearly_worse(budgets):
+    # SPEC §2 (5).
+    oracle, random = budgets["oracle"], budgets["random"]
+    assert oracle.mean_energy - random.mean_energy >= 0.15 or random.deaths_per_100k >= 5 * max(
+        oracle.deaths_per_100k, 1e-9
+    )
