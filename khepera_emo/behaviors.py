@@ -246,14 +246,16 @@ def _forward_and_turn(readings: np.ndarray, terms: np.ndarray) -> np.ndarray:
     forward, turn, tie = terms[0:3] * per_total
     np.minimum(np.maximum(forward, 0.0), 1.0, out=plan[0, 0])
     np.add(turn, np.maximum(tie, 0.0), out=plan[1, 0])
-    # … and, while it sees a light, away from the side where an obstacle that is not lit (a brick, not the lamp) is
-    # near, so that it slides round a nest's corner instead of pushing against it from outside.
+    # … and, while it drives towards a light, away from the side where an obstacle that is not lit (a brick, not the
+    # lamp) is near, so that it slides round a nest's corner instead of pushing against it from outside. In
+    # proportion to its forward speed: spinning in place towards a light behind it needs no avoiding (a robot with
+    # a brick beside it and the lamp behind it would otherwise dither between the two turns).
     proximity, light = readings[:, :N_SENSORS], readings[:, N_SENSORS:]
     unlit = np.maximum(proximity - PROXIMITY_THRESHOLD, 0.0) * np.maximum(1.0 - light / SEEK_LIT, 0.0)
     sideways = np.zeros(n)
     for sensor in range(N_SENSORS):  # sensor by sensor: exact whatever the batch
         sideways += unlit[:, sensor] * _SIN[sensor]
-    plan[1, 0] -= np.where(terms[3] > 0.0, SEEK_AVOID * sideways, 0.0)
+    plan[1, 0] -= SEEK_AVOID * sideways * plan[0, 0]
 
     # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front sensors
     # (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
