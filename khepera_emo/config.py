@@ -63,11 +63,11 @@ class WorldConfig:
         light_half_angle: a lamp farther off the sensor axis than this is not seen, degrees (±60°).
         light_noise: ambient-light reading × U(1 − x, 1 + x) [SPEC §1: ±5 %].
         c_idle: energy spent every step, per unit of full battery [chosen: 1e-4].
-        c_motor: extra energy per step at full motor usage u = 1 [chosen: 2e-4].
+        c_motor: extra energy per step at full motor usage u = 1 [chosen: 1e-4; SPEC §2's food budget, issue 9].
         window_steps: W, length of a lamp's release window after a bump, steps [chosen: 40].
         energy_gain: g, energy gained per step at full rear light during a window [chosen: 0.015].
-        windows_per_lamp: K, release windows before a lamp is exhausted [chosen: 3].
-        recovery_steps: R, steps an exhausted lamp stays dark [chosen: 10,000].
+        windows_per_lamp: K, release windows before a lamp is exhausted [chosen: 15; issue 9].
+        recovery_steps: R, steps an exhausted lamp stays dark [chosen: 50,000; issue 9].
         odour_radius: smell is 1 while an open window's lamp is closer than this, m [chosen: 0.2].
         still_threshold: the centre moved less than this in a step counts as standing still, m [chosen: 0.5 mm].
         restlessness_up: restlessness gained per still step [chosen: 0.005].
@@ -84,11 +84,11 @@ class WorldConfig:
     light_half_angle: float = 60.0
     light_noise: float = 0.05
     c_idle: float = 1e-4
-    c_motor: float = 2e-4
+    c_motor: float = 1e-4
     window_steps: int = 40
     energy_gain: float = 0.015
-    windows_per_lamp: int = 3
-    recovery_steps: int = 10_000
+    windows_per_lamp: int = 15
+    recovery_steps: int = 50_000
     odour_radius: float = 0.2
     still_threshold: float = 0.0005
     restlessness_up: float = 0.005

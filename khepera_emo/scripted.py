@@ -167,11 +167,13 @@ class Oracle:
     4. else (not hungry): avoid obstacles, which stands still once out of range (standing is the cheapest).
 
     Args:
-        eat_below: energy at or below which it looks for food [chosen: 0.7, about 1 − a window's yield, so that a
-            window is not wasted against the full battery].
+        eat_below: energy at or below which it looks for food [chosen: 0.9]. It tops up early, wasting some of a
+            window against the full battery, because the danger is elsewhere: between triggers a wall-following
+            robot can lap the arena without a trigger, passing every nest's opening (measured, issue 9: with 0.7
+            most of its deaths came after 3,000 steps of one wall-following run begun at E ≈ 0.5).
     """
 
-    eat_below: float = 0.7
+    eat_below: float = 0.9
 
     def choose(self, observation: world_lib.Observation, robots: np.ndarray) -> np.ndarray:
         """(M,) behaviours (indices into behaviors.BEHAVIOURS) for the listed robots."""

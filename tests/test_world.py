@@ -118,7 +118,7 @@ def test_bumping_a_lit_lamp_opens_a_window_and_backing_to_it_feeds():
 
 
 def test_after_k_windows_the_lamp_is_dark_until_it_recovers():
-    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.01, SOUTH], recovery_steps=200)
+    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.01, SOUTH], recovery_steps=200, windows_per_lamp=3)
     world.core.state.energy[:] = 0.2  # hungry: nothing is lost to the full battery
     for window in range(3):
         _bump_and_soak(world)
