@@ -33,7 +33,7 @@ browser:
 
 test: lint browser
 	$(PY) -m pytest -q -n 2 -m "not slow"
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -n 2 --dist loadfile -m slow
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py

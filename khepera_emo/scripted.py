@@ -7,7 +7,8 @@ rules and differ only in the lamps they may use:
 
 - at a lamp, facing it: if it is lit and the robot is hungry enough that a window's energy is not wasted
   against the full battery (E ≤ `eat_below`), drive forward until the bump, spin round so the rear sensors
-  face the lamp, stand still until the window closes, spin back; otherwise stand still and wait;
+  face the lamp, stand still until the window closes, drive forward out of touch and spin back; otherwise stand
+  still and wait;
 - a touring forager leaves a dark lamp for the next one while another of its lamps is lit (else it waits,
   standing still being the cheapest); a one-lamp forager waits by its lamp until it is lit again.
 
@@ -29,6 +30,7 @@ _TOUCH = 0.017 + 0.0275
 # Where a forager stops outside a nest, m from the lamp's centre along the opening.
 _ENTRANCE = 0.14
 _ALIGNED = np.radians(4.0)  # heading error that counts as facing a direction, rad
+_CLEAR = 0.01  # how far from touching the lamp a forager waits, m
 
 
 class Phase(enum.IntEnum):
@@ -42,6 +44,7 @@ class Phase(enum.IntEnum):
     TURN_FRONT = 5  # spinning to face the lamp again
     WAIT = 6  # standing still, facing the lamp
     LEAVE = 7  # spinning to the opening, then driving out
+    STEP_OUT = 8  # its back to the lamp, driving forward until out of touch
 
 
 @dataclasses.dataclass
@@ -97,6 +100,12 @@ class Forager:
         if self.phase == Phase.SOAK:
             if window:
                 return np.zeros(2)
+            self.phase = Phase.STEP_OUT
+        if self.phase == Phase.STEP_OUT:
+            # Out of touch before facing the lamp again: a robot that waits touching a lit lamp opens window after
+            # window against it, facing it, and eats almost nothing.
+            if np.linalg.norm(centre - xy) < _TOUCH + _CLEAR:
+                return np.array([0.5, 0.5])
             self.phase = Phase.TURN_FRONT
         if self.phase == Phase.TURN_FRONT:
             if _aligned(heading, -axis):
@@ -140,6 +149,15 @@ def _drive_to(xy: np.ndarray, heading: float, target: np.ndarray) -> np.ndarray:
     forward = float(np.clip(distance / 0.02, 0.2, 1.0))
     steer = float(np.clip(2.0 * error, -0.5, 0.5))
     return np.array([forward - steer, forward + steer])
+
+
+def opened_windows(windows_left_before: np.ndarray, windows_left_after: np.ndarray) -> np.ndarray:
+    """(N, n_lamps) windows each lamp still gave before and after a step → (N,) windows opened in the step.
+
+    Opening a window spends one of a lamp's K; a relit lamp gets K back, which is not an opening. Counted this way,
+    a window opened on the step the previous one closed (a robot still touching the lamp) counts too.
+    """
+    return np.maximum(windows_left_before - windows_left_after, 0).sum(axis=1)
 
 
 def standing_still(obs: world_lib.Observation, robot: int, layout) -> np.ndarray:
@@ -272,11 +290,11 @@ def run_at_triggers(
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
         actions, decision = coordinator.step(observation.sensations, readings, choose)
         world.behaviour_selected(decision.triggered)
-        before = observation.window_open.copy()
+        windows_left = world.core.state.windows_left.copy()
         observation = world.step(actions)
         energy += observation.energy
         gained += observation.gained
-        windows += (observation.window_open & ~before).sum(axis=1)
+        windows += opened_windows(windows_left, world.core.state.windows_left)
         usage += observation.motor_usage
         contact += observation.collision
         by_behaviour[rows, decision.behaviour] += 1
