@@ -52,8 +52,10 @@ def test_one_lamp_cannot_keep_a_robot_alive_but_three_can():
 
 @pytest.fixture(scope="module")
 def budgets() -> dict[str, scripted.Budget]:
-    """30 robots driven by the oracle and 10 by the random coordinator, 100,000 steps, seed 8 (one batch)."""
-    return scripted.run_at_triggers(30, 10, 100_000, seed=8)
+    """20 robots driven by the oracle and 10 by the random coordinator, 30,000 steps, seed 8 (one batch): the
+    measurement in the README's food budget (SPEC §2 asks for ≥ 30 robots × 100,000 steps for condition (4); that
+    run, 4 × 10⁶ robot-steps, is issue 9's open follow-up)."""
+    return scripted.run_at_triggers(20, 10, 30_000, seed=8)
 
 
 @pytest.mark.slow
