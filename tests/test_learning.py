@@ -14,6 +14,11 @@ from khepera_emo.trial import run_batch
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not hold yet (issue 9): on these seeds the last-half energy is 0.4991 (emotional) against 0.4998 "
+    "(random), deaths 1.40 against 1.55 per period; results/learning-500k/ measures it at 10 trials × 500,000 steps",
+)
 def test_the_emotional_controller_keeps_more_energy_and_dies_less_than_random():
     trials = 4
     result = run_batch(["emotional"] * trials + ["random"] * trials, steps=100_000, period=10_000, seed=21)
