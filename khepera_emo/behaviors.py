@@ -123,7 +123,7 @@ def _steering_weights(sign: float, spin_angle: float, full_angle: float, turn: f
 
 
 def _build_weights() -> np.ndarray:
-    """(10, 16) weights of every linear term of the behaviours, one row each; see `_forward_and_turn`.
+    """(8, 16) weights of every linear term of seek light and wall following, one row each; see `_forward_and_turn`.
 
     Rows 0–3 are seek light's steering law on the light readings: forward, turn, tie, total. Rows 4–7 are wall
     following's, on the proximity readings. With u_left = WALL_SIDE · p0 + WALL_DIAGONAL · p1 + WALL_FRONT · front
@@ -131,9 +131,8 @@ def _build_weights() -> np.ndarray:
         4: (u_left + u_right) / 2,  5: (u_left − u_right) / 2,
         6: (p0 + p1) − (p4 + p5) + WALL_TIE · front (which side sees more),
         7: WALL_SLOW · front.
-    Rows 8–9 are avoid obstacles' bearing of the obstacles, Σ p_i cos θ_i and Σ p_i sin θ_i.
     """
-    weights = np.zeros((10, N_READINGS))
+    weights = np.zeros((8, N_READINGS))
     proximity, light = slice(0, N_SENSORS), slice(N_SENSORS, N_READINGS)
     weights[0:4, light] = _steering_weights(+1.0, SEEK_SPIN_ANGLE, SEEK_FULL_ANGLE, SEEK_TURN, SEEK_TIE)
     u_left, u_right = np.zeros(N_SENSORS), np.zeros(N_SENSORS)
@@ -143,8 +142,6 @@ def _build_weights() -> np.ndarray:
     weights[5, proximity] = (u_left - u_right) / 2
     weights[6, proximity] = [1.0, 1.0, WALL_TIE / 2, WALL_TIE / 2, -1.0, -1.0, 0.0, 0.0]
     weights[7, proximity] = [0.0, 0.0, WALL_SLOW / 2, WALL_SLOW / 2, 0.0, 0.0, 0.0, 0.0]
-    weights[8, proximity] = np.cos(SENSOR_ANGLES)
-    weights[9, proximity] = np.sin(SENSOR_ANGLES)
     # On the grid of _WEIGHT_QUANTUM (this also makes cos(±90°) = 6e-17 exactly 0); see _READING_QUANTUM.
     weights = np.rint(weights / _WEIGHT_QUANTUM) * _WEIGHT_QUANTUM
     if np.abs(weights).max() >= _WEIGHT_BOUND:
@@ -226,7 +223,7 @@ class BehaviourMemory:
 
 
 def _terms(readings: np.ndarray) -> np.ndarray:
-    """(N, 16) readings → (10, N) linear terms of `_build_weights`, exact whatever N (see _READING_QUANTUM)."""
+    """(N, 16) readings → (8, N) linear terms of `_build_weights`, exact whatever N (see _READING_QUANTUM)."""
     # The readings less their thresholds, floored at 0, in units of _READING_QUANTUM (whole numbers); the product
     # with the weights is then exact (see _READING_QUANTUM), and scaling it by a power of 2 is exact too.
     units = np.rint(np.maximum(readings - _FLOOR, 0.0) * (1.0 / _READING_QUANTUM))
@@ -286,11 +283,11 @@ def _nearest_bearing(proximity: np.ndarray, light: np.ndarray) -> np.ndarray:
     return np.arctan2(s, c)
 
 
-def _avoid(readings: np.ndarray, terms: np.ndarray, memory: BehaviourMemory, rows: np.ndarray) -> np.ndarray:
+def _avoid(readings: np.ndarray, memory: BehaviourMemory, rows: np.ndarray) -> np.ndarray:
     """Avoid obstacles' wheel commands (len(rows), 2) for the listed robots, advancing their memory by one step.
 
     Args:
-        readings: (N, 16) readings of all robots; terms: their `_terms`.
+        readings: (N, 16) readings of all robots.
         memory: the memory of all N robots; only `rows` are read and changed.
         rows: indices of the robots driven by avoid obstacles this step.
     """
@@ -440,5 +437,5 @@ def act(
     wheels[rows] = _wheels(np.take(plan, (behaviour[rows] - 1) * n + rows, axis=1))
     avoiding = np.flatnonzero(~reactive)
     if len(avoiding):
-        wheels[avoiding] = _avoid(readings, terms, memory, avoiding)
+        wheels[avoiding] = _avoid(readings, memory, avoiding)
     return wheels
