@@ -34,9 +34,9 @@ def test_one_lamp_cannot_keep_a_robot_alive_but_three_can():
         for robot, policy in policies.items():
             if robot not in death:
                 actions[robot] = policy.act(observation, robot, layout)
-        before = observation.window_open
+        windows_left = world.core.state.windows_left.copy()
         observation = world.step(actions)
-        windows += (observation.window_open & ~before).sum(axis=1)
+        windows += scripted.opened_windows(windows_left, world.core.state.windows_left)
         for robot in np.flatnonzero(observation.dead):
             death.setdefault(int(robot), step)
         if 1 in death and step >= 100_000:
