@@ -159,13 +159,68 @@ def experiment(
 
 
 @app.command()
-def report(run_dir: str = typer.Argument(..., help="a finished run directory")) -> None:
-    """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory."""
+def baseline(
+    algo: str = typer.Option(..., help="the Stable-Baselines3 agent: dqn | ppo"),
+    steps: int = typer.Option(500_000, help="simulator (control) steps per trial"),
+    seed: int = typer.Option(1, help="the seed each trial's agent and world seeds are spawned from"),
+    out: str = typer.Option(None, help="run directory (default: runs/sb3-<algo>)"),
+    trials: int = typer.Option(5, help="agents trained, each its own trial"),
+    period: int = typer.Option(None, help="steps per statistics period (default: steps / 20, a multiple of 100)"),
+    perception: str = typer.Option("feelings", help="Coordinate-v0's state: feelings | sensations"),
+    reinforcement: str = typer.Option("emotion", help="Coordinate-v0's reward: emotion (R_e) | sensation (R_s)"),
+    workers: int = typer.Option(0, help="worker processes (0: one per core)"),
+    resume: str = typer.Option(None, help="continue the interrupted baseline run in this directory"),
+    force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+) -> None:
+    """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
+    import shlex
+    import sys
+
+    from khepera_emo import baseline as baseline_lib
+
+    if algo not in baseline_lib.ALGORITHMS:
+        _fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        _fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
+    if period is None:
+        period = max(100, steps // 20 // 100 * 100)
+    directory = resume or out or f"runs/sb3-{algo}"
+    command = shlex.join(["khepera-emo", *sys.argv[1:]])
+    try:
+        run = baseline_lib.run_baseline(
+            algo,
+            steps,
+            seed,
+            directory,
+            trials=trials,
+            period=period,
+            perception=perception,
+            reinforcement=reinforcement,
+            workers=workers,
+            resume=resume is not None,
+            force=force,
+            command=command,
+        )
+    except (FileExistsError, FileNotFoundError, ValueError) as error:
+        _fail(str(error))
+    typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run} --beside <an experiment run>")
+
+
+@app.command()
+def report(
+    run_dir: str = typer.Argument(..., help="a finished run directory"),
+    beside: list[str] = typer.Option(  # noqa: B008
+        None, help="another run directory whose controllers join the table (e.g. a baseline beside an experiment)"
+    ),
+) -> None:
+    """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory (and any --beside runs)."""
     from khepera_emo.report import write_report
 
     try:
-        text = write_report(run_dir)
-    except FileNotFoundError as error:
+        text = write_report(run_dir, beside=beside or ())
+    except (FileNotFoundError, ValueError) as error:
         _fail(str(error))
     typer.echo(text)
     typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png")

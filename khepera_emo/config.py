@@ -27,6 +27,8 @@ FEELING_NAMES = (
     "warmth",
     "proximity",
 )
+PERCEPTIONS = ("feelings", "sensations")  # SPEC §7: emotional or non-emotional perception of the controller
+REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s (Eq. 14)
 TABLE2_DEPENDENCIES = (
     # hunger pain  restl. temp.  eating smell  warmth prox.
     (-0.2, -0.3, -0.2, +0.2, +0.4, +0.3, 0.0, 0.0),  # happiness

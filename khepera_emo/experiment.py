@@ -157,16 +157,6 @@ def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:
     return [jobs[i::n_batches] for i in range(n_batches)]
 
 
-def _write_atomic(path: pathlib.Path, data: bytes) -> None:
-    """Writes a file so that a reader, or a crash, sees the old contents or the new, never a part."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
-
-
 def _load_checkpoint(path: pathlib.Path) -> TrialBatch:
     try:
         batch = pickle.loads(path.read_bytes())
@@ -223,7 +213,7 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     every = config.period * config.checkpoint_periods
     while not batch.done:
         batch.run(until=(batch.step // every + 1) * every, progress=report)
-        _write_atomic(checkpoint, pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL))
+        results.write_atomic(checkpoint, pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL))
     result = batch.result()
     buffer = pathlib.Path(str(part) + ".tmp")
     result.periods.to_csv(buffer, index=False)
@@ -389,7 +379,7 @@ def run_experiment(
         (run / "checkpoints").mkdir(parents=True, exist_ok=True)
         (run / "parts").mkdir(exist_ok=True)
         manifest = _manifest(config, backend)
-        _write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
     if on_start is not None:
         on_start(run)
     batches = plan_batches(config)
@@ -412,7 +402,7 @@ def run_experiment(
         progress.close()
         manifest = json.loads(manifest_path.read_text())
         manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
-        _write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
     _finish(run, len(batches))
     return run
 
@@ -430,7 +420,7 @@ def _finish(run: pathlib.Path, n_batches: int) -> None:
     manifest = json.loads((run / "manifest.json").read_text())
     manifest["state"] = "finished"
     manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-    _write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
+    results.write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
 
 
 def load_periods(run_dir: str | os.PathLike) -> pd.DataFrame:

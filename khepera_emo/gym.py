@@ -52,7 +52,15 @@ from khepera_emo import behaviors
 from khepera_emo import model as model_lib
 from khepera_emo import task as task_lib
 from khepera_emo import world as world_lib
-from khepera_emo.config import FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig, replace_checked
+from khepera_emo.config import (
+    FEELING_NAMES,
+    PERCEPTIONS,
+    REINFORCEMENTS,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+    replace_checked,
+)
 from khepera_emo.emotion import (
     EmotionModel,
     EventDetector,
@@ -66,8 +74,6 @@ __all__ = ["PERCEPTIONS", "REINFORCEMENTS", "CoordinateEnv", "SurvivalEnv", "Sur
 
 SURVIVAL_ID = "khepera-emo/Survival-v0"
 COORDINATE_ID = "khepera-emo/Coordinate-v0"
-PERCEPTIONS = ("feelings", "sensations")  # SPEC §7: emotional or non-emotional perception
-REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s (Eq. 14)
 
 
 def arena_extent(layout: model_lib.Layout) -> float:
@@ -328,13 +334,17 @@ class CoordinateEnv(gymnasium.Env):
         perception: "feelings" or "sensations".
         reinforcement: "emotion" (R_e) or "sensation" (R_s).
         max_steps: control steps per episode before truncation, None for none.
+        period: if given, steps per statistics period of the trial (a multiple of 100): the env then also keeps
+            the trial's SPEC §10 statistics as the batched runner does, one dict per period closed every
+            `period` control steps across episodes (deaths and respawns included), in `trial_periods`; a
+            reset with a seed starts a new trial and empties it. `trial_steps` counts the trial's control steps.
         world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours); the
             detector's thresholds come from controller_config.
         **overrides: `WorldConfig` fields by name, e.g. `c_idle=1e-3`.
 
     Raises:
-        ValueError: an option value that does not exist (the message lists the valid ones), a bad max_steps,
-            an unknown override.
+        ValueError: an option value that does not exist (the message lists the valid ones), a bad max_steps or
+            period, an unknown override.
     """
 
     metadata = {"render_modes": []}
@@ -347,6 +357,7 @@ class CoordinateEnv(gymnasium.Env):
         world_config: WorldConfig | None = None,
         controller_config: ControllerConfig | None = None,
         emotion_config: EmotionConfig | None = None,
+        period: int | None = None,
         **overrides: Any,
     ):
         self.perception = _check_option("perception", perception, PERCEPTIONS)
@@ -356,6 +367,12 @@ class CoordinateEnv(gymnasium.Env):
         ):
             raise ValueError(f"max_steps={max_steps!r}: expected an integer >= 1, or None for no limit")
         self.max_steps = None if max_steps is None else int(max_steps)
+        if period is not None:
+            PeriodStatistics(1, period)  # validates it (a positive multiple of the distance interval)
+        self.period = period
+        self.trial_periods: list[dict[str, float]] = []  # the trial's closed periods (with `period`)
+        self.trial_steps = 0  # control steps since the trial started
+        self._trial_statistics: PeriodStatistics | None = None
         config = replace_checked(world_config or WorldConfig(), overrides)
         self.world = world_lib.BatchedWorld(1, config=config)
         self.emotions = EmotionModel(emotion_config, n_robots=1)
@@ -431,6 +448,8 @@ class CoordinateEnv(gymnasium.Env):
             self.world.core.generators[0] = world_lib.world_generators(seed, [0])[0]
             self._observation = self.world.reset()
             self._statistics = PeriodStatistics(1, DISTANCE_INTERVAL)
+            self._trial_statistics = None if self.period is None else PeriodStatistics(1, self.period)
+            self.trial_periods, self.trial_steps = [], 0
             self.emotions.reset()
             self.detector.reset()
             _, cause = self._perceive()
@@ -483,7 +502,7 @@ class CoordinateEnv(gymnasium.Env):
             steps += 1
             self._episode_steps += 1
             triggered, cause = self._perceive()
-            self._statistics.record(
+            step_record = (
                 observation.xy,
                 observation.energy,
                 observation.collision,
@@ -494,6 +513,13 @@ class CoordinateEnv(gymnasium.Env):
                 self._dominant,
                 observation.dead,
             )
+            self._statistics.record(*step_record)
+            self.trial_steps += 1
+            if self._trial_statistics is not None:
+                self._trial_statistics.record(*step_record)
+                if self.trial_steps % self.period == 0:
+                    closed = self._trial_statistics.close()
+                    self.trial_periods.append({name: float(value[0]) for name, value in closed.items()})
             limit = self.max_steps is not None and self._episode_steps >= self.max_steps
             if observation.dead[0] or triggered[0] or limit:
                 break

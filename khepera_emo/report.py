@@ -13,6 +13,7 @@ import json
 import os
 import pathlib
 import warnings
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -226,7 +227,7 @@ def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFra
     manifest = json.loads(manifest_path.read_text())
     if manifest.get("state") == "finished":
         return periods, ""
-    config = manifest["config"]
+    config = manifest.get("config") or manifest["settings"]  # an experiment's, or a baseline's
     planned = config["steps"] // config["period"]
     common = int(periods.groupby(["controller", "trial"]).period.max().min())
     note = (
@@ -236,17 +237,63 @@ def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFra
     return periods[periods.period <= common], note
 
 
-def write_report(run_dir: str | os.PathLike) -> str:
-    """Writes table4.md, table4.csv, figure11.png and verdicts into the run directory; returns the text."""
+def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.PathLike]) -> pd.DataFrame:
+    """The run's periods with those of the `beside` runs, which must have as many periods of the same length.
+
+    Raises:
+        ValueError: a beside run with another number of periods or another period length, or a controller
+            that is in both.
+    """
+    from khepera_emo.experiment import load_periods
+
+    def period_steps(directory: pathlib.Path) -> int | None:
+        path = directory / "manifest.json"
+        if not path.exists():
+            return None
+        manifest = json.loads(path.read_text())
+        return (manifest.get("config") or manifest.get("settings") or {}).get("period")
+
+    tables = [periods]
+    for other in map(pathlib.Path, beside):
+        table = load_periods(other)
+        mine, theirs = int(periods.period.max()), int(table.period.max())
+        if mine != theirs or period_steps(run) != period_steps(other):
+            raise ValueError(
+                f"--beside {str(other)!r}: {theirs} periods of {period_steps(other)} steps, expected the "
+                f"{mine} periods of {period_steps(run)} steps of {str(run)!r}"
+            )
+        shared = sorted(set(table.controller) & set(pd.concat(tables).controller))
+        if shared:
+            raise ValueError(f"--beside {str(other)!r}: controller(s) {shared} are already in the table")
+        tables.append(table)
+    return pd.concat(tables, ignore_index=True)
+
+
+def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike] = ()) -> str:
+    """Writes table4.md, table4.csv, figure11.png and verdicts into the run directory; returns the text.
+
+    Args:
+        run_dir: a run directory (an experiment's, a trial's or a baseline's).
+        beside: other finished run directories whose controllers join the table, the figure and the verdicts
+            (the same number and length of periods).
+
+    Raises:
+        FileNotFoundError: no run there.
+        ValueError: a beside run that does not match (see `_joined`).
+    """
     from khepera_emo.experiment import load_periods  # here: the experiment imports torch and MuJoCo
 
     run = pathlib.Path(run_dir)
     periods, partial = _closed_by_all(run, load_periods(run))
+    if beside:
+        periods = _joined(run, periods, beside)
     table = table4(periods)
     table.to_csv(run / "table4.csv", index=False)
+    sources = f" beside {', '.join(pathlib.Path(b).name for b in beside)}" if beside else ""
     text = "\n".join(
         [
-            f"# Table 4 ({run.name}): last half of {int(periods.period.max())} periods, mean ± 95 % CI over trials",
+            f"# Table 4 ({run.name}{sources}): last half of {int(periods.period.max())} periods, "
+            "mean ± 95 % CI over trials",
             "",
             *([partial, ""] if partial else []),
             table4_markdown(table),

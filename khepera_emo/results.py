@@ -35,6 +35,16 @@ def publish(staging: pathlib.Path, out: str | os.PathLike) -> None:
     os.replace(staging, out)
 
 
+def write_atomic(path: pathlib.Path, data: bytes) -> None:
+    """Writes a file so that a reader, or a crash, sees the old contents or the new, never a part."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
 def provenance() -> dict:
     """Package versions, git commit and machine, for a manifest."""
     versions = {}

@@ -1,0 +1,291 @@
+"""A standard agent beside the paper's: Stable-Baselines3 (DQN or PPO) trained on `khepera-emo/Coordinate-v0`.
+
+Each trial trains one fresh agent on one `gym.CoordinateEnv` — the paper's decision problem (choose a behaviour
+at each emotion event, SPEC §8) — for a budget of simulator (control) steps, and keeps the trial's per-period
+statistics exactly as the batched runner does (SPEC §10; `CoordinateEnv(period=...)`), so a baseline's
+`periods.csv` has the runner's columns and `khepera-emo report` can put it beside the five controllers
+(`khepera-emo report DIR --beside OTHER_RUN`). As in the paper's trials, a death respawns the robot with the
+lamps as they were and the trial (and the learning) goes on: for the agent a death ends an episode.
+
+A trial stops when its simulator-step budget is spent; the decision running at that moment finishes (it is at
+most `max_interval` steps), and only the periods that closed within the budget are kept.
+
+Hyper-parameters are scaled to the budget (`scaled_hyperparameters`): SB3's defaults are sized for millions
+of agent steps, and 500,000 simulator steps are only ≈ 5,000 decisions (≈ 1 % of steps trigger, as the
+emotional controller's `events_pct` in `results/learning-500k`). They are recorded in the run's manifest.
+
+Run directory: `manifest.json` (settings, the resolved hyper-parameters, each trial's seed, provenance, state),
+`parts/trial-K.csv` (each finished trial's periods, written atomically: a killed run resumes with the trials
+not yet finished), `models/trial-K.zip` (the trained agents, SB3's format), and, when every trial is done,
+`periods.csv`.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import math
+import multiprocessing
+import os
+import pathlib
+import shutil
+import time
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from khepera_emo import results
+from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+
+ALGORITHMS = ("dqn", "ppo")
+DECISIONS_PER_STEP = 0.01  # expected decisions per simulator step (emotional controller: 0.8–1.3 % of steps)
+EXPLORATION_SHARE = 0.2  # DQN's ε falls from 1 to its final value over this share of the expected decisions
+
+
+def controller_name(algo: str) -> str:
+    """The controller column of a baseline's periods: "sb3-dqn" or "sb3-ppo"."""
+    return f"sb3-{algo}"
+
+
+def _check_choice(name: str, value: Any, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        raise ValueError(f"{name}={value!r}: expected one of {', '.join(valid)}")
+
+
+def scaled_hyperparameters(algo: str, steps: int) -> dict[str, Any]:
+    """SB3 keyword arguments for `algo`, scaled to a budget of `steps` simulator steps.
+
+    With D = `DECISIONS_PER_STEP` × steps expected decisions (≈ 5,000 for 500,000 steps):
+    - both: γ = 0.9 (the paper's Q-learning discount, §3.3), SB3's default MLP (two layers of 64).
+    - DQN: a replay buffer that holds the whole trial (max(D, 1,000)); learning starts after max(32, D/50)
+      decisions and updates every decision (SB3's default waits 100 and updates every 4); the target network
+      is copied every max(10, D/50) decisions (default 10,000, twice the whole budget); ε falls from 1 to
+      0.05 over `EXPLORATION_SHARE` × D decisions; learning rate 1e-3 (default 1e-4).
+    - PPO: rollouts of n_steps = a power of two near D/80, within 16 … 2,048 (default 2,048, more than a
+      third of the budget), minibatches of min(32, n_steps), 10 epochs, entropy bonus 0.01 (default 0),
+      learning rate 3e-4.
+
+    Args:
+        algo: "dqn" or "ppo".
+        steps: simulator steps per trial.
+
+    Returns:
+        The keyword arguments for the SB3 class; DQN's `exploration_fraction` is relative to the decision cap
+        the trainer passes as `total_timesteps` (= steps, since every decision lasts at least one step).
+    """
+    _check_choice("algo", algo, ALGORITHMS)
+    decisions = max(1.0, DECISIONS_PER_STEP * steps)
+    common = {"gamma": 0.9}
+    if algo == "dqn":
+        return {
+            **common,
+            "learning_rate": 1e-3,
+            "buffer_size": int(max(decisions, 1_000)),
+            "learning_starts": int(max(32, decisions // 50)),
+            "batch_size": 32,
+            "train_freq": 1,
+            "gradient_steps": 1,
+            "target_update_interval": int(max(10, decisions // 50)),
+            "exploration_initial_eps": 1.0,
+            "exploration_final_eps": 0.05,
+            "exploration_fraction": min(1.0, EXPLORATION_SHARE * decisions / steps),
+        }
+    n_steps = int(min(2048, max(16, 2 ** round(math.log2(max(decisions / 80, 1.0))))))
+    return {
+        **common,
+        "learning_rate": 3e-4,
+        "n_steps": n_steps,
+        "batch_size": min(32, n_steps),
+        "n_epochs": 10,
+        "gae_lambda": 0.95,
+        "ent_coef": 0.01,
+        "clip_range": 0.2,
+    }
+
+
+def trial_seed(seed: int, trial: int) -> int:
+    """Trial `trial`'s seed: of the agent (torch, exploration) and of the world (robot 0's stream of it).
+
+    Spawned from (seed, trial) so that trials of one run, and runs of different seeds, never share a stream.
+    """
+    return int(np.random.SeedSequence([seed, trial]).generate_state(1)[0] >> 1)  # SB3 wants < 2**32
+
+
+def train_trial(
+    algo: str,
+    steps: int,
+    period: int,
+    seed: int,
+    trial: int,
+    perception: str = "feelings",
+    reinforcement: str = "emotion",
+    hyperparameters: dict[str, Any] | None = None,
+    model_path: str | os.PathLike | None = None,
+) -> pd.DataFrame:
+    """Trains one agent for `steps` simulator steps and returns the trial's periods (the runner's columns).
+
+    Args:
+        algo: "dqn" or "ppo".
+        steps: simulator steps (a multiple of `period`).
+        period: steps per statistics period (a multiple of 100).
+        seed, trial: the run's seed and this trial's number (`trial_seed`).
+        perception, reinforcement: Coordinate-v0's options (the paper's emotional controller: feelings, R_e).
+        hyperparameters: SB3 keyword arguments (default: `scaled_hyperparameters(algo, steps)`).
+        model_path: where to save the trained agent (SB3's zip), or None.
+    """
+    import torch
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from khepera_emo.gym import CoordinateEnv
+
+    torch.set_num_threads(1)  # one trial per core: worker processes run side by side
+    env = CoordinateEnv(perception=perception, reinforcement=reinforcement, period=period)
+
+    class StopAtBudget(BaseCallback):
+        """Ends training once the trial has run its simulator steps."""
+
+        def _on_step(self) -> bool:
+            return env.trial_steps < steps
+
+    kwargs = scaled_hyperparameters(algo, steps) if hyperparameters is None else hyperparameters
+    agent_class = DQN if algo == "dqn" else PPO
+    # SB3 seeds torch, NumPy and the action space with it, and passes it to the env's first reset (the world).
+    agent = agent_class("MlpPolicy", env, seed=trial_seed(seed, trial), device="cpu", verbose=0, **kwargs)
+    agent.learn(total_timesteps=steps, callback=StopAtBudget())
+    if env.trial_steps < steps:  # not reachable: each decision is at least one step and the cap is `steps`
+        raise RuntimeError(f"trial {trial} stopped after {env.trial_steps} of {steps} steps")
+    if model_path is not None:
+        agent.save(model_path)
+    rows = [
+        {"controller": controller_name(algo), "trial": trial, "robot": trial, "period": number, **values}
+        for number, values in enumerate(env.trial_periods[: steps // period], start=1)
+    ]
+    return pd.DataFrame(rows)
+
+
+def _trial_job(run_dir: str, trial: int) -> int:
+    """One trial of a run directory (a worker's job): trains it and writes its part and model."""
+    run = pathlib.Path(run_dir)
+    manifest = json.loads((run / "manifest.json").read_text())
+    settings = manifest["settings"]
+    periods = train_trial(
+        settings["algo"],
+        settings["steps"],
+        settings["period"],
+        settings["seed"],
+        trial,
+        settings["perception"],
+        settings["reinforcement"],
+        manifest["hyperparameters"],
+        model_path=run / "models" / f"trial-{trial}.zip",
+    )
+    results.write_atomic(run / "parts" / f"trial-{trial}.csv", periods.to_csv(index=False).encode())
+    return trial
+
+
+def run_baseline(
+    algo: str,
+    steps: int,
+    seed: int,
+    out: str | os.PathLike,
+    *,
+    trials: int = 5,
+    period: int = 25_000,
+    perception: str = "feelings",
+    reinforcement: str = "emotion",
+    workers: int = 0,
+    resume: bool = False,
+    force: bool = False,
+    command: str | None = None,
+) -> pathlib.Path:
+    """Trains `trials` agents (in worker processes) into a run directory; returns its path.
+
+    Args:
+        algo: "dqn" or "ppo".
+        steps: simulator steps per trial.
+        seed: the run's seed (`trial_seed`).
+        out: the run directory.
+        trials: agents trained, each its own trial.
+        period: steps per statistics period (a multiple of 100 dividing steps).
+        perception, reinforcement: Coordinate-v0's options.
+        workers: processes (0: one per CPU, at most one per trial).
+        resume: continue the unfinished run in `out` with its manifest's settings (the others are ignored).
+        force: replace an existing `out`.
+        command: the command line that made the run, for the manifest.
+
+    Raises:
+        ValueError: a bad value (named, with what was expected).
+        FileExistsError: `out` exists and neither resume nor force was given, or its run is finished.
+        FileNotFoundError: resume without a run in `out`.
+    """
+    run = pathlib.Path(out)
+    manifest_path = run / "manifest.json"
+    if resume:
+        if not manifest_path.exists():
+            raise FileNotFoundError(f"--resume {str(run)!r}: no baseline run there (no manifest.json)")
+        manifest = json.loads(manifest_path.read_text())
+        if manifest.get("kind") != "baseline":
+            raise ValueError(f"--resume {str(run)!r}: expected a baseline run, found {manifest.get('kind')!r}")
+        if manifest["state"] == "finished" and not force:
+            raise FileExistsError(f"the baseline run in {str(run)!r} is finished; use --force to run it again")
+    else:
+        _check_choice("algo", algo, ALGORITHMS)
+        _check_choice("perception", perception, PERCEPTIONS)
+        _check_choice("reinforcement", reinforcement, REINFORCEMENTS)
+        for name, value in (("steps", steps), ("trials", trials), ("period", period)):
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
+        if period % 100 or steps % period:
+            raise ValueError(f"period={period}: expected a multiple of 100 that divides steps={steps}")
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise ValueError(f"seed={seed!r}: expected a non-negative integer")
+        if run.exists() and any(run.iterdir()):
+            if not force:
+                raise FileExistsError(
+                    f"--out {str(run)!r} exists: use --resume to continue it or --force to replace it"
+                )
+            shutil.rmtree(run)
+        settings = {
+            "algo": algo,
+            "steps": steps,
+            "seed": seed,
+            "trials": trials,
+            "period": period,
+            "perception": perception,
+            "reinforcement": reinforcement,
+        }
+        manifest = {
+            "kind": "baseline",
+            "command": command,
+            "settings": settings,
+            "hyperparameters": scaled_hyperparameters(algo, steps),
+            "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
+            "state": "running",
+            "wall_seconds": 0.0,
+            **results.provenance(),
+        }
+        for sub in ("parts", "models"):
+            (run / sub).mkdir(parents=True, exist_ok=True)
+        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+    n_trials = manifest["settings"]["trials"]
+    pending = [k for k in range(n_trials) if not (run / "parts" / f"trial-{k}.csv").exists()]
+    n_workers = max(1, min(workers or os.cpu_count() or 1, len(pending) or 1))
+    started = time.time()
+    try:
+        # Spawned workers: a fresh interpreter each, as the experiment's (no forked torch or MuJoCo state).
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(n_workers, mp_context=context) as pool:
+            for future in concurrent.futures.as_completed([pool.submit(_trial_job, str(run), k) for k in pending]):
+                future.result()
+    finally:
+        manifest = json.loads(manifest_path.read_text())
+        manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
+        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+    parts = [pd.read_csv(run / "parts" / f"trial-{k}.csv") for k in range(n_trials)]
+    periods = pd.concat(parts, ignore_index=True)
+    results.write_atomic(run / "periods.csv", periods.to_csv(index=False).encode())
+    manifest["state"] = "finished"
+    results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+    return run
