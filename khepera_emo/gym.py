@@ -317,8 +317,9 @@ class CoordinateEnv(gymnasium.Env):
       (`statistics.PeriodStatistics`): `emotion` (mean R_e), `energy` (mean E), `collisions_pct`,
       `collision_onsets`, `events_pct`, `deaths`, `dominant_<name>_pct`, `selections_<behaviour>`,
       `triggers_<cause>`, and, only where defined, `distance` (mean over the 100-step intervals of the trial
-      that ended during the step, none across a respawn) and `run_length_<behaviour>`. Each elapsed step pairs
-      the world's observation after it with the emotion model's step on that observation.
+      that ended during the step, none across a respawn) and `run_length_<behaviour>`. Each elapsed step is
+      recorded as the batched runner records it: the world's observation after the step with the emotion
+      step, R_e and trigger that drove it, so the trigger that began the step is counted in it.
 
     Episodes and trials (SPEC §2): `reset(seed=k)` starts a fresh trial whose world stream is robot 0's of
     `SeedSequence(k)`, as in the batched runner with seed k (its first reset without any seed takes fresh
@@ -387,6 +388,7 @@ class CoordinateEnv(gymnasium.Env):
         self._dominant = np.array([-1])
         self._intensity = np.zeros(1)
         self._rewards = (np.zeros(1), np.zeros(1))
+        self._cause = np.array([TriggerCause.NONE])  # the trigger the current decision answers
         self._dead = False
         self._episode_steps = 0
 
@@ -462,6 +464,7 @@ class CoordinateEnv(gymnasium.Env):
             # The robot goes on from where it is: the detector takes the last step's value again as a forced
             # trigger, which restarts its record there, without a second emotion step on the same observation.
             _, cause = self.detector.update(self._dominant, self._intensity, force=robot, validate=False)
+        self._cause = cause
         self._dead = False
         self._episode_steps = 0
         return self._state.copy(), self._info(0, TriggerCause(int(cause[0])).name.lower(), None)
@@ -493,26 +496,30 @@ class CoordinateEnv(gymnasium.Env):
         behaviour = np.array([int(action)])
         self.world.behaviour_selected(np.array([True]))  # SPEC §3: a selection resets restlessness
         steps = 0
+        # A step is recorded as the batched runner records it: the world's observation after the step, with the
+        # emotion step, reward and trigger that drove it (the first step of a decision carries its trigger).
+        drove = (np.array([True]), self._cause)
         while True:
             observation = self._observation
             readings = np.concatenate([observation.proximity, observation.light], axis=1)
             # The selection resets the behaviours' memory on the first step (SPEC §6), as the coordinator's does.
             wheels = behaviors.act(behaviour, readings, self.memory, selected=np.array([steps == 0]))
+            emotion_reward, dominant = self._rewards[0].copy(), self._dominant.copy()
             self._observation = observation = self.world.step(wheels)
             steps += 1
             self._episode_steps += 1
-            triggered, cause = self._perceive()
             step_record = (
                 observation.xy,
                 observation.energy,
                 observation.collision,
-                self._rewards[0],
-                triggered,
-                cause,
+                emotion_reward,
+                *drove,
                 behaviour,
-                self._dominant,
+                dominant,
                 observation.dead,
             )
+            triggered, cause = self._perceive()
+            drove = (np.array([False]), np.array([TriggerCause.NONE]))
             self._statistics.record(*step_record)
             self.trial_steps += 1
             if self._trial_statistics is not None:
@@ -524,6 +531,7 @@ class CoordinateEnv(gymnasium.Env):
             if observation.dead[0] or triggered[0] or limit:
                 break
         self._dead = bool(observation.dead[0])
+        self._cause = cause  # the trigger that the next decision answers
         if self._dead:
             name = "death"
         elif triggered[0]:

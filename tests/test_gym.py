@@ -91,7 +91,8 @@ def test_survival_terminates_when_energy_runs_out():
 
 
 def test_coordinate_follows_the_batched_runner_given_its_choices():
-    """Robot 0 of TrialBatch and Coordinate-v0 with the runner's behaviours: the same triggers, states, rewards.
+    """Robot 0 of TrialBatch and Coordinate-v0 with the runner's behaviours: the same triggers, states, rewards,
+    and the same per-period statistics (`period`), to the last bit.
 
     Energy runs out fast here, so the comparison crosses deaths (a terminated episode, then reset() without a
     seed respawns the robot as the runner does).
@@ -108,7 +109,7 @@ def test_coordinate_follows_the_batched_runner_given_its_choices():
     deaths = int(sum(table["deaths"].sum() for table in batch.tables))
     assert deaths >= 2 and len(triggers) > 20
 
-    env = kgym.CoordinateEnv(world_config=config)
+    env = kgym.CoordinateEnv(world_config=config, period=500)
     state, info = env.reset(seed=5)
     assert info["cause"] == "start"
     np.testing.assert_array_equal(state, triggers[0][2])
@@ -128,6 +129,14 @@ def test_coordinate_follows_the_batched_runner_given_its_choices():
         previous_step, behaviour = step, chosen
         compared += 1
     assert compared == len(triggers) - 1
+    while env.trial_steps < batch.steps:  # the last decision runs past the runner's end
+        *_, terminated, _, _ = env.step(behaviour)
+        if terminated:
+            env.reset()
+    assert len(env.trial_periods) == len(batch.tables) == 3
+    for ours, table in zip(env.trial_periods, batch.tables, strict=True):
+        runner = {name: float(table[name].iloc[0]) for name in ours}
+        assert ours == pytest.approx(runner, rel=0, abs=0, nan_ok=True)
 
 
 def _coordinate_episode(env, seed, decisions=12):
