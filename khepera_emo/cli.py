@@ -95,7 +95,9 @@ def trial(
 
     with tqdm(total=steps, unit="step", desc=f"{len(robots_controllers)} robots", disable=None) as bar:
         result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, progress=bar.update)
-    results.write_trial(staging, result, {"controllers": names, "trials": trials, "steps": steps, "seed": seed})
+    results.write_trial(
+        staging, result, {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
+    )
     results.publish(staging, out)
     table = last_half_means(result.periods)
     typer.echo(f"last-half means over {trials} trial(s) of {steps} steps (periods of {period}):")
@@ -174,7 +176,6 @@ def baseline(
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
     import shlex
-    import sys
 
     from khepera_emo import baseline as baseline_lib
 
@@ -187,7 +188,10 @@ def baseline(
     if period is None:
         period = max(100, steps // 20 // 100 * 100)
     directory = resume or out or f"runs/sb3-{algo}"
-    command = shlex.join(["khepera-emo", *sys.argv[1:]])
+    # The command that reproduces the run, every value resolved (for the manifest).
+    options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
+    options |= {"perception": perception, "reinforcement": reinforcement, "workers": workers, "out": directory}
+    command = shlex.join(["khepera-emo", "baseline", *(f"--{k}={v}" for k, v in options.items())])
     try:
         run = baseline_lib.run_baseline(
             algo,

@@ -257,7 +257,8 @@ def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.
     for other in map(pathlib.Path, beside):
         table = load_periods(other)
         mine, theirs = int(periods.period.max()), int(table.period.max())
-        if mine != theirs or period_steps(run) != period_steps(other):
+        lengths = {period_steps(run), period_steps(other)} - {None}  # None: a manifest that does not say
+        if mine != theirs or len(lengths) > 1:
             raise ValueError(
                 f"--beside {str(other)!r}: {theirs} periods of {period_steps(other)} steps, expected the "
                 f"{mine} periods of {period_steps(run)} steps of {str(run)!r}"
