@@ -122,6 +122,7 @@ def train_trial(
     reinforcement: str = "emotion",
     hyperparameters: dict[str, Any] | None = None,
     model_path: str | os.PathLike | None = None,
+    configs: dict[str, Any] | None = None,
 ) -> pd.DataFrame:
     """Trains one agent for `steps` simulator steps and returns the trial's periods (the runner's columns).
 
@@ -133,6 +134,7 @@ def train_trial(
         perception, reinforcement: Coordinate-v0's options (the paper's emotional controller: feelings, R_e).
         hyperparameters: SB3 keyword arguments (default: `scaled_hyperparameters(algo, steps)`).
         model_path: where to save the trained agent (SB3's zip), or None.
+        configs: {"world", "emotion", "controller"} configs (`experiment.recorded_configs`); default today's.
     """
     import torch
     from stable_baselines3 import DQN, PPO
@@ -141,7 +143,15 @@ def train_trial(
     from khepera_emo.gym import CoordinateEnv
 
     torch.set_num_threads(1)  # one trial per core: worker processes run side by side
-    env = CoordinateEnv(perception=perception, reinforcement=reinforcement, period=period)
+    configs = configs or {}
+    env = CoordinateEnv(
+        perception=perception,
+        reinforcement=reinforcement,
+        period=period,
+        world_config=configs.get("world"),
+        controller_config=configs.get("controller"),
+        emotion_config=configs.get("emotion"),
+    )
 
     class StopAtBudget(BaseCallback):
         """Ends training once the trial has run its simulator steps."""
@@ -167,6 +177,8 @@ def train_trial(
 
 def _trial_job(run_dir: str, trial: int) -> int:
     """One trial of a run directory (a worker's job): trains it and writes its part and model."""
+    from khepera_emo.experiment import recorded_configs
+
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
     settings = manifest["settings"]
@@ -180,6 +192,7 @@ def _trial_job(run_dir: str, trial: int) -> int:
         settings["reinforcement"],
         manifest["hyperparameters"],
         model_path=run / "models" / f"trial-{trial}.zip",
+        configs=recorded_configs(manifest),  # the run's own configs, never today's defaults
     )
     results.write_atomic(run / "parts" / f"trial-{trial}.csv", periods.to_csv(index=False).encode())
     return trial
@@ -199,6 +212,7 @@ def run_baseline(
     resume: bool = False,
     force: bool = False,
     command: str | None = None,
+    allow_code_change: bool = False,
 ) -> pathlib.Path:
     """Trains `trials` agents (in worker processes) into a run directory; returns its path.
 
@@ -214,12 +228,17 @@ def run_baseline(
         resume: continue the unfinished run in `out` with its manifest's settings (the others are ignored).
         force: replace an existing `out`.
         command: the command line that made the run, for the manifest.
+        allow_code_change: resume although the code or today's configs differ from the manifest's (as
+            `experiment.run_experiment`); the trials still use the manifest's configs.
 
     Raises:
         ValueError: a bad value (named, with what was expected).
         FileExistsError: `out` exists and neither resume nor force was given, or its run is finished.
         FileNotFoundError: resume without a run in `out`.
+        RuntimeError: a resume whose code or configs changed (named), without allow_code_change.
     """
+    from khepera_emo.experiment import resolved_configs
+
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
     if resume:
@@ -230,6 +249,10 @@ def run_baseline(
             raise ValueError(f"--resume {str(run)!r}: expected a baseline run, found {manifest.get('kind')!r}")
         if manifest["state"] == "finished" and not force:
             raise FileExistsError(f"the baseline run in {str(run)!r} is finished; use --force to run it again")
+        changes = results.check_resumable(run, manifest, resolved_configs(), allow_code_change)
+        if changes:
+            manifest.setdefault("resumed_with_changes", []).append({"differences": changes})
+            results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
     else:
         _check_choice("algo", algo, ALGORITHMS)
         _check_choice("perception", perception, PERCEPTIONS)
@@ -262,6 +285,7 @@ def run_baseline(
             "settings": settings,
             "hyperparameters": scaled_hyperparameters(algo, steps),
             "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
+            "resolved": resolved_configs(),
             "state": "running",
             "wall_seconds": 0.0,
             **results.provenance(),

@@ -120,6 +120,9 @@ def experiment(
     set_: list[str] = typer.Option(None, "--set", help="override a config field: section.field=value (JSON)"),  # noqa: B008
     resume: str = typer.Option(None, help="continue the interrupted run in this directory"),
     force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+    allow_code_change: bool = typer.Option(
+        False, help="--resume even though the code or the resolved configs changed since the run started"
+    ),
 ) -> None:
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
     import dataclasses
@@ -153,7 +156,13 @@ def experiment(
     directory = resume or out or f"runs/{preset}"
     try:
         run = experiment_lib.run_experiment(
-            config, directory, resume=resume is not None, force=force, backend=backend, address=address
+            config,
+            directory,
+            resume=resume is not None,
+            force=force,
+            backend=backend,
+            address=address,
+            allow_code_change=allow_code_change,
         )
     except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
         _fail(str(error))
@@ -173,6 +182,9 @@ def baseline(
     workers: int = typer.Option(0, help="worker processes (0: one per core)"),
     resume: str = typer.Option(None, help="continue the interrupted baseline run in this directory"),
     force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+    allow_code_change: bool = typer.Option(
+        False, help="--resume even though the code or the resolved configs changed since the run started"
+    ),
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
     import shlex
@@ -206,8 +218,9 @@ def baseline(
             resume=resume is not None,
             force=force,
             command=command,
+            allow_code_change=allow_code_change,
         )
-    except (FileExistsError, FileNotFoundError, ValueError) as error:
+    except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
         _fail(str(error))
     typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run} --beside <an experiment run>")
 

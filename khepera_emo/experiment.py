@@ -187,7 +187,7 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     if part.exists():
         return 0
     checkpoint = run / "checkpoints" / f"{index:03d}.pkl"
-    configs = section_configs(config.overrides)
+    configs = recorded_configs(manifest)  # the run's own configs, never today's defaults
     if checkpoint.exists():
         batch = _load_checkpoint(checkpoint)
     else:
@@ -227,6 +227,21 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     return (batch.step - start) * n
 
 
+def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
+    """The world, emotion and controller configs the run started with (its manifest's "resolved")."""
+    resolved = manifest["resolved"]
+    return {
+        name: cls(**{key: _as_field_value(value) for key, value in resolved[name].items()})
+        for name, cls in _SECTIONS.items()
+    }
+
+
+def resolved_configs(overrides: Sequence[tuple[str, Any]] = ()) -> dict[str, dict[str, Any]]:
+    """The configs the overrides resolve to with today's code, as a manifest records them ("resolved")."""
+    resolved = {name: dataclasses.asdict(value) for name, value in section_configs(overrides).items()}
+    return json.loads(json.dumps(resolved))  # tuples as JSON lists, as in a manifest
+
+
 def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
     data = dict(manifest["config"])
     data["controllers"] = tuple(data["controllers"])
@@ -235,10 +250,9 @@ def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
 
 
 def _manifest(config: ExperimentConfig, backend: str) -> dict:
-    configs = section_configs(config.overrides)
     return {
         "config": dataclasses.asdict(config),
-        "resolved": {name: dataclasses.asdict(value) for name, value in configs.items()},
+        "resolved": resolved_configs(config.overrides),
         "robots": {f"{name}/{trial}": robot_id(name, trial) for name, trial in sum(plan_batches(config), [])},
         "backend": backend,
         "state": "running",
@@ -335,6 +349,7 @@ def run_experiment(
     backend: str = "local",
     address: str | None = None,
     on_start: Callable[[pathlib.Path], None] | None = None,
+    allow_code_change: bool = False,
 ) -> pathlib.Path:
     """Runs (or resumes) an experiment into a run directory; returns its path.
 
@@ -345,11 +360,16 @@ def run_experiment(
         force: replace an existing `out`.
         backend: "local" (worker processes) or "ray".
         address: the Ray cluster's address ("auto", "HOST:PORT"); None starts a local Ray.
+        on_start: called with the run directory once its manifest is written (tests stop a run there).
+        allow_code_change: resume even though the code (a content hash of khepera_emo/ and models/) or the
+            configs the run's settings resolve to differ from the manifest's; the batches still use the
+            manifest's recorded configs, and the manifest lists the differences under "resumed_with_changes".
 
     Raises:
         FileExistsError: `out` exists and neither resume nor force was given, or the run there is finished.
         FileNotFoundError: resume without a run in `out`.
-        RuntimeError: a corrupt checkpoint (named), Ray requested but not installed.
+        RuntimeError: a corrupt checkpoint (named), Ray requested but not installed, a resume whose code or
+            configs changed (named) without allow_code_change.
     """
     if backend not in ("local", "ray"):
         raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
@@ -369,6 +389,12 @@ def run_experiment(
         if manifest["state"] == "finished" and not force:
             raise FileExistsError(f"the run in {str(run)!r} is finished; use --force to run it again")
         config = config_from_manifest(manifest)
+        changes = results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
+        if changes:
+            manifest.setdefault("resumed_with_changes", []).append(
+                {"at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "differences": changes}
+            )
+            results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
     else:
         if run.exists() and any(run.iterdir()):
             if not force:

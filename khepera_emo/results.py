@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import pathlib
@@ -45,6 +46,60 @@ def write_atomic(path: pathlib.Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
+PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
+MODELS_DIR = PACKAGE_DIR.parent / "models"
+
+
+def code_hash() -> str:
+    """SHA-256 of the code and models a run executes: every khepera_emo/*.py and models/*.xml, by path and bytes.
+
+    A run records it in its manifest; resuming compares it with the code as it is now. A content hash, not the
+    git commit: committing a run in progress moves the commit without changing what runs.
+    """
+    digest = hashlib.sha256()
+    files = sorted(PACKAGE_DIR.glob("*.py")) + sorted(MODELS_DIR.glob("*.xml"))
+    for path in files:
+        digest.update(str(path.relative_to(PACKAGE_DIR.parent)).encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, allow_changes: bool) -> list[str]:
+    """What differs between a run's manifest and what would run now; raises unless changes are allowed.
+
+    Args:
+        run: the run directory (for the message).
+        manifest: its manifest, with "code_hash" and "resolved" (the configs it started with).
+        resolved_now: the configs the same settings resolve to with today's code (same layout as "resolved").
+        allow_changes: go on anyway (the caller then keeps the manifest's configs).
+
+    Returns:
+        One line per difference (empty when none), for the manifest's record of the resume.
+
+    Raises:
+        RuntimeError: a difference, and changes not allowed; the message names each and the flag.
+    """
+    differences = []
+    recorded = manifest.get("code_hash")
+    current = code_hash()
+    if recorded != current:
+        differences.append(f"code hash of khepera_emo/ and models/: run {recorded or 'not recorded'}, now {current}")
+    then = manifest.get("resolved", {})
+    for section in sorted(set(then) | set(resolved_now)):
+        old, new = then.get(section, {}), resolved_now.get(section, {})
+        for field in sorted(set(old) | set(new)):
+            a, b = old.get(field, "<absent>"), new.get(field, "<absent>")
+            if json.dumps(a, default=str) != json.dumps(b, default=str):
+                differences.append(f"{section}.{field}: run {a!r}, now {b!r}")
+    if differences and not allow_changes:
+        listed = "\n  ".join(differences)
+        raise RuntimeError(
+            f"the run in {str(run)!r} was started with other code or configs than would run now:\n  {listed}\n"
+            "resume with --allow-code-change to go on (the batches keep the run's recorded configs)"
+        )
+    return differences
+
+
 def provenance() -> dict:
     """Package versions, git commit and machine, for a manifest."""
     versions = {}
@@ -63,7 +118,13 @@ def provenance() -> dict:
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         commit = None
-    return {"versions": versions, "git_commit": commit, "machine": platform.platform(), "cpus": os.cpu_count()}
+    return {
+        "versions": versions,
+        "git_commit": commit,
+        "code_hash": code_hash(),
+        "machine": platform.platform(),
+        "cpus": os.cpu_count(),
+    }
 
 
 def write_trial(directory: pathlib.Path, result, settings: dict) -> None:

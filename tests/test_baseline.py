@@ -94,6 +94,14 @@ def test_a_tiny_baseline_writes_the_runner_columns_resumes_exactly_and_reports_b
     result = runner.invoke(app, ["baseline", "--algo", "dqn", "--resume", str(out), "--workers", "1"])
     assert result.exit_code == 0, result.output
     pd.testing.assert_frame_equal(pd.read_csv(out / "periods.csv"), periods)
+    # A resume under other code is refused by name, and goes on only when told to.
+    manifest = json.loads((out / "manifest.json").read_text())
+    (out / "manifest.json").write_text(json.dumps(dict(manifest, state="running", code_hash="f" * 64)))
+    result = runner.invoke(app, ["baseline", "--algo", "dqn", "--resume", str(out)])
+    assert result.exit_code == 2 and "code hash" in result.output and "--allow-code-change" in result.output
+    result = runner.invoke(app, ["baseline", "--algo", "dqn", "--resume", str(out), "--allow-code-change"])
+    assert result.exit_code == 0, result.output
+    assert "resumed_with_changes" in json.loads((out / "manifest.json").read_text())
 
     trial = tmp_path / "random"
     result = runner.invoke(

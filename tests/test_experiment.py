@@ -18,6 +18,7 @@ from scipy import stats
 from typer.testing import CliRunner
 
 from khepera_emo import experiment as experiment_lib
+from khepera_emo import results
 from khepera_emo.cli import app
 from khepera_emo.experiment import PRESETS, ExperimentConfig, plan_batches, run_experiment
 from khepera_emo.report import confidence_interval, table4, write_report
@@ -220,6 +221,32 @@ def test_corrupt_checkpoint_is_named_and_other_batches_are_kept(tiny_run, tmp_pa
     (run / "checkpoints" / "001.pkl").unlink()
     run_experiment(config, run, resume=True)
     pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
+
+
+def test_resume_refuses_changed_code_or_configs_unless_allowed(tiny_run, tmp_path):
+    """A resume compares the manifest's code hash and resolved configs with today's, and on --allow-code-change
+    builds the batches from the manifest's configs, not today's defaults."""
+    run = tmp_path / "run"
+    with pytest.raises(_AbortError):
+        run_experiment(TINY, run, on_start=_abort)
+    manifest_path = run / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    assert manifest["code_hash"] == results.code_hash()
+    tampered = dict(manifest, code_hash="0" * 64)
+    manifest_path.write_text(json.dumps(tampered))
+    with pytest.raises(
+        RuntimeError, match=r"(?s)code hash of khepera_emo/ and models/: run 0{64}.*--allow-code-change"
+    ):
+        run_experiment(TINY, run, resume=True)
+    manifest["resolved"]["world"]["c_idle"] = 2e-3  # as if the default had changed since the run started
+    manifest_path.write_text(json.dumps(manifest))
+    result = CliRunner().invoke(app, ["experiment", "--resume", str(run)])
+    assert result.exit_code == 2 and "world.c_idle: run 0.002, now 0.0001" in result.output
+    run_experiment(TINY, run, resume=True, allow_code_change=True)
+    recorded = json.loads(manifest_path.read_text())["resumed_with_changes"]
+    assert recorded[0]["differences"] == ["world.c_idle: run 0.002, now 0.0001"]
+    # The batches ran with the run's c_idle, 20 times today's: the robots starve faster than the fresh run's.
+    assert _periods(run).energy.mean() < _periods(tiny_run).energy.mean() - 0.05
 
 
 def test_ray_requested_but_missing_says_which_extra(monkeypatch, tmp_path):
