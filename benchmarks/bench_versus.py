@@ -1,0 +1,149 @@
+"""The full pipeline of commit 2bb293d against today's, side by side in one run (issue 10, part 4).
+
+Commit 2bb293d is main before issues 7/9 and 10 (3-ray IR, the old behaviours). The benchmark checks it out into a
+temporary git worktree, then runs two worker processes — one importing that commit's `khepera_emo`, one today's —
+each with `trial.TrialBatch` of N = 75 emotional robots (the `paper` preset's batch on two workers; trials of
+10,000,000 steps so that no period closes while timing, 200 warm-up steps). The parent gives them turns of 0.25 s,
+one at a time, for ``BENCH_SECONDS`` (default 3 s) each, so a load coming and going on a shared machine slows both
+alike and the ratio holds; today's worker also times raw physics of today's model (`mujoco.batch.Batch`, the same
+N and substeps) in the same turns. Rows: robot-steps/s of each, today's over 2bb293d's, today's pipeline as a
+share of raw physics, and the `paper` preset's projected wall time on two cores (4.5 × 10⁸ robot-steps over
+twice the one-process rate: it assumes the two cores scale, which bench_pipeline's two-process rows measure).
+Run::
+
+    .venv/bin/python benchmarks/bench_versus.py
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+from common import print_tables, set_thread_env
+
+BASELINE_COMMIT = "2bb293d"
+SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))
+SLICE = 0.25
+N = 75
+WARMUP_STEPS = 200
+CHUNK = 5  # control steps per call of a pipeline
+PAPER_ROBOT_STEPS = 5 * 30 * 3_000_000
+REPO = pathlib.Path(__file__).resolve().parent.parent
+
+
+def _worker(root: str, with_raw: bool, connection) -> None:
+    """Serves turns: imports `khepera_emo` from `root`, builds the batch, runs each turn it is given."""
+    sys.path.insert(0, root)
+    os.environ["MUJOCO_GL"] = "disable"
+    import mujoco.batch
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    from khepera_emo import model as model_lib
+    from khepera_emo.trial import TrialBatch
+
+    batch = TrialBatch(["emotional"] * N, 10_000_000, 50_000, 1)
+    batch.run(until=WARMUP_STEPS)
+    steps = {"pipeline": lambda: batch.run(until=batch.step + CHUNK)}
+    if with_raw:
+        model = model_lib.compile_mjcf(model_lib.build_world_mjcf(0.05))
+        raw = mujoco.batch.Batch(model, N, nthread=1)
+        raw.bind("qpos")[...] = np.asarray(batch.world._qpos)
+        raw.forward(np.arange(N))
+        ctrl, rng = raw.bind("ctrl"), np.random.default_rng(0)
+        substeps = batch.world.layout.n_substeps
+
+        def physics() -> None:
+            ctrl[...] = rng.uniform(-15.0, 15.0, (N, 2))
+            raw.step(nstep=substeps)
+
+        steps["raw physics"] = physics
+    for fn in steps.values():
+        fn()
+    connection.send(("ready", str(pathlib.Path(sys.modules["khepera_emo"].__file__).parent)))
+    while True:
+        message = connection.recv()
+        if message is None:
+            return
+        name, seconds = message
+        fn, calls = steps[name], 0
+        wall, cpu = time.perf_counter(), time.process_time()
+        while time.perf_counter() - wall < seconds:
+            fn()
+            calls += 1
+        robot_steps = calls * N * (CHUNK if name == "pipeline" else 1)
+        connection.send((robot_steps, time.perf_counter() - wall, time.process_time() - cpu))
+
+
+def run() -> list[dict]:
+    """Interleaved robot-steps/s of 2bb293d's pipeline, today's, and today's raw physics; ratio; projection."""
+    tree = pathlib.Path(tempfile.mkdtemp(prefix="khepera-bench-"))
+    subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), BASELINE_COMMIT], check=True)
+    context = multiprocessing.get_context("spawn")
+    workers = {}
+    try:
+        for label, root, with_raw in ((BASELINE_COMMIT, tree, False), ("today", REPO, True)):
+            parent, child = context.Pipe()
+            process = context.Process(target=_worker, args=(str(root), with_raw, child), daemon=True)
+            process.start()
+            status, where = parent.recv()
+            if not where.startswith(str(root)):
+                raise RuntimeError(f"the {label} worker imported khepera_emo from {where}, not {root}")
+            workers[label] = (process, parent)
+        jobs = [(BASELINE_COMMIT, "pipeline"), ("today", "pipeline"), ("today", "raw physics")]
+        totals = {job: [0, 0.0, 0.0] for job in jobs}
+        for _ in range(max(1, round(SECONDS / SLICE))):
+            for job in jobs:
+                connection = workers[job[0]][1]
+                connection.send((job[1], SLICE))
+                for i, value in enumerate(connection.recv()):
+                    totals[job][i] += value
+    finally:
+        for process, connection in workers.values():
+            connection.send(None)
+            process.join(timeout=30)
+        subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=False)
+        shutil.rmtree(tree, ignore_errors=True)
+    rate = {job: steps / wall for job, (steps, wall, _) in totals.items()}
+    cpu = {job: 100 * used / wall for job, (_, wall, used) in totals.items()}
+    old, new, raw = rate[jobs[0]], rate[jobs[1]], rate[jobs[2]]
+    rows = [
+        {
+            "code": f"{BASELINE_COMMIT} pipeline",
+            "N": N,
+            "robot-steps/s": round(old),
+            "CPU % of wall": round(cpu[jobs[0]]),
+        },
+        {"code": "today's pipeline", "N": N, "robot-steps/s": round(new), "CPU % of wall": round(cpu[jobs[1]])},
+        {"code": "today's raw physics", "N": N, "robot-steps/s": round(raw), "CPU % of wall": round(cpu[jobs[2]])},
+    ]
+    rows += [
+        {
+            "table": "ratios and projection",
+            "measure": f"today / {BASELINE_COMMIT} (aim ≥ 2, 2.5)",
+            "value": round(new / old, 2),
+        },
+        {
+            "table": "ratios and projection",
+            "measure": "today's pipeline / raw physics, % (aim ≥ 70)",
+            "value": round(100 * new / raw),
+        },
+        {
+            "table": "ratios and projection",
+            "measure": "paper preset on 2 cores at this rate, h (aim < 3)",
+            "value": round(PAPER_ROBOT_STEPS / (2 * new) / 3600, 1),
+        },
+    ]
+    return rows
+
+
+if __name__ == "__main__":
+    set_thread_env()
+    print_tables(run())
