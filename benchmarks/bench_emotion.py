@@ -13,7 +13,8 @@ from collections.abc import Callable
 import numpy as np
 from common import us_per_call
 
-from khepera_emo.emotion import EmotionModel, EventDetector, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.triggering import EventDetector
 
 SIZES = (1, 30, 150)
 TARGET_US = 100.0  # one step, N = 150

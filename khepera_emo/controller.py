@@ -21,8 +21,9 @@ import numpy as np
 from khepera_emo import behaviors
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import ControllerConfig, EmotionConfig
-from khepera_emo.emotion import EmotionModel, EventDetector, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.qnetworks import QNetworks
+from khepera_emo.triggering import EventDetector
 from khepera_emo.world import robot_seed_sequence
 
 __all__ = ["BEHAVIOURS", "CONTROLLERS", "ControllerSpec", "Coordinator", "Decision", "QNetworks", "agent_generators"]

@@ -61,14 +61,9 @@ from khepera_emo.config import (
     WorldConfig,
     replace_checked,
 )
-from khepera_emo.emotion import (
-    EmotionModel,
-    EventDetector,
-    TriggerCause,
-    emotion_reinforcement,
-    sensation_reinforcement,
-)
+from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.statistics import DISTANCE_INTERVAL, DOMINANT_NAMES, PeriodStatistics
+from khepera_emo.triggering import EventDetector, TriggerCause
 
 __all__ = ["PERCEPTIONS", "REINFORCEMENTS", "CoordinateEnv", "SurvivalEnv", "SurvivalVectorEnv"]
 

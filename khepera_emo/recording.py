@@ -54,7 +54,7 @@ from khepera_emo import behaviors, results, trial
 from khepera_emo import model as model_lib
 from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.controller import controller_spec
-from khepera_emo.emotion import TriggerCause
+from khepera_emo.triggering import TriggerCause
 
 FORMAT_VERSION = 1
 METADATA_NAME = "khepera-emo"

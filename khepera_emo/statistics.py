@@ -16,7 +16,7 @@ import numpy as np
 
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import EMOTION_NAMES
-from khepera_emo.emotion import TriggerCause
+from khepera_emo.triggering import TriggerCause
 
 DISTANCE_INTERVAL = 100  # steps per bounding-box interval (§3.5)
 MM_PER_M = 1000.0

@@ -9,9 +9,9 @@ from typer.testing import CliRunner
 from khepera_emo.agent import ControllerAgent
 from khepera_emo.cli import app
 from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS, Coordinator
-from khepera_emo.emotion import TriggerCause
 from khepera_emo.task import make_env
 from khepera_emo.trial import run_batch
+from khepera_emo.triggering import TriggerCause
 from khepera_emo.world import BatchedWorld
 
 

@@ -14,12 +14,11 @@ from khepera_emo.emotion import (
     EMOTIONS,
     FEELINGS,
     EmotionModel,
-    EventDetector,
-    TriggerCause,
     emotion_reinforcement,
     sensation_reinforcement,
     truncated_emotions,
 )
+from khepera_emo.triggering import EventDetector, TriggerCause
 
 TOL = 1e-12
 

@@ -1,0 +1,249 @@
+"""Control triggering (SPEC §8): when the adaptive controller runs — at emotion events or at fixed intervals.
+
+Batched over robots like the emotion model it listens to: `EventDetector.update` takes each robot's dominant
+emotion and its intensity (`emotion.EmotionState`) once per control step and says which robots trigger, and why
+(`TriggerCause`). The controller (`controller.Coordinator`) and Coordinate-v0 (`gym.CoordinateEnv`) use it.
+
+    det = EventDetector(N, mode="event")            # or "interval", or one mode per robot
+    triggered, cause = det.update(state.dominant, state.dominant_intensity)
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from khepera_emo import config as _config
+from khepera_emo.config import ControllerConfig
+from khepera_emo.emotion import NONE
+
+__all__ = ["EventDetector", "TriggerCause"]
+
+
+class TriggerCause(enum.IntEnum):
+    """Why ``EventDetector.update`` triggered a robot (0 when it did not).
+
+    When several hold on one step the first in this order is reported: START, FORCED, DOMINANT, INTENSITY,
+    LIMIT (INTERVAL is the only cause of an interval-triggered robot besides START and FORCED).
+    """
+
+    NONE = 0
+    DOMINANT = 1  # (a) the dominant emotion changed, neutral included
+    INTENSITY = 2  # (b) the dominant emotion's intensity left its record's mean by > tolerance and > α·σ
+    LIMIT = 3  # (c) max_interval steps since the last trigger
+    INTERVAL = 4  # interval-triggered: fixed_interval steps since the last trigger
+    START = 5  # the first update of a trial (after construction or reset)
+    FORCED = 6  # the caller forced it (e.g. after a death)
+
+
+def _parse_mode(mode: Any, n: int) -> np.ndarray:
+    """'event' / 'interval' / bool (True = event), one for all or one per robot → (n,) bool (True = event)."""
+    names = {"event": True, "interval": False}
+    if isinstance(mode, str):
+        if mode not in names:
+            raise ValueError(f"mode={mode!r}: expected 'event' or 'interval'")
+        return np.full(n, names[mode])
+    array = np.asarray(mode)
+    if array.dtype == np.bool_:
+        flags = array
+    elif array.dtype.kind in "UO":
+        flat = [str(m) for m in array.ravel()]
+        unknown = sorted(set(flat) - set(names))
+        if unknown:
+            raise ValueError(f"mode: unknown value(s) {unknown}; expected 'event' or 'interval'")
+        flags = np.array([names[m] for m in flat], dtype=bool).reshape(array.shape)
+    else:
+        raise ValueError(f"mode={mode!r}: expected 'event'/'interval', a bool, or one of those per robot")
+    if flags.ndim == 0:
+        return np.full(n, bool(flags))
+    if flags.shape != (n,):
+        raise ValueError(f"mode: expected one value or {n} (one per robot), got shape {flags.shape}")
+    return flags.copy()
+
+
+class EventDetector:
+    """Decides, every control step and for every robot, whether the adaptive controller runs (SPEC §8).
+
+    ``update`` is called once per control step. Per robot, with k the number of updates since its last
+    trigger (k = 0 on the trigger's own step):
+
+    - **start**: the first update after construction or ``reset`` always triggers (cause START): the
+      controller needs a trigger on step 1 of a trial to choose its first behaviour (SPEC §7: no learning
+      update at that trigger). So a trial's first trigger is on its step 1.
+    - **forced**: a robot whose ``force`` entry is True triggers (cause FORCED). This is the one to use after
+      a death (SPEC §2: a new behaviour is selected at once, but it is not a new trial, so the controller
+      still learns); it restarts the robot exactly as a reset would, but reports FORCED, not START. Use
+      ``reset`` for a new trial.
+    - **event mode** triggers when
+      (a) the dominant emotion differs from the previous step's, neutral (-1) included (DOMINANT);
+      (b) the robot is not neutral, the dominant emotion did not change, and the current intensity x
+      satisfies ``|x − μ| > event_tolerance`` and ``|x − μ| > event_sigmas · σ``, where μ and σ (population,
+      ddof = 0) are over the record: the dominant intensities from the last trigger's step (included) to the
+      previous step (included). The current value joins the record after the test. With one value in the
+      record, σ = 0 and only the tolerance matters (INTENSITY);
+      (c) k reaches ``max_interval`` (10,000): the trigger after one on step t is at step t + 10,000 at the
+      latest (LIMIT).
+    - **interval mode** triggers when k reaches ``fixed_interval`` (35): steps t, t + 35, t + 70, ... after
+      a trigger on step t (INTERVAL). Dominant emotion and intensity are ignored.
+    - Any trigger restarts the robot: k = 0 and the record becomes this step's value alone.
+
+    The record is kept as running moments (Welford: count, mean, sum of squared deviations), so an update
+    costs the same whatever the record's length.
+
+    Args:
+        n_robots: batch size N.
+        mode: 'event' or 'interval' for every robot, or one per robot (a sequence of those names, or a
+            boolean array with True for event-triggered).
+        config: thresholds and intervals (``event_tolerance``, ``event_sigmas``, ``max_interval``,
+            ``fixed_interval``); None for the defaults.
+        **overrides: replace fields of ``config``.
+
+    Raises:
+        ValueError: bad n_robots, mode or parameters.
+    """
+
+    def __init__(
+        self,
+        n_robots: int,
+        mode: str | bool | Sequence[str] | np.ndarray = "event",
+        config: ControllerConfig | None = None,
+        **overrides: Any,
+    ):
+        if not isinstance(n_robots, (int, np.integer)) or isinstance(n_robots, bool) or n_robots < 1:
+            raise ValueError(f"n_robots={n_robots!r}: expected an integer >= 1")
+        base = ControllerConfig() if config is None else config
+        if not isinstance(base, ControllerConfig):
+            raise ValueError(f"config={base!r}: expected a ControllerConfig or None")
+        self.config: ControllerConfig = _config.replace_checked(base, overrides) if overrides else base
+        self._n = int(n_robots)
+        self._event = _parse_mode(mode, self._n)
+        self._event.flags.writeable = False
+        self._tol = float(self.config.event_tolerance)
+        self._alpha = float(self.config.event_sigmas)
+        self._max = int(self.config.max_interval)
+        self._every = int(self.config.fixed_interval)
+        n = self._n
+        self._started = np.zeros(n, dtype=bool)
+        self._prev_dominant = np.full(n, NONE, dtype=np.int64)
+        self._since = np.zeros(n, dtype=np.int64)  # k
+        self._count = np.ones(n)  # record length, as float for the divisions
+        self._mean = np.zeros(n)
+        self._m2 = np.zeros(n)  # Σ (x − mean)², Welford
+
+    @property
+    def n_robots(self) -> int:
+        """Batch size N."""
+        return self._n
+
+    @property
+    def event_mode(self) -> np.ndarray:
+        """(N,) bool, True where the robot is event-triggered, False where interval-triggered (read-only)."""
+        return self._event
+
+    @property
+    def steps_since_trigger(self) -> np.ndarray:
+        """(N,) int, k: updates since each robot's last trigger (0 right after one)."""
+        return self._since.copy()
+
+    @property
+    def record_count(self) -> np.ndarray:
+        """(N,) int, how many values the record holds (the trigger step's value and those after it)."""
+        return self._count.astype(np.int64)
+
+    @property
+    def record_mean(self) -> np.ndarray:
+        """(N,) float, μ of the record."""
+        return self._mean.copy()
+
+    @property
+    def record_std(self) -> np.ndarray:
+        """(N,) float, σ of the record (population, ddof = 0)."""
+        return np.sqrt(self._m2 / self._count)
+
+    def reset(self, mask: Any = None) -> None:
+        """Restarts robots (a new trial, or a death): their next update triggers with cause START.
+
+        Args:
+            mask: None for every robot, else a boolean array of shape (N,).
+        """
+        if mask is None:
+            mask = np.ones(self._n, dtype=bool)
+        mask = self._check_mask("mask", mask)
+        self._started = self._started & ~mask
+        self._prev_dominant = np.where(mask, NONE, self._prev_dominant)
+        self._since = np.where(mask, 0, self._since)
+        self._count = np.where(mask, 1.0, self._count)
+        self._mean = np.where(mask, 0.0, self._mean)
+        self._m2 = np.where(mask, 0.0, self._m2)
+
+    def _check_mask(self, name: str, mask: Any) -> np.ndarray:
+        mask = np.asarray(mask)
+        if mask.dtype != np.bool_ or mask.shape != (self._n,):
+            raise ValueError(
+                f"{name}: expected a boolean array of shape ({self._n},), got dtype {mask.dtype}, shape {mask.shape}"
+            )
+        return mask
+
+    def update(
+        self, dominant: Any, intensity: Any, *, force: Any = None, validate: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Takes one control step's dominant emotion and its intensity; says which robots trigger and why.
+
+        Args:
+            dominant: (N,) int, the dominant emotion per robot, -1 for none (``EmotionState.dominant``).
+            intensity: (N,) float, the dominant emotion's intensity (``EmotionState.dominant_intensity``);
+                ignored where ``dominant`` is -1 (it may be anything there, NaN included).
+            force: None, or (N,) bool: True triggers that robot now (cause FORCED), e.g. after a death.
+            validate: check that ``intensity`` is finite where a robot has a dominant emotion.
+
+        Returns:
+            ``(triggered, cause)``: (N,) bool, and (N,) int8 holding ``TriggerCause`` values (0 = none).
+
+        Raises:
+            ValueError: wrong shapes or dtypes, or (with validate) a non-finite intensity.
+        """
+        n = self._n
+        d = np.asarray(dominant)
+        x = np.asarray(intensity, dtype=np.float64)
+        if n == 1:
+            d, x = d.reshape(-1), x.reshape(-1)
+        if d.shape != (n,) or d.dtype.kind not in "iu":
+            raise ValueError(f"dominant: expected integers of shape ({n},), got dtype {d.dtype}, shape {d.shape}")
+        if x.shape != (n,):
+            raise ValueError(f"intensity: expected shape ({n},), got {x.shape}")
+        neutral = d < 0
+        x = np.where(neutral, 0.0, x)  # a neutral robot's value is never tested (b) nor kept past (a)
+        if validate and not np.isfinite(x).all():
+            raise ValueError(f"intensity: not finite at robot(s) {np.flatnonzero(~np.isfinite(x))[:5].tolist()}")
+
+        start = ~self._started
+        since = self._since + 1  # k
+        changed = d != self._prev_dominant  # (a)
+        deviation = np.abs(x - self._mean)
+        sigma = np.sqrt(self._m2 / self._count)  # ddof = 0
+        jump = (deviation > self._tol) & (deviation > self._alpha * sigma) & ~neutral & ~changed  # (b)
+        limit = since >= self._max  # (c)
+        interval = since >= self._every  # interval-triggered
+        cause = np.where(
+            self._event,
+            np.where(changed, 1, np.where(jump, 2, np.where(limit, 3, 0))),
+            np.where(interval, 4, 0),
+        )
+        if force is not None:
+            cause = np.where(self._check_mask("force", force), 6, cause)
+        cause = np.where(start, 5, cause).astype(np.int8)
+        triggered = cause != 0
+
+        # The record: restart at a trigger with this step's value, else add the value (Welford).
+        count = np.where(triggered, 1.0, self._count + 1.0)
+        delta = x - self._mean
+        mean = np.where(triggered, x, self._mean + delta / count)
+        self._m2 = np.where(triggered, 0.0, self._m2 + delta * (x - mean))
+        self._count, self._mean = count, mean
+        self._since = np.where(triggered, 0, since)
+        self._prev_dominant = d.astype(np.int64)
+        self._started = np.ones(n, dtype=bool)
+        return triggered, cause
