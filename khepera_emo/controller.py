@@ -23,8 +23,8 @@ from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import ControllerConfig, EmotionConfig
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.qnetworks import QNetworks
+from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
-from khepera_emo.world import robot_seed_sequence
 
 __all__ = ["BEHAVIOURS", "CONTROLLERS", "ControllerSpec", "Coordinator", "Decision", "QNetworks", "agent_generators"]
 
@@ -73,11 +73,6 @@ def controller_spec(name: str) -> ControllerSpec:
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}: expected one of {', '.join(CONTROLLERS)}")
     return CONTROLLERS[name]
-
-
-def agent_generators(seed: int | None, robots: Sequence[int]) -> list[np.random.Generator]:
-    """One agent generator per robot (SPEC §2: initial weights, then Boltzmann draws)."""
-    return [np.random.Generator(np.random.PCG64(robot_seed_sequence(seed, r, 1))) for r in robots]
 
 
 @dataclasses.dataclass

@@ -48,7 +48,7 @@ except ImportError as error:  # the package works without the extra; this module
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from khepera_emo import behaviors
+from khepera_emo import behaviors, seeding
 from khepera_emo import model as model_lib
 from khepera_emo import task as task_lib
 from khepera_emo import world as world_lib
@@ -442,7 +442,7 @@ class CoordinateEnv(gymnasium.Env):
         super().reset(seed=seed)
         robot = np.array([True])
         if seed is not None or self._observation is None:
-            self.world.core.generators[0] = world_lib.world_generators(seed, [0])[0]
+            self.world.core.generators[0] = seeding.world_generators(seed, [0])[0]
             self._observation = self.world.reset()
             self._statistics = PeriodStatistics(1, DISTANCE_INTERVAL)
             self._trial_statistics = None if self.period is None else PeriodStatistics(1, self.period)

@@ -39,6 +39,7 @@ import numpy as np
 import torch
 
 from khepera_emo import config as _config
+from khepera_emo import seeding
 from khepera_emo.config import ControllerConfig
 
 __all__ = ["BEHAVIOURS", "N_INPUTS", "N_STATE", "QNetworks", "q_targets", "select"]
@@ -49,8 +50,6 @@ N_STATE = 8
 """State inputs of a network: the 8 feelings or sensations (SPEC §3, §7)."""
 N_INPUTS = N_STATE + 1
 """Inputs of a network: the state plus a constant bias input 1, which comes last (SPEC §7)."""
-AGENT_STREAM = 1
-"""The random stream of the agent in ``SeedSequence(seed, spawn_key=(robot, stream))`` (world.py uses 0)."""
 
 _DTYPE = torch.float64
 
@@ -213,7 +212,7 @@ class QNetworks:
             n_robots: N ≥ 1.
             seed: used only without ``generators``: robot i's weights come from
                 ``Generator(PCG64(SeedSequence(seed, spawn_key=(i, 1))))`` (SPEC §2's agent stream of robot i;
-                equal to ``world.robot_seed_sequence(seed, i, 1)``). None draws fresh entropy.
+                ``seeding.agent_generators(seed, range(n_robots))``). None draws fresh entropy.
             generators: one numpy Generator per robot; robot i's output weights are drawn from
                 ``generators[i]`` (3 × H uniforms, behaviour-major), so they do not depend on the batch. The
                 generators are kept and drawn from again by ``reset`` when it is given none.
@@ -245,12 +244,7 @@ class QNetworks:
         self._beta = float(cfg.beta)
         self._lr = float(cfg.learning_rate)
         if generators is None:
-            if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
-                raise ValueError(f"seed={seed!r}: expected a non-negative integer or None")
-            generators = [
-                np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(i, AGENT_STREAM))))
-                for i in range(self.n_robots)
-            ]
+            generators = seeding.agent_generators(seed, range(self.n_robots))
         else:
             generators = self._check_generators("generators", generators, self.n_robots)
         self._generators: list[np.random.Generator] = list(generators)

@@ -26,6 +26,7 @@ from dm_control.composer.observation import observable
 from dm_env import specs
 
 from khepera_emo import model as model_lib
+from khepera_emo import seeding
 from khepera_emo import world as world_lib
 from khepera_emo.config import WorldConfig, replace_checked
 from khepera_emo.emotion import sensation_reinforcement
@@ -143,7 +144,7 @@ class SurvivalTask(composer.Task):
         n_substeps = model_lib.substeps(timestep, self.config.control_dt)
         model_lib.add_world_sensors(self._arena.mjcf_model, self._robot.mjcf_model, n_substeps)
         self.set_timesteps(control_timestep=self.config.control_dt, physics_timestep=timestep)
-        self._generators = world_lib.world_generators(seed, [0])
+        self._generators = seeding.world_generators(seed, [0])
         # The random_state the environment was built with (seen by the first after_compile), and whether an
         # episode began: the seeded stream serves only a first episode run under that random_state.
         self._built_random_state: Any = None

@@ -33,6 +33,7 @@ import numpy as np
 
 from khepera_emo import model as model_lib
 from khepera_emo.config import WorldConfig
+from khepera_emo.seeding import world_generators
 
 # Readings of Michel's Khepera simulator (SPEC §1).
 PROXIMITY_MAX = 1023.0  # IR reading when touching
@@ -60,26 +61,6 @@ IR_PROBE_VALUES = np.array(
 IR_NOISE_FLOOR = 7
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
 _N_NOISE = 2 + 2 * N_SENSORS
-
-
-def robot_seed_sequence(seed: int | None, robot: int, stream: int) -> np.random.SeedSequence:
-    """The seed of one random stream of one robot (SPEC §2: spawned per robot from one SeedSequence(seed)).
-
-    The result depends only on (seed, robot, stream), never on which robots share a batch.
-
-    Args:
-        seed: the experiment's seed; None draws fresh entropy.
-        robot: the robot's global index (robot 0 is `make_env(seed=seed)`).
-        stream: 0 for the world (start poses, sensor and motor noise), 1 for the agent.
-    """
-    if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ValueError(f"seed={seed!r}: expected a non-negative integer or None")
-    return np.random.SeedSequence(seed, spawn_key=(int(robot), int(stream)))
-
-
-def world_generators(seed: int | None, robots: Sequence[int]) -> list[np.random.Generator]:
-    """One world generator per robot (see `robot_seed_sequence`)."""
-    return [np.random.Generator(np.random.PCG64(robot_seed_sequence(seed, r, 0))) for r in robots]
 
 
 @dataclasses.dataclass
@@ -166,7 +147,7 @@ class WorldCore:
         model: the compiled world model (`model.build_world_mjcf` + `model.compile_mjcf`).
         n_robots: N.
         config: the world parameters.
-        generators: one numpy Generator per robot (see `world_generators`).
+        generators: one numpy Generator per robot (see `seeding.world_generators`).
         ray_batch: a `mujoco.batch.Batch` of N simulations of `model`, used to cast rays. Rays see only the
             static obstacles (geom group 0), so the state of its simulations does not matter.
     """
