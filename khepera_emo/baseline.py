@@ -37,6 +37,7 @@ import pandas as pd
 
 from khepera_emo import results
 from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+from khepera_emo.statistics import check_period
 
 ALGORITHMS = ("dqn", "ppo")
 DECISIONS_PER_STEP = 0.01  # expected decisions per simulator step (emotional controller: 0.8–1.3 % of steps)
@@ -260,8 +261,7 @@ def run_baseline(
         for name, value in (("steps", steps), ("trials", trials), ("period", period)):
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name}={value!r}: expected an integer >= 1")
-        if period % 100 or steps % period:
-            raise ValueError(f"period={period}: expected a multiple of 100 that divides steps={steps}")
+        check_period(period, steps)
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"seed={seed!r}: expected a non-negative integer")
         if run.exists() and any(run.iterdir()):

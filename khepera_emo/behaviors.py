@@ -47,10 +47,11 @@ import dataclasses
 
 import numpy as np
 
+from khepera_emo.config import N_SENSORS
+
 # The index order of the behaviours, as the learner numbers them (SPEC §6, §7).
 BEHAVIOURS = ("avoid_obstacles", "seek_light", "wall_following")
 AVOID_OBSTACLES, SEEK_LIGHT, WALL_FOLLOWING = range(len(BEHAVIOURS))
-N_SENSORS = 8
 N_READINGS = 2 * N_SENSORS  # 8 proximity readings, then 8 light readings
 
 # Sensor axes in the robot frame (SPEC §1: s0 left, s1 front-left, s2 and s3 front, s4 front-right, s5 right, s6

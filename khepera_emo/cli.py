@@ -72,6 +72,7 @@ def trial(
     from khepera_emo import results
     from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
     from khepera_emo.report import last_half_means
+    from khepera_emo.statistics import check_period
     from khepera_emo.trial import run_batch
 
     names = list(PAPER_CONTROLLERS) if controller == ["all"] else controller
@@ -83,8 +84,10 @@ def trial(
     if trials <= 0:
         _fail(f"--trials={trials}: expected a positive number of trials")
     period = min(period, steps)
-    if period % 100 or steps % period:
-        _fail(f"--period={period}: expected a multiple of 100 that divides --steps={steps}")
+    try:
+        check_period(period, steps)
+    except ValueError as error:
+        _fail(f"--{error}")
     try:
         staging = results.staging_dir(out)
     except OSError as error:

@@ -17,6 +17,8 @@ from typing import Any
 
 # Table 2 of the paper (signs restored, SPEC §4): rows are emotions, columns the eight feelings.
 EMOTION_NAMES = ("happiness", "sadness", "fear", "anger")
+DOMINANT_NAMES = (*EMOTION_NAMES, "neutral")  # a dominant-emotion index, −1 (none) naming the last, "neutral"
+N_SENSORS = 8  # the Khepera's eight IR and light sensors (models/khepera.xml: sites ir0 … ir7)
 FEELING_NAMES = (
     "hunger",
     "pain",

@@ -36,6 +36,7 @@ import pandas as pd
 from khepera_emo import results
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig, replace_checked
 from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
+from khepera_emo.statistics import check_period
 from khepera_emo.trial import TrialBatch
 
 ROBOTS_PER_CONTROLLER = 100_000  # robot id = controller position × this + trial
@@ -75,8 +76,7 @@ class ExperimentConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name}={value!r}: expected an integer >= 1")
-        if self.period % 100 or self.steps % self.period:
-            raise ValueError(f"period={self.period}: expected a multiple of 100 that divides steps={self.steps}")
+        check_period(self.period, self.steps)
         if not isinstance(self.workers, int) or self.workers < 0:
             raise ValueError(f"workers={self.workers!r}: expected an integer >= 0 (0: one per CPU)")
         if not isinstance(self.seed, int) or self.seed < 0:

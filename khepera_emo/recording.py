@@ -52,7 +52,14 @@ from mcap.writer import CompressionType, Writer
 
 from khepera_emo import behaviors, results, trial
 from khepera_emo import model as model_lib
-from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.config import (
+    DOMINANT_NAMES,
+    EMOTION_NAMES,
+    FEELING_NAMES,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+)
 from khepera_emo.controller import controller_spec
 from khepera_emo.triggering import TriggerCause
 
@@ -63,7 +70,6 @@ NS_PER_S = 1_000_000_000
 PAPER_PERIOD = 50_000  # steps per statistics period of the paper (§3.5): the longest period a recording uses
 
 # Display colours (r, g, b in [0, 1]) of the dominant emotion, shared by Foxglove, the replay and the notebooks.
-DOMINANT_NAMES = (*EMOTION_NAMES, "neutral")
 DOMINANT_COLOURS: dict[str, tuple[float, float, float]] = {
     "happiness": (0.20, 0.75, 0.30),  # green
     "sadness": (0.20, 0.40, 0.90),  # blue

@@ -32,7 +32,7 @@ import mujoco.batch
 import numpy as np
 
 from khepera_emo import model as model_lib
-from khepera_emo.config import WorldConfig
+from khepera_emo.config import N_SENSORS, WorldConfig
 from khepera_emo.seeding import world_generators
 
 # Readings of Michel's Khepera simulator (SPEC §1).
@@ -41,7 +41,6 @@ LIGHT_DARK = 500.0  # ambient-light reading in the dark
 LIGHT_BRIGHTEST = 50.0  # ambient-light reading at its brightest
 LIGHT_DROP = LIGHT_DARK - LIGHT_BRIGHTEST  # the most a lamp can lower a reading
 REAR_SENSORS = (6, 7)  # the two rear sensors, through which energy is taken (§3.1)
-N_SENSORS = 8
 
 # Michel's IR probe model (SPEC §1, the 2-D simulator's IRSensorDistanceValue): three chains of five probe points
 # in the sensor's frame (forward, lateral; mm), nearest first, and the value each point gives when it is the chain's
