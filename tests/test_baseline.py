@@ -67,6 +67,7 @@ def test_resume_refuses_what_is_not_a_baseline(tmp_path):
     assert result.exit_code == 2 and "expected a baseline run" in result.output
 
 
+@pytest.mark.slow  # ≈ 1 min on idle cores: training in spawned workers twice, and two trials
 def test_a_tiny_baseline_writes_the_runner_columns_resumes_exactly_and_reports_beside_a_trial(tmp_path):
     out = tmp_path / "sb3-dqn"
     arguments = ["baseline", "--algo", "dqn", "--steps", "2000", "--period", "1000", "--trials", "2"]
