@@ -128,17 +128,15 @@ def test_a_few_hundred_decisions_train_and_save_a_loadable_agent(algo, tmp_path)
     """The issue's check: a few hundred decisions of training, the files, and an agent that loads and acts."""
     from stable_baselines3 import DQN, PPO
 
-    out = tmp_path / algo
-    result = runner.invoke(
-        app,
-        ["baseline", "--algo", algo, "--steps", "30000", "--period", "10000", "--trials", "1", "--out", str(out)],
-    )
+    out, steps, period = tmp_path / algo, 75_000, 25_000  # ≈ 0.4 % of steps trigger: ≈ 300 decisions
+    arguments = ["--steps", str(steps), "--period", str(period), "--trials", "1", "--out", str(out)]
+    result = runner.invoke(app, ["baseline", "--algo", algo, *arguments])
     assert result.exit_code == 0, result.output
     periods = pd.read_csv(out / "periods.csv")
-    assert len(periods) == 3
+    assert len(periods) == steps // period
     decisions = periods.filter(like="selections_").to_numpy().sum()
     assert decisions >= 200
-    assert periods.events_pct.sum() * 10_000 / 100 == pytest.approx(decisions, abs=3)  # a selection per trigger
+    assert periods.events_pct.sum() * period / 100 == pytest.approx(decisions, abs=3)  # a selection per trigger
     agent = (DQN if algo == "dqn" else PPO).load(out / "models" / "trial-0.zip", device="cpu")
     action, _ = agent.predict(periods.iloc[0][["energy"] * 8].to_numpy(dtype=float), deterministic=True)
     assert 0 <= int(action) < 3
