@@ -243,17 +243,8 @@ def run_baseline(
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
     if resume:
-        if not manifest_path.exists():
-            raise FileNotFoundError(f"--resume {str(run)!r}: no baseline run there (no manifest.json)")
-        manifest = json.loads(manifest_path.read_text())
-        if manifest.get("kind") != "baseline":
-            raise ValueError(f"--resume {str(run)!r}: expected a baseline run, found {manifest.get('kind')!r}")
-        if manifest["state"] == "finished" and not force:
-            raise FileExistsError(f"the baseline run in {str(run)!r} is finished; use --force to run it again")
-        changes = results.check_resumable(run, manifest, resolved_configs(), allow_code_change)
-        if changes:
-            manifest.setdefault("resumed_with_changes", []).append({"differences": changes})
-            results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+        manifest = results.resume_manifest(run, force, kind="baseline")
+        results.check_resumable(run, manifest, resolved_configs(), allow_code_change)
     else:
         _check_choice("algo", algo, ALGORITHMS)
         _check_choice("perception", perception, PERCEPTIONS)

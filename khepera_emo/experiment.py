@@ -383,18 +383,9 @@ def run_experiment(
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
     if resume:
-        if not manifest_path.exists():
-            raise FileNotFoundError(f"--resume {str(run)!r}: no run there (no manifest.json)")
-        manifest = json.loads(manifest_path.read_text())
-        if manifest["state"] == "finished" and not force:
-            raise FileExistsError(f"the run in {str(run)!r} is finished; use --force to run it again")
+        manifest = results.resume_manifest(run, force)
         config = config_from_manifest(manifest)
-        changes = results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
-        if changes:
-            manifest.setdefault("resumed_with_changes", []).append(
-                {"at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "differences": changes}
-            )
-            results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+        results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
     else:
         if run.exists() and any(run.iterdir()):
             if not force:

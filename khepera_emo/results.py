@@ -10,6 +10,7 @@ import platform
 import shutil
 import subprocess
 import tempfile
+import time
 from importlib import metadata
 
 import numpy as np
@@ -64,6 +65,31 @@ def code_hash() -> str:
     return digest.hexdigest()
 
 
+def resume_manifest(run: pathlib.Path, force: bool, kind: str | None = None) -> dict:
+    """The manifest of the run to resume in `run`.
+
+    Args:
+        run: the run directory.
+        force: resume a finished run too.
+        kind: the manifest's "kind" the caller needs (e.g. "baseline"), or None for an experiment's.
+
+    Raises:
+        FileNotFoundError: no manifest there.
+        ValueError: a manifest of another kind.
+        FileExistsError: the run is finished and `force` is not given.
+    """
+    what = f"{kind} run" if kind else "run"
+    path = run / "manifest.json"
+    if not path.exists():
+        raise FileNotFoundError(f"--resume {str(run)!r}: no {what} there (no manifest.json)")
+    manifest = json.loads(path.read_text())
+    if kind is not None and manifest.get("kind") != kind:
+        raise ValueError(f"--resume {str(run)!r}: expected a {what}, found {manifest.get('kind')!r}")
+    if manifest["state"] == "finished" and not force:
+        raise FileExistsError(f"the {what} in {str(run)!r} is finished; use --force to run it again")
+    return manifest
+
+
 def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, allow_changes: bool) -> list[str]:
     """What differs between a run's manifest and what would run now; raises unless changes are allowed.
 
@@ -74,7 +100,8 @@ def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, 
         allow_changes: go on anyway (the caller then keeps the manifest's configs).
 
     Returns:
-        One line per difference (empty when none), for the manifest's record of the resume.
+        One line per difference (empty when none); when there are any (allowed), they are also appended to the
+        manifest's "resumed_with_changes" and the manifest is rewritten.
 
     Raises:
         RuntimeError: a difference, and changes not allowed; the message names each and the flag.
@@ -97,6 +124,11 @@ def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, 
             f"the run in {str(run)!r} was started with other code or configs than would run now:\n  {listed}\n"
             "resume with --allow-code-change to go on (the batches keep the run's recorded configs)"
         )
+    if differences:  # allowed: the manifest keeps a record of what changed
+        manifest.setdefault("resumed_with_changes", []).append(
+            {"at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "differences": differences}
+        )
+        write_atomic(pathlib.Path(run) / "manifest.json", json.dumps(manifest, indent=2).encode())
     return differences
 
 
