@@ -1,0 +1,33 @@
+"""Today's code reproduces a committed run made before the refactor of issue 12 (tests/data/README.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+from khepera_emo.experiment import PRESETS, config_from_manifest, run_experiment
+
+REFERENCE = pathlib.Path(__file__).parent / "data" / "smoke-run"
+
+
+def test_reference_is_the_smoke_preset():
+    manifest = json.loads((REFERENCE / "manifest.json").read_text())
+    recorded = config_from_manifest(manifest)
+    assert recorded.controllers == PRESETS["smoke"].controllers
+    assert (recorded.trials, recorded.steps, recorded.period) == (2, 6_000, 100)
+
+
+@pytest.mark.slow
+def test_smoke_run_recomputes_byte_for_byte(tmp_path):
+    manifest = json.loads((REFERENCE / "manifest.json").read_text())
+    config = config_from_manifest(manifest)
+    run = run_experiment(dataclasses.replace(config, workers=2), tmp_path / "smoke")
+    assert (run / "periods.csv").read_bytes() == (REFERENCE / "periods.csv").read_bytes()
+    with np.load(REFERENCE / "networks.npz") as old, np.load(run / "networks.npz") as new:
+        assert sorted(old.files) == sorted(new.files)
+        for key in old.files:
+            np.testing.assert_array_equal(new[key], old[key], err_msg=key)
