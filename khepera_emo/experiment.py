@@ -3,12 +3,13 @@
 Every (controller, trial) is one robot with its own random streams (SPEC §2): robot id = the controller's
 position in `controller.CONTROLLERS` × 100,000 + the trial number, so a trial's statistics do not depend on
 its batch, the worker count or the backend. Trials are dealt round-robin into batches that mix controllers,
-at least one batch per worker. Each batch is a `trial.TrialBatch`, pickled atomically into `checkpoints/` at
-period boundaries; a killed run resumed with `resume=True` gives the same statistics as an uninterrupted one.
+at least one batch per worker. Each batch is a `trial.TrialBatch`, saved atomically into `checkpoints/` at
+period boundaries as data only (`checkpoint`: arrays and JSON, with a hash); a killed run resumed with
+`resume=True` gives the same statistics as an uninterrupted one.
 
 Run directory layout:
     manifest.json        the full config, seeds, package versions, git commit, machine, state and wall time
-    checkpoints/NNN.pkl  each batch's latest checkpoint (removed once the run is finished)
+    checkpoints/NNN.npz  each batch's latest checkpoint, arrays and JSON only (removed once the run is finished)
     parts/NNN.csv, NNN.npz   each finished batch's periods and networks
     periods.csv          every trial's per-period statistics (controller, trial, robot, period, ...)
     networks.npz         every trial's final networks (hidden, output, controller, trial)
@@ -23,7 +24,6 @@ import math
 import multiprocessing
 import os
 import pathlib
-import pickle
 import shutil
 import sys
 import time
@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo import results
+from khepera_emo import checkpoint, results
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig, replace_checked
 from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
 from khepera_emo.statistics import check_period
@@ -157,23 +157,53 @@ def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:
     return [jobs[i::n_batches] for i in range(n_batches)]
 
 
-def _load_checkpoint(path: pathlib.Path) -> TrialBatch:
-    try:
-        batch = pickle.loads(path.read_bytes())
-    except Exception as error:  # a truncated or foreign file: say which
-        raise RuntimeError(
-            f"checkpoint {str(path)!r} is corrupt ({error}); delete it to rerun that batch from its start "
-            "(the other batches are kept)"
-        ) from error
-    if not isinstance(batch, TrialBatch):
-        raise RuntimeError(f"checkpoint {str(path)!r} does not hold a trial batch")
+def checkpoint_path(run: pathlib.Path, index: int) -> pathlib.Path:
+    """Where batch `index` of a run keeps its latest checkpoint."""
+    return run / "checkpoints" / f"{index:03d}.npz"
+
+
+def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
+    """Batch `index` of a run at its start, built from the manifest alone (its resolved configs, never today's
+    defaults)."""
+    config = config_from_manifest(manifest)
+    jobs = plan_batches(config)[index]
+    configs = recorded_configs(manifest)
+    return TrialBatch(
+        [name for name, _ in jobs],
+        config.steps,
+        config.period,
+        config.seed,
+        robots=[robot_id(name, trial) for name, trial in jobs],
+        trials=[trial for _, trial in jobs],
+        world_config=configs["world"],
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+    )
+
+
+def load_batch(run: pathlib.Path, manifest: Mapping[str, Any], index: int) -> TrialBatch:
+    """Batch `index` where its checkpoint left it (at its start when it has none).
+
+    Raises:
+        RuntimeError: the checkpoint is unreadable, holds objects, fails its hash or does not fit the batch;
+            the message names it and says how to rerun that batch.
+    """
+    batch = fresh_batch(manifest, index)
+    path = checkpoint_path(run, index)
+    if path.exists():
+        try:
+            checkpoint.restore(path, batch)
+        except checkpoint.CheckpointError as error:
+            raise RuntimeError(
+                f"{error}; delete it to rerun that batch from its start (the other batches are kept)"
+            ) from error
     return batch
 
 
 def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     """Runs (or resumes) batch `index` of the run in `run_dir` to its end; returns the robot-steps done now.
 
-    Called in a worker process (local backend) or as a Ray task. Writes checkpoints/NNN.pkl at every
+    Called in a worker process (local backend) or as a Ray task. Writes checkpoints/NNN.npz at every
     `checkpoint_periods` periods and parts/NNN.csv + NNN.npz at the end.
     """
     import torch
@@ -182,29 +212,12 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
     config = config_from_manifest(manifest)
-    jobs = plan_batches(config)[index]
+    n = len(plan_batches(config)[index])
     part = run / "parts" / f"{index:03d}.csv"
     if part.exists():
         return 0
-    checkpoint = run / "checkpoints" / f"{index:03d}.pkl"
-    configs = recorded_configs(manifest)  # the run's own configs, never today's defaults
-    if checkpoint.exists():
-        batch = _load_checkpoint(checkpoint)
-    else:
-        controllers = [name for name, _ in jobs]
-        batch = TrialBatch(
-            controllers,
-            config.steps,
-            config.period,
-            config.seed,
-            robots=[robot_id(name, trial) for name, trial in jobs],
-            trials=[trial for _, trial in jobs],
-            world_config=configs["world"],
-            controller_config=configs["controller"],
-            emotion_config=configs["emotion"],
-        )
+    batch = load_batch(run, manifest, index)
     start = batch.step
-    n = len(jobs)
 
     def report(steps: int) -> None:
         if progress is not None:
@@ -213,7 +226,7 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     every = config.period * config.checkpoint_periods
     while not batch.done:
         batch.run(until=(batch.step // every + 1) * every, progress=report)
-        results.write_atomic(checkpoint, pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL))
+        checkpoint.save(batch, checkpoint_path(run, index))
     result = batch.result()
     buffer = pathlib.Path(str(part) + ".tmp")
     result.periods.to_csv(buffer, index=False)
@@ -404,9 +417,8 @@ def run_experiment(
     # Progress already made counts towards the bar: finished batches and checkpointed steps.
     done = sum(len(batches[i]) * config.steps for i in range(len(batches)) if i not in pending)
     for i in pending:
-        checkpoint = run / "checkpoints" / f"{i:03d}.pkl"
-        if checkpoint.exists():
-            done += _load_checkpoint(checkpoint).step * len(batches[i])
+        if checkpoint_path(run, i).exists():
+            done += load_batch(run, manifest, i).step * len(batches[i])
     total = config.trials * len(config.controllers) * config.steps
     progress = _Progress(total, done)
     started = time.time()
@@ -454,11 +466,11 @@ def load_periods(run_dir: str | os.PathLike) -> pd.DataFrame:
         return pd.read_csv(path)
     if not (run / "manifest.json").exists():
         raise FileNotFoundError(f"{str(path)!r} does not exist: expected a run directory")
+    manifest = json.loads((run / "manifest.json").read_text())
     tables = [pd.read_csv(part) for part in sorted((run / "parts").glob("*.csv"))]
-    for checkpoint in sorted((run / "checkpoints").glob("*.pkl")):
-        part = run / "parts" / f"{checkpoint.stem}.csv"
-        if not part.exists():
-            tables.append(_load_checkpoint(checkpoint).result().periods)
+    for saved in sorted((run / "checkpoints").glob("*.npz")):
+        if not (run / "parts" / f"{saved.stem}.csv").exists():
+            tables.append(load_batch(run, manifest, int(saved.stem)).result().periods)
     tables = [t for t in tables if len(t)]
     if not tables:
         raise FileNotFoundError(f"the run in {str(run)!r} has not closed a period yet")

@@ -260,16 +260,6 @@ class QNetworks:
         self.hidden = self.params[..., :N_INPUTS]
         self.output = self.params[..., N_INPUTS]
 
-    def __getstate__(self) -> dict:
-        # Views do not survive pickling as views: keep params only and rebind them on load (checkpoints).
-        state = self.__dict__.copy()
-        del state["hidden"], state["output"]
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._bind_views()
-
     # ------------------------------------------------------------------------------------------------------
 
     @staticmethod

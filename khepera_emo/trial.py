@@ -36,8 +36,9 @@ class BatchResult:
 class TrialBatch:
     """A batch of trials, one per robot, all stepped together from a fresh start; resumable.
 
-    A TrialBatch pickles whole (world, coordinator, statistics, random streams, tables so far) between steps,
-    and a restored one continues bit for bit: the experiment's checkpoints are pickles of it.
+    Between steps its whole state (world, coordinator, statistics, random streams, tables so far) is data:
+    `checkpoint.save` writes it as arrays and JSON, and `checkpoint.restore` into a TrialBatch built with the
+    same arguments continues bit for bit (the experiment's checkpoints).
 
     Args:
         controllers: the controller of each robot (names of `controller.CONTROLLERS`).

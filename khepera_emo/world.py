@@ -188,12 +188,6 @@ class WorldCore:
         # Beyond this distance from every obstacle a robot's IR rays cannot read anything (see _cast), m.
         self._ir_reach = probes.reach + float(np.linalg.norm(self.layout.sensor_xy, axis=1).max()) + 0.005
 
-    def __getstate__(self) -> dict:
-        # The ray batch holds C memory and is rebuilt by the owner (see BatchedWorld.__setstate__).
-        state = self.__dict__.copy()
-        state["_rays"] = None
-        return state
-
     # --- resets -------------------------------------------------------------------------------------------
 
     def random_free_poses(self, robots: np.ndarray) -> np.ndarray:
@@ -629,55 +623,9 @@ class BatchedWorld:
         self.n_robots = n_robots
         self.last: Observation | None = None
 
-    # MjData fields that make up a simulation's state between control steps (warm start and sensor history
-    # included), so that a world restored from a checkpoint continues bit for bit.
-    _STATE_FIELDS = (
-        "time",
-        "qpos",
-        "qvel",
-        "act",
-        "ctrl",
-        "qacc_warmstart",
-        "history",
-        "plastic",
-        "qfrc_applied",
-        "xfrc_applied",
-        "eq_active",
-        "mocap_pos",
-        "mocap_quat",
-        "userdata",
-        "plugin_state",
-    )
-
     @property
     def layout(self) -> model_lib.Layout:
         return self.core.layout
-
-    def __getstate__(self) -> dict:
-        """Everything but the compiled model and the C batch: the state arrays instead (a checkpoint)."""
-        physics = {name: np.array(self.physics.bind(name)) for name in self._STATE_FIELDS}
-        return {
-            "config": self.config,
-            "robots": self.robots,
-            "n_robots": self.n_robots,
-            "nthread": self.physics.nthread,
-            "core": self.core,
-            "last": self.last,
-            "physics": physics,
-        }
-
-    def __setstate__(self, state: dict) -> None:
-        self.config, self.robots, self.n_robots = state["config"], state["robots"], state["n_robots"]
-        self.model = model_lib.compile_mjcf(model_lib.build_world_mjcf(self.config.control_dt))
-        self.physics = mujoco.batch.Batch(self.model, self.n_robots, nthread=state["nthread"])
-        self._qpos = self.physics.bind("qpos")
-        self._ctrl = self.physics.bind("ctrl")
-        self._history = self.physics.bind("history")
-        for name, value in state["physics"].items():
-            self.physics.bind(name)[...] = value
-        self.core = state["core"]
-        self.core._rays = self.physics
-        self.last = state["last"]
 
     def reset(self) -> Observation:
         """Starts every robot on a new trial at a random free pose; returns the observation there."""

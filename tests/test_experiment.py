@@ -77,7 +77,7 @@ def test_kill_and_resume_gives_the_same_statistics(tmp_path):
     killed = tmp_path / "killed"
     command = [sys.executable, "-m", "khepera_emo.cli", "experiment", *arguments, "--out", str(killed)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint = killed / "checkpoints" / "000.pkl"
+    checkpoint = killed / "checkpoints" / "000.npz"
     deadline = time.time() + 120
     while not checkpoint.exists() and time.time() < deadline and process.poll() is None:
         time.sleep(0.05)
@@ -214,11 +214,11 @@ def test_corrupt_checkpoint_is_named_and_other_batches_are_kept(tiny_run, tmp_pa
     with pytest.raises(_AbortError):
         run_experiment(config, run, on_start=_abort)  # a run directory with its manifest, nothing run yet
     experiment_lib.run_batch_job(str(run), 0)  # batch 0 finishes
-    (run / "checkpoints" / "001.pkl").write_bytes(b"garbage")  # batch 1's checkpoint is damaged
-    with pytest.raises(RuntimeError, match=r"checkpoints/001\.pkl' is corrupt"):
+    (run / "checkpoints" / "001.npz").write_bytes(b"garbage")  # batch 1's checkpoint is damaged
+    with pytest.raises(RuntimeError, match=r"checkpoints/001\.npz' is corrupt"):
         run_experiment(config, run, resume=True)
     assert (run / "parts" / "000.csv").exists()  # the rest of the run is not lost
-    (run / "checkpoints" / "001.pkl").unlink()
+    (run / "checkpoints" / "001.npz").unlink()
     run_experiment(config, run, resume=True)
     pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
 
