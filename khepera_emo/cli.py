@@ -70,7 +70,7 @@ def trial(
 ) -> None:
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from khepera_emo import results
-    from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
+    from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS
     from khepera_emo.report import last_half_means
     from khepera_emo.statistics import check_period
     from khepera_emo.trial import run_batch

@@ -31,7 +31,7 @@ def record(
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
     from khepera_emo import recording
-    from khepera_emo.controller import CONTROLLERS
+    from khepera_emo.config import CONTROLLERS
 
     if controller not in CONTROLLERS:
         _fail(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")

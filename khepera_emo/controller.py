@@ -20,59 +20,32 @@ import numpy as np
 
 from khepera_emo import behaviors
 from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.config import ControllerConfig, EmotionConfig
+from khepera_emo.config import (
+    CONTROLLERS,
+    PAPER_CONTROLLERS,
+    ControllerConfig,
+    ControllerSpec,
+    EmotionConfig,
+    check_streams,
+    controller_spec,
+)
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.qnetworks import QNetworks
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
 
-__all__ = ["BEHAVIOURS", "CONTROLLERS", "ControllerSpec", "Coordinator", "Decision", "QNetworks", "agent_generators"]
-
-
-@dataclasses.dataclass(frozen=True)
-class ControllerSpec:
-    """One controller of Table 3.
-
-    Attributes:
-        perception: "feelings" (emotional perception: the emotion model's feelings) or "sensations".
-        reinforcement: "emotion" (R_e, Eq. 12–13) or "sensation" (R_s, Eq. 14).
-        triggering: "event" (§3.4.3's emotion events) or "interval" (every 35 steps).
-        learning: False for a baseline that never learns: its networks stay at 0 and Boltzmann selection over
-            equal values picks uniformly at random.
-    """
-
-    perception: str
-    reinforcement: str
-    triggering: str
-    learning: bool = True
-
-    def __post_init__(self) -> None:
-        for name, valid in (
-            ("perception", ("feelings", "sensations")),
-            ("reinforcement", ("emotion", "sensation")),
-            ("triggering", ("event", "interval")),
-        ):
-            if getattr(self, name) not in valid:
-                raise ValueError(f"{name}={getattr(self, name)!r}: expected one of {valid}")
-
-
-# Table 3 of the paper, plus a random baseline with the emotional controller's triggering (issue 4's test).
-CONTROLLERS: dict[str, ControllerSpec] = {
-    "emotional": ControllerSpec("feelings", "emotion", "event"),
-    "nonemotional-perception": ControllerSpec("sensations", "emotion", "event"),
-    "nonemotional-reinforcement": ControllerSpec("feelings", "sensation", "event"),
-    "nonemotional-triggering": ControllerSpec("feelings", "emotion", "interval"),
-    "nonemotional": ControllerSpec("sensations", "sensation", "interval"),
-    "random": ControllerSpec("feelings", "emotion", "event", learning=False),
-}
-PAPER_CONTROLLERS = tuple(name for name in CONTROLLERS if name != "random")
-
-
-def controller_spec(name: str) -> ControllerSpec:
-    """The named controller; a ValueError lists the valid names."""
-    if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}: expected one of {', '.join(CONTROLLERS)}")
-    return CONTROLLERS[name]
+__all__ = [
+    "BEHAVIOURS",
+    "CONTROLLERS",
+    "PAPER_CONTROLLERS",
+    "ControllerSpec",
+    "Coordinator",
+    "Decision",
+    "QNetworks",
+    "agent_generators",
+    "check_streams",
+    "controller_spec",
+]
 
 
 @dataclasses.dataclass

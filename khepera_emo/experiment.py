@@ -1,7 +1,7 @@
 """The paper's experiment (§3.5, SPEC §10): controllers × trials × steps, in checkpointed batches of robots.
 
 Every (controller, trial) is one robot with its own random streams (SPEC §2): robot id = the controller's
-position in `controller.CONTROLLERS` × 100,000 + the trial number, so a trial's statistics do not depend on
+stream id (`ControllerSpec.stream`) × 100,000 + the trial number, so a trial's statistics do not depend on
 its batch, the worker count or the backend. Trials are dealt round-robin into batches that mix controllers,
 at least one batch per worker. Each batch is a `trial.TrialBatch`, saved atomically into `checkpoints/` at
 period boundaries as data only (`checkpoint`: arrays and JSON, with a hash); a killed run resumed with
@@ -34,12 +34,20 @@ import numpy as np
 import pandas as pd
 
 from khepera_emo import checkpoint, results
-from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig, replace_checked
-from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS
+from khepera_emo.config import (
+    CONTROLLERS,
+    PAPER_CONTROLLERS,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+    check_streams,
+    controller_spec,
+    replace_checked,
+)
 from khepera_emo.statistics import check_period
 from khepera_emo.trial import TrialBatch
 
-ROBOTS_PER_CONTROLLER = 100_000  # robot id = controller position × this + trial
+ROBOTS_PER_CONTROLLER = 100_000  # robot id = the controller's stream id × this + trial
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,6 +80,7 @@ class ExperimentConfig:
         unknown = [name for name in self.controllers if name not in CONTROLLERS]
         if unknown or not self.controllers:
             raise ValueError(f"controllers={list(self.controllers)!r}: expected names among {', '.join(CONTROLLERS)}")
+        check_streams(self.controllers)
         for name in ("trials", "steps", "period", "max_batch", "checkpoint_periods"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
@@ -145,8 +154,9 @@ PRESETS: dict[str, ExperimentConfig] = {
 
 
 def robot_id(controller: str, trial: int) -> int:
-    """The global robot index of a (controller, trial): its random streams (SPEC §2)."""
-    return list(CONTROLLERS).index(controller) * ROBOTS_PER_CONTROLLER + trial
+    """The global robot index of a (controller, trial): its random streams (SPEC §2), from the controller's
+    declared stream id (`ControllerSpec.stream`), not its place in CONTROLLERS."""
+    return controller_spec(controller).stream * ROBOTS_PER_CONTROLLER + trial
 
 
 def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:

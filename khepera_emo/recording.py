@@ -59,8 +59,8 @@ from khepera_emo.config import (
     ControllerConfig,
     EmotionConfig,
     WorldConfig,
+    controller_spec,
 )
-from khepera_emo.controller import controller_spec
 from khepera_emo.triggering import TriggerCause
 
 FORMAT_VERSION = 1

@@ -20,6 +20,8 @@ import pandas as pd
 from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
 from scipy import stats
 
+from khepera_emo.config import CONTROLLERS
+
 STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
 EXTRA = ("deaths",)
 LABELS = {
@@ -161,8 +163,9 @@ def verdicts(periods: pd.DataFrame) -> list[str]:
         lines.append(f"Convergence: NOT converged — trend over the last half (p < 0.05) in {pairs}.")
     else:
         lines.append("Convergence: no significant trend across the last half's periods (p ≥ 0.05 for all).")
-    event = [c for c in table.index if c in ("emotional", "nonemotional-perception", "nonemotional-reinforcement")]
-    interval = [c for c in table.index if c in ("nonemotional-triggering", "nonemotional")]
+    paper = {c: CONTROLLERS[c] for c in table.index if c in CONTROLLERS and CONTROLLERS[c].paper}
+    event = [c for c, spec in paper.items() if spec.triggering == "event"]
+    interval = [c for c, spec in paper.items() if spec.triggering == "interval"]
     if event and interval:
         event_pct, interval_pct = table.loc[event, "events_pct"].mean(), table.loc[interval, "events_pct"].mean()
         if event_pct > 0:

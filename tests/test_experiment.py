@@ -270,3 +270,37 @@ def test_report_writes_files(tiny_run):
 def test_config_validation():
     with pytest.raises(ValueError, match="period=150"):
         ExperimentConfig(steps=3000, period=150)
+
+
+@pytest.fixture
+def sixth_controller():
+    """A sixth controller put first in CONTROLLERS (where a list position would shift every other one's seeds)."""
+    from khepera_emo.config import CONTROLLERS, ControllerSpec
+
+    saved = dict(CONTROLLERS)
+    sixth = ControllerSpec(6, "sensations", "emotion", "interval", paper=False)
+    CONTROLLERS.clear()
+    CONTROLLERS.update({"sixth": sixth, **saved})
+    yield sixth
+    CONTROLLERS.clear()
+    CONTROLLERS.update(saved)
+
+
+def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controller):
+    """Adding a controller (first in the dict, run in the same batches) leaves every other trial as it was, and
+    the report still finds the paper's event and interval controllers from their specs."""
+    from khepera_emo.config import CONTROLLERS, ControllerSpec
+    from khepera_emo.report import verdicts
+
+    base = dataclasses.replace(TINY, controllers=("emotional", "nonemotional"), steps=600)
+    before = _periods(run_experiment(base, tmp_path / "before"))
+    with_sixth = dataclasses.replace(base, controllers=("sixth", "emotional", "nonemotional"))
+    after = _periods(run_experiment(with_sixth, tmp_path / "after"))
+    assert set(after.controller) == {"sixth", "emotional", "nonemotional"}
+    kept = after[after.controller != "sixth"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(kept, before)
+    assert after[after.controller == "sixth"].robot.unique().tolist() == [600_000]
+    assert "Event triggering" in "\n".join(verdicts(after))
+    CONTROLLERS["seventh"] = ControllerSpec(6, "feelings", "emotion", "event", paper=False)
+    with pytest.raises(ValueError, match="'sixth' and 'seventh' share stream=6"):
+        ExperimentConfig(controllers=("sixth", "seventh"))

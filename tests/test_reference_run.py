@@ -27,7 +27,14 @@ def test_smoke_run_recomputes_byte_for_byte(tmp_path):
     config = config_from_manifest(manifest)
     run = run_experiment(dataclasses.replace(config, workers=2), tmp_path / "smoke")
     assert (run / "periods.csv").read_bytes() == (REFERENCE / "periods.csv").read_bytes()
-    with np.load(REFERENCE / "networks.npz") as old, np.load(run / "networks.npz") as new:
-        assert sorted(old.files) == sorted(new.files)
-        for key in old.files:
-            np.testing.assert_array_equal(new[key], old[key], err_msg=key)
+    old, new = _networks(REFERENCE), _networks(run)  # rows follow the batches, which follow the worker count
+    assert old.keys() == new.keys()
+    for trial, (hidden, output) in old.items():
+        np.testing.assert_array_equal(new[trial][0], hidden, err_msg=str(trial))
+        np.testing.assert_array_equal(new[trial][1], output, err_msg=str(trial))
+
+
+def _networks(run: pathlib.Path) -> dict[tuple[str, int], tuple[np.ndarray, np.ndarray]]:
+    with np.load(run / "networks.npz", allow_pickle=False) as networks:
+        keys = zip(networks["controller"].tolist(), networks["trial"].tolist(), strict=True)
+        return {key: (networks["hidden"][k], networks["output"][k]) for k, key in enumerate(keys)}
