@@ -17,7 +17,7 @@ import dm_env
 import numpy as np
 from dm_control import composer
 
-from khepera_emo.controller import Coordinator, Decision
+from khepera_emo.controller import Coordinator, Decision, Sensed
 
 
 class ControllerAgent:
@@ -39,8 +39,12 @@ class ControllerAgent:
         if timestep.first():
             self.coordinator.restart(np.array([True]))
         observation = timestep.observation
-        readings = np.concatenate([observation["khepera/proximity"], observation["khepera/light"]])[None]
-        wheels, self.last = self.coordinator.step(observation["sensations"][None], readings)
+        sensed = Sensed(
+            sensations=observation["sensations"][None],
+            proximity=observation["khepera/proximity"][None],
+            light=observation["khepera/light"][None],
+        )
+        wheels, self.last = self.coordinator.step(sensed)
         if self.last.triggered[0]:
             self.env.task.behaviour_selected()
         return wheels[0]

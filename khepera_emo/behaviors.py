@@ -47,6 +47,7 @@ import dataclasses
 
 import numpy as np
 
+from khepera_emo import model as model_lib
 from khepera_emo.config import N_SENSORS
 
 # The index order of the behaviours, as the learner numbers them (SPEC §6, §7).
@@ -55,8 +56,8 @@ AVOID_OBSTACLES, SEEK_LIGHT, WALL_FOLLOWING = range(len(BEHAVIOURS))
 N_READINGS = 2 * N_SENSORS  # 8 proximity readings, then 8 light readings
 
 # Sensor axes in the robot frame (SPEC §1: s0 left, s1 front-left, s2 and s3 front, s4 front-right, s5 right, s6
-# and s7 rear), rad.
-SENSOR_ANGLES = np.radians([90.0, 45.0, 0.0, 0.0, -45.0, -90.0, 180.0, 180.0])
+# and s7 rear), rad: read from models/khepera.xml.
+SENSOR_ANGLES = model_lib.sensor_angles()
 
 # Light in the dark reads 500 × U(0.95, 1.05), clipped to [50, 500]: normalised light in [0, 25/450 = 0.056]. A
 # reading above this threshold (≈ 11 raw units above the noise's ceiling) is a lamp, seen within about 230 mm of the

@@ -98,9 +98,8 @@ def trial(
 
     with tqdm(total=steps, unit="step", desc=f"{len(robots_controllers)} robots", disable=None) as bar:
         result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, progress=bar.update)
-    results.write_trial(
-        staging, result, {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
-    )
+    settings = {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
+    results.write_trial(staging, result, settings, robots_controllers, trial_numbers)
     results.publish(staging, out)
     table = last_half_means(result.periods)
     typer.echo(f"last-half means over {trials} trial(s) of {steps} steps (periods of {period}):")

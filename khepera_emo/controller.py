@@ -42,10 +42,26 @@ __all__ = [
     "Coordinator",
     "Decision",
     "QNetworks",
+    "Sensed",
     "agent_generators",
     "check_streams",
     "controller_spec",
 ]
+
+
+@dataclasses.dataclass
+class Sensed:
+    """What the coordinator reads of an observation, per robot (leading axis N); `world.Observation` has these.
+
+    Attributes:
+        sensations: (N, 8) the sensations (SPEC §3).
+        proximity: (N, 8) normalised IR proximity readings.
+        light: (N, 8) normalised light readings.
+    """
+
+    sensations: np.ndarray
+    proximity: np.ndarray
+    light: np.ndarray
 
 
 @dataclasses.dataclass
@@ -130,25 +146,24 @@ class Coordinator:
             self._has_prev[mask] = False
 
     def step(
-        self,
-        sensations: np.ndarray,
-        readings: np.ndarray,
-        choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+        self, observation: Sensed, choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     ) -> tuple[np.ndarray, Decision]:
         """One control step of the agent: decide, then drive with the chosen behaviours (the loop of SPEC §7).
 
         Args:
-            sensations: (N, 8) the world's sensations at this step (SPEC §3).
-            readings: (N, 16) the normalised proximity then light readings at this step.
+            observation: what the robots sense at this step: (N, 8) sensations (SPEC §3) and the (N, 8)
+                normalised proximity and light readings — a `world.Observation`, or `Sensed` built from a
+                dm_env observation (`agent.ControllerAgent`).
             choose: for scripted coordinators (`scripted.Oracle`): given the indices of the robots triggered on
                 this step and the networks' choice for them, the behaviours they select (the networks' choice is
                 drawn either way, so every robot's random stream stays as it is).
 
         Returns:
             The (N, 2) wheel commands and the decision. The caller tells the world which robots selected
-            (`decision.triggered`) so their restlessness resets.
+            (`decision.triggered`) so their restlessness resets (`trial.control_step` does both).
         """
-        decision = self.decide(sensations, choose)
+        decision = self.decide(observation.sensations, choose)
+        readings = np.concatenate([observation.proximity, observation.light], axis=1)
         wheels = behaviors.act(decision.behaviour, readings, self.memory, decision.triggered)
         return wheels, decision
 

@@ -240,12 +240,7 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     result = batch.result()
     buffer = pathlib.Path(str(part) + ".tmp")
     result.periods.to_csv(buffer, index=False)
-    np.savez_compressed(
-        run / "parts" / f"{index:03d}.npz",
-        **result.weights,
-        controller=np.array(batch.controllers),
-        trial=np.array(batch.trials),
-    )
+    results.write_networks(run / "parts" / f"{index:03d}.npz", result.weights, batch.controllers, batch.trials)
     os.replace(buffer, part)
     return (batch.step - start) * n
 
@@ -452,9 +447,9 @@ def _finish(run: pathlib.Path, n_batches: int) -> None:
     periods = pd.concat(parts, ignore_index=True).sort_values(["controller", "trial", "period"], kind="stable")
     periods.to_csv(run / "periods.csv.tmp", index=False)
     os.replace(run / "periods.csv.tmp", run / "periods.csv")
-    arrays = [np.load(run / "parts" / f"{i:03d}.npz") for i in range(n_batches)]
+    arrays = [np.load(run / "parts" / f"{i:03d}.npz", allow_pickle=False) for i in range(n_batches)]
     joined = {key: np.concatenate([a[key] for a in arrays]) for key in ("hidden", "output", "controller", "trial")}
-    np.savez_compressed(run / "networks.npz", **joined)
+    results.write_networks(run / "networks.npz", joined, joined["controller"], joined["trial"])
     shutil.rmtree(run / "checkpoints", ignore_errors=True)
     manifest = json.loads((run / "manifest.json").read_text())
     manifest["state"] = "finished"

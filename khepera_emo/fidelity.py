@@ -202,7 +202,6 @@ IMPACTS = {
     "brick": ((0.36, -0.44, np.pi), 0.25, 0),  # the east side wall of lamp_2's nest, outer face x = 0.25
     "lamp": ((0.15, -0.34, -np.pi / 2), -0.443, 1),  # lamp_2 through its nest's opening, face y = −0.443
 }
-ROBOT_RADIUS = 0.0275  # m (models/README.md, R1)
 
 
 def impact(setting: PhysicsSetting, name: str, steps: int = 60) -> tuple[Trace, float]:
@@ -215,7 +214,8 @@ def impact(setting: PhysicsSetting, name: str, steps: int = 60) -> tuple[Trace, 
     pose, face, axis = IMPACTS[name]
     trace = drive(setting, pose, np.ones((steps, 2)))
     heading = np.array([np.cos(pose[2]), np.sin(pose[2])])[axis]
-    edge = trace.xy[:, axis] + ROBOT_RADIUS * heading
+    robot_radius = model_lib.read_layout(build_model(setting), setting.substeps).robot_radius
+    edge = trace.xy[:, axis] + robot_radius * heading
     past = float(((edge - face) * np.sign(heading)).max())
     return trace, past
 

@@ -8,6 +8,7 @@ the compiled models are the same (a test checks it). Every MJCF name the code us
 from __future__ import annotations
 
 import dataclasses
+import functools
 import pathlib
 
 import mujoco
@@ -128,6 +129,34 @@ def compile_mjcf(root: mjcf.RootElement) -> mujoco.MjModel:
     return mjcf.Physics.from_mjcf_model(root).model.ptr
 
 
+@functools.cache
+def sensor_angles() -> np.ndarray:
+    """(8,) the axes of the IR and light sensors in the robot frame, rad: the yaw of sites ir0 … ir7 as
+    models/khepera.xml writes it (`euler="0 0 θ"`, degrees), for the behaviours.
+
+    The compiled model gives the same axes to within 1e-15 rad (`Layout.sensor_yaw`, which the world's rays
+    use; a test compares them); reading the file's degrees keeps the behaviours' arithmetic exact.
+
+    Raises:
+        ValueError: a sensor site that is turned about another axis than z, or written in other units.
+    """
+    robot = mjcf.from_path(str(ROBOT_XML))
+    if robot.compiler.angle not in (None, "degree"):
+        raise ValueError(f"{ROBOT_XML}: compiler angle={robot.compiler.angle!r}: expected degree")
+    angles = []
+    for name in IR_SITES:
+        site = robot.find("site", name)
+        euler = np.zeros(3) if site.euler is None else np.asarray(site.euler, dtype=float)
+        if site.euler is None and (site.quat is not None or site.axisangle is not None or site.zaxis is not None):
+            raise ValueError(f'{ROBOT_XML}: site {name!r}: expected its orientation as euler="0 0 yaw"')
+        if euler[0] != 0 or euler[1] != 0:
+            raise ValueError(f"{ROBOT_XML}: site {name!r} euler={euler.tolist()}: expected a turn about z only")
+        angles.append(euler[2])
+    result = np.radians(angles)
+    result.flags.writeable = False
+    return result
+
+
 @dataclasses.dataclass(frozen=True)
 class Layout:
     """What the world reads off a compiled model once: indices, offsets and static geometry.
@@ -137,6 +166,8 @@ class Layout:
         free_qpos: address of the robot's free joint in qpos (x, y, z, qw, qx, qy, qz).
         actuators: ctrl indices of the left and right wheel servos.
         wheel_radius: m.
+        robot_radius: the chassis' radius, m.
+        lamp_half: half the side of a lamp's square, m.
         sensor_xy: (8, 2) IR sensor positions in the robot frame, m.
         sensor_z: height of the IR sensors above the robot frame's origin, m.
         sensor_yaw: (8,) IR sensor axes in the robot frame, rad.
@@ -156,6 +187,8 @@ class Layout:
     free_qpos: int
     actuators: np.ndarray
     wheel_radius: float
+    robot_radius: float
+    lamp_half: float
     sensor_xy: np.ndarray
     sensor_z: float
     sensor_yaw: np.ndarray
@@ -240,6 +273,8 @@ def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
         free_qpos=free_qpos,
         actuators=np.array([_named(model, obj.mjOBJ_ACTUATOR, name) for name in WHEEL_ACTUATORS]),
         wheel_radius=float(model.geom_size[wheel, 0]),
+        robot_radius=float(model.geom_size[chassis, 0]),
+        lamp_half=float(model.geom_size[lamp_geoms[0], 0]),
         sensor_xy=sensor_xy,
         sensor_z=sensor_z,
         sensor_yaw=sensor_yaw,

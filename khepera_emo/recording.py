@@ -625,62 +625,13 @@ def record(
 # Trained networks from a run directory.
 
 
-def _is_trial_directory(directory: pathlib.Path) -> bool:
-    return (directory / "networks.npz").is_file() and (directory / "manifest.json").is_file()
-
-
-def _is_experiment_directory(directory: pathlib.Path) -> bool:
-    """An `experiment.run_experiment` directory: its networks.npz names each row's controller and trial."""
-    if not _is_trial_directory(directory):
-        return False
-    with np.load(directory / "networks.npz", allow_pickle=False) as networks:
-        return "trial" in networks.files and "controller" in networks.files
-
-
-def _rows(directory: pathlib.Path, row: int) -> dict[str, np.ndarray]:
-    with np.load(directory / "networks.npz", allow_pickle=False) as networks:
-        return {key: np.asarray(networks[key][row : row + 1], dtype=float) for key in ("hidden", "output")}
-
-
-def _trial_directory_weights(directory: pathlib.Path, controller: str, trial: int) -> dict[str, np.ndarray]:
-    """Trial K of a controller in a `khepera-emo trial --out DIR` directory (robot rows: controllers × trials)."""
-    manifest = json.loads((directory / "manifest.json").read_text())
-    settings = manifest.get("settings", {})
-    controllers, trials = list(settings.get("controllers", [])), int(settings.get("trials", 0))
-    if controller not in controllers:
-        raise ValueError(f"run {str(directory)!r} has no controller {controller!r}: it holds {', '.join(controllers)}")
-    if not 0 <= trial < trials:
-        raise ValueError(f"--trial={trial}: run {str(directory)!r} holds trials 0 … {trials - 1} of {controller!r}")
-    return _rows(directory, controllers.index(controller) * trials + trial)
-
-
-def _experiment_directory_weights(directory: pathlib.Path, controller: str, trial: int) -> dict[str, np.ndarray]:
-    """Trial K of a controller in an experiment directory (each row of networks.npz says whose it is)."""
-    with np.load(directory / "networks.npz", allow_pickle=False) as networks:
-        controllers, trials = networks["controller"].astype(str), networks["trial"].astype(int)
-    names = list(dict.fromkeys(controllers.tolist()))
-    if controller not in names:
-        raise ValueError(f"run {str(directory)!r} has no controller {controller!r}: it holds {', '.join(names)}")
-    rows = np.flatnonzero((controllers == controller) & (trials == trial))
-    if len(rows) != 1:
-        held = sorted(trials[controllers == controller].tolist())
-        raise ValueError(f"--trial={trial}: run {str(directory)!r} holds trials {held} of {controller!r}")
-    return _rows(directory, int(rows[0]))
-
-
-# Run-directory layouts, most specific first: (recognise, read). Another layout adds one pair here.
-RUN_LAYOUTS: list[tuple[Callable[[pathlib.Path], bool], Callable[[pathlib.Path, str, int], dict]]] = [
-    (_is_experiment_directory, _experiment_directory_weights),
-    (_is_trial_directory, _trial_directory_weights),
-]
-
-
 def trained_weights(directory: str | os.PathLike, controller: str, trial: int) -> dict[str, np.ndarray]:
     """The final networks of one trial of a run, as `initial_weights` for one robot.
 
     Args:
-        directory: an experiment directory (`experiment.run_experiment`), a trial directory
-            (`khepera-emo trial --out DIR`) or another layout of RUN_LAYOUTS.
+        directory: a run directory: an experiment's (`experiment.run_experiment`) or a trial command's
+            (`khepera-emo trial --out DIR`); both write `results.write_networks`' layout, each row naming its
+            controller and trial.
         controller: the trial's controller.
         trial: K, the trial number within its controller (0-based).
 
@@ -694,12 +645,27 @@ def trained_weights(directory: str | os.PathLike, controller: str, trial: int) -
     directory = pathlib.Path(directory)
     if not directory.is_dir():
         raise FileNotFoundError(f"run directory {str(directory)!r} does not exist")
-    for recognise, read in RUN_LAYOUTS:
-        if recognise(directory):
-            return read(directory, controller, trial)
-    raise ValueError(
-        f"{str(directory)!r} is not a run directory: expected networks.npz and manifest.json (an experiment or trial)"
-    )
+    path = directory / "networks.npz"
+    if not path.is_file() or not (directory / "manifest.json").is_file():
+        raise ValueError(
+            f"{str(directory)!r} is not a run directory: expected networks.npz and manifest.json "
+            "(an experiment or trial)"
+        )
+    with np.load(path, allow_pickle=False) as networks:
+        if not {"controller", "trial"} <= set(networks.files):
+            raise ValueError(
+                f"{str(path)!r} does not name each row's controller and trial: expected a run of today's code"
+            )
+        controllers, trials = networks["controller"].astype(str), networks["trial"].astype(int)
+        names = list(dict.fromkeys(controllers.tolist()))
+        if controller not in names:
+            raise ValueError(f"run {str(directory)!r} has no controller {controller!r}: it holds {', '.join(names)}")
+        rows = np.flatnonzero((controllers == controller) & (trials == trial))
+        if len(rows) != 1:
+            held = sorted(trials[controllers == controller].tolist())
+            raise ValueError(f"--trial={trial}: run {str(directory)!r} holds trials {held} of {controller!r}")
+        row = int(rows[0])
+        return {key: np.asarray(networks[key][row : row + 1], dtype=float) for key in ("hidden", "output")}
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import pathlib
@@ -159,9 +160,32 @@ def provenance() -> dict:
     }
 
 
-def write_trial(directory: pathlib.Path, result, settings: dict) -> None:
-    """Writes periods.csv, networks.npz and manifest.json of a batch of trials."""
+def write_networks(path: pathlib.Path, weights: dict[str, np.ndarray], controllers, trials) -> None:
+    """Writes networks.npz, the one layout of trained networks: one row per robot, each naming its trial.
+
+    Args:
+        path: the file.
+        weights: {"hidden": (N, 3, 10, 9), "output": (N, 3, 10)} (`QNetworks.get_weights`).
+        controllers: (N,) each row's controller name.
+        trials: (N,) each row's trial number within its controller.
+    """
+    controllers, trials = np.asarray(controllers, dtype=str), np.asarray(trials, dtype=int)
+    if not len(controllers) == len(trials) == len(weights["hidden"]) == len(weights["output"]):
+        raise ValueError(
+            f"networks: {len(weights['hidden'])} rows of weights for {len(controllers)} controllers and "
+            f"{len(trials)} trials: expected one of each per robot"
+        )
+    buffer = io.BytesIO()
+    np.savez_compressed(
+        buffer, hidden=weights["hidden"], output=weights["output"], controller=controllers, trial=trials
+    )
+    write_atomic(path, buffer.getvalue())
+
+
+def write_trial(directory: pathlib.Path, result, settings: dict, controllers, trials) -> None:
+    """Writes periods.csv, networks.npz and manifest.json of a batch of trials (`controllers`, `trials`: each
+    robot's controller and trial number)."""
     result.periods.to_csv(directory / "periods.csv", index=False)
-    np.savez_compressed(directory / "networks.npz", **result.weights, controllers=result.periods["controller"].unique())
+    write_networks(directory / "networks.npz", result.weights, controllers, trials)
     manifest = {"settings": settings, **provenance()}
     (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))

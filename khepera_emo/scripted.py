@@ -25,8 +25,6 @@ import numpy as np
 
 from khepera_emo import world as world_lib
 
-# Distance from a lamp's centre to the robot's centre when they touch: lamp half size + robot radius, m.
-_TOUCH = 0.017 + 0.0275
 # Where a forager stops outside a nest, m from the lamp's centre along the opening.
 _ENTRANCE = 0.14
 _ALIGNED = np.radians(4.0)  # heading error that counts as facing a direction, rad
@@ -67,6 +65,7 @@ class Forager:
         xy, heading = obs.xy[robot], obs.heading[robot]
         centre, axis = layout.lamp_xy[lamp], layout.lamp_axis[lamp]
         entrance = centre + _ENTRANCE * axis
+        touch = layout.lamp_half + layout.robot_radius  # lamp centre to robot centre when they touch, m
         lit = obs.lamp_lit[robot, lamp]
         window = obs.window_open[robot, lamp]
         if self.phase == Phase.TRAVEL:
@@ -88,7 +87,7 @@ class Forager:
             else:
                 return np.zeros(2)
         if self.phase == Phase.APPROACH:
-            if window or obs.bumped[robot, lamp] or np.linalg.norm(centre - xy) <= _TOUCH + 0.001:
+            if window or obs.bumped[robot, lamp] or np.linalg.norm(centre - xy) <= touch + 0.001:
                 self.phase = Phase.TURN_BACK
             else:
                 return 0.5 * _drive_to(xy, heading, centre)
@@ -104,7 +103,7 @@ class Forager:
         if self.phase == Phase.STEP_OUT:
             # Out of touch before facing the lamp again: a robot that waits touching a lit lamp opens window after
             # window against it, facing it, and eats almost nothing.
-            if np.linalg.norm(centre - xy) < _TOUCH + _CLEAR:
+            if np.linalg.norm(centre - xy) < touch + _CLEAR:
                 return np.array([0.5, 0.5])
             self.phase = Phase.TURN_FRONT
         if self.phase == Phase.TURN_FRONT:
@@ -260,6 +259,7 @@ def run_at_triggers(
     """
     from khepera_emo import behaviors
     from khepera_emo.controller import Coordinator
+    from khepera_emo.trial import control_step
 
     n = oracle_robots + random_robots
     if oracle_robots < 0 or random_robots < 0 or n == 0:
@@ -287,11 +287,8 @@ def run_at_triggers(
         def choose(robots: np.ndarray, chosen: np.ndarray, last=last) -> np.ndarray:
             return np.where(is_oracle[robots], oracle.choose(last, robots), chosen)
 
-        readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        actions, decision = coordinator.step(observation.sensations, readings, choose)
-        world.behaviour_selected(decision.triggered)
         windows_left = world.core.state.windows_left.copy()
-        observation = world.step(actions)
+        observation, decision, _ = control_step(coordinator, world, observation, choose)
         energy += observation.energy
         gained += observation.gained
         windows += opened_windows(windows_left, world.core.state.windows_left)

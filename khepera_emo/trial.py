@@ -19,6 +19,31 @@ from khepera_emo.statistics import PeriodStatistics
 from khepera_emo.world import BatchedWorld, Observation
 
 
+def control_step(
+    coordinator: Coordinator,
+    world: BatchedWorld,
+    observation: Observation,
+    choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+) -> tuple[Observation, Decision, np.ndarray]:
+    """One step of the loop (SPEC §7) for every robot: the coordinator decides on `observation` and its
+    behaviours give wheel commands, the world learns which robots selected (their restlessness resets, SPEC §3)
+    and steps with the commands. The runner, the scripted robots, the recorder and the tests all step this way.
+
+    Args:
+        coordinator: the robots' controllers.
+        world: their world.
+        observation: the world's observation at this step.
+        choose: see `Coordinator.step`.
+
+    Returns:
+        The observation after the step (dead robots not yet respawned), the decision that drove it and the
+        (N, 2) wheel commands.
+    """
+    actions, decision = coordinator.step(observation, choose)
+    world.behaviour_selected(decision.triggered)
+    return world.step(actions), decision, actions
+
+
 @dataclasses.dataclass
 class BatchResult:
     """What a batch of trials produced.
@@ -111,10 +136,7 @@ class TrialBatch:
         reported = self.step
         while self.step < until:
             self.step += 1
-            readings = np.concatenate([observation.proximity, observation.light], axis=1)
-            actions, decision = coordinator.step(observation.sensations, readings)
-            world.behaviour_selected(decision.triggered)
-            observation = world.step(actions)
+            observation, decision, actions = control_step(coordinator, world, observation)
             dead = observation.dead.copy()
             if on_step is not None:
                 on_step(self.step, observation, decision, actions)

@@ -12,7 +12,7 @@ from khepera_emo.world import LIGHT_DARK, LIGHT_DROP, BatchedWorld, Observation,
 
 FUNCTIONS = (avoid_obstacles, seek_light, wall_following)
 WALL = 0.5  # the inner faces of the outer walls are at x, y = ±0.5 m
-RADIUS = 0.0275  # robot radius, m
+RADIUS = BatchedWorld(1).layout.robot_radius  # m
 NEST_DEPTH = 0.06  # from a lamp's centre to its nest's opening, m
 
 

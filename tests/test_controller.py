@@ -10,7 +10,7 @@ from khepera_emo.agent import ControllerAgent
 from khepera_emo.cli import app
 from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS, Coordinator
 from khepera_emo.task import make_env
-from khepera_emo.trial import run_batch
+from khepera_emo.trial import control_step, run_batch
 from khepera_emo.triggering import TriggerCause
 from khepera_emo.world import BatchedWorld
 
@@ -68,10 +68,7 @@ def test_restlessness_restarts_after_every_selection():
     observation = world.reset()
     selections = 0
     for _ in range(400):
-        readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        actions, decision = coordinator.step(observation.sensations, readings)
-        world.behaviour_selected(decision.triggered)
-        observation = world.step(actions)
+        observation, decision, _ = control_step(coordinator, world, observation)
         restlessness = observation.sensations[decision.triggered, 2]
         assert np.all(restlessness <= world.config.restlessness_up + 1e-12)
         selections += decision.triggered.sum()
@@ -89,10 +86,7 @@ def test_same_controller_through_both_doors_gives_the_same_trajectory():
     for _ in range(300):
         action = agent.step(timestep)
         timestep = env.step(action)
-        readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        actions, decision = coordinator.step(observation.sensations, readings)
-        world.behaviour_selected(decision.triggered)
-        observation = world.step(actions)
+        observation, decision, _ = control_step(coordinator, world, observation)
         assert agent.last.behaviour[0] == decision.behaviour[0]
         np.testing.assert_array_equal(timestep.observation["khepera/position"], observation.xy[0])
         np.testing.assert_array_equal(timestep.observation["sensations"], observation.sensations[0])

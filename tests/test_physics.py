@@ -118,6 +118,6 @@ def test_a_million_robot_steps_of_random_control_stay_clean_and_inside():
             worst_height = max(worst_height, float(np.abs(qpos[:, free + 2]).max()))
             errors = [world.physics.error(sim) for sim in range(n)]
             assert not any(errors), f"step {step}: {[e for e in errors if e][:3]}"
-    assert worst_wall < 0.5 - fidelity.ROBOT_RADIUS + DEPTH
-    assert worst_obstacle > fidelity.ROBOT_RADIUS - DEPTH
+    assert worst_wall < 0.5 - world.layout.robot_radius + DEPTH
+    assert worst_obstacle > world.layout.robot_radius - DEPTH
     assert worst_height < 0.002  # m: the free joint's z stays at the floor (no tipping, no flying)

@@ -187,18 +187,26 @@ def test_trained_weights_pick_the_trial_row_of_an_experiment(trained_run):
 
 
 def test_trained_weights_pick_the_trial_row_of_a_trial_directory(tmp_path):
-    """`khepera-emo trial --out DIR` rows are controllers × trials, robot = controller index × trials + k."""
-    controllers, trials = ["emotional", "random"], 3
-    hidden = np.arange(6 * 3 * 10 * 9, dtype=float).reshape(6, 3, 10, 9)
-    output = np.arange(6 * 3 * 10, dtype=float).reshape(6, 3, 10)
-    np.savez_compressed(tmp_path / "networks.npz", hidden=hidden, output=output, controllers=controllers)
-    manifest = {"settings": {"controllers": controllers, "trials": trials, "steps": 100, "seed": 1}}
-    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    """`khepera-emo trial --out DIR` writes the experiment's layout of networks.npz: each row names its trial."""
+    from typer.testing import CliRunner
+
+    from khepera_emo.cli import app
+
+    arguments = ["trial", "--controller", "emotional", "--controller", "random", "--trials", "3"]
+    result = CliRunner().invoke(app, [*arguments, "--steps", "100", "--period", "100", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    with np.load(tmp_path / "networks.npz", allow_pickle=False) as networks:
+        assert networks["controller"].tolist() == ["emotional"] * 3 + ["random"] * 3
+        assert networks["trial"].tolist() == [0, 1, 2] * 2
+        hidden, output = networks["hidden"], networks["output"]
     weights = recording.trained_weights(tmp_path, "random", 2)
     np.testing.assert_array_equal(weights["hidden"], hidden[5:6])
     np.testing.assert_array_equal(weights["output"], output[5:6])
-    with pytest.raises(ValueError, match="--trial=3.*trials 0 … 2"):
+    with pytest.raises(ValueError, match=r"--trial=3.*trials \[0, 1, 2\]"):
         recording.trained_weights(tmp_path, "emotional", 3)
+    np.savez_compressed(tmp_path / "networks.npz", hidden=hidden, output=output)  # an old layout: no names
+    with pytest.raises(ValueError, match="does not name each row's controller and trial"):
+        recording.trained_weights(tmp_path, "random", 2)
 
 
 def test_trained_weights_errors_name_the_problem(trained_run, tmp_path):

@@ -11,7 +11,8 @@ from khepera_emo.config import WorldConfig
 from khepera_emo.world import IR_PROBE_POINTS_MM, IR_PROBE_VALUES, BatchedWorld, obstacle_distance
 
 LAMP2 = np.array([0.15, -0.46])  # lamp_2, its nest open to the north (+y), its back on the south wall
-TOUCH = 0.017 + 0.0275  # lamp half size + robot radius, m
+_LAYOUT = BatchedWorld(1).layout
+TOUCH = _LAYOUT.lamp_half + _LAYOUT.robot_radius  # lamp centre to robot centre when they touch, m
 NORTH, SOUTH, EAST, WEST = np.pi / 2, -np.pi / 2, 0.0, np.pi
 
 
