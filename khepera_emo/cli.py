@@ -9,6 +9,8 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW wa
 import numpy as np  # noqa: E402
 import typer  # noqa: E402
 
+from khepera_emo.usage import fail  # noqa: E402
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 
 
@@ -51,12 +53,6 @@ def demo(
     typer.echo(f"  alive: {not readings.dead[0]}; final position {np.round(readings.xy[0], 3).tolist()} m")
 
 
-def _fail(message: str) -> None:
-    """Prints a clear message and exits with code 2 (bad usage), as typer does for bad options."""
-    typer.echo(f"Error: {message}", err=True)
-    raise typer.Exit(code=2)
-
-
 @app.command()
 def trial(
     controller: list[str] = typer.Option(  # noqa: B008
@@ -70,28 +66,27 @@ def trial(
 ) -> None:
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from khepera_emo import results
-    from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS
+    from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS, check_period
     from khepera_emo.report import last_half_means
-    from khepera_emo.statistics import check_period
     from khepera_emo.trial import run_batch
 
     names = list(PAPER_CONTROLLERS) if controller == ["all"] else controller
     unknown = [name for name in names if name not in CONTROLLERS]
     if unknown:
-        _fail(f"unknown controller {unknown[0]!r}: expected one of {', '.join(CONTROLLERS)} (or 'all')")
+        fail(f"unknown controller {unknown[0]!r}: expected one of {', '.join(CONTROLLERS)} (or 'all')")
     if steps <= 0:
-        _fail(f"--steps={steps}: expected a positive number of steps")
+        fail(f"--steps={steps}: expected a positive number of steps")
     if trials <= 0:
-        _fail(f"--trials={trials}: expected a positive number of trials")
+        fail(f"--trials={trials}: expected a positive number of trials")
     period = min(period, steps)
     try:
         check_period(period, steps)
     except ValueError as error:
-        _fail(f"--{error}")
+        fail(f"--{error}")
     try:
         staging = results.staging_dir(out)
     except OSError as error:
-        _fail(f"--out={out!r} is not writable: {error}")
+        fail(f"--out={out!r} is not writable: {error}")
     robots_controllers = [name for name in names for _ in range(trials)]
     trial_numbers = [k for _ in names for k in range(trials)]
     from tqdm import tqdm
@@ -129,14 +124,15 @@ def experiment(
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
     import dataclasses
 
+    from khepera_emo import config as config_lib
     from khepera_emo import experiment as experiment_lib
 
     if backend not in ("local", "ray"):
-        _fail(f"--backend={backend!r}: expected local or ray")
-    if preset not in experiment_lib.PRESETS:
-        _fail(f"unknown preset {preset!r}: expected one of {', '.join(experiment_lib.PRESETS)}")
+        fail(f"--backend={backend!r}: expected local or ray")
+    if preset not in config_lib.PRESETS:
+        fail(f"unknown preset {preset!r}: expected one of {', '.join(config_lib.PRESETS)}")
     try:
-        config = experiment_lib.PRESETS[preset]
+        config = config_lib.PRESETS[preset]
         changes = {
             key: value
             for key, value in {
@@ -146,7 +142,7 @@ def experiment(
                 "seed": seed,
                 "workers": workers,
                 "controllers": tuple(controllers) if controllers else None,
-                "overrides": tuple(experiment_lib.parse_override(text) for text in set_) if set_ else None,
+                "overrides": tuple(config_lib.parse_override(text) for text in set_) if set_ else None,
             }.items()
             if value is not None
         }
@@ -154,7 +150,7 @@ def experiment(
             changes["period"] = max(100, changes["steps"] // 60 // 100 * 100)
         config = dataclasses.replace(config, **changes)
     except ValueError as error:
-        _fail(str(error))
+        fail(str(error))
     directory = resume or out or f"runs/{preset}"
     try:
         run = experiment_lib.run_experiment(
@@ -167,7 +163,7 @@ def experiment(
             allow_code_change=allow_code_change,
         )
     except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
-        _fail(str(error))
+        fail(str(error))
     typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run}")
 
 
@@ -194,11 +190,11 @@ def baseline(
     from khepera_emo import baseline as baseline_lib
 
     if algo not in baseline_lib.ALGORITHMS:
-        _fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
+        fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
-        _fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
+        fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
     if period is None:
         period = max(100, steps // 20 // 100 * 100)
     directory = resume or out or f"runs/sb3-{algo}"
@@ -223,7 +219,7 @@ def baseline(
             allow_code_change=allow_code_change,
         )
     except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
-        _fail(str(error))
+        fail(str(error))
     typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run} --beside <an experiment run>")
 
 
@@ -240,7 +236,7 @@ def report(
     try:
         text = write_report(run_dir, beside=beside or ())
     except (FileNotFoundError, ValueError) as error:
-        _fail(str(error))
+        fail(str(error))
     typer.echo(text)
     typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png")
 

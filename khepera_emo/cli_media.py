@@ -13,10 +13,7 @@ import warnings
 
 import typer
 
-
-def _fail(message: str) -> None:
-    typer.echo(f"Error: {message}", err=True)
-    raise typer.Exit(code=2)
+from khepera_emo.usage import fail
 
 
 def record(
@@ -34,20 +31,20 @@ def record(
     from khepera_emo.config import CONTROLLERS
 
     if controller not in CONTROLLERS:
-        _fail(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
+        fail(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
     if steps <= 0 or steps % 100:
-        _fail(f"--steps={steps}: expected a positive multiple of 100")
+        fail(f"--steps={steps}: expected a positive multiple of 100")
     if seed < 0:
-        _fail(f"--seed={seed}: expected a non-negative integer")
+        fail(f"--seed={seed}: expected a non-negative integer")
     weights, source = None, None
     if from_run is not None:
         try:
             weights = recording.trained_weights(from_run, controller, trial)
         except (OSError, ValueError) as error:
-            _fail(str(error))
+            fail(str(error))
         source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
     elif trial != 0:
-        _fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
+        fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
     from tqdm import tqdm
 
     try:
@@ -56,7 +53,7 @@ def record(
                 out, controller, steps, seed, initial_weights=weights, source=source, progress=bar.update
             )
     except OSError as error:
-        _fail(f"--out={out!r} cannot be written: {error}")
+        fail(f"--out={out!r} cannot be written: {error}")
     size = pathlib.Path(out).stat().st_size
     last = periods.iloc[-1]
     typer.echo(
@@ -76,9 +73,9 @@ def replay(
     from khepera_emo import replay as replay_lib
 
     if max_frames < 2:
-        _fail(f"--max-frames={max_frames}: expected at least 2")
+        fail(f"--max-frames={max_frames}: expected at least 2")
     if not speed > 0:
-        _fail(f"--speed={speed}: expected a positive multiple of simulated time")
+        fail(f"--speed={speed}: expected a positive multiple of simulated time")
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", recording.TruncatedRecordingWarning)
@@ -87,7 +84,7 @@ def replay(
             else:
                 vis = replay_lib.serve(log, max_frames, speed)
     except (OSError, recording.RecordingError) as error:
-        _fail(str(error))
+        fail(str(error))
     for warning in caught:
         if issubclass(warning.category, recording.TruncatedRecordingWarning):
             typer.echo(f"Warning: {warning.message}", err=True)

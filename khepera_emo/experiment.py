@@ -27,7 +27,7 @@ import pathlib
 import shutil
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -35,122 +35,15 @@ import pandas as pd
 
 from khepera_emo import checkpoint, results
 from khepera_emo.config import (
-    CONTROLLERS,
-    PAPER_CONTROLLERS,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-    check_streams,
+    ExperimentConfig,
+    config_from_manifest,
     controller_spec,
-    replace_checked,
+    recorded_configs,
+    resolved_configs,
 )
-from khepera_emo.statistics import check_period
 from khepera_emo.trial import TrialBatch
 
 ROBOTS_PER_CONTROLLER = 100_000  # robot id = the controller's stream id × this + trial
-
-
-@dataclasses.dataclass(frozen=True)
-class ExperimentConfig:
-    """One experiment.
-
-    Attributes:
-        controllers: the controllers compared.
-        trials: trials per controller.
-        steps: control steps per trial.
-        period: steps per statistics period (a multiple of 100 dividing steps).
-        seed: the seed every robot's streams are spawned from.
-        workers: worker processes (local) or tasks at once (Ray); 0 means one per CPU.
-        max_batch: the most robots stepped together in one batch.
-        checkpoint_periods: periods between checkpoints of a batch.
-        overrides: `--set` values, "section.field" → value (sections: world, emotion, controller).
-    """
-
-    controllers: tuple[str, ...] = PAPER_CONTROLLERS
-    trials: int = 30
-    steps: int = 3_000_000
-    period: int = 50_000
-    seed: int = 1
-    workers: int = 0
-    max_batch: int = 75
-    checkpoint_periods: int = 1
-    overrides: tuple[tuple[str, Any], ...] = ()
-
-    def __post_init__(self) -> None:
-        unknown = [name for name in self.controllers if name not in CONTROLLERS]
-        if unknown or not self.controllers:
-            raise ValueError(f"controllers={list(self.controllers)!r}: expected names among {', '.join(CONTROLLERS)}")
-        check_streams(self.controllers)
-        for name in ("trials", "steps", "period", "max_batch", "checkpoint_periods"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
-        check_period(self.period, self.steps)
-        if not isinstance(self.workers, int) or self.workers < 0:
-            raise ValueError(f"workers={self.workers!r}: expected an integer >= 0 (0: one per CPU)")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
-        section_configs(self.overrides)  # validates the overrides
-
-    @property
-    def n_workers(self) -> int:
-        return self.workers or os.cpu_count() or 1
-
-
-_SECTIONS = {"world": WorldConfig, "emotion": EmotionConfig, "controller": ControllerConfig}
-
-
-def _as_field_value(value: Any) -> Any:
-    # JSON lists become tuples: the config dataclasses are frozen and hold tuples.
-    if isinstance(value, list):
-        return tuple(_as_field_value(v) for v in value)
-    return value
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """Parses `--set key=value`: key "section.field" or a field name unique among the sections; value JSON.
-
-    Raises:
-        ValueError: no "=", an unknown or ambiguous key.
-    """
-    if "=" not in text:
-        raise ValueError(f"--set {text!r}: expected key=value, e.g. world.c_idle=2e-4")
-    key, raw = text.split("=", 1)
-    key = key.strip()
-    try:
-        value = json.loads(raw)
-    except json.JSONDecodeError:
-        value = raw
-    if "." not in key:
-        owners = [s for s, cls in _SECTIONS.items() if key in {f.name for f in dataclasses.fields(cls)}]
-        if len(owners) != 1:
-            fields = sorted(f"{s}.{f.name}" for s, cls in _SECTIONS.items() for f in dataclasses.fields(cls))
-            raise ValueError(f"--set {key!r}: expected one of {', '.join(fields)}")
-        key = f"{owners[0]}.{key}"
-    return key, _as_field_value(value)
-
-
-def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
-    """The world, emotion and controller configs with the overrides applied (validated)."""
-    grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
-    for key, value in overrides:
-        section, _, field = key.partition(".")
-        if section not in _SECTIONS:
-            raise ValueError(f"--set {key!r}: expected a key starting with one of {', '.join(_SECTIONS)}")
-        grouped[section][field] = value
-    return {name: replace_checked(cls(), grouped[name]) for name, cls in _SECTIONS.items()}
-
-
-PRESETS: dict[str, ExperimentConfig] = {
-    # SPEC §10 exactly: 5 controllers × 30 trials × 3,000,000 steps, 60 periods of 50,000 steps.
-    "paper": ExperimentConfig(),
-    # About 10 minutes on 2 cores: the same 60-period structure, scaled.
-    "quick": ExperimentConfig(trials=4, steps=150_000, period=2_500, checkpoint_periods=6),
-    # About 30 s.
-    "smoke": ExperimentConfig(trials=2, steps=6_000, period=100, checkpoint_periods=10),
-    # A few seconds, for tests.
-    "tiny": ExperimentConfig(trials=1, steps=1_200, period=100, checkpoint_periods=3),
-}
 
 
 def robot_id(controller: str, trial: int) -> int:
@@ -245,28 +138,6 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     return (batch.step - start) * n
 
 
-def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    """The world, emotion and controller configs the run started with (its manifest's "resolved")."""
-    resolved = manifest["resolved"]
-    return {
-        name: cls(**{key: _as_field_value(value) for key, value in resolved[name].items()})
-        for name, cls in _SECTIONS.items()
-    }
-
-
-def resolved_configs(overrides: Sequence[tuple[str, Any]] = ()) -> dict[str, dict[str, Any]]:
-    """The configs the overrides resolve to with today's code, as a manifest records them ("resolved")."""
-    resolved = {name: dataclasses.asdict(value) for name, value in section_configs(overrides).items()}
-    return json.loads(json.dumps(resolved))  # tuples as JSON lists, as in a manifest
-
-
-def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
-    data = dict(manifest["config"])
-    data["controllers"] = tuple(data["controllers"])
-    data["overrides"] = tuple((key, _as_field_value(value)) for key, value in data["overrides"])
-    return ExperimentConfig(**data)
-
-
 def _manifest(config: ExperimentConfig, backend: str) -> dict:
     return {
         "config": dataclasses.asdict(config),
@@ -340,13 +211,18 @@ def _run_local(run_dir: pathlib.Path, pending: list[int], workers: int, progress
                 time.sleep(0.2)
 
 
-def _run_ray(run_dir: pathlib.Path, pending: list[int], address: str | None, progress: _Progress) -> None:
+def _import_ray() -> Any:
     try:
         import ray
     except ImportError as error:
         raise RuntimeError(
             "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
         ) from error
+    return ray
+
+
+def _run_ray(run_dir: pathlib.Path, pending: list[int], address: str | None, progress: _Progress) -> None:
+    ray = _import_ray()
     if not ray.is_initialized():
         ray.init(address=address)
     task = ray.remote(num_cpus=1)(run_batch_job)
@@ -392,12 +268,7 @@ def run_experiment(
     if backend not in ("local", "ray"):
         raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
     if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError as error:
-            raise RuntimeError(
-                "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
-            ) from error
+        _import_ray()  # fail before the run directory is touched
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
     if resume:

@@ -53,6 +53,8 @@ from khepera_emo import model as model_lib
 from khepera_emo import task as task_lib
 from khepera_emo import world as world_lib
 from khepera_emo.config import (
+    DISTANCE_INTERVAL,
+    DOMINANT_NAMES,
     FEELING_NAMES,
     PERCEPTIONS,
     REINFORCEMENTS,
@@ -62,7 +64,7 @@ from khepera_emo.config import (
     replace_checked,
 )
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
-from khepera_emo.statistics import DISTANCE_INTERVAL, DOMINANT_NAMES, PeriodStatistics
+from khepera_emo.statistics import PeriodStatistics
 from khepera_emo.triggering import EventDetector, TriggerCause
 
 __all__ = ["PERCEPTIONS", "REINFORCEMENTS", "CoordinateEnv", "SurvivalEnv", "SurvivalVectorEnv"]

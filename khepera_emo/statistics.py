@@ -15,23 +15,11 @@ from __future__ import annotations
 import numpy as np
 
 from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.config import DOMINANT_NAMES
+from khepera_emo.config import DISTANCE_INTERVAL, DOMINANT_NAMES
 from khepera_emo.triggering import TriggerCause
 
-DISTANCE_INTERVAL = 100  # steps per bounding-box interval (§3.5)
 MM_PER_M = 1000.0
 CAUSE_NAMES = tuple(cause.name.lower() for cause in TriggerCause if cause != TriggerCause.NONE)
-
-
-def check_period(period: int, steps: int) -> None:
-    """The one rule for statistics periods: a positive multiple of the distance interval that divides the steps.
-
-    Raises:
-        ValueError: naming the period and what was expected.
-    """
-    whole = isinstance(period, (int, np.integer)) and not isinstance(period, bool) and period > 0
-    if not whole or period % DISTANCE_INTERVAL or steps % period:
-        raise ValueError(f"period={period!r}: expected a multiple of {DISTANCE_INTERVAL} that divides steps={steps}")
 
 
 class PeriodStatistics:

@@ -20,7 +20,8 @@ from typer.testing import CliRunner
 from khepera_emo import experiment as experiment_lib
 from khepera_emo import results
 from khepera_emo.cli import app
-from khepera_emo.experiment import PRESETS, ExperimentConfig, plan_batches, run_experiment
+from khepera_emo.config import PRESETS, ExperimentConfig, parse_override
+from khepera_emo.experiment import plan_batches, run_experiment
 from khepera_emo.report import confidence_interval, table4, write_report
 from khepera_emo.statistics import PeriodStatistics
 
@@ -120,13 +121,13 @@ def test_smoke_end_to_end_with_report(tmp_path):
 
 
 def test_overrides_are_applied_and_recorded(tmp_path):
-    config = dataclasses.replace(TINY, overrides=(experiment_lib.parse_override("world.c_idle=0.002"),))
+    config = dataclasses.replace(TINY, overrides=(parse_override("world.c_idle=0.002"),))
     run = run_experiment(config, tmp_path / "hungry")
     manifest = json.loads((run / "manifest.json").read_text())
     assert manifest["resolved"]["world"]["c_idle"] == 0.002
     assert _periods(run).deaths.sum() > 0  # 0.002 per step empties a full battery in 500 steps
-    assert experiment_lib.parse_override("temperature=0.2") == ("controller.temperature", 0.2)
-    assert experiment_lib.parse_override("emotion.bias=[0.1, 0, 0, 0]") == ("emotion.bias", (0.1, 0, 0, 0))
+    assert parse_override("temperature=0.2") == ("controller.temperature", 0.2)
+    assert parse_override("emotion.bias=[0.1, 0, 0, 0]") == ("emotion.bias", (0.1, 0, 0, 0))
 
 
 def test_distance_collisions_events_by_hand():

@@ -9,7 +9,8 @@ import pathlib
 import numpy as np
 import pytest
 
-from khepera_emo.experiment import PRESETS, config_from_manifest, run_experiment
+from khepera_emo.config import PRESETS, config_from_manifest
+from khepera_emo.experiment import run_experiment
 
 REFERENCE = pathlib.Path(__file__).parent / "data" / "smoke-run"
 
