@@ -7,7 +7,7 @@ controller run for ``BENCH_RECORD_STEPS`` steps (default 5,000) through `trial.r
 - ``record``: `recording.record` — the same run with every step written (zstd chunks), plus building the
   scene and the metadata; ``slowdown`` is its wall time over the reference's (the two runs alternate, best of
   ``REPEATS``, so a load coming and going on a shared machine hits both alike);
-- ``read``: `recording.read_recording` of that file;
+- ``read``: `log_reader.read_recording` of that file;
 - ``html``: `replay.render_html` of it (default frame limit), and the page's size;
 - ``html (extrapolated to 50,000 steps)``: the page's size for a 50,000-step run, from the per-frame size
   measured here (beyond the frame limit the page stops growing).
@@ -26,7 +26,7 @@ import time
 
 from common import format_table
 
-from khepera_emo import recording, replay, trial
+from khepera_emo import log_reader, recording, replay, trial
 
 STEPS = int(os.environ.get("BENCH_RECORD_STEPS", "5000"))
 REPEATS = 2
@@ -61,7 +61,7 @@ def run() -> list[dict]:
 
         def read():
             nonlocal log
-            log = recording.read_recording(path)
+            log = log_reader.read_recording(path)
 
         read_s = _timed(read)
         page = ""

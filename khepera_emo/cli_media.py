@@ -27,7 +27,7 @@ def record(
     out: str = typer.Option("runs/run.mcap", help="the MCAP file to write"),
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
-    from khepera_emo import recording
+    from khepera_emo import recording, results
     from khepera_emo.config import CONTROLLERS
 
     if controller not in CONTROLLERS:
@@ -39,7 +39,7 @@ def record(
     weights, source = None, None
     if from_run is not None:
         try:
-            weights = recording.trained_weights(from_run, controller, trial)
+            weights = results.trained_weights(from_run, controller, trial)
         except (OSError, ValueError) as error:
             fail(str(error))
         source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
@@ -69,7 +69,7 @@ def replay(
     speed: float = typer.Option(10.0, help="playback speed, × simulated time"),
 ) -> None:
     """Replays a log in meshcat: served live (prints the URL), or as a standalone HTML file with --html."""
-    from khepera_emo import recording
+    from khepera_emo import log_reader
     from khepera_emo import replay as replay_lib
 
     if max_frames < 2:
@@ -78,15 +78,15 @@ def replay(
         fail(f"--speed={speed}: expected a positive multiple of simulated time")
     try:
         with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", recording.TruncatedRecordingWarning)
+            warnings.simplefilter("always", log_reader.TruncatedRecordingWarning)
             if html is not None:
                 written = replay_lib.write_html(log, html, max_frames, speed)
             else:
                 vis = replay_lib.serve(log, max_frames, speed)
-    except (OSError, recording.RecordingError) as error:
+    except (OSError, log_reader.RecordingError) as error:
         fail(str(error))
     for warning in caught:
-        if issubclass(warning.category, recording.TruncatedRecordingWarning):
+        if issubclass(warning.category, log_reader.TruncatedRecordingWarning):
             typer.echo(f"Warning: {warning.message}", err=True)
         else:  # not ours to swallow
             warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)

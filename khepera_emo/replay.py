@@ -1,9 +1,9 @@
 """A meshcat replay of a recorded run: a live viewer, or one standalone HTML file that needs no server.
 
-The scene is built from the compiled MuJoCo model (`recording.scene_geoms`: walls, bricks, lamps, the
+The scene is built from the compiled MuJoCo model (`scene.scene_geoms`: walls, bricks, lamps, the
 robot's visual geoms, each a box, cylinder or sphere of its MJCF colour), then animated from a recording
-(`recording.read_recording`): the robot's pose, each lamp's look (dark, lit, releasing energy) and the
-robot's chassis coloured by its dominant emotion (`recording.DOMINANT_COLOURS`: happiness green, sadness
+(`log_reader.read_recording`): the robot's pose, each lamp's look (dark, lit, releasing energy) and the
+robot's chassis coloured by its dominant emotion (`scene.DOMINANT_COLOURS`: happiness green, sadness
 blue, fear purple, anger red, neutral grey).
 
 Both outputs send the same meshcat commands: `serve` to a meshcat server (a local zmq + web server started
@@ -32,8 +32,9 @@ from typing import Any
 
 import numpy as np
 
+from khepera_emo import config as config_lib
+from khepera_emo import log_reader, scene
 from khepera_emo import model as model_lib
-from khepera_emo import recording as rec
 
 DEFAULT_MAX_FRAMES = 10_000
 DEFAULT_SPEED = 10.0  # playback speed, × simulated time (a 50 ms step lasts 5 ms)
@@ -81,7 +82,7 @@ def _matrix(pos, quat) -> np.ndarray:
 _Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
 
 
-def _geom_commands(path: str, geom: rec.SceneGeom, rgba) -> list[dict[str, Any]]:
+def _geom_commands(path: str, geom: scene.SceneGeom, rgba) -> list[dict[str, Any]]:
     """set_object + set_transform of one geom at a meshcat path."""
     from meshcat import geometry as g
     from meshcat.commands import SetObject, SetTransform
@@ -130,7 +131,7 @@ def _clip(path: str, fps: float, tracks: list[dict[str, Any]]) -> dict[str, Any]
 
 
 def scene_commands(
-    log: rec.Recording, max_frames: int = DEFAULT_MAX_FRAMES, speed: float = DEFAULT_SPEED, model=None
+    log: log_reader.Recording, max_frames: int = DEFAULT_MAX_FRAMES, speed: float = DEFAULT_SPEED, model=None
 ) -> list[dict[str, Any]]:
     """The meshcat commands of a replay: the scene, its initial state and one animation of the run.
 
@@ -148,7 +149,7 @@ def scene_commands(
     dt = float(log.metadata["settings"]["control_dt"])
     if model is None:
         model = model_lib.compile_mjcf(model_lib.build_world_mjcf(dt))
-    geoms = rec.scene_geoms(model)
+    geoms = scene.scene_geoms(model)
     commands: list[dict[str, Any]] = [_visible("/Grid", False), _visible("/Axes", False)]
     commands.append(
         {
@@ -166,11 +167,11 @@ def scene_commands(
     for geom in geoms:
         if geom.part == "arena":
             commands += _geom_commands(f"{ROOT}/arena/{geom.name}", geom, geom.rgba)
-    looks = rec.lamp_states(log.lamp_lit[frames], log.window_open[frames])
+    looks = scene.lamp_states(log.lamp_lit[frames], log.window_open[frames])
     for geom in (g for g in geoms if g.part == "lamp"):
-        for state, look in enumerate(rec.LAMP_STATES):
+        for state, look in enumerate(scene.LAMP_STATES):
             path = f"{ROOT}/lamps/lamp_{geom.lamp}/{look}"
-            commands += _geom_commands(path, geom, rec.lamp_colour(geom, look))
+            commands += _geom_commands(path, geom, scene.lamp_colour(geom, look))
             on = looks[:, geom.lamp] == state
             commands.append(_visible(path, on[0]))
             clips.append(_clip(path, fps, [_switch_track(times, on)]))
@@ -179,9 +180,9 @@ def scene_commands(
         commands += _geom_commands(f"{ROOT}/robot/{geom.name}", geom, geom.rgba)
     chassis = next(g for g in geoms if g.part == "chassis")
     dominant = log.dominant[frames]
-    for index, name in enumerate(rec.DOMINANT_NAMES):
+    for index, name in enumerate(config_lib.DOMINANT_NAMES):
         path = f"{ROOT}/robot/chassis_{name}"
-        commands += _geom_commands(path, chassis, (*rec.DOMINANT_COLOURS[name], 1.0))
+        commands += _geom_commands(path, chassis, (*scene.DOMINANT_COLOURS[name], 1.0))
         on = (dominant == index) if name != "neutral" else (dominant < 0)
         commands.append(_visible(path, on[0]))
         clips.append(_clip(path, fps, [_switch_track(times, on)]))
@@ -213,10 +214,10 @@ def _pack(command: dict[str, Any]) -> bytes:
     return umsgpack.packb(command, force_float_precision="single")
 
 
-def _legend(log: rec.Recording, first_step: int) -> str:
+def _legend(log: log_reader.Recording, first_step: int) -> str:
     chips = "".join(
-        f'<span class="chip" style="background:#{_hex(rec.DOMINANT_COLOURS[name]):06x}"></span>{name} '
-        for name in rec.DOMINANT_NAMES
+        f'<span class="chip" style="background:#{_hex(scene.DOMINANT_COLOURS[name]):06x}"></span>{name} '
+        for name in config_lib.DOMINANT_NAMES
     )
     settings = log.metadata["settings"]
     title = html.escape(f"{log.path.name}: {settings['controller']}, seed {settings['seed']}, {len(log)} steps")
@@ -229,7 +230,7 @@ def _legend(log: rec.Recording, first_step: int) -> str:
 </div>"""
 
 
-def panel_data(log: rec.Recording, frames: np.ndarray, fps: float) -> dict[str, Any]:
+def panel_data(log: log_reader.Recording, frames: np.ndarray, fps: float) -> dict[str, Any]:
     """What the time-series panels draw: the animation's frames of the log, rounded for a small page.
 
     Args:
@@ -250,8 +251,8 @@ def panel_data(log: rec.Recording, frames: np.ndarray, fps: float) -> dict[str, 
         "dominant": log.dominant[frames].astype(int).tolist(),
         "energy": np.round(log.energy[frames], 4).tolist(),
         "behaviour": log.behaviour[frames].astype(int).tolist(),
-        "emotion_names": list(rec.DOMINANT_NAMES[:-1]),
-        "dominant_colours": [f"#{_hex(rec.DOMINANT_COLOURS[name]):06x}" for name in rec.DOMINANT_NAMES],
+        "emotion_names": list(config_lib.DOMINANT_NAMES[:-1]),
+        "dominant_colours": [f"#{_hex(scene.DOMINANT_COLOURS[name]):06x}" for name in config_lib.DOMINANT_NAMES],
         "behaviour_names": list(BEHAVIOURS),
         "behaviour_colours": [f"#{_hex(colour):06x}" for colour in BEHAVIOUR_COLOURS],
     }
@@ -404,7 +405,7 @@ def _bundle() -> str:
 
 
 def render_html(
-    log: rec.Recording, max_frames: int = DEFAULT_MAX_FRAMES, speed: float = DEFAULT_SPEED, model=None
+    log: log_reader.Recording, max_frames: int = DEFAULT_MAX_FRAMES, speed: float = DEFAULT_SPEED, model=None
 ) -> str:
     """The standalone replay page of a recording (meshcat's viewer and the commands inlined)."""
     commands = scene_commands(log, max_frames, speed, model)
@@ -439,9 +440,9 @@ def write_html(
         The path written.
 
     Raises:
-        FileNotFoundError, recording.RecordingError: see `recording.read_recording`.
+        FileNotFoundError, log_reader.RecordingError: see `log_reader.read_recording`.
     """
-    log = rec.read_recording(log_path)
+    log = log_reader.read_recording(log_path)
     out = pathlib.Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(render_html(log, max_frames, speed), encoding="utf-8")
@@ -456,11 +457,11 @@ def serve(log_path: str | os.PathLike, max_frames: int = DEFAULT_MAX_FRAMES, spe
         process exits.
 
     Raises:
-        FileNotFoundError, recording.RecordingError: see `recording.read_recording`.
+        FileNotFoundError, log_reader.RecordingError: see `log_reader.read_recording`.
     """
     import meshcat
 
-    log = rec.read_recording(log_path)
+    log = log_reader.read_recording(log_path)
     commands = scene_commands(log, max_frames, speed)
     vis = meshcat.Visualizer()
     for command in commands:

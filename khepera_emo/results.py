@@ -189,3 +189,46 @@ def write_trial(directory: pathlib.Path, result, settings: dict, controllers, tr
     write_networks(directory / "networks.npz", result.weights, controllers, trials)
     manifest = {"settings": settings, **provenance()}
     (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+
+
+def trained_weights(directory: str | os.PathLike, controller: str, trial: int) -> dict[str, np.ndarray]:
+    """The final networks of one trial of a run, as `initial_weights` for one robot.
+
+    Args:
+        directory: a run directory: an experiment's (`experiment.run_experiment`) or a trial command's
+            (`khepera-emo trial --out DIR`); both write `results.write_networks`' layout, each row naming its
+            controller and trial.
+        controller: the trial's controller.
+        trial: K, the trial number within its controller (0-based).
+
+    Returns:
+        {"hidden": (1, 3, 10, 9), "output": (1, 3, 10)}.
+
+    Raises:
+        FileNotFoundError: the directory does not exist.
+        ValueError: not a run directory, or it has no such controller or trial.
+    """
+    directory = pathlib.Path(directory)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"run directory {str(directory)!r} does not exist")
+    path = directory / "networks.npz"
+    if not path.is_file() or not (directory / "manifest.json").is_file():
+        raise ValueError(
+            f"{str(directory)!r} is not a run directory: expected networks.npz and manifest.json "
+            "(an experiment or trial)"
+        )
+    with np.load(path, allow_pickle=False) as networks:
+        if not {"controller", "trial"} <= set(networks.files):
+            raise ValueError(
+                f"{str(path)!r} does not name each row's controller and trial: expected a run of today's code"
+            )
+        controllers, trials = networks["controller"].astype(str), networks["trial"].astype(int)
+        names = list(dict.fromkeys(controllers.tolist()))
+        if controller not in names:
+            raise ValueError(f"run {str(directory)!r} has no controller {controller!r}: it holds {', '.join(names)}")
+        rows = np.flatnonzero((controllers == controller) & (trials == trial))
+        if len(rows) != 1:
+            held = sorted(trials[controllers == controller].tolist())
+            raise ValueError(f"--trial={trial}: run {str(directory)!r} holds trials {held} of {controller!r}")
+        row = int(rows[0])
+        return {key: np.asarray(networks[key][row : row + 1], dtype=float) for key in ("hidden", "output")}

@@ -36,7 +36,8 @@ import numpy as np
 from IPython.display import display
 
 import khepera_emo
-from khepera_emo import recording
+from khepera_emo import config as config_lib
+from khepera_emo import log_reader, scene
 from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES
 from khepera_emo.emotion import EmotionModel
 
@@ -83,7 +84,7 @@ print(
 # %%
 if not LOG.is_file():
     raise FileNotFoundError(f"{LOG} does not exist: run `khepera-emo record --out {LOG}` or set KHEPERA_LOG")
-run = recording.read_recording(LOG)
+run = log_reader.read_recording(LOG)
 settings = run.metadata["settings"]
 print(
     f"{LOG.name}: {settings['controller']}, seed {settings['seed']}, {len(run)} steps "
@@ -95,14 +96,14 @@ display(run.frame().describe().T.round(3))
 # %%
 def dominant_bands(ax, time, dominant):
     """Shades the axis by the dominant emotion of each step (neutral left unshaded)."""
-    for index, name in enumerate(recording.DOMINANT_NAMES[:-1]):
+    for index, name in enumerate(config_lib.DOMINANT_NAMES[:-1]):
         ax.fill_between(
             time,
             0,
             1,
             where=dominant == index,
             step="post",
-            color=recording.DOMINANT_COLOURS[name],
+            color=scene.DOMINANT_COLOURS[name],
             alpha=0.18,
             lw=0,
             transform=ax.get_xaxis_transform(),
@@ -119,7 +120,7 @@ fig, axes = plt.subplots(len(groups), 1, figsize=(11, 10), sharex=True)
 for ax, (title, values, names) in zip(axes, groups, strict=True):
     dominant_bands(ax, run.time, run.dominant)
     for i, name in enumerate(names):
-        colour = recording.DOMINANT_COLOURS.get(name)  # emotions in their colours
+        colour = scene.DOMINANT_COLOURS.get(name)  # emotions in their colours
         ax.plot(run.time, values[:, i], lw=0.8, label=name, color=colour)
     ax.vlines(run.triggers["time"], 0.94, 1.0, transform=ax.get_xaxis_transform(), color="black", lw=0.6)
     ax.set_ylabel(title)

@@ -16,7 +16,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from khepera_emo import recording  # noqa: E402
+from khepera_emo import recording, results  # noqa: E402
 from khepera_emo.config import ExperimentConfig  # noqa: E402
 from khepera_emo.experiment import run_experiment  # noqa: E402
 
@@ -107,7 +107,7 @@ def small_log(trained_run, tmp_path_factory) -> SmallLog:
     """1,000 recorded steps of the emotional controller, from trial 1's trained networks."""
     if "small_log" not in _cache:
         path = tmp_path_factory.mktemp("media") / "small.mcap"
-        weights = recording.trained_weights(trained_run, "emotional", LOG_TRIAL)
+        weights = results.trained_weights(trained_run, "emotional", LOG_TRIAL)
         capture = _Capture()
         periods = recording.record(
             path,

@@ -13,7 +13,8 @@ from conftest_media import LOG_STEPS, LOG_TRIAL, TRAINED_TRIALS, truncated_copy
 from mcap.reader import make_reader
 from typer.testing import CliRunner
 
-from khepera_emo import behaviors, cli_media, recording
+from khepera_emo import behaviors, cli_media, log_reader, log_schemas, recording, results
+from khepera_emo import config as config_lib
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
 
 DT_NS = 50_000_000
@@ -52,7 +53,7 @@ def _check(schema: dict, value, where: str = "message") -> None:
 
 
 def test_read_back_equals_what_the_hook_saw(small_log):
-    log = recording.read_recording(small_log.path)
+    log = log_reader.read_recording(small_log.path)
     expected = small_log.expected
     assert log.complete and len(log) == LOG_STEPS
     np.testing.assert_array_equal(log.step, np.arange(1, LOG_STEPS + 1))
@@ -94,13 +95,13 @@ def test_read_back_equals_what_the_hook_saw(small_log):
 
 
 def test_frame_has_named_columns_indexed_by_step(small_log):
-    log = recording.read_recording(small_log.path)
+    log = log_reader.read_recording(small_log.path)
     frame = log.frame()
     assert len(frame) == LOG_STEPS and frame.index.name == "step"
     assert {"sensation_hunger", "feeling_pain", "hormone_smell", "emotion_anger", "wheel_left", "lamp_lit_2"} <= set(
         frame.columns
     )
-    assert set(frame["dominant"].cat.categories) == set(recording.DOMINANT_NAMES)
+    assert set(frame["dominant"].cat.categories) == set(config_lib.DOMINANT_NAMES)
     assert set(frame["behaviour"].unique()) <= set(behaviors.BEHAVIOURS)
     np.testing.assert_array_equal(frame["energy"].to_numpy(), log.energy)
 
@@ -127,8 +128,8 @@ def test_file_is_valid_mcap_and_every_message_has_its_schema_fields(small_log):
                 assert message.log_time == body["step"] * DT_NS
             if "timestamp" in body:
                 assert body["timestamp"]["sec"] * 10**9 + body["timestamp"]["nsec"] == message.log_time
-    assert set(counts) == set(recording.TOPICS)
-    for topic in ("/tf", *recording.STEP_TOPICS):
+    assert set(counts) == set(log_schemas.TOPICS)
+    for topic in ("/tf", *log_schemas.STEP_TOPICS):
         assert counts[topic] == LOG_STEPS, topic
         assert times[topic] == [step * DT_NS for step in range(1, LOG_STEPS + 1)], topic
     assert counts["/scene/arena"] == 1 and times["/scene/arena"] == [0]
@@ -155,7 +156,7 @@ def test_foxglove_schemas_are_named_and_draw_the_scene(small_log):
 
 
 def test_metadata_records_the_configs_and_the_commit(small_log, trained_run):
-    log = recording.read_recording(small_log.path)
+    log = log_reader.read_recording(small_log.path)
     meta = log.metadata
     assert meta["settings"]["controller"] == "emotional" and meta["settings"]["steps"] == LOG_STEPS
     assert meta["settings"]["source"] == {"from_run": str(trained_run), "trial": LOG_TRIAL}
@@ -179,7 +180,7 @@ def test_trained_weights_pick_the_trial_row_of_an_experiment(trained_run):
         hidden, output = networks["hidden"], networks["output"]
     for controller in ("emotional", "nonemotional"):
         for trial in range(TRAINED_TRIALS):
-            weights = recording.trained_weights(trained_run, controller, trial)
+            weights = results.trained_weights(trained_run, controller, trial)
             row = rows[(controller, trial)]
             np.testing.assert_array_equal(weights["hidden"], hidden[row : row + 1])
             np.testing.assert_array_equal(weights["output"], output[row : row + 1])
@@ -199,25 +200,25 @@ def test_trained_weights_pick_the_trial_row_of_a_trial_directory(tmp_path):
         assert networks["controller"].tolist() == ["emotional"] * 3 + ["random"] * 3
         assert networks["trial"].tolist() == [0, 1, 2] * 2
         hidden, output = networks["hidden"], networks["output"]
-    weights = recording.trained_weights(tmp_path, "random", 2)
+    weights = results.trained_weights(tmp_path, "random", 2)
     np.testing.assert_array_equal(weights["hidden"], hidden[5:6])
     np.testing.assert_array_equal(weights["output"], output[5:6])
     with pytest.raises(ValueError, match=r"--trial=3.*trials \[0, 1, 2\]"):
-        recording.trained_weights(tmp_path, "emotional", 3)
+        results.trained_weights(tmp_path, "emotional", 3)
     np.savez_compressed(tmp_path / "networks.npz", hidden=hidden, output=output)  # an old layout: no names
     with pytest.raises(ValueError, match="does not name each row's controller and trial"):
-        recording.trained_weights(tmp_path, "random", 2)
+        results.trained_weights(tmp_path, "random", 2)
 
 
 def test_trained_weights_errors_name_the_problem(trained_run, tmp_path):
     with pytest.raises(ValueError, match="no controller 'random'.*emotional, nonemotional"):
-        recording.trained_weights(trained_run, "random", 0)
+        results.trained_weights(trained_run, "random", 0)
     with pytest.raises(ValueError, match=r"--trial=5.*trials \[0, 1\]"):
-        recording.trained_weights(trained_run, "emotional", 5)
+        results.trained_weights(trained_run, "emotional", 5)
     with pytest.raises(FileNotFoundError, match="nowhere"):
-        recording.trained_weights(tmp_path / "nowhere", "emotional", 0)
+        results.trained_weights(tmp_path / "nowhere", "emotional", 0)
     with pytest.raises(ValueError, match="not a run directory"):
-        recording.trained_weights(tmp_path, "emotional", 0)
+        results.trained_weights(tmp_path, "emotional", 0)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -225,10 +226,10 @@ def test_trained_weights_errors_name_the_problem(trained_run, tmp_path):
 
 
 def test_truncated_file_gives_its_complete_steps_with_a_warning(small_log, tmp_path):
-    full = recording.read_recording(small_log.path)
+    full = log_reader.read_recording(small_log.path)
     cut = truncated_copy(small_log.path, tmp_path / "cut.mcap", 0.6)
-    with pytest.warns(recording.TruncatedRecordingWarning, match="cut.mcap"):
-        log = recording.read_recording(cut)
+    with pytest.warns(log_reader.TruncatedRecordingWarning, match="cut.mcap"):
+        log = log_reader.read_recording(cut)
     assert not log.complete and log.statistics is None
     assert 0 < len(log) < len(full)
     np.testing.assert_array_equal(log.step, full.step[: len(log)])
@@ -239,21 +240,21 @@ def test_truncated_file_gives_its_complete_steps_with_a_warning(small_log, tmp_p
 
 def test_file_cut_before_its_first_chunk_is_an_error(small_log, tmp_path):
     stub = truncated_copy(small_log.path, tmp_path / "stub.mcap", 0.001)
-    with pytest.raises(recording.RecordingError, match="stub.mcap.*truncated before its first complete step"):
-        recording.read_recording(stub)
+    with pytest.raises(log_reader.RecordingError, match="stub.mcap.*truncated before its first complete step"):
+        log_reader.read_recording(stub)
     cut = truncated_copy(small_log.path, tmp_path / "cut.mcap", 0.02)  # metadata, no chunk
-    no_step = pytest.raises(recording.RecordingError, match="cut.mcap.*holds no complete step")
-    with pytest.warns(recording.TruncatedRecordingWarning, match="cut.mcap"), no_step:
-        recording.read_recording(cut)
+    no_step = pytest.raises(log_reader.RecordingError, match="cut.mcap.*holds no complete step")
+    with pytest.warns(log_reader.TruncatedRecordingWarning, match="cut.mcap"), no_step:
+        log_reader.read_recording(cut)
 
 
 def test_missing_file_and_not_mcap_are_errors_naming_the_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="absent.mcap"):
-        recording.read_recording(tmp_path / "absent.mcap")
+        log_reader.read_recording(tmp_path / "absent.mcap")
     text = tmp_path / "notes.mcap"
     text.write_text("not an mcap file\n" * 10)
-    with pytest.raises(recording.RecordingError, match="notes.mcap.*not an MCAP file"):
-        recording.read_recording(text)
+    with pytest.raises(log_reader.RecordingError, match="notes.mcap.*not an MCAP file"):
+        log_reader.read_recording(text)
     from mcap.writer import Writer
 
     other = tmp_path / "other.mcap"
@@ -261,8 +262,8 @@ def test_missing_file_and_not_mcap_are_errors_naming_the_file(tmp_path):
         writer = Writer(stream)
         writer.start()
         writer.finish()
-    with pytest.raises(recording.RecordingError, match="other.mcap.*not a khepera-emo recording"):
-        recording.read_recording(other)
+    with pytest.raises(log_reader.RecordingError, match="other.mcap.*not a khepera-emo recording"):
+        log_reader.read_recording(other)
 
 
 def test_an_interrupted_run_still_leaves_a_finished_file(tmp_path):
@@ -274,7 +275,7 @@ def test_an_interrupted_run_still_leaves_a_finished_file(tmp_path):
 
     with pytest.raises(KeyboardInterrupt):
         recording.record(path, "random", steps=1000, seed=0, on_step=stop)
-    log = recording.read_recording(path)  # finished in `finally`: no warning
+    log = log_reader.read_recording(path)  # finished in `finally`: no warning
     assert log.complete and len(log) == 150 and log.statistics is None
 
 
@@ -303,7 +304,7 @@ def test_cli_record_from_a_trained_run(trained_run, tmp_path):
     result = CliRunner().invoke(_app(), [*args, "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert "200 steps of 'emotional'" in result.output and str(out) in result.output
-    log = recording.read_recording(out)
+    log = log_reader.read_recording(out)
     assert len(log) == 200 and log.metadata["settings"]["source"]["trial"] == 1
 
 
@@ -330,7 +331,7 @@ def test_cli_record_trial_out_of_range_exits_2(trained_run, tmp_path):
 
 
 def test_weights_for_several_robots_are_refused_before_writing(trained_run, tmp_path):
-    weights = recording.trained_weights(trained_run, "emotional", 0)
+    weights = results.trained_weights(trained_run, "emotional", 0)
     doubled = {key: np.concatenate([value, value]) for key, value in weights.items()}
     with pytest.raises(ValueError, match="one robot's networks"):
         recording.record(tmp_path / "two.mcap", steps=100, initial_weights=doubled)

@@ -19,7 +19,8 @@ import typer
 from conftest_media import truncated_copy
 from typer.testing import CliRunner
 
-from khepera_emo import cli_media, recording, replay
+from khepera_emo import cli_media, log_reader, replay, scene
+from khepera_emo import config as config_lib
 from khepera_emo import model as model_lib
 
 small_log = conftest_media.small_log  # shared fixtures (tests/conftest_media.py)
@@ -61,7 +62,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def log(small_log):
-    return recording.read_recording(small_log.path)
+    return log_reader.read_recording(small_log.path)
 
 
 def _animation(commands):
@@ -74,7 +75,7 @@ def _animation(commands):
 
 
 def test_scene_is_built_from_the_model(model):
-    geoms = recording.scene_geoms(model)
+    geoms = scene.scene_geoms(model)
     by_name = {g.name: g for g in geoms}
     parts = {g.part for g in geoms}
     assert parts == {"arena", "lamp", "robot", "chassis"}
@@ -98,7 +99,7 @@ def test_animation_follows_pose_lamps_and_dominant_emotion(log, model):
     assert len(position) == len(log)  # 1,000 steps: no down-sampling
     np.testing.assert_allclose([k["value"][:2] for k in position], log.xy)
     assert robot["fps"] == pytest.approx(replay.DEFAULT_SPEED / 0.05)
-    for index, name in enumerate(recording.DOMINANT_NAMES):
+    for index, name in enumerate(config_lib.DOMINANT_NAMES):
         (track,) = clips[f"/meshcat/robot/chassis_{name}"]["tracks"]
         assert track["name"] == ".visible" and track["type"] == "boolean"
         shown = np.zeros(len(log), dtype=bool)
@@ -106,7 +107,7 @@ def test_animation_follows_pose_lamps_and_dominant_emotion(log, model):
             shown[key["time"] :] = key["value"]
         dominant = log.dominant == index if name != "neutral" else log.dominant < 0
         np.testing.assert_array_equal(shown, dominant, err_msg=name)
-    looks = recording.lamp_states(log.lamp_lit, log.window_open)
+    looks = scene.lamp_states(log.lamp_lit, log.window_open)
     for lamp in range(3):
         (track,) = clips[f"/meshcat/lamps/lamp_{lamp}/lit"]["tracks"]
         shown = np.zeros(len(log), dtype=bool)
@@ -309,7 +310,7 @@ def test_serve_starts_a_local_viewer_with_the_replay(small_log):
 
 def test_truncated_log_replays_its_complete_steps_with_a_warning(small_log, tmp_path):
     cut = truncated_copy(small_log.path, tmp_path / "cut.mcap", 0.6)
-    with pytest.warns(recording.TruncatedRecordingWarning, match="cut.mcap"):
+    with pytest.warns(log_reader.TruncatedRecordingWarning, match="cut.mcap"):
         page = replay.write_html(cut, tmp_path / "cut.html")
     assert page.stat().st_size > 100_000
 
