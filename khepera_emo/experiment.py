@@ -65,11 +65,19 @@ def checkpoint_path(run: pathlib.Path, index: int) -> pathlib.Path:
     return run / "checkpoints" / f"{index:03d}.npz"
 
 
+def run_batches(manifest: Mapping[str, Any]) -> list[list[tuple[str, int]]]:
+    """The batches of a run as its manifest recorded them when it started: a resume on a machine with another
+    number of CPUs (workers = 0: one per CPU) keeps the plan its checkpoints belong to."""
+    if "batches" not in manifest:  # a run directory from before the plan was recorded
+        return plan_batches(config_from_manifest(manifest))
+    return [[(str(name), int(trial)) for name, trial in batch] for batch in manifest["batches"]]
+
+
 def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
     """Batch `index` of a run at its start, built from the manifest alone (its resolved configs, never today's
     defaults)."""
     config = config_from_manifest(manifest)
-    jobs = plan_batches(config)[index]
+    jobs = run_batches(manifest)[index]
     configs = recorded_configs(manifest)
     return TrialBatch(
         [name for name, _ in jobs],
@@ -115,7 +123,7 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
     config = config_from_manifest(manifest)
-    n = len(plan_batches(config)[index])
+    n = len(run_batches(manifest)[index])
     part = run / "parts" / f"{index:03d}.csv"
     if part.exists():
         return 0
@@ -139,10 +147,12 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
 
 
 def _manifest(config: ExperimentConfig, backend: str) -> dict:
+    batches = plan_batches(config)
     return {
         "config": dataclasses.asdict(config),
         "resolved": resolved_configs(config.overrides),
-        "robots": {f"{name}/{trial}": robot_id(name, trial) for name, trial in sum(plan_batches(config), [])},
+        "batches": [[[name, trial] for name, trial in batch] for batch in batches],
+        "robots": {f"{name}/{trial}": robot_id(name, trial) for name, trial in sum(batches, [])},
         "backend": backend,
         "state": "running",
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -288,7 +298,7 @@ def run_experiment(
         results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
     if on_start is not None:
         on_start(run)
-    batches = plan_batches(config)
+    batches = run_batches(manifest)
     pending = [i for i in range(len(batches)) if not (run / "parts" / f"{i:03d}.csv").exists()]
     # Progress already made counts towards the bar: finished batches and checkpointed steps.
     done = sum(len(batches[i]) * config.steps for i in range(len(batches)) if i not in pending)

@@ -305,3 +305,19 @@ def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controll
     CONTROLLERS["seventh"] = ControllerSpec(6, "feelings", "emotion", "event", paper=False)
     with pytest.raises(ValueError, match="'sixth' and 'seventh' share stream=6"):
         ExperimentConfig(controllers=("sixth", "seventh"))
+
+
+def test_resume_keeps_the_recorded_batches_on_a_machine_with_more_cpus(tiny_run, tmp_path, monkeypatch):
+    """workers = 0 means one per CPU: a run resumed where there are more CPUs keeps the plan its parts and
+    checkpoints belong to (the manifest's), not a new one."""
+    config = dataclasses.replace(TINY, workers=0)
+    run = tmp_path / "run"
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    with pytest.raises(_AbortError):
+        run_experiment(config, run, on_start=_abort)
+    experiment_lib.run_batch_job(str(run), 0)  # batch 0 of 2 finishes
+    monkeypatch.setattr(os, "cpu_count", lambda: 3)
+    assert len(plan_batches(config)) == 3  # what today's machine would plan
+    run_experiment(config, run, resume=True)
+    assert sorted(p.name for p in (run / "parts").glob("*.csv")) == ["000.csv", "001.csv"]
+    pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
