@@ -232,13 +232,72 @@ def report(
 ) -> None:
     """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory (and any --beside runs)."""
     from khepera_emo.report import write_report
+    from khepera_emo.sweep import is_sweep
 
+    if is_sweep(run_dir):
+        from khepera_emo.sweep_report import write_sweep_report
+
+        if beside:
+            fail("--beside joins runs to an experiment's table, not to a sweep's")
+        try:
+            text = write_sweep_report(run_dir)
+        except (FileNotFoundError, ValueError) as error:
+            fail(str(error))
+        typer.echo(text)
+        typer.echo(f"\nwritten: {run_dir}/sweep.md, {run_dir}/sweep.csv, {run_dir}/sweep.png")
+        return
     try:
         text = write_report(run_dir, beside=beside or ())
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     typer.echo(text)
     typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png")
+
+
+@app.command()
+def sweep(
+    sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/sweep.py)"),
+    out: str = typer.Option(None, help="the sweep directory (default: runs/sweep)"),
+    backend: str = typer.Option("local", help="local (worker processes) | ray"),
+    address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
+    workers: int = typer.Option(None, help="worker processes for all settings together (default: one per core)"),
+    resume: str = typer.Option(None, help="continue the interrupted sweep in this directory"),
+    force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+    allow_code_change: bool = typer.Option(
+        False, help="with --resume: go on although the code or the configs changed since the sweep started"
+    ),
+) -> None:
+    """Runs every setting of a sweep file as an experiment, all in one worker pool; `report DIR` tabulates it."""
+    import shlex
+
+    from khepera_emo import sweep as sweep_lib
+
+    if (sweep_file is None) == (resume is None):
+        fail("expected a sweep file, or --resume DIR (not both)")
+    if workers is not None and workers < 0:
+        fail(f"--workers={workers}: expected an integer >= 0 (0: one per CPU)")
+    try:
+        if resume is not None:
+            spec, directory = None, resume
+        else:
+            spec, directory = sweep_lib.load_sweep(sweep_file), out or "runs/sweep"
+        options = {"out": directory, "backend": backend, "workers": workers}
+        given = [f"--{key}={value}" for key, value in options.items() if value is not None]
+        command = shlex.join(["khepera-emo", "sweep", str(sweep_file), *given]) if resume is None else None
+        run = sweep_lib.run_sweep(
+            spec,
+            directory,
+            resume=resume is not None,
+            force=force,
+            backend=backend,
+            address=address,
+            workers=workers,
+            allow_code_change=allow_code_change,
+            command=command,
+        )
+    except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
+        fail(str(error))
+    typer.echo(f"finished: {run}; next: khepera-emo report {run}")
 
 
 def _register_media_commands() -> None:

@@ -199,16 +199,19 @@ class _Direct:
         self._progress.add(steps)
 
 
-def _run_local(run_dir: pathlib.Path, pending: list[int], workers: int, progress: _Progress) -> None:
+Job = tuple[pathlib.Path, int]  # (run directory, batch index)
+
+
+def _run_local(jobs: list[Job], workers: int, progress: _Progress) -> None:
     if workers == 1:  # one worker: this process, no start-up cost of another interpreter
-        for index in pending:
+        for run_dir, index in jobs:
             run_batch_job(str(run_dir), index, _Direct(progress))
         return
     context = multiprocessing.get_context("spawn")  # no fork of a process holding torch/MuJoCo threads
     with context.Manager() as manager:
         queue = manager.Queue()
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(run_batch_job, str(run_dir), index, queue) for index in pending]
+            futures = [pool.submit(run_batch_job, str(run_dir), index, queue) for run_dir, index in jobs]
             while True:
                 done = all(f.done() for f in futures)
                 while not queue.empty():
@@ -231,17 +234,92 @@ def _import_ray() -> Any:
     return ray
 
 
-def _run_ray(run_dir: pathlib.Path, pending: list[int], address: str | None, progress: _Progress) -> None:
+def _run_ray(jobs: list[Job], address: str | None, progress: _Progress) -> None:
     ray = _import_ray()
     if not ray.is_initialized():
         ray.init(address=address)
     task = ray.remote(num_cpus=1)(run_batch_job)
-    refs = {task.remote(str(run_dir), index): index for index in pending}
+    refs = {task.remote(str(run_dir), index): index for run_dir, index in jobs}
     while refs:
         ready, _ = ray.wait(list(refs), num_returns=1)
         for ref in ready:
             progress.add(ray.get(ref))
             del refs[ref]
+
+
+def check_backend(backend: str) -> None:
+    """Raises a ValueError for an unknown backend, a RuntimeError when Ray is asked for but not installed."""
+    if backend not in ("local", "ray"):
+        raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
+    if backend == "ray":
+        _import_ray()
+
+
+def open_run(
+    config: ExperimentConfig,
+    out: str | os.PathLike,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    backend: str = "local",
+    allow_code_change: bool = False,
+) -> tuple[pathlib.Path, dict]:
+    """Creates a run directory with its manifest, or reopens an unfinished one for `resume`; see `run_experiment`.
+
+    Returns:
+        The run directory and its manifest.
+    """
+    run = pathlib.Path(out)
+    if resume:
+        manifest = results.resume_manifest(run, force)
+        config = config_from_manifest(manifest)
+        results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
+        return run, manifest
+    if run.exists() and any(run.iterdir()):
+        if not force:
+            raise FileExistsError(f"--out {str(run)!r} exists: use --resume to continue it or --force to replace it")
+        shutil.rmtree(run)
+    (run / "checkpoints").mkdir(parents=True, exist_ok=True)
+    (run / "parts").mkdir(exist_ok=True)
+    manifest = _manifest(config, backend)
+    results.write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
+    return run, manifest
+
+
+def pending_jobs(run: pathlib.Path, manifest: Mapping[str, Any]) -> tuple[list[Job], int, int]:
+    """The batches of a run still to do, the robot-steps already done (finished batches and checkpoints) and the
+    robot-steps of the whole run."""
+    config = config_from_manifest(manifest)
+    batches = run_batches(manifest)
+    pending = [i for i in range(len(batches)) if not (run / "parts" / f"{i:03d}.csv").exists()]
+    done = sum(len(batches[i]) * config.steps for i in range(len(batches)) if i not in pending)
+    for i in pending:
+        if checkpoint_path(run, i).exists():
+            done += load_batch(run, manifest, i).step * len(batches[i])
+    total = sum(len(batch) for batch in batches) * config.steps
+    return [(run, i) for i in pending], done, total
+
+
+def run_jobs(
+    jobs: list[Job],
+    workers: int,
+    progress: _Progress,
+    backend: str = "local",
+    address: str | None = None,
+) -> None:
+    """Runs batches of one or more runs in one pool: `workers` processes (local) or Ray tasks. Each run's
+    manifest gets the wall time spent, also when a batch fails."""
+    started = time.time()
+    try:
+        if backend == "local":
+            _run_local(jobs, min(workers, max(len(jobs), 1)), progress)
+        else:
+            _run_ray(jobs, address, progress)
+    finally:
+        for run in dict.fromkeys(run for run, _ in jobs):
+            manifest = json.loads((run / "manifest.json").read_text())
+            manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
+            results.write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
 
 
 def run_experiment(
@@ -275,55 +353,25 @@ def run_experiment(
         RuntimeError: a corrupt checkpoint (named), Ray requested but not installed, a resume whose code or
             configs changed (named) without allow_code_change.
     """
-    if backend not in ("local", "ray"):
-        raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
-    if backend == "ray":
-        _import_ray()  # fail before the run directory is touched
-    run = pathlib.Path(out)
-    manifest_path = run / "manifest.json"
-    if resume:
-        manifest = results.resume_manifest(run, force)
-        config = config_from_manifest(manifest)
-        results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
-    else:
-        if run.exists() and any(run.iterdir()):
-            if not force:
-                raise FileExistsError(
-                    f"--out {str(run)!r} exists: use --resume to continue it or --force to replace it"
-                )
-            shutil.rmtree(run)
-        (run / "checkpoints").mkdir(parents=True, exist_ok=True)
-        (run / "parts").mkdir(exist_ok=True)
-        manifest = _manifest(config, backend)
-        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+    check_backend(backend)
+    run, manifest = open_run(
+        config, out, resume=resume, force=force, backend=backend, allow_code_change=allow_code_change
+    )
     if on_start is not None:
         on_start(run)
-    batches = run_batches(manifest)
-    pending = [i for i in range(len(batches)) if not (run / "parts" / f"{i:03d}.csv").exists()]
-    # Progress already made counts towards the bar: finished batches and checkpointed steps.
-    done = sum(len(batches[i]) * config.steps for i in range(len(batches)) if i not in pending)
-    for i in pending:
-        if checkpoint_path(run, i).exists():
-            done += load_batch(run, manifest, i).step * len(batches[i])
-    total = config.trials * len(config.controllers) * config.steps
+    jobs, done, total = pending_jobs(run, manifest)
     progress = _Progress(total, done)
-    started = time.time()
     try:
-        if backend == "local":
-            _run_local(run, pending, min(config.n_workers, max(len(pending), 1)), progress)
-        else:
-            _run_ray(run, pending, address, progress)
+        run_jobs(jobs, config_from_manifest(manifest).n_workers, progress, backend, address)
     finally:
         progress.close()
-        manifest = json.loads(manifest_path.read_text())
-        manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
-        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
-    _finish(run, len(batches))
+    finish_run(run)
     return run
 
 
-def _finish(run: pathlib.Path, n_batches: int) -> None:
+def finish_run(run: pathlib.Path) -> None:
     """Joins the batches' parts into periods.csv and networks.npz, marks the run finished."""
+    n_batches = len(run_batches(json.loads((run / "manifest.json").read_text())))
     parts = [pd.read_csv(run / "parts" / f"{i:03d}.csv") for i in range(n_batches)]
     periods = pd.concat(parts, ignore_index=True).sort_values(["controller", "trial", "period"], kind="stable")
     periods.to_csv(run / "periods.csv.tmp", index=False)

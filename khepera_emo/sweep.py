@@ -1,0 +1,432 @@
+"""Sweeps (issue 13): many experiments that differ in `--set` overrides, run in one worker pool, resumable.
+
+A sweep file (TOML) states the scale every setting runs at, the overrides they share, and what varies::
+
+    [experiment]                   # ExperimentConfig fields; `preset` starts from one of config.PRESETS
+    preset = "quick"
+    controllers = ["emotional", "nonemotional-perception", "nonemotional-reinforcement",
+                   "nonemotional-triggering", "nonemotional", "random"]
+    trials = 6
+
+    [base]                         # overrides every setting shares ("section.field" = value)
+    "world.c_motor" = 1e-4
+
+    [vary]                         # one at a time (mode "one-at-a-time", the default) or every combination
+    mode = "one-at-a-time"         # (mode "grid"); each value of each key is a setting, the others at base
+    "controller.event_tolerance" = [0.02, 0.1]
+    "emotion.dependencies[0][1]" = [0.3]     # one element of a tuple field: here a Table 2 sign flipped
+
+    [[setting]]                    # explicit settings, beside the varied ones
+    name = "no-odour"
+    set = { "world.odour_radius" = 0.0 }
+
+    [margins]                      # the verdicts' margins (sweep_report)
+    energy = 0.05
+
+    [budget]                       # the food budget of each world (scripted.run_at_triggers); omit to skip
+    robots = 20
+    steps = 30000
+
+A "baseline" setting (base alone) is always run. The sweep directory holds `sweep.json` (the file's text, the
+settings and their directories, the code hash) and one experiment run directory per setting under
+`settings/`; `report.write_report` on it writes the sweep's table and figure (`sweep_report`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import os
+import pathlib
+import re
+import shutil
+import time
+import tomllib
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from khepera_emo import results
+from khepera_emo.config import PRESETS, ExperimentConfig, parse_override, section_configs
+
+FORMAT = "khepera-emo-sweep/1"
+_TABLES = {"experiment", "base", "vary", "setting", "margins", "budget"}
+_EXPERIMENT_FIELDS = {f.name for f in dataclasses.fields(ExperimentConfig)} - {"overrides"}
+_INDEXED = re.compile(r"^(?P<key>[a-z_]+\.[a-z_0-9]+)(?P<index>(\[\d+\])+)$")
+
+
+@dataclasses.dataclass(frozen=True)
+class Margins:
+    """How large a difference a verdict tolerates.
+
+    Attributes:
+        energy: "without loss": event-triggered controllers' energy may be this much lower than interval-
+            triggered ones' (the lower end of the difference's 95 % CI ≥ −energy).
+    """
+
+    energy: float = 0.05
+
+
+@dataclasses.dataclass(frozen=True)
+class BudgetScale:
+    """The scripted runs that measure each world's food budget (SPEC §2): oracle and random robots × steps."""
+
+    robots: int = 20
+    steps: int = 30_000
+    seed: int = 8
+
+
+@dataclasses.dataclass(frozen=True)
+class Setting:
+    """One experiment of a sweep.
+
+    Attributes:
+        name: unique within the sweep.
+        overrides: its `--set` overrides, the sweep's base included, whole fields ("section.field", value).
+        key: the varied key ("controller.event_tolerance"), or "" for the baseline and explicit settings.
+        value: the key's value in this setting.
+    """
+
+    name: str
+    overrides: tuple[tuple[str, Any], ...]
+    key: str = ""
+    value: Any = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep file (see the module's docstring)."""
+
+    experiment: ExperimentConfig
+    settings: tuple[Setting, ...]
+    margins: Margins = Margins()
+    budget: BudgetScale | None = None
+    text: str = ""
+
+
+def _fail(where: str, message: str) -> ValueError:
+    return ValueError(f"sweep file: {where}: {message}")
+
+
+def _element_override(key: str, value: Any, overrides: Sequence[tuple[str, Any]]) -> tuple[str, Any]:
+    """`section.field[i][j] = v` as a whole-field override of the field as `overrides` leave it."""
+    match = _INDEXED.match(key)
+    field_key = match["key"]
+    section, field = field_key.split(".")
+    configs = section_configs([(k, v) for k, v in overrides if k == field_key] or [])
+    current = getattr(configs[section], field)
+    indices = [int(i) for i in re.findall(r"\[(\d+)\]", match["index"])]
+
+    def replaced(container: Any, path: list[int]) -> Any:
+        if not isinstance(container, tuple) or not 0 <= path[0] < len(container):
+            raise _fail(key, f"index {path[0]} is outside {field_key} (a value {container!r})")
+        items = list(container)
+        items[path[0]] = value if len(path) == 1 else replaced(items[path[0]], path[1:])
+        return tuple(items)
+
+    return field_key, replaced(current, indices)
+
+
+def _override(key: Any, value: Any, base: Sequence[tuple[str, Any]]) -> tuple[str, Any]:
+    if not isinstance(key, str):
+        raise _fail(repr(key), "expected a key 'section.field'")
+    if _INDEXED.match(key):
+        return _element_override(key, value, base)
+    return parse_override(f"{key}={json.dumps(value)}")
+
+
+def _with(base: Sequence[tuple[str, Any]], override: tuple[str, Any]) -> tuple[tuple[str, Any], ...]:
+    return (*[(k, v) for k, v in base if k != override[0]], override)
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "_", text).strip("_")[:80]
+
+
+def parse_sweep(text: str) -> Sweep:
+    """Parses and validates a sweep file's text.
+
+    Raises:
+        ValueError: bad TOML, an unknown table or field (the message lists the valid ones), a value of the wrong
+            type or out of range (named), two settings with one name.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"sweep file: not valid TOML: {error}") from error
+    unknown = sorted(set(data) - _TABLES)
+    if unknown:
+        raise _fail(unknown[0], f"unknown table: expected among {', '.join(sorted(_TABLES))}")
+    experiment = dict(data.get("experiment", {}))
+    preset = experiment.pop("preset", "quick")
+    if preset not in PRESETS:
+        raise _fail(f"experiment.preset={preset!r}", f"expected one of {', '.join(PRESETS)}")
+    unknown = sorted(set(experiment) - _EXPERIMENT_FIELDS)
+    if unknown:
+        raise _fail(
+            f"experiment.{unknown[0]}", f"unknown field: expected among preset, {', '.join(sorted(_EXPERIMENT_FIELDS))}"
+        )
+    if "controllers" in experiment:
+        if not isinstance(experiment["controllers"], list):
+            raise _fail("experiment.controllers", f"{experiment['controllers']!r}: expected a list of names")
+        experiment["controllers"] = tuple(experiment["controllers"])
+    try:
+        config = dataclasses.replace(PRESETS[preset], **experiment)
+    except (TypeError, ValueError) as error:
+        raise _fail("experiment", str(error)) from error
+
+    base: tuple[tuple[str, Any], ...] = ()
+    for key, value in data.get("base", {}).items():
+        base = _with(base, _checked_override(f"base.{key}", key, value, base))
+    settings = [Setting("baseline", base)]
+
+    vary = dict(data.get("vary", {}))
+    mode = vary.pop("mode", "one-at-a-time")
+    if mode not in ("one-at-a-time", "grid"):
+        raise _fail(f"vary.mode={mode!r}", "expected 'one-at-a-time' or 'grid'")
+    for key, values in vary.items():
+        if not isinstance(values, list) or not values:
+            raise _fail(f"vary.{key}", f"{values!r}: expected a non-empty list of values")
+    if mode == "one-at-a-time":
+        for key, values in vary.items():
+            for value in values:
+                override = _checked_override(f"vary.{key}", key, value, base)
+                settings.append(Setting(_slug(f"{key}={json.dumps(value)}"), _with(base, override), key, value))
+    elif vary:
+        for combination in itertools.product(*vary.values()):
+            overrides, parts = base, []
+            for key, value in zip(vary, combination, strict=True):
+                overrides = _with(overrides, _checked_override(f"vary.{key}", key, value, overrides))
+                parts.append(f"{key}={json.dumps(value)}")
+            settings.append(Setting(_slug(",".join(parts)), overrides, ",".join(vary), combination))
+
+    for k, entry in enumerate(data.get("setting", [])):
+        where = f"setting[{k}]"
+        unknown = sorted(set(entry) - {"name", "set"})
+        if unknown:
+            raise _fail(f"{where}.{unknown[0]}", "unknown field: expected name, set")
+        name = entry.get("name")
+        if not isinstance(name, str) or not name:
+            raise _fail(f"{where}.name", f"{name!r}: expected a non-empty string")
+        overrides = base
+        for key, value in entry.get("set", {}).items():
+            overrides = _with(overrides, _checked_override(f"{where}.set.{key}", key, value, overrides))
+        settings.append(Setting(_slug(name), overrides))
+    names = [s.name for s in settings]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise _fail(f"setting {repeated[0]!r}", "two settings share this name: expected unique names")
+
+    margins = _section(data, "margins", Margins)
+    budget = _section(data, "budget", BudgetScale) if "budget" in data else None
+    return Sweep(config, tuple(settings), margins, budget, text)
+
+
+def _checked_override(where: str, key: Any, value: Any, base: Sequence[tuple[str, Any]]) -> tuple[str, Any]:
+    try:
+        override = _override(key, value, base)
+        section_configs(_with(base, override))  # the value's type and range
+    except ValueError as error:
+        raise _fail(where, str(error)) from error
+    return override
+
+
+def _section(data: dict, name: str, cls: type) -> Any:
+    values = dict(data.get(name, {}))
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise _fail(f"{name}.{unknown[0]}", f"unknown field: expected among {', '.join(fields)}")
+    for key, value in values.items():
+        default = getattr(cls(), key)
+        numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not numeric or (isinstance(default, int) and not isinstance(value, int)) or value < 0:
+            raise _fail(f"{name}.{key}", f"{value!r}: expected a non-negative {type(default).__name__}")
+    return cls(**values)
+
+
+def load_sweep(path: str | os.PathLike) -> Sweep:
+    """Reads and parses a sweep file (see `parse_sweep`). Raises FileNotFoundError naming a missing file."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"sweep file {str(path)!r} does not exist")
+    return parse_sweep(path.read_text())
+
+
+def setting_dirs(sweep: Sweep) -> list[str]:
+    """Each setting's run directory, relative to the sweep directory."""
+    width = max(2, len(str(len(sweep.settings) - 1)))
+    return [f"settings/{k:0{width}d}-{setting.name}" for k, setting in enumerate(sweep.settings)]
+
+
+def setting_config(sweep: Sweep, setting: Setting) -> ExperimentConfig:
+    """The experiment a setting runs: the sweep's scale with the setting's overrides."""
+    return dataclasses.replace(sweep.experiment, overrides=setting.overrides)
+
+
+def is_sweep(directory: str | os.PathLike) -> bool:
+    return (pathlib.Path(directory) / "sweep.json").is_file()
+
+
+def read_sweep_dir(directory: str | os.PathLike) -> tuple[Sweep, dict]:
+    """A sweep directory's sweep (parsed from the recorded file text) and its manifest."""
+    manifest = json.loads((pathlib.Path(directory) / "sweep.json").read_text())
+    if manifest.get("format") != FORMAT:
+        raise ValueError(f"{directory}/sweep.json has format {manifest.get('format')!r}: expected {FORMAT}")
+    return parse_sweep(manifest["text"]), manifest
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: str | os.PathLike,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    backend: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
+    allow_code_change: bool = False,
+    on_start: Callable[[pathlib.Path], None] | None = None,
+    command: str | None = None,
+) -> pathlib.Path:
+    """Runs (or resumes) every setting of a sweep, all batches in one pool; returns the sweep directory.
+
+    Args:
+        sweep: the sweep (ignored when resuming: the directory's recorded file is used).
+        out: the sweep directory.
+        resume: continue the unfinished sweep in `out` (finished settings are kept as they are).
+        force: replace an existing `out`.
+        backend, address: as `experiment.run_experiment`.
+        workers: worker processes (default: the sweep's experiment's `workers`, 0 = one per CPU).
+        allow_code_change: as `experiment.run_experiment`, for every setting.
+        on_start: called with the sweep directory once every setting's manifest is written.
+        command: the command line that started it, recorded in sweep.json for the report (not on resume).
+
+    Raises:
+        FileExistsError: `out` exists and neither resume nor force was given, or the sweep there is finished.
+        FileNotFoundError: resume without a sweep in `out`.
+        RuntimeError, ValueError: as `experiment.run_experiment`.
+    """
+    from khepera_emo import experiment as experiment_lib
+
+    experiment_lib.check_backend(backend)
+    out = pathlib.Path(out)
+    if resume:
+        if not is_sweep(out):
+            raise FileNotFoundError(f"--resume {str(out)!r}: no sweep there (no sweep.json)")
+        sweep, manifest = read_sweep_dir(out)
+        if manifest["state"] == "finished" and not force:
+            raise FileExistsError(f"the sweep in {str(out)!r} is finished: use --force to run it again")
+    else:
+        if out.exists() and any(out.iterdir()):
+            if not force:
+                raise FileExistsError(
+                    f"--out {str(out)!r} exists: use --resume to continue it or --force to replace it"
+                )
+            shutil.rmtree(out)
+        out.mkdir(parents=True, exist_ok=True)
+        manifest = {
+            "format": FORMAT,
+            "text": sweep.text,
+            "settings": [
+                {"name": s.name, "dir": d, "overrides": [[k, v] for k, v in s.overrides], "key": s.key}
+                for s, d in zip(sweep.settings, setting_dirs(sweep), strict=True)
+            ],
+            "state": "running",
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **({"command": command} if command else {}),
+            **results.provenance(),
+        }
+        results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
+
+    runs, jobs, done, total = [], [], 0, 0
+    for setting, directory in zip(sweep.settings, setting_dirs(sweep), strict=True):
+        run = out / directory
+        run_manifest_path = run / "manifest.json"
+        if run_manifest_path.exists():
+            run_manifest = json.loads(run_manifest_path.read_text())
+            if run_manifest["state"] == "finished":
+                continue
+            run, run_manifest = experiment_lib.open_run(
+                setting_config(sweep, setting), run, resume=True, allow_code_change=allow_code_change
+            )
+        else:  # not started (a sweep killed while it set its settings up): start it now
+            run, run_manifest = experiment_lib.open_run(setting_config(sweep, setting), run, backend=backend)
+        pending, done_here, total_here = experiment_lib.pending_jobs(run, run_manifest)
+        runs.append(run)
+        jobs += pending
+        done, total = done + done_here, total + total_here
+    if on_start is not None:
+        on_start(out)
+    n_workers = sweep.experiment.workers if workers is None else workers
+    n_workers = n_workers or os.cpu_count() or 1  # 0: one per CPU
+    progress = experiment_lib._Progress(total, done)
+    try:
+        # Every setting's batches in one pool: the longest batches first, so that no core idles at the end.
+        jobs.sort(key=lambda job: -_batch_size(job))
+        experiment_lib.run_jobs(jobs, n_workers, progress, backend, address)
+    finally:
+        progress.close()
+    for run in runs:
+        experiment_lib.finish_run(run)
+    if sweep.budget is not None:
+        write_budgets(out, sweep)
+    manifest = json.loads((out / "sweep.json").read_text())
+    manifest["state"] = "finished"
+    manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
+    return out
+
+
+def _batch_size(job: tuple[pathlib.Path, int]) -> int:
+    from khepera_emo.experiment import run_batches
+
+    run, index = job
+    return len(run_batches(json.loads((run / "manifest.json").read_text()))[index])
+
+
+def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
+    """Measures the food budget (SPEC §2) of every distinct world among the settings, once each, into
+    budgets.json (kept across resumes): per setting ȳ, ū, mean energy and deaths of the oracle and the random
+    coordinator, and the two margins of SPEC §2."""
+    from khepera_emo import scripted
+
+    path = out / "budgets.json"
+    budgets = json.loads(path.read_text()) if path.exists() else {}
+    scale = sweep.budget
+    for setting in sweep.settings:
+        world = section_configs(setting.overrides)["world"]
+        key = json.dumps(dataclasses.asdict(world), sort_keys=True)
+        if setting.name in budgets and budgets[setting.name]["world"] == key:
+            continue
+        same = next((b for b in budgets.values() if b["world"] == key), None)
+        if same is None:
+            measured = scripted.run_at_triggers(scale.robots, scale.robots, scale.steps, scale.seed, world)
+            same = {"world": key, **budget_margins(measured, world)}
+        budgets[setting.name] = same
+        results.write_atomic(path, json.dumps(budgets, indent=2).encode())
+    return budgets
+
+
+def budget_margins(measured: dict, world: Any) -> dict[str, float]:
+    """SPEC §2's two margins from a measured budget: one lamp must not feed a robot standing by it
+    (K · ȳ < c_idle · R) and three must feed one that moves (3 K ȳ > (c_idle + c_motor ū) R).
+
+    Returns:
+        ȳ, ū (the oracle's), the oracle's and random's mean energy and deaths per 100,000 steps, and the two
+        margins as fractions: one_lamp_short = 1 − K ȳ / (c_idle R) (> 0: one lamp cannot feed), three_lamps_over
+        = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three lamps feed a moving robot).
+    """
+    oracle, random = measured["oracle"], measured["random"]
+    y, u = oracle.yield_per_window, oracle.motor_usage
+    k, r = world.windows_per_lamp, world.recovery_steps
+    return {
+        "y_bar": y,
+        "u_bar": u,
+        "oracle_energy": oracle.mean_energy,
+        "oracle_deaths_per_100k": oracle.deaths_per_100k,
+        "random_energy": random.mean_energy,
+        "random_deaths_per_100k": random.deaths_per_100k,
+        "one_lamp_short": 1 - k * y / (world.c_idle * r),
+        "three_lamps_over": 3 * k * y / ((world.c_idle + world.c_motor * u) * r) - 1,
+    }

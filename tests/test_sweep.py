@@ -1,0 +1,152 @@
+"""Sweeps (issue 13): the file format and its errors, a tiny sweep end to end with its report, resume after a kill."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from khepera_emo import sweep as sweep_lib
+from khepera_emo.cli import app
+from khepera_emo.config import TABLE2_DEPENDENCIES
+
+TINY_SWEEP = pathlib.Path(__file__).parent / "data" / "tiny-sweep.toml"
+
+
+@pytest.fixture(scope="module")
+def tiny_sweep(tmp_path_factory) -> pathlib.Path:
+    out = tmp_path_factory.mktemp("sweeps") / "tiny"
+    result = CliRunner().invoke(app, ["sweep", str(TINY_SWEEP), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_a_tiny_sweep_runs_every_setting_and_reports(tiny_sweep):
+    manifest = json.loads((tiny_sweep / "sweep.json").read_text())
+    assert manifest["state"] == "finished" and [s["name"] for s in manifest["settings"]] == [
+        "baseline",
+        "controller.fixed_interval=10",
+    ]
+    assert manifest["command"].startswith("khepera-emo sweep ")
+    baseline, varied = (pd.read_csv(tiny_sweep / s["dir"] / "periods.csv") for s in manifest["settings"])
+    interval = "nonemotional-triggering"
+    assert baseline[baseline.controller == interval].events_pct.mean() == pytest.approx(100 / 35, abs=0.2)
+    assert varied[varied.controller == interval].events_pct.mean() == pytest.approx(10.0, abs=0.2)
+    # The other controllers do not trigger by interval: their trials are the baseline's, bit for bit.
+    others = baseline.controller != interval
+    pd.testing.assert_frame_equal(baseline[others].reset_index(drop=True), varied[others].reset_index(drop=True))
+    result = CliRunner().invoke(app, ["report", str(tiny_sweep)])
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(tiny_sweep / "sweep.csv")
+    assert list(table.setting) == ["baseline", "controller.fixed_interval=10"]
+    assert {"event_p", "collisions_p", "learn_p", "event_ratio", "y_bar", "three_lamps_over"} <= set(table)
+    assert table.event_ratio.iloc[1] > 2 * table.event_ratio.iloc[0]  # 35 → 10 steps: 3.5× more interval triggers
+    assert (tiny_sweep / "sweep.png").stat().st_size > 10_000
+    assert "| controller.fixed_interval=10 | 6 |" in (tiny_sweep / "sweep.md").read_text()
+
+
+def test_a_finished_sweep_is_not_run_again(tiny_sweep):
+    result = CliRunner().invoke(app, ["sweep", "--resume", str(tiny_sweep)])
+    assert result.exit_code == 2 and "is finished" in result.output
+
+
+def _parse(text: str) -> sweep_lib.Sweep:
+    return sweep_lib.parse_sweep(text)
+
+
+def test_settings_one_at_a_time_and_as_a_grid():
+    one = _parse('[vary]\n"controller.temperature" = [0.05, 0.2]\n"world.window_steps" = [30]\n')
+    assert [s.name for s in one.settings] == [
+        "baseline",
+        "controller.temperature=0.05",
+        "controller.temperature=0.2",
+        "world.window_steps=30",
+    ]
+    assert one.settings[3].overrides == (("world.window_steps", 30),)
+    grid = _parse('[base]\n"world.c_motor" = 2e-4\n[vary]\nmode = "grid"\ntemperature = [0.05, 0.2]\n"world.K" = [1]\n'
+                  .replace('"world.K"', '"world.windows_per_lamp"'))  # fmt: skip
+    assert len(grid.settings) == 3
+    assert dict(grid.settings[2].overrides) == {
+        "world.c_motor": 2e-4,
+        "controller.temperature": 0.2,
+        "world.windows_per_lamp": 1,
+    }
+
+
+def test_an_element_of_a_tuple_field_flips_one_table2_sign():
+    flipped = _parse('[vary]\n"emotion.dependencies[0][1]" = [0.3]\n').settings[1]
+    (key, value), = flipped.overrides  # fmt: skip
+    assert key == "emotion.dependencies"
+    expected = [list(row) for row in TABLE2_DEPENDENCIES]
+    expected[0][1] = 0.3
+    assert [list(row) for row in value] == expected
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[grid]\n", "grid: unknown table: expected among base, budget, experiment, margins, setting, vary"),
+        ("[experiment]\ntrails = 3\n", "experiment.trails: unknown field: expected among preset, checkpoint_periods"),
+        ("[experiment]\ntrials = 'six'\n", "trials='six': expected an integer >= 1"),
+        ("[experiment]\npreset = 'huge'\n", "preset='huge'.*expected one of paper, quick, smoke, tiny"),
+        ('[vary]\n"controller.temprature" = [0.1]\n', "controller.temprature.*expected one of"),
+        ('[vary]\n"controller.temperature" = ["hot"]\n', "temperature='hot': expected"),
+        ('[vary]\n"controller.temperature" = 0.1\n', "vary.controller.temperature: 0.1: expected a non-empty list"),
+        ('[vary]\nmode = "random"\n', "vary.mode='random': expected 'one-at-a-time' or 'grid'"),
+        ('[vary]\n"emotion.dependencies[9][0]" = [1.0]\n', "index 9 is outside emotion.dependencies"),
+        ("[margins]\nenergy = 'some'\n", "margins.energy: 'some': expected a non-negative float"),
+        ("[margins]\nenergie = 0.1\n", "margins.energie: unknown field: expected among energy"),
+        ("[budget]\nrobots = 2.5\n", "budget.robots: 2.5: expected a non-negative int"),
+        ('[[setting]]\nname = "baseline"\n', "two settings share this name"),
+        ('[[setting]]\nname = "x"\nsett = {}\n', r"setting\[0\].sett: unknown field: expected name, set"),
+        ("[experiment\n", "not valid TOML"),
+    ],
+)
+def test_bad_sweep_files_name_the_problem(text, message):
+    with pytest.raises(ValueError, match=message):
+        _parse(text)
+
+
+def test_the_sweep_command_says_what_is_wrong(tmp_path):
+    runner = CliRunner()
+    result = runner.invoke(app, ["sweep", str(tmp_path / "none.toml"), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2 and "none.toml' does not exist" in result.output
+    result = runner.invoke(app, ["sweep"])
+    assert result.exit_code == 2 and "expected a sweep file, or --resume DIR" in result.output
+    (tmp_path / "bad.toml").write_text("[experiment]\nsteps = 0\n")
+    result = runner.invoke(app, ["sweep", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2 and "steps=0: expected an integer >= 1" in result.output
+    result = runner.invoke(app, ["sweep", "--resume", str(tmp_path)])
+    assert result.exit_code == 2 and "no sweep there" in result.output
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_to_the_same_numbers(tmp_path):
+    longer = TINY_SWEEP.read_text().replace("steps = 600", "steps = 3000")
+    (tmp_path / "sweep.toml").write_text(longer)
+    killed = tmp_path / "killed"
+    command = [sys.executable, "-m", "khepera_emo.cli", "sweep", str(tmp_path / "sweep.toml"), "--out", str(killed)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while not list(killed.glob("settings/*/checkpoints/*.npz")) and time.time() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    assert process.poll() is None, "the sweep ended before it could be killed"
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert json.loads((killed / "sweep.json").read_text())["state"] == "running"
+    result = CliRunner().invoke(app, ["sweep", "--resume", str(killed)])
+    assert result.exit_code == 0, result.output
+    whole = tmp_path / "whole"
+    result = CliRunner().invoke(app, ["sweep", str(tmp_path / "sweep.toml"), "--out", str(whole)])
+    assert result.exit_code == 0, result.output
+    for setting in json.loads((whole / "sweep.json").read_text())["settings"]:
+        periods = (directory / setting["dir"] / "periods.csv" for directory in (killed, whole))
+        assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]
