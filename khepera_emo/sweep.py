@@ -81,7 +81,7 @@ class Setting:
     """One experiment of a sweep.
 
     Attributes:
-        name: unique within the sweep.
+        name: unique within the sweep ("key=value" for a varied key); its directory is a file-safe form of it.
         overrides: its `--set` overrides, the sweep's base included, whole fields ("section.field", value).
         key: the varied key ("controller.event_tolerance"), or "" for the baseline and explicit settings.
         value: the key's value in this setting.
@@ -191,14 +191,14 @@ def parse_sweep(text: str) -> Sweep:
         for key, values in vary.items():
             for value in values:
                 override = _checked_override(f"vary.{key}", key, value, base)
-                settings.append(Setting(_slug(f"{key}={json.dumps(value)}"), _with(base, override), key, value))
+                settings.append(Setting(f"{key}={json.dumps(value)}", _with(base, override), key, value))
     elif vary:
         for combination in itertools.product(*vary.values()):
             overrides, parts = base, []
             for key, value in zip(vary, combination, strict=True):
                 overrides = _with(overrides, _checked_override(f"vary.{key}", key, value, overrides))
                 parts.append(f"{key}={json.dumps(value)}")
-            settings.append(Setting(_slug(",".join(parts)), overrides, ",".join(vary), combination))
+            settings.append(Setting(",".join(parts), overrides, ",".join(vary), combination))
 
     for k, entry in enumerate(data.get("setting", [])):
         where = f"setting[{k}]"
@@ -211,7 +211,7 @@ def parse_sweep(text: str) -> Sweep:
         overrides = base
         for key, value in entry.get("set", {}).items():
             overrides = _with(overrides, _checked_override(f"{where}.set.{key}", key, value, overrides))
-        settings.append(Setting(_slug(name), overrides))
+        settings.append(Setting(name, overrides))
     names = [s.name for s in settings]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
@@ -256,7 +256,7 @@ def load_sweep(path: str | os.PathLike) -> Sweep:
 def setting_dirs(sweep: Sweep) -> list[str]:
     """Each setting's run directory, relative to the sweep directory."""
     width = max(2, len(str(len(sweep.settings) - 1)))
-    return [f"settings/{k:0{width}d}-{setting.name}" for k, setting in enumerate(sweep.settings)]
+    return [f"settings/{k:0{width}d}-{_slug(setting.name)}" for k, setting in enumerate(sweep.settings)]
 
 
 def setting_config(sweep: Sweep, setting: Setting) -> ExperimentConfig:
