@@ -4,9 +4,10 @@ A checkpoint never names code to run. `save` walks an object's attributes (the p
 lists, dicts) down to data — numpy arrays, torch tensors, numbers and strings, numpy generator states (JSON),
 pandas tables (one array per column), and a MuJoCo batch's state rows (MuJoCo's `mj_getState` layout,
 `mjSTATE_INTEGRATION`: what `mujoco.batch.Batch.state` holds) — and writes them into one `.npz` of plain
-arrays plus a JSON tree, with a SHA-256 of the contents. `restore` loads it with `allow_pickle=False`, checks
-the hash, and writes the state into an object the caller built afresh from the run's own configs, so the code
-that runs is always the caller's: the file only says what the numbers are.
+arrays plus a JSON tree, with a SHA-256 of the contents (an integrity check against damage and edits by hand, not
+a signature: whoever can write the file can write a matching hash; nothing in it can make code run). `restore`
+loads it with `allow_pickle=False`, checks the hash, and writes the state into an object the caller built afresh
+from the run's own configs, so the code that runs is always the caller's: the file only says what the numbers are.
 
 An object reached twice (a generator shared by the coordinator and the networks, the observation the world
 also keeps) is saved once and restored as one object; arrays restore in place where the fresh object has a
@@ -57,7 +58,7 @@ class _Writer:
         self._keep: list[Any] = []  # keeps walked objects alive, so that ids stay unique during the walk
 
     def node(self, value: Any, path: str) -> Any:
-        if isinstance(value, _LEAVES):
+        if type(value) in _LEAVES:  # exact types: np.float64 or an IntEnum keeps its type as a 0-d array / error
             return value
         key = id(value)
         if key in self._seen:
@@ -173,6 +174,8 @@ def read(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
         raise CheckpointError(f"checkpoint {str(path)!r} is corrupt ({error})") from error
     if "_tree" not in arrays or "_sha256" not in arrays:
         raise CheckpointError(f"checkpoint {str(path)!r} is corrupt (not a khepera-emo checkpoint)")
+    if not all(isinstance(array, np.ndarray) for array in arrays.values()):
+        raise CheckpointError(f"checkpoint {str(path)!r} is corrupt (an entry that is not an array)")
     tree_json = arrays.pop("_tree").tobytes()
     recorded = str(arrays.pop("_sha256"))
     if _digest(tree_json, arrays) != recorded:
@@ -240,8 +243,15 @@ class _Reader:
         if kind == "generator":
             target = self._fresh(fresh)
             if not isinstance(target, np.random.Generator):
-                target = np.random.Generator(getattr(np.random, saved["state"]["bit_generator"])())
-            target.bit_generator.state = saved["state"]
+                name = saved["state"].get("bit_generator")
+                kind_of = getattr(np.random, str(name), None)
+                if not (isinstance(kind_of, type) and issubclass(kind_of, np.random.BitGenerator)):
+                    raise self.fail(path, f"bit_generator={name!r}: expected one of numpy's bit generators")
+                target = np.random.Generator(kind_of())
+            try:
+                target.bit_generator.state = saved["state"]
+            except (ValueError, TypeError, KeyError) as error:
+                raise self.fail(path, f"a generator state that does not fit ({error})") from error
             return target
         if kind == "model":
             if not isinstance(fresh, mujoco.MjModel):
@@ -283,6 +293,7 @@ class _Reader:
                 target = copy.copy(fresh)
             if type(target).__qualname__ != saved["type"]:
                 raise self.fail(path, f"a {saved['type']} in the checkpoint, a {type(target).__qualname__} in the run")
+            self.restored[path] = target  # before its children, which may refer back to it
             fields = vars(target)
             if set(fields) != set(saved["items"]):
                 missing = sorted(set(fields) ^ set(saved["items"]))

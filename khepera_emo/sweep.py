@@ -83,7 +83,8 @@ class Setting:
     Attributes:
         name: unique within the sweep ("key=value" for a varied key); its directory is a file-safe form of it.
         overrides: its `--set` overrides, the sweep's base included, whole fields ("section.field", value).
-        key: the varied key ("controller.event_tolerance"), or "" for the baseline and explicit settings.
+        key: the varied key in full ("controller.event_tolerance", "emotion.dependencies[0][1]") in a one-at-a-time
+            sweep; "" for the baseline, grid points and explicit settings.
         value: the key's value in this setting.
     """
 
@@ -175,6 +176,11 @@ def parse_sweep(text: str) -> Sweep:
     except (TypeError, ValueError) as error:
         raise _fail("experiment", str(error)) from error
 
+    for name in ("experiment", "base", "vary", "margins", "budget"):
+        if not isinstance(data.get(name, {}), dict):
+            raise _fail(name, f"{data[name]!r}: expected a table [{name}]")
+    if not isinstance(data.get("setting", []), list):
+        raise _fail("setting", "expected an array of tables [[setting]]")
     base: tuple[tuple[str, Any], ...] = ()
     for key, value in data.get("base", {}).items():
         base = _with(base, _checked_override(f"base.{key}", key, value, base))
@@ -191,14 +197,17 @@ def parse_sweep(text: str) -> Sweep:
         for key, values in vary.items():
             for value in values:
                 override = _checked_override(f"vary.{key}", key, value, base)
-                settings.append(Setting(f"{key}={json.dumps(value)}", _with(base, override), key, value))
+                full = key if _INDEXED.match(key) else override[0]  # "temperature" → "controller.temperature"
+                settings.append(Setting(f"{full}={json.dumps(value)}", _with(base, override), full, value))
     elif vary:
         for combination in itertools.product(*vary.values()):
             overrides, parts = base, []
             for key, value in zip(vary, combination, strict=True):
-                overrides = _with(overrides, _checked_override(f"vary.{key}", key, value, overrides))
-                parts.append(f"{key}={json.dumps(value)}")
-            settings.append(Setting(",".join(parts), overrides, ",".join(vary), combination))
+                override = _checked_override(f"vary.{key}", key, value, overrides)
+                overrides = _with(overrides, override)
+                parts.append(f"{key if _INDEXED.match(key) else override[0]}={json.dumps(value)}")
+            # A grid point varies several keys: the figure shows it among the named settings.
+            settings.append(Setting(",".join(parts), overrides))
 
     for k, entry in enumerate(data.get("setting", [])):
         where = f"setting[{k}]"
@@ -218,20 +227,28 @@ def parse_sweep(text: str) -> Sweep:
         raise _fail(f"setting {repeated[0]!r}", "two settings share this name: expected unique names")
 
     margins = _section(data, "margins", Margins)
-    budget = _section(data, "budget", BudgetScale) if "budget" in data else None
+    budget = _section(data, "budget", BudgetScale, minimum=1) if "budget" in data else None
     return Sweep(config, tuple(settings), margins, budget, text)
 
 
 def _checked_override(where: str, key: Any, value: Any, base: Sequence[tuple[str, Any]]) -> tuple[str, Any]:
+    if _INDEXED.match(str(key)):  # an element key: its section and field must exist
+        section, _, field = str(key).split("[")[0].partition(".")
+        defaults = section_configs(())
+        if section not in defaults:
+            raise _fail(where, f"{key!r}: expected a key starting with one of {', '.join(defaults)}")
+        fields = [f.name for f in dataclasses.fields(defaults[section])]
+        if field not in fields:
+            raise _fail(where, f"{key!r}: expected one of {', '.join(f'{section}.{f}' for f in fields)}")
     try:
         override = _override(key, value, base)
         section_configs(_with(base, override))  # the value's type and range
-    except ValueError as error:
-        raise _fail(where, str(error)) from error
+    except (ValueError, TypeError, AttributeError, KeyError) as error:
+        raise _fail(where, f"{key}={value!r}: {error}") from error
     return override
 
 
-def _section(data: dict, name: str, cls: type) -> Any:
+def _section(data: dict, name: str, cls: type, minimum: float = 0) -> Any:
     values = dict(data.get(name, {}))
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - set(fields))
@@ -240,8 +257,9 @@ def _section(data: dict, name: str, cls: type) -> Any:
     for key, value in values.items():
         default = getattr(cls(), key)
         numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not numeric or (isinstance(default, int) and not isinstance(value, int)) or value < 0:
-            raise _fail(f"{name}.{key}", f"{value!r}: expected a non-negative {type(default).__name__}")
+        if not numeric or (isinstance(default, int) and not isinstance(value, int)) or value < minimum:
+            kind = "non-negative" if minimum == 0 else f">= {minimum}"
+            raise _fail(f"{name}.{key}", f"{value!r}: expected a {kind} {type(default).__name__}")
     return cls(**values)
 
 
@@ -315,8 +333,16 @@ def run_sweep(
         if not is_sweep(out):
             raise FileNotFoundError(f"--resume {str(out)!r}: no sweep there (no sweep.json)")
         sweep, manifest = read_sweep_dir(out)
-        if manifest["state"] == "finished" and not force:
-            raise FileExistsError(f"the sweep in {str(out)!r} is finished: use --force to run it again")
+        if manifest["state"] == "finished":
+            raise FileExistsError(
+                f"the sweep in {str(out)!r} is finished: to run it again, give its file with --out and --force"
+            )
+        if manifest.get("code_hash") != results.code_hash() and not allow_code_change:
+            raise RuntimeError(
+                f"the code changed since the sweep in {str(out)!r} started (khepera_emo/ and models/ hash "
+                f"{manifest.get('code_hash', '?')[:12]}…, now {results.code_hash()[:12]}…): settings not yet "
+                "started would run other code; use --allow-code-change to go on"
+            )
     else:
         if out.exists() and any(out.iterdir()):
             if not force:
@@ -340,7 +366,8 @@ def run_sweep(
         results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
 
     runs, jobs, done, total = [], [], 0, 0
-    for setting, directory in zip(sweep.settings, setting_dirs(sweep), strict=True):
+    directories = [entry["dir"] for entry in manifest["settings"]]  # as recorded, never recomputed
+    for setting, directory in zip(sweep.settings, directories, strict=True):
         run = out / directory
         run_manifest_path = run / "manifest.json"
         if run_manifest_path.exists():
@@ -350,8 +377,9 @@ def run_sweep(
             run, run_manifest = experiment_lib.open_run(
                 setting_config(sweep, setting), run, resume=True, allow_code_change=allow_code_change
             )
-        else:  # not started (a sweep killed while it set its settings up): start it now
-            run, run_manifest = experiment_lib.open_run(setting_config(sweep, setting), run, backend=backend)
+        else:  # not started (a sweep killed while it set its settings up, maybe mid-way): start it afresh
+            config = setting_config(sweep, setting)
+            run, run_manifest = experiment_lib.open_run(config, run, force=True, backend=backend)
         pending, done_here, total_here = experiment_lib.pending_jobs(run, run_manifest)
         runs.append(run)
         jobs += pending

@@ -13,8 +13,11 @@ its periods (at least one):
     learn: all learn — every paper controller's energy is higher and its collisions lower in the last half than
         at the start (paired over trials) and than the random coordinator's in the last half (Welch); needs the
         `random` controller in the sweep.
-A verdict holds when its p-value (the largest of its tests) is < 0.05; "undecided" when a test has too few
-trials to say (NaN).
+A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
+lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Beside the pooled event
+test, `event_pair_*` compares the two controllers that differ only in triggering (emotional − nonemotional-
+triggering energy), for a reader who wants triggering alone. An unfinished setting is judged on the periods
+every one of its trials has closed.
 """
 
 from __future__ import annotations
@@ -34,7 +37,9 @@ from khepera_emo.config import CONTROLLERS, section_configs
 from khepera_emo.report import STATISTICS, last_half
 
 LEVEL = 0.95
-ALPHA = 0.05
+# Each claim is one-sided; at 0.025 a test passes exactly when the two-sided 95 % CI of its difference excludes
+# the claimed side (beyond the margin, for non-inferiority), so the p-values and the CIs in the table agree.
+ALPHA = 0.025
 
 
 def _welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, float, float]:
@@ -95,6 +100,9 @@ def setting_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[
     row["event_energy_diff"], row["event_energy_ci"] = energy, energy_ci
     row["event_p"] = max(fewer, no_loss) if not (math.isnan(fewer) or math.isnan(no_loss)) else math.nan
     row["event"] = _verdict(row["event_p"])
+    if "emotional" in of and "nonemotional-triggering" in of:
+        pair = _welch(of["emotional"].energy, of["nonemotional-triggering"].energy, shift=margins.energy)
+        row["event_pair_energy_diff"], row["event_pair_energy_ci"], row["event_pair_p"] = pair
 
     others = [c for c in paper if c != "emotional"]
     tests = [_welch(of[c].collisions_pct, of["emotional"].collisions_pct) for c in others if "emotional" in of]
@@ -149,6 +157,7 @@ def sweep_table(directory: str | pathlib.Path) -> pd.DataFrame:
         run_manifest = json.loads((directory / entry["dir"] / "manifest.json").read_text())
         row["state"] = run_manifest["state"]
         row["periods"] = int(periods.groupby(["controller", "trial"]).period.max().min())
+        periods = periods[periods.period <= row["periods"]]  # the periods every trial has closed
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", category=RuntimeWarning)  # a constant sample: its p is NaN
             row.update(setting_verdicts(periods, sweep.margins))
@@ -173,7 +182,8 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         "",
         f"Reproduce: `{command}`",
         "",
-        "Verdicts from each trial's last-half means, p < 0.05 (see `khepera_emo/sweep_report.py`): **event** —",
+        "Verdicts from each trial's last-half means; each holds when every one-sided test has p < 0.025, i.e. the",
+        "95 % CI of each difference is on the claimed side (see `khepera_emo/sweep_report.py`): **event** —",
         f"event triggering fewer triggers and energy not lower by more than {sweep.margins.energy} (Δ = event −",
         "interval, 95 % CI); **collisions** — the emotional controller fewer than each other paper controller (Δ =",
         "emotional − the closest, CI); **learn** — every paper controller better in the last half than at the start",
@@ -219,8 +229,8 @@ def _base_value(sweep: sweep_lib.Sweep, key: str):
 def sweep_figure(table: pd.DataFrame, sweep: sweep_lib.Sweep, path: pathlib.Path) -> None:
     """Each statistic (rows) against each swept key's values (columns), one line per controller, the baseline
     included at its value; explicit settings are a last column of their own."""
-    keys = list(dict.fromkeys(k for k in table.key if k))
-    explicit = table[(table.key == "") & (table.setting != "baseline")]
+    keys = list(dict.fromkeys(k for k in table.key.fillna("") if k))
+    explicit = table[(table.key.fillna("") == "") & (table.setting != "baseline")]
     columns = keys + (["settings"] if len(explicit) else [])
     if not columns:
         columns = ["settings"]
@@ -233,8 +243,9 @@ def sweep_figure(table: pd.DataFrame, sweep: sweep_lib.Sweep, path: pathlib.Path
             rows = pd.concat([baseline, explicit])
             xs, labels = list(range(len(rows))), list(rows.setting)
         else:
-            rows = pd.concat([baseline, table[table.key == key]])
-            values = [_base_value(sweep, key)] + [json.loads(v) for v in table[table.key == key].value]
+            rows = pd.concat([baseline, table[table.key == key]])  # the baseline only when it has periods
+            pairs = zip(rows.setting, rows.value, strict=True)
+            values = [_base_value(sweep, key) if name == "baseline" else json.loads(v) for name, v in pairs]
             numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
             xs = values if numeric else list(range(len(values)))
             labels = None if numeric else [str(v) for v in values]

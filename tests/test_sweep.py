@@ -104,7 +104,7 @@ def test_an_element_of_a_tuple_field_flips_one_table2_sign():
         ('[vary]\n"emotion.dependencies[9][0]" = [1.0]\n', "index 9 is outside emotion.dependencies"),
         ("[margins]\nenergy = 'some'\n", "margins.energy: 'some': expected a non-negative float"),
         ("[margins]\nenergie = 0.1\n", "margins.energie: unknown field: expected among energy"),
-        ("[budget]\nrobots = 2.5\n", "budget.robots: 2.5: expected a non-negative int"),
+        ("[budget]\nrobots = 2.5\n", "budget.robots: 2.5: expected a >= 1 int"),
         ('[[setting]]\nname = "baseline"\n', "two settings share this name"),
         ('[[setting]]\nname = "x"\nsett = {}\n', r"setting\[0\].sett: unknown field: expected name, set"),
         ("[experiment\n", "not valid TOML"),
@@ -149,4 +149,46 @@ def test_a_killed_sweep_resumes_to_the_same_numbers(tmp_path):
     assert result.exit_code == 0, result.output
     for setting in json.loads((whole / "sweep.json").read_text())["settings"]:
         periods = (directory / setting["dir"] / "periods.csv" for directory in (killed, whole))
+        assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('[vary]\n"emotion.dependencie[0]" = [1.0]\n', "emotion.dependencie.*expected one of"),
+        ('[vary]\n"emotoin.bias[0]" = [1.0]\n', "emotoin.bias.*expected a key starting with one of"),
+        ("vary = 3\n", "vary: 3: expected a table"),
+        ("[budget]\nrobots = 0\n", "budget.robots: 0: expected a >= 1 int"),
+    ],
+)
+def test_misspelt_element_keys_and_bad_tables_are_named(text, message):
+    with pytest.raises(ValueError, match=message):
+        _parse(text)
+
+
+def test_short_keys_are_recorded_in_full():
+    setting = _parse("[vary]\ntemperature = [0.2]\n").settings[1]
+    assert (setting.name, setting.key) == ("controller.temperature=0.2", "controller.temperature")
+
+
+class _AbortError(Exception):
+    pass
+
+
+def _abort(out):
+    raise _AbortError
+
+
+def test_a_sweep_killed_while_setting_up_resumes_and_reports_partially(tiny_sweep, tmp_path):
+    from khepera_emo.sweep_report import write_sweep_report
+
+    out = tmp_path / "sweep"
+    with pytest.raises(_AbortError):
+        sweep_lib.run_sweep(sweep_lib.load_sweep(TINY_SWEEP), out, on_start=_abort)
+    second = out / json.loads((out / "sweep.json").read_text())["settings"][1]["dir"]
+    (second / "manifest.json").unlink()  # killed after making its directories, before writing its manifest
+    assert "| baseline | not started |" in write_sweep_report(out)  # a report before any period closes
+    sweep_lib.run_sweep(None, out, resume=True)
+    for setting in json.loads((out / "sweep.json").read_text())["settings"]:
+        periods = (directory / setting["dir"] / "periods.csv" for directory in (out, tiny_sweep))
         assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]
