@@ -28,6 +28,7 @@ import shutil
 import sys
 import time
 from collections.abc import Callable, Mapping
+from queue import Empty
 from typing import Any
 
 import numpy as np
@@ -130,8 +131,15 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     batch = load_batch(run, manifest, index)
     start = batch.step
 
+    parent = os.getppid()
+
     def report(steps: int) -> None:
         if progress is not None:
+            # A worker whose coordinator was killed stops here (every 1,000 steps) rather than run on and write
+            # checkpoints into a run that is believed stopped, or that a --resume is already running again.
+            if os.getppid() != parent:
+                print(f"batch {index} of {run}: the process that started it is gone; stopping", file=sys.stderr)
+                os._exit(1)  # at once: a pool worker that raised would wait for work that never comes
             progress.put(steps * n)
 
     every = config.period * config.checkpoint_periods
@@ -202,26 +210,43 @@ class _Direct:
 Job = tuple[pathlib.Path, int]  # (run directory, batch index)
 
 
+_PROGRESS_QUEUE: Any = None  # in a pool worker: the queue its batches report progress to
+
+
+def _set_progress_queue(queue: Any) -> None:
+    global _PROGRESS_QUEUE
+    _PROGRESS_QUEUE = queue
+
+
+def _pool_job(run_dir: str, index: int) -> int:
+    return run_batch_job(run_dir, index, _PROGRESS_QUEUE)
+
+
 def _run_local(jobs: list[Job], workers: int, progress: _Progress) -> None:
     if workers == 1:  # one worker: this process, no start-up cost of another interpreter
         for run_dir, index in jobs:
             run_batch_job(str(run_dir), index, _Direct(progress))
         return
     context = multiprocessing.get_context("spawn")  # no fork of a process holding torch/MuJoCo threads
-    with context.Manager() as manager:
-        queue = manager.Queue()
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(run_batch_job, str(run_dir), index, queue) for run_dir, index in jobs]
+    # The progress queue goes to each worker as it starts (no manager process that would outlive a killed run).
+    queue = context.Queue()
+    with concurrent.futures.ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=_set_progress_queue, initargs=(queue,)
+    ) as pool:
+        futures = [pool.submit(_pool_job, str(run_dir), index) for run_dir, index in jobs]
+        while True:
+            done = all(f.done() for f in futures)
             while True:
-                done = all(f.done() for f in futures)
-                while not queue.empty():
-                    progress.add(queue.get())
-                for future in futures:
-                    if future.done() and future.exception() is not None:
-                        raise future.exception()
-                if done:
+                try:
+                    progress.add(queue.get_nowait())
+                except Empty:
                     break
-                time.sleep(0.2)
+            for future in futures:
+                if future.done() and future.exception() is not None:
+                    raise future.exception()
+            if done:
+                break
+            time.sleep(0.2)
 
 
 def _import_ray() -> Any:

@@ -321,3 +321,22 @@ def test_resume_keeps_the_recorded_batches_on_a_machine_with_more_cpus(tiny_run,
     run_experiment(config, run, resume=True)
     assert sorted(p.name for p in (run / "parts").glob("*.csv")) == ["000.csv", "001.csv"]
     pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
+
+
+def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
+    """SIGKILL of the coordinating process must not leave its worker processes running its batches."""
+    arguments = ["--preset", "tiny", "--steps", "60000", "--period", "100", "--workers", "2"]
+    run = tmp_path / "run"
+    command = [sys.executable, "-m", "khepera_emo.cli", "experiment", *arguments, "--out", str(run)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not list(run.glob("checkpoints/*.npz")) and time.time() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    assert process.poll() is None, "the run ended before it could be killed"
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    time.sleep(20)  # a worker notices within 1,000 steps (a few seconds)
+    written = {path: path.stat().st_mtime for path in run.glob("checkpoints/*.npz")}
+    time.sleep(10)
+    assert {path: path.stat().st_mtime for path in run.glob("checkpoints/*.npz")} == written
+    assert not list(run.glob("parts/*.csv"))
