@@ -6,14 +6,13 @@ import dataclasses
 import json
 import os
 import pathlib
-import signal
-import subprocess
 import sys
 import time
 
 import numpy as np
 import pandas as pd
 import pytest
+from processes import kill_when_written
 from scipy import stats
 from typer.testing import CliRunner
 
@@ -76,16 +75,7 @@ def test_statistics_do_not_depend_on_the_worker_count(tiny_run, tmp_path):
 def test_kill_and_resume_gives_the_same_statistics(tmp_path):
     arguments = ["--preset", "tiny", "--steps", "3000", "--period", "100", "--workers", "1"]
     killed = tmp_path / "killed"
-    command = [sys.executable, "-m", "khepera_emo.cli", "experiment", *arguments, "--out", str(killed)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint = killed / "checkpoints" / "000.npz"
-    deadline = time.time() + 120
-    while not checkpoint.exists() and time.time() < deadline and process.poll() is None:
-        time.sleep(0.05)
-    assert process.poll() is None, "the run ended before it could be killed"
-    time.sleep(0.3)
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
+    kill_when_written(["experiment", *arguments, "--out", str(killed)], killed, "checkpoints/000.npz")
     assert not (killed / "periods.csv").exists()
     partial = write_report(killed)  # an unfinished run reports the periods every trial has closed
     assert "Unfinished run" in partial and "| emotional |" in partial
@@ -327,14 +317,7 @@ def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
     """SIGKILL of the coordinating process must not leave its worker processes running its batches."""
     arguments = ["--preset", "tiny", "--steps", "60000", "--period", "100", "--workers", "2"]
     run = tmp_path / "run"
-    command = [sys.executable, "-m", "khepera_emo.cli", "experiment", *arguments, "--out", str(run)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while not list(run.glob("checkpoints/*.npz")) and time.time() < deadline and process.poll() is None:
-        time.sleep(0.05)
-    assert process.poll() is None, "the run ended before it could be killed"
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
+    kill_when_written(["experiment", *arguments, "--out", str(run)], run, "checkpoints/*.npz")
     time.sleep(20)  # a worker notices within 1,000 steps (a few seconds)
     written = {path: path.stat().st_mtime for path in run.glob("checkpoints/*.npz")}
     time.sleep(10)

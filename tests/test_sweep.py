@@ -3,15 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
 import pathlib
-import signal
-import subprocess
-import sys
-import time
 
 import pandas as pd
 import pytest
+from processes import kill_when_written
 from typer.testing import CliRunner
 
 from khepera_emo import sweep as sweep_lib
@@ -133,14 +129,8 @@ def test_a_killed_sweep_resumes_to_the_same_numbers(tmp_path):
     longer = TINY_SWEEP.read_text().replace("steps = 600", "steps = 3000")
     (tmp_path / "sweep.toml").write_text(longer)
     killed = tmp_path / "killed"
-    command = [sys.executable, "-m", "khepera_emo.cli", "sweep", str(tmp_path / "sweep.toml"), "--out", str(killed)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while not list(killed.glob("settings/*/checkpoints/*.npz")) and time.time() < deadline and process.poll() is None:
-        time.sleep(0.05)
-    assert process.poll() is None, "the sweep ended before it could be killed"
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
+    arguments = ["sweep", str(tmp_path / "sweep.toml"), "--out", str(killed)]
+    kill_when_written(arguments, killed, "settings/*/checkpoints/*.npz")
     assert json.loads((killed / "sweep.json").read_text())["state"] == "running"
     result = CliRunner().invoke(app, ["sweep", "--resume", str(killed)])
     assert result.exit_code == 0, result.output
