@@ -299,6 +299,9 @@ def open_run(
         manifest = results.resume_manifest(run, force)
         config = config_from_manifest(manifest)
         results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
+        # A run directory committed to git and cloned has lost its empty directories.
+        (run / "checkpoints").mkdir(exist_ok=True)
+        (run / "parts").mkdir(exist_ok=True)
         return run, manifest
     if run.exists() and any(run.iterdir()):
         if not force:

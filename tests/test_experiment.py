@@ -323,3 +323,14 @@ def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
     time.sleep(10)
     assert {path: path.stat().st_mtime for path in run.glob("checkpoints/*.npz")} == written
     assert not list(run.glob("parts/*.csv"))
+
+
+def test_a_run_cloned_from_git_resumes(tiny_run, tmp_path):
+    """git keeps no empty directory: a committed run in progress comes back without checkpoints/ or parts/."""
+    run = tmp_path / "run"
+    with pytest.raises(_AbortError):
+        run_experiment(TINY, run, on_start=_abort)
+    (run / "checkpoints").rmdir()
+    (run / "parts").rmdir()
+    run_experiment(TINY, run, resume=True)
+    pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
