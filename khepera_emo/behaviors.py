@@ -76,10 +76,10 @@ PROXIMITY_THRESHOLD = 6.0 / 1023.0
 #   turn = TURN · s + TIE · max(−c, 0)                          turn towards its side; straight behind: left.
 # Avoid obstacles' committed spin: turning by an angle φ takes round((|φ| + SPIN_LAG) / SPIN_RATE) steps with the
 # wheels at full speed, opposite. Full speed spins 2 · 5 mm / 50 mm = 0.2 rad a step (SPEC §1); measured in the arena
-# (wheel servos of models/khepera.xml), n steps of spin turn the robot 0.197 · n − 0.133 rad, the servos' lag on
-# starting net of the coast after stopping (tests/test_behaviors.py checks a committed spin lands within 15°).
-SPIN_RATE = 0.197  # rad per step
-SPIN_LAG = 0.133  # rad
+# (the wheel servos of models/khepera.xml), n steps of spin turn the robot 0.2000 · n rad to 1e-4: the servos' lag on
+# starting is made up by the coast after stopping (tests/test_behaviors.py checks a committed spin lands within 15°).
+SPIN_RATE = 0.2  # rad per step
+SPIN_LAG = 0.0  # rad
 # The flee stops when a front, diagonal or side sensor reads this (an obstacle about 32 mm ahead of it, Michel's
 # table): it stands still rather than scrape a nest's brick or run into a wall.
 FLEE_STOP = 0.5

@@ -3,8 +3,8 @@
 Issue 10's suite measures any `PhysicsSetting` of the runner's model against `REFERENCE` (1 ms steps, the same
 model otherwise), noise-free, on one robot in raw MuJoCo (the world's logic plays no part):
 
-- `drive`: a robot placed at a pose, driven by wheel commands (−1 … 1, the world's `ctrl = command · v_max /
-  wheel radius`) for a number of control steps, traced per control step (`Trace`);
+- `drive`: a robot placed at a pose, driven by wheel commands (−1 … 1, the world's `ctrl = command · v_max`) for
+  a number of control steps, traced per control step (`Trace`);
 - full speed covers v_max · control_dt per step; a spin in place turns at 2 v_max / wheel base;
 - straight driving and a curve follow the reference's path (`path_error`);
 - driving at full speed into a wall, a brick and a lamp (`IMPACTS`) touches it on the reference's control step,
@@ -81,7 +81,7 @@ def build_model(setting: PhysicsSetting) -> mujoco.MjModel:
     for name, value in setting.options:
         setattr(arena.option, name, value)
     robot = model_lib.load_robot_mjcf()
-    arena.attach(robot).add("freejoint")
+    arena.attach(robot)
     model_lib.add_world_sensors(arena, robot, setting.substeps)
     return model_lib.compile_mjcf(arena)
 
@@ -94,8 +94,8 @@ class Trace:
         xy: (T, 2) centre, m. yaw: (T,) heading, rad (unwrapped).
         contact: (T,) the chassis touched an obstacle on some substep.
         penetration: (T,) deepest chassis contact on the step's substeps, m (0 without contact).
-        wheel_speed: (T × substeps, 2) wheel joint speeds after every substep, rad/s.
-        target: (T, 2) the servos' targets, rad/s.
+        wheel_speed: (T × substeps, 2) the wheel servos' speeds after every substep, m/s.
+        target: (T, 2) the servos' targets, m/s.
         warnings: MuJoCo warnings raised during the run.
         finite: no NaN or infinity appeared in the state.
     """
@@ -116,37 +116,34 @@ def drive(setting: PhysicsSetting, pose: tuple[float, float, float], commands: n
     Args:
         setting: the physics setting.
         pose: the start pose.
-        commands: (T, 2) left and right wheel commands per control step, in [−1, 1] (no motor noise).
+        commands: (T, 2) left and right wheel commands per control step, in [−1, 1] (no motor noise); the
+            world's ctrl = command · v_max.
     """
     model = build_model(setting)
     layout = model_lib.read_layout(model, setting.substeps)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
-    free = layout.free_qpos
-    data.qpos[free : free + 3] = (pose[0], pose[1], 0.0)
-    data.qpos[free + 3 : free + 7] = (np.cos(pose[2] / 2), 0.0, 0.0, np.sin(pose[2] / 2))
+    model_lib.write_pose(data.qpos[None], layout, np.array([0]), np.array([pose]))
     mujoco.mj_forward(model, data)
     chassis = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{model_lib.ROBOT_MODEL_NAME}/chassis")
-    wheels = [int(model.jnt_dofadr[model.actuator_trnid[a, 0]]) for a in layout.actuators]
     commands = np.asarray(commands, dtype=float)
     n, substeps = len(commands), setting.substeps
     xy, yaw = np.zeros((n, 2)), np.zeros(n)
     contact, penetration = np.zeros(n, dtype=bool), np.zeros(n)
     wheel_speed = np.zeros((n * substeps, 2))
-    target = commands * V_MAX / layout.wheel_radius
+    target = commands * V_MAX
     for step in range(n):
         data.ctrl[layout.actuators] = target[step]
         for sub in range(substeps):
             mujoco.mj_step(model, data)
-            wheel_speed[step * substeps + sub] = data.qvel[wheels]
+            wheel_speed[step * substeps + sub] = data.actuator_velocity[layout.actuators]
             for k in range(data.ncon):
                 c = data.contact[k]
                 if chassis in (c.geom1, c.geom2):
                     contact[step] = True
                     penetration[step] = max(penetration[step], -float(c.dist))
-        xy[step] = data.qpos[free : free + 2]
-        qw, qz = data.qpos[free + 3], data.qpos[free + 6]
-        yaw[step] = 2 * np.arctan2(qz, qw)
+        position, heading = model_lib.pose_of(data.qpos[None], layout)
+        xy[step], yaw[step] = position[0], heading[0]
     return Trace(
         xy=xy,
         yaw=np.unwrap(yaw),

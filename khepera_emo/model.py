@@ -22,7 +22,7 @@ ROBOT_XML = MODELS_DIR / "khepera.xml"
 # Names in models/khepera.xml.
 ROBOT_MODEL_NAME = "khepera"
 CHASSIS_GEOM = "chassis"
-WHEEL_GEOMS = ("left_wheel", "right_wheel")
+BASE_JOINTS = ("x", "y", "yaw")  # the chassis' planar joints: slide x, slide y (m), hinge about z (rad)
 WHEEL_ACTUATORS = ("left_wheel", "right_wheel")
 IR_SITES = tuple(f"ir{i}" for i in range(8))
 BUMP_SENSOR = "bump"
@@ -59,14 +59,14 @@ def load_arena_mjcf(path: pathlib.Path | str = ARENA_XML) -> mjcf.RootElement:
 
 
 def load_robot_mjcf(path: pathlib.Path | str = ROBOT_XML) -> mjcf.RootElement:
-    """Loads the Khepera robot (no free joint: the caller attaches it with one).
+    """Loads the Khepera robot, a planar body with its own joints (`BASE_JOINTS`).
 
     Raises:
         FileNotFoundError: the file does not exist.
         ValueError: the file is not valid MJCF, or lacks a part the world reads.
     """
     root = _load(path, "robot")
-    parts = [("geom", CHASSIS_GEOM), ("sensor", BUMP_SENSOR)]
+    parts = [("geom", CHASSIS_GEOM), ("sensor", BUMP_SENSOR)] + [("joint", name) for name in BASE_JOINTS]
     parts += [("site", name) for name in IR_SITES] + [("actuator", name) for name in WHEEL_ACTUATORS]
     missing = [f"{kind} {name!r}" for kind, name in parts if root.find(kind, name) is None]
     if missing:
@@ -113,13 +113,13 @@ def substeps(timestep: float, control_dt: float) -> int:
 def build_world_mjcf(
     control_dt: float, arena_xml: pathlib.Path | str = ARENA_XML, robot_xml: pathlib.Path | str = ROBOT_XML
 ) -> mjcf.RootElement:
-    """The arena with the robot attached by a free joint and the world's sensors: the runner's model.
+    """The arena with the robot attached (on its own planar joints) and the world's sensors: the runner's model.
 
     The composer task builds the same tree through the same functions (`task.py`).
     """
     arena = load_arena_mjcf(arena_xml)
     robot = load_robot_mjcf(robot_xml)
-    arena.attach(robot).add("freejoint")
+    arena.attach(robot)
     add_world_sensors(arena, robot, substeps(float(arena.option.timestep), control_dt))
     return arena
 
@@ -163,9 +163,8 @@ class Layout:
 
     Attributes:
         n_substeps: physics substeps per control step.
-        free_qpos: address of the robot's free joint in qpos (x, y, z, qw, qx, qy, qz).
+        pose_qpos: address in qpos of the robot's pose: x, y (m) and yaw (rad), in that order (`BASE_JOINTS`).
         actuators: ctrl indices of the left and right wheel servos.
-        wheel_radius: m.
         robot_radius: the chassis' radius, m.
         lamp_half: half the side of a lamp's square, m.
         sensor_xy: (8, 2) IR sensor positions in the robot frame, m.
@@ -184,9 +183,8 @@ class Layout:
     """
 
     n_substeps: int
-    free_qpos: int
+    pose_qpos: int
     actuators: np.ndarray
-    wheel_radius: float
     robot_radius: float
     lamp_half: float
     sensor_xy: np.ndarray
@@ -232,21 +230,45 @@ def _history_values(model: mujoco.MjModel, sensor: int, n_substeps: int) -> np.n
     return np.arange(start, start + nsample)
 
 
+def base_qpos(model: mujoco.MjModel) -> int:
+    """Address in qpos of the robot's pose (x, y, yaw: `BASE_JOINTS`, consecutive).
+
+    Raises:
+        ValueError: the robot's base joints are missing, of another type, or not consecutive.
+    """
+    expected = (mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE)
+    joints = [_named(model, mujoco.mjtObj.mjOBJ_JOINT, name) for name in BASE_JOINTS]
+    addresses = [int(model.jnt_qposadr[j]) for j in joints]
+    if [model.jnt_type[j] for j in joints] != list(expected) or addresses != list(
+        range(addresses[0], addresses[0] + 3)
+    ):
+        raise ValueError(f"the robot's base joints {BASE_JOINTS}: expected slide, slide, hinge, consecutive in qpos")
+    return addresses[0]
+
+
+def pose_of(qpos: np.ndarray, layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """(N, nq) qpos → the robots' centres (N, 2), m, and headings (N,), rad in [−π, π)."""
+    start = layout.pose_qpos
+    # The yaw joint is unbounded; the world's geometry wants a heading in one turn.
+    return qpos[:, start : start + 2].copy(), np.remainder(qpos[:, start + 2] + np.pi, 2 * np.pi) - np.pi
+
+
+def write_pose(qpos: np.ndarray, layout: Layout, rows: np.ndarray, poses: np.ndarray) -> None:
+    """Writes poses (len(rows), 3: x, y m; yaw rad) into the given rows of (N, nq) qpos, in place."""
+    qpos[rows, layout.pose_qpos : layout.pose_qpos + 3] = poses
+
+
 def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
     """Reads the world's indices and static geometry off a compiled model (see `Layout`)."""
     obj = mujoco.mjtObj
     chassis = _named(model, obj.mjOBJ_GEOM, CHASSIS_GEOM)
-    robot_body = int(model.body_rootid[model.geom_bodyid[chassis]])
-    joint = int(model.body_jntadr[robot_body])
-    if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
-        raise ValueError("the robot is not attached by a free joint")
-    free_qpos = int(model.jnt_qposadr[joint])
+    pose_qpos = base_qpos(model)
 
     # Poses of the IR sites in the robot frame: place the robot at the origin and read them off.
     data = mujoco.MjData(model)
     home = _named(model, obj.mjOBJ_KEY, HOME_KEYFRAME)
     mujoco.mj_resetDataKeyframe(model, data, home)
-    data.qpos[free_qpos : free_qpos + 7] = [0, 0, 0, 1, 0, 0, 0]
+    data.qpos[pose_qpos : pose_qpos + 3] = 0.0
     mujoco.mj_kinematics(model, data)
     sites = [_named(model, obj.mjOBJ_SITE, name) for name in IR_SITES]
     sensor_xy = data.site_xpos[sites, :2].copy()
@@ -267,12 +289,10 @@ def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
     rot = data.geom_xmat[obstacles].reshape(-1, 3, 3)[:, :2, :2]
     geomgroup = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
     geomgroup[OBSTACLE_GROUP] = 1
-    wheel = _named(model, obj.mjOBJ_GEOM, WHEEL_GEOMS[0])
     return Layout(
         n_substeps=n_substeps,
-        free_qpos=free_qpos,
+        pose_qpos=pose_qpos,
         actuators=np.array([_named(model, obj.mjOBJ_ACTUATOR, name) for name in WHEEL_ACTUATORS]),
-        wheel_radius=float(model.geom_size[wheel, 0]),
         robot_radius=float(model.geom_size[chassis, 0]),
         lamp_half=float(model.geom_size[lamp_geoms[0], 0]),
         sensor_xy=sensor_xy,

@@ -82,16 +82,16 @@ def _geom_rgba(model: mujoco.MjModel, geom: int) -> np.ndarray:
 def scene_geoms(model: mujoco.MjModel) -> list[SceneGeom]:
     """The geoms to draw: the arena and lamps in the world frame, the robot's visual geoms in its own frame.
 
-    The robot's collision-only geoms (wheel spheres, skids) are left out, but not its chassis, the body a
+    The robot's collision-only geoms are left out, but not its chassis, the body a
     viewer colours by emotion. IR sites are not geoms and are not drawn.
     """
     obj = mujoco.mjtObj
     layout_lamps = [mujoco.mj_name2id(model, obj.mjOBJ_GEOM, name) for name in model_lib.LAMP_GEOMS]
     chassis = model_lib._named(model, obj.mjOBJ_GEOM, model_lib.CHASSIS_GEOM)
     robot_root = int(model.body_rootid[model.geom_bodyid[chassis]])
-    free_qpos = int(model.jnt_qposadr[model.body_jntadr[robot_root]])
+    pose = model_lib.base_qpos(model)
     data = mujoco.MjData(model)
-    data.qpos[free_qpos : free_qpos + 7] = [0, 0, 0, 1, 0, 0, 0]  # robot frame = world frame
+    data.qpos[pose : pose + 3] = 0.0  # robot frame = world frame
     mujoco.mj_kinematics(model, data)
     geoms = []
     quat = np.zeros(4)

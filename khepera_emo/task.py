@@ -18,8 +18,6 @@ import pathlib
 from collections.abc import Callable
 from typing import Any
 
-import mujoco
-import mujoco.batch
 import numpy as np
 from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
@@ -139,7 +137,7 @@ class SurvivalTask(composer.Task):
         self.config = config or WorldConfig()
         self._arena = SurvivalArena(xml_path=arena_xml)
         self._robot = Khepera(xml_path=robot_xml)
-        self._arena.add_free_entity(self._robot)
+        self._arena.attach(self._robot)  # the robot brings its own planar joints
         timestep = float(self._arena.mjcf_model.option.timestep)
         n_substeps = model_lib.substeps(timestep, self.config.control_dt)
         model_lib.add_world_sensors(self._arena.mjcf_model, self._robot.mjcf_model, n_substeps)
@@ -178,9 +176,7 @@ class SurvivalTask(composer.Task):
         if self._built_random_state is None:
             self._built_random_state = random_state
         model = physics.model.ptr
-        # Rays see only the static obstacles, so a batch of one over the same model casts them for any state.
-        rays = mujoco.batch.Batch(model, 1, nthread=1)
-        self.core = world_lib.WorldCore(model, 1, self.config, self._generators, rays)
+        self.core = world_lib.WorldCore(model, 1, self.config, self._generators)
         # Composer reads every observable once at compile time for its shape; no noise is drawn for that.
         self._robot.readings = self.core.blank_observation()
 
@@ -192,10 +188,7 @@ class SurvivalTask(composer.Task):
         self._episodes += 1
         robots = np.array([0])
         pose = self.core.random_free_poses(robots)[0]
-        free = self.core.layout.free_qpos
-        physics.data.qpos[free : free + 2] = pose[:2]
-        physics.data.qpos[free + 2] = 0.0
-        physics.data.qpos[free + 3 : free + 7] = world_lib.yaw_quaternion(pose[2:])[0]
+        model_lib.write_pose(physics.data.qpos[None], self.core.layout, np.array([0]), pose[None])
         physics.forward()
         self.core.reset(robots, pose[None, :2], full=True)
         self._robot.readings = self.core.look(physics.data.qpos[None])

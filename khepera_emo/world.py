@@ -127,18 +127,6 @@ class CoreState:
     selected: np.ndarray
 
 
-def yaw_quaternion(yaw: np.ndarray) -> np.ndarray:
-    """(N,) yaw, rad → (N, 4) quaternions (w, x, y, z) of a rotation about z."""
-    half = 0.5 * np.asarray(yaw, dtype=float)
-    return np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], axis=-1)
-
-
-def heading_of(quat: np.ndarray) -> np.ndarray:
-    """(N, 4) quaternions (w, x, y, z) → (N,) yaw, rad: the heading of the robot's x axis in the plane."""
-    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
 class WorldCore:
     """The task's logic over MuJoCo arrays for N robots; it does not step physics itself.
 
@@ -147,8 +135,6 @@ class WorldCore:
         n_robots: N.
         config: the world parameters.
         generators: one numpy Generator per robot (see `seeding.world_generators`).
-        ray_batch: a `mujoco.batch.Batch` of N simulations of `model`, used to cast rays. Rays see only the
-            static obstacles (geom group 0), so the state of its simulations does not matter.
     """
 
     def __init__(
@@ -157,7 +143,6 @@ class WorldCore:
         n_robots: int,
         config: WorldConfig,
         generators: Sequence[np.random.Generator],
-        ray_batch: mujoco.batch.Batch,
     ):
         if len(generators) != n_robots:
             raise ValueError(f"got {len(generators)} generators: expected one per robot ({n_robots})")
@@ -165,7 +150,8 @@ class WorldCore:
         self.n_robots = n_robots
         self.layout = model_lib.read_layout(model, model_lib.substeps(model.opt.timestep, config.control_dt))
         self.generators = list(generators)
-        self._rays = ray_batch
+        # Rays see only the static obstacles (geom group 0), so one simulation of the model casts every robot's.
+        self._rays = mujoco.batch.Batch(model, 1, nthread=1)
         self._noise = np.empty((n_robots, _N_NOISE))
         self._usage = np.zeros(n_robots)
         n_lamps = self.layout.n_lamps
@@ -179,14 +165,10 @@ class WorldCore:
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
-        probes = ir_probe_rays()
-        # (8 · n_rays,) ray directions in the robot frame, grouped by sensor.
-        self._ir_ray_yaw = (self.layout.sensor_yaw[:, None] + probes.angle[None, :]).ravel()
-        self._ir_ray_sensor = np.repeat(np.arange(N_SENSORS), len(probes.angle))
-        self._n_ir_rays = len(self._ir_ray_yaw)
-        self._probes = probes
-        # Beyond this distance from every obstacle a robot's IR rays cannot read anything (see _cast), m.
-        self._ir_reach = probes.reach + float(np.linalg.norm(self.layout.sensor_xy, axis=1).max()) + 0.005
+        self._probes = ir_probe_rays()
+        # Beyond this distance from every obstacle a sensor's probe points cannot read anything, m (1 mm spare
+        # against rounding: a sensor cast needlessly reads 0 all the same).
+        self._ir_reach = self._probes.reach + 0.001
 
     # --- resets -------------------------------------------------------------------------------------------
 
@@ -250,7 +232,8 @@ class WorldCore:
             actions: (N, 2) left and right wheel speeds, in [−1, 1] (clipped).
 
         Returns:
-            (N, 2) wheel angular velocity targets, rad/s, for ctrl[layout.actuators].
+            (N, 2) wheel speed targets (the speed of each wheel's contact point along the heading), m/s, for
+            ctrl[layout.actuators].
 
         Raises:
             ValueError: actions of the wrong shape, or not finite.
@@ -265,16 +248,12 @@ class WorldCore:
         # SPEC §2: u = (|v_left| + |v_right|) / (2 v_max), from the commands after clipping.
         self._usage = 0.5 * np.abs(clipped).sum(axis=1)
         noise = 1.0 + self.config.motor_noise * (2.0 * self._noise[:, :2] - 1.0)
-        return clipped * noise * (self.config.v_max / self.layout.wheel_radius)
+        return clipped * noise * self.config.v_max
 
     def _draw_noise(self, robots: np.ndarray | None = None) -> None:
         """Draws the next step's noise of each robot (all by default) from its own generator."""
         for robot in range(self.n_robots) if robots is None else robots:
             self.generators[robot].random(out=self._noise[robot])
-
-    def _pose(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        free = self.layout.free_qpos
-        return qpos[:, free : free + 2].copy(), qpos[:, free + 2], heading_of(qpos[:, free + 3 : free + 7])
 
     def blank_observation(self) -> Observation:
         """An all-zero Observation of the right shapes, for code that needs shapes before the first reset."""
@@ -309,12 +288,12 @@ class WorldCore:
         robots = np.arange(self.n_robots) if robots is None else np.asarray(robots, dtype=int)
         self._draw_noise(robots)
         self._usage[robots] = 0.0
-        xy, z, heading = self._pose(qpos[robots])
+        xy, heading = model_lib.pose_of(qpos[robots], self.layout)
         s = self.state
         n, n_lamps = len(robots), self.layout.n_lamps
         lit = s.recovery_steps_left[robots] == 0
         open_now = s.window_steps_left[robots] > 0
-        proximity, light, _ = self._readings(robots, xy, z, heading, lit, open_now)
+        proximity, light, _ = self._readings(robots, xy, heading, lit, open_now)
         none = np.zeros((n, n_lamps), dtype=bool)
         return self._observation(
             robots, xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now
@@ -328,7 +307,7 @@ class WorldCore:
             history: (N, nhistory) MjData.history after the substeps.
         """
         cfg, layout, s = self.config, self.layout, self.state
-        xy, z, heading = self._pose(qpos)
+        xy, heading = model_lib.pose_of(qpos, self.layout)
         contacts = history[:, layout.contact_history].max(axis=2) > 0  # (N, 1 + n_lamps), any substep
         collision, bumped = contacts[:, 0], contacts[:, 1:]
 
@@ -340,7 +319,7 @@ class WorldCore:
         window_open = s.window_steps_left > 0
 
         everyone = slice(None)
-        proximity, light, window_light = self._readings(everyone, xy, z, heading, lit, window_open)
+        proximity, light, window_light = self._readings(everyone, xy, heading, lit, window_open)
 
         # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
         gained = cfg.energy_gain * window_light[:, list(REAR_SENSORS)].mean(axis=1)
@@ -417,37 +396,25 @@ class WorldCore:
             dead=energy <= 0.0,
         )
 
-    def _cast(
-        self, robots: np.ndarray | slice, xy: np.ndarray, pnt: np.ndarray, vec: np.ndarray, n_ir: int
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Casts the rays (the first n_ir are IR rays), skipping the IR rays of robots far from every obstacle.
+    def _cast(self, pnt: np.ndarray, vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Casts rays (R, 3) from `pnt` along `vec` against the obstacles: one call, whatever the robots.
 
-        A robot whose centre is farther than the IR range plus its sensors' offset from every obstacle reads 0
-        on every IR sensor whatever its rays hit, so its IR rays are not cast: the readings are the same, bit
-        for bit, and the ray cast — after physics the largest cost of a step — shrinks.
+        Rays see only the static obstacles (geom group 0), the same in every robot's arena, so all robots' rays go
+        to the core's one-simulation batch in one flat row: no call per robot, no padding to the batch's largest
+        count, and a robot's readings do not depend on its batch.
 
         Returns:
-            dist, geom: (n, rays) as `mujoco.batch.Batch.ray` gives them (−1 where not cast).
+            dist (R,), m (−1 for a miss), and geom (R,), the geom hit (−1 for a miss).
         """
-        n, n_rays = pnt.shape[:2]
-        sims = np.arange(self.n_robots)[robots]
-        near = obstacle_distance(self.layout, xy) < self._ir_reach
-        dist = np.full((n, n_rays), -1.0)
-        geom = np.full((n, n_rays), -1, dtype=np.int32)
-        group = self.layout.ray_geomgroup
-        if near.any():
-            dist[near], geom[near] = self._rays.ray(pnt[near], vec[near], geomgroup=group, ids=sims[near])
-        far = ~near
-        if far.any() and n_rays > n_ir:
-            d, g = self._rays.ray(pnt[far, n_ir:], vec[far, n_ir:], geomgroup=group, ids=sims[far])
-            dist[far, n_ir:], geom[far, n_ir:] = d, g
-        return dist, geom
+        if not len(pnt):
+            return np.zeros(0), np.zeros(0, dtype=np.int32)
+        dist, geom = self._rays.ray(pnt[None], vec[None], geomgroup=self.layout.ray_geomgroup)
+        return dist[0], geom[0]
 
     def _readings(
         self,
         robots: np.ndarray | slice,
         xy: np.ndarray,
-        z: np.ndarray,
         heading: np.ndarray,
         lit: np.ndarray,
         window_open: np.ndarray,
@@ -478,31 +445,34 @@ class WorldCore:
             lit[:, None, :] & (lamp_dist < cfg.light_range) & (np.abs(angle) < np.radians(cfg.light_half_angle))
         ).reshape(n, -1)
 
-        # One ray cast for all robots: the IR rays (8 sensors × n angles), then a line of sight from a sensor to
-        # a lamp for each (sensor, lamp) pair that could see light, packed to the batch's largest count.
-        n_los = int(candidate.sum(axis=1).max())
-        los = np.argsort(~candidate, axis=1, kind="stable")[:, :n_los]  # candidate pairs first
-        n_ir = self._n_ir_rays
-        pnt = np.empty((n, n_ir + n_los, 3))
-        vec = np.zeros((n, n_ir + n_los, 3))
-        pnt[:, :n_ir, :2] = sensor_xy[:, self._ir_ray_sensor]
-        pnt[:, n_ir:, :2] = np.take_along_axis(sensor_xy, los[..., None] // n_lamps, axis=1)
-        pnt[:, :, 2] = (z + layout.sensor_z)[:, None]
-        ir_yaw = heading[:, None] + self._ir_ray_yaw[None]
-        vec[:, :n_ir, 0], vec[:, :n_ir, 1] = np.cos(ir_yaw), np.sin(ir_yaw)
-        vec[:, n_ir:, :2] = np.take_along_axis(los_dir.reshape(n, -1, 2), los[..., None], axis=1)
-        dist, geom = self._cast(robots, xy, pnt, vec, n_ir)
+        # One ray cast for all robots: the IR rays of each sensor within reach of an obstacle (n probe directions
+        # each; a sensor with no obstacle within reach reads 0 whatever its rays would hit, so they are not cast),
+        # then a line of sight from a sensor to a lamp for each (sensor, lamp) pair that could see light.
+        near = obstacle_distance(layout, sensor_xy.reshape(-1, 2)).reshape(n, N_SENSORS) < self._ir_reach
+        n_probe_rays = len(self._probes.angle)
+        ir_yaw = (sensor_yaw[near][:, None] + self._probes.angle[None]).ravel()
+        ir_origin = np.repeat(sensor_xy[near], n_probe_rays, axis=0)
+        los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[candidate.ravel()]
+        los_dir = los_dir.reshape(-1, 2)[candidate.ravel()]
+        n_ir, n_los = len(ir_yaw), len(los_dir)
+        pnt = np.empty((n_ir + n_los, 3))
+        vec = np.zeros((n_ir + n_los, 3))
+        pnt[:n_ir, :2], pnt[n_ir:, :2] = ir_origin, los_origin
+        pnt[:, 2] = layout.sensor_z  # the robot is planar: its frame stays on the floor
+        vec[:n_ir, 0], vec[:n_ir, 1] = np.cos(ir_yaw), np.sin(ir_yaw)
+        vec[n_ir:, :2] = los_dir
+        dist, geom = self._cast(pnt, vec)
 
         noise = self._noise[robots]
-        reading = self._probes.reading(dist[:, :n_ir].reshape(n, N_SENSORS, -1))
+        ir_dist = np.full((n, N_SENSORS, n_probe_rays), -1.0)
+        ir_dist[near] = dist[:n_ir].reshape(-1, n_probe_rays)
+        reading = self._probes.reading(ir_dist)
         proximity = ir_noisy(reading, noise[:, 2 : 2 + N_SENSORS], cfg.proximity_noise) / PROXIMITY_MAX
 
         # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).
         seen = np.zeros((n, N_SENSORS * n_lamps), dtype=bool)
-        if n_los:
-            hit_lamp = geom[:, n_ir:] == layout.lamp_geoms[los % n_lamps]
-            rows = np.broadcast_to(np.arange(n)[:, None], los.shape)
-            seen[rows, los] = hit_lamp & np.take_along_axis(candidate, los, axis=1)
+        lamp_of_pair = np.broadcast_to(layout.lamp_geoms, (n, N_SENSORS, n_lamps)).reshape(n, -1)
+        seen[candidate] = geom[n_ir:] == lamp_of_pair[candidate]
         seen = seen.reshape(n, N_SENSORS, n_lamps)
 
         # Light (SPEC §1): a lit, visible lamp within range and ±60° lowers the reading by
@@ -619,7 +589,7 @@ class BatchedWorld:
         self._qpos = self.physics.bind("qpos")
         self._ctrl = self.physics.bind("ctrl")
         self._history = self.physics.bind("history")
-        self.core = WorldCore(self.model, n_robots, self.config, world_generators(seed, robots), self.physics)
+        self.core = WorldCore(self.model, n_robots, self.config, world_generators(seed, robots))
         self.n_robots = n_robots
         self.last: Observation | None = None
 
@@ -656,11 +626,7 @@ class BatchedWorld:
         robots = np.asarray(robots, dtype=int)
         poses = np.asarray(poses, dtype=float).reshape(len(robots), 3)
         self.physics.reset(robots, stage=mujoco.mjtStage.mjSTAGE_NONE)
-        free = self.layout.free_qpos
-        qpos = self._qpos
-        qpos[robots, free : free + 2] = poses[:, :2]
-        qpos[robots, free + 2] = 0.0
-        qpos[robots, free + 3 : free + 7] = yaw_quaternion(poses[:, 2])
+        model_lib.write_pose(self._qpos, self.layout, robots, poses)
         self.physics.forward(robots)
         self.core.reset(robots, poses[:, :2], full=full)
 

@@ -24,9 +24,10 @@
       <default class="wall">
         <geom material="wall"/>
       </default>
-      <!-- A brick of Michel's simulator: 20 x 50 mm (half sizes 0.01 x 0.025), 50 mm tall. -->
-      <default class="brick">
-        <geom size="0.01 0.025 0.025" material="brick"/>
+      <!-- A wall of a lamp's nest: a row of Michel's bricks (20 x 50 mm each, 50 mm tall) as one box, their
+           union (one geom instead of several: cheaper contacts and rays, the same surfaces). -->
+      <default class="nest_wall">
+        <geom material="brick"/>
       </default>
       <!-- A lamp: 34 x 34 mm, an obstacle too. -->
       <default class="lamp">
@@ -56,36 +57,21 @@
          axis: a robot on the axis does not see them (IR range 0.05 from sensors 0.023 off its centre). -->
     <body name="lamp_0_nest" pos="-0.25 0.46 0" euler="0 0 -90">
       <geom name="lamp_0" class="lamp" pos="0 0 0.025"/>
-      <geom name="lamp_0_back_0" class="brick" pos="-0.03 0.075 0.025"/>
-      <geom name="lamp_0_back_1" class="brick" pos="-0.03 0.025 0.025"/>
-      <geom name="lamp_0_back_2" class="brick" pos="-0.03 -0.025 0.025"/>
-      <geom name="lamp_0_back_3" class="brick" pos="-0.03 -0.075 0.025"/>
-      <geom name="lamp_0_left_a" class="brick" pos="-0.015 0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_0_left_b" class="brick" pos="0.035 0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_0_right_a" class="brick" pos="-0.015 -0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_0_right_b" class="brick" pos="0.035 -0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_0_back" class="nest_wall" pos="-0.03 0 0.025" size="0.01 0.1 0.025"/>
+      <geom name="lamp_0_left" class="nest_wall" pos="0.01 0.09 0.025" size="0.05 0.01 0.025"/>
+      <geom name="lamp_0_right" class="nest_wall" pos="0.01 -0.09 0.025" size="0.05 0.01 0.025"/>
     </body>
     <body name="lamp_1_nest" pos="0.46 0.2 0" euler="0 0 180">
       <geom name="lamp_1" class="lamp" pos="0 0 0.025"/>
-      <geom name="lamp_1_back_0" class="brick" pos="-0.03 0.075 0.025"/>
-      <geom name="lamp_1_back_1" class="brick" pos="-0.03 0.025 0.025"/>
-      <geom name="lamp_1_back_2" class="brick" pos="-0.03 -0.025 0.025"/>
-      <geom name="lamp_1_back_3" class="brick" pos="-0.03 -0.075 0.025"/>
-      <geom name="lamp_1_left_a" class="brick" pos="-0.015 0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_1_left_b" class="brick" pos="0.035 0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_1_right_a" class="brick" pos="-0.015 -0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_1_right_b" class="brick" pos="0.035 -0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_1_back" class="nest_wall" pos="-0.03 0 0.025" size="0.01 0.1 0.025"/>
+      <geom name="lamp_1_left" class="nest_wall" pos="0.01 0.09 0.025" size="0.05 0.01 0.025"/>
+      <geom name="lamp_1_right" class="nest_wall" pos="0.01 -0.09 0.025" size="0.05 0.01 0.025"/>
     </body>
     <body name="lamp_2_nest" pos="0.15 -0.46 0" euler="0 0 90">
       <geom name="lamp_2" class="lamp" pos="0 0 0.025"/>
-      <geom name="lamp_2_back_0" class="brick" pos="-0.03 0.075 0.025"/>
-      <geom name="lamp_2_back_1" class="brick" pos="-0.03 0.025 0.025"/>
-      <geom name="lamp_2_back_2" class="brick" pos="-0.03 -0.025 0.025"/>
-      <geom name="lamp_2_back_3" class="brick" pos="-0.03 -0.075 0.025"/>
-      <geom name="lamp_2_left_a" class="brick" pos="-0.015 0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_2_left_b" class="brick" pos="0.035 0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_2_right_a" class="brick" pos="-0.015 -0.09 0.025" euler="0 0 90"/>
-      <geom name="lamp_2_right_b" class="brick" pos="0.035 -0.09 0.025" euler="0 0 90"/>
+      <geom name="lamp_2_back" class="nest_wall" pos="-0.03 0 0.025" size="0.01 0.1 0.025"/>
+      <geom name="lamp_2_left" class="nest_wall" pos="0.01 0.09 0.025" size="0.05 0.01 0.025"/>
+      <geom name="lamp_2_right" class="nest_wall" pos="0.01 -0.09 0.025" size="0.05 0.01 0.025"/>
     </body>
   </worldbody>
 </mujoco>

@@ -49,7 +49,7 @@ def test_layout_matches_spec_sensor_poses():
     np.testing.assert_allclose(np.cos(np.radians(yaw - spec_deg)), 1.0, atol=1e-12)
     assert layout.n_substeps == 5
     assert layout.n_lamps == 3
-    assert layout.wheel_radius == pytest.approx(0.0065)
+    assert layout.robot_radius == pytest.approx(0.0275)
 
 
 def test_contact_history_layout_reads_each_substep():
@@ -57,9 +57,8 @@ def test_contact_history_layout_reads_each_substep():
     model = model_lib.compile_mjcf(model_lib.build_world_mjcf(0.05))
     layout = model_lib.read_layout(model, 5)
     data = mujoco.MjData(model)
-    free = layout.free_qpos
-    data.qpos[free : free + 3] = [0.5 - 0.0275 - 0.01, -0.25, 0.0]  # 10 mm from the east wall, facing it
-    data.ctrl[layout.actuators] = 15.0
+    model_lib.write_pose(data.qpos[None], layout, [0], [[0.5 - 0.0275 - 0.01, -0.25, 0.0]])  # 10 mm off the east wall
+    data.ctrl[layout.actuators] = 0.1  # m/s: full speed, facing the wall
     seen = []
     for _ in range(12):
         mujoco.mj_step(model, data, 5)

@@ -83,18 +83,20 @@ def test_the_wheel_servos_do_not_oscillate():
 
 
 def test_evaluate_passes_the_runner_setting_and_fails_a_coarse_one(reference):
-    """`evaluate` (the benchmark's table) agrees with the tests above, and the suite can fail: 2 × 25 ms (2.3×
-    faster physics) misses the speed, the paths and the servos by far (measured: −4.5 %, 17 and 28 mm, 33 %)."""
+    """`evaluate` (the benchmark's table) agrees with the tests above, and the suite can fail: 2 × 25 ms (2.2×
+    faster physics) misses the curve and the depth of an impact (measured: 1.8 mm off the reference's curve, 1.9 mm
+    into the wall, against 1.1 and 1.0 mm)."""
     assert all(fidelity.evaluate(SETTING, reference)["passes"].values())
     coarse = fidelity.evaluate(fidelity.PhysicsSetting(0.025), reference)
     failed = {name for name, ok in coarse["passes"].items() if not ok}
-    assert {"speed_error", "straight_mm", "curve_mm", "servo_overshoot"} <= failed
+    assert {"curve_mm", "depth_mm"} <= failed
 
 
 @pytest.mark.slow
 def test_a_million_robot_steps_of_random_control_stay_clean_and_inside():
     """100 robots × 10,000 steps, commands held for 1–50 steps: no MuJoCo warning or error (the autouse fixture
-    fails a test that warns), no NaN, no robot leaves the arena, tips over or sinks into an obstacle."""
+    fails a test that warns), no NaN, no robot leaves the arena or sinks into an obstacle (the
+    robot is planar: it cannot tip over)."""
     from khepera_emo.world import BatchedWorld, obstacle_distance
 
     n, steps = 100, 10_000
@@ -102,8 +104,7 @@ def test_a_million_robot_steps_of_random_control_stay_clean_and_inside():
     world.reset()
     rng = np.random.default_rng(3)
     commands, hold = rng.uniform(-1, 1, (n, 2)), rng.integers(1, 51, n)
-    free = world.layout.free_qpos
-    worst_wall, worst_obstacle, worst_height = 0.0, np.inf, 0.0
+    worst_wall, worst_obstacle = 0.0, np.inf
     for step in range(steps):
         hold -= 1
         change = hold <= 0
@@ -115,9 +116,7 @@ def test_a_million_robot_steps_of_random_control_stay_clean_and_inside():
             assert np.isfinite(qpos).all(), f"NaN in the state at step {step}"
             worst_wall = max(worst_wall, float(np.abs(observation.xy).max()))
             worst_obstacle = min(worst_obstacle, float(obstacle_distance(world.layout, observation.xy).min()))
-            worst_height = max(worst_height, float(np.abs(qpos[:, free + 2]).max()))
             errors = [world.physics.error(sim) for sim in range(n)]
             assert not any(errors), f"step {step}: {[e for e in errors if e][:3]}"
     assert worst_wall < 0.5 - world.layout.robot_radius + DEPTH
     assert worst_obstacle > world.layout.robot_radius - DEPTH
-    assert worst_height < 0.002  # m: the free joint's z stays at the floor (no tipping, no flying)

@@ -88,7 +88,7 @@ def test_scene_is_built_from_the_model(model):
     chassis = next(g for g in geoms if g.part == "chassis")
     assert chassis.kind == "cylinder" and chassis.size == pytest.approx((0.055, 0.055, 0.025))
     robot = {g.name for g in geoms if g.part == "robot"}
-    assert "khepera/left_wheel_visual" in robot and "khepera/left_wheel" not in robot  # collision spheres left out
+    assert {"khepera/left_wheel", "khepera/right_wheel", "khepera/chassis_top"} <= robot
 
 
 def test_animation_follows_pose_lamps_and_dominant_emotion(log, model):
