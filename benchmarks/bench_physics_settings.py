@@ -27,9 +27,9 @@ CANDIDATES = (
     fidelity.PhysicsSetting(0.05 / 4),
     fidelity.PhysicsSetting(0.05 / 3),
     fidelity.PhysicsSetting(0.025),
-    fidelity.PhysicsSetting(0.025, (("cone", "elliptic"), ("noslip_iterations", 10))),
     fidelity.PhysicsSetting(0.05),
     fidelity.PhysicsSetting(0.01, (("iterations", 10), ("tolerance", 1e-6))),
+    fidelity.PhysicsSetting(0.0125, (("iterations", 10), ("tolerance", 1e-6))),
 )
 
 
@@ -43,9 +43,10 @@ def _physics_step(setting: fidelity.PhysicsSetting):
     batch.forward(np.arange(N))
     ctrl = batch.bind("ctrl")
     rng = np.random.default_rng(0)
+    actuators = start.layout.actuators
 
     def step() -> None:
-        ctrl[...] = rng.uniform(-15.0, 15.0, (N, 2))  # rad/s: up to full speed (0.1 m/s / 6.5 mm)
+        ctrl[:, actuators] = rng.uniform(-fidelity.V_MAX, fidelity.V_MAX, (N, 2))  # m/s, up to full speed
         batch.step(nstep=setting.substeps)
 
     return step

@@ -58,10 +58,11 @@ def _worker(root: str, with_raw: bool, connection) -> None:
         raw.bind("qpos")[...] = np.asarray(batch.world._qpos)
         raw.forward(np.arange(N))
         ctrl, rng = raw.bind("ctrl"), np.random.default_rng(0)
-        substeps = batch.world.layout.n_substeps
+        layout, v_max = batch.world.layout, batch.world.config.v_max
+        substeps = layout.n_substeps
 
         def physics() -> None:
-            ctrl[...] = rng.uniform(-15.0, 15.0, (N, 2))
+            ctrl[:, layout.actuators] = rng.uniform(-v_max, v_max, (N, 2))  # m/s, as the world's command
             raw.step(nstep=substeps)
 
         steps["raw physics"] = physics

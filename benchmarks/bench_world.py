@@ -82,7 +82,7 @@ class _Curve:
 
 
 def _raw_model() -> tuple[mujoco.MjModel, model_lib.Layout, np.ndarray, float]:
-    """The world's model, its layout, N = 150 free start poses (x, y, yaw) and the full wheel speed, rad/s."""
+    """The world's model, its layout, N = 150 free start poses (x, y, yaw) and the full wheel speed, m/s."""
     config = WorldConfig()
     m = model_lib.compile_mjcf(model_lib.build_world_mjcf(config.control_dt))
     layout = model_lib.read_layout(m, model_lib.substeps(m.opt.timestep, config.control_dt))
@@ -93,15 +93,12 @@ def _raw_model() -> tuple[mujoco.MjModel, model_lib.Layout, np.ndarray, float]:
         xy = rng.uniform(low, high)
         if world_lib.obstacle_distance(layout, xy[None])[0] >= config.start_clearance:
             poses.append((*xy, rng.uniform(-np.pi, np.pi)))
-    return m, layout, np.array(poses), config.v_max / layout.wheel_radius
+    return m, layout, np.array(poses), config.v_max
 
 
 def _qpos(layout: model_lib.Layout, qpos0: np.ndarray, poses: np.ndarray) -> np.ndarray:
     qpos = np.tile(qpos0, (len(poses), 1))
-    free = layout.free_qpos
-    qpos[:, free : free + 2] = poses[:, :2]
-    qpos[:, free + 2] = 0.0
-    qpos[:, free + 3 : free + 7] = world_lib.yaw_quaternion(poses[:, 2])
+    model_lib.write_pose(qpos, layout, np.arange(len(poses)), poses)
     return qpos
 
 

@@ -175,10 +175,10 @@ class Layout:
         lamp_xy: (n_lamps, 2) lamp centres, m.
         lamp_geoms: (n_lamps,) geom ids of the lamps.
         lamp_axis: (n_lamps, 2) unit vectors from each lamp out through its nest's opening.
+        obstacle_geoms: (n_obstacles,) geom ids of the obstacle boxes (walls, nests' walls, lamps), in model order.
         obstacle_center: (n_obstacles, 2) centres of the obstacle boxes, m.
         obstacle_rot: (n_obstacles, 2, 2) box axes in world coordinates (columns).
         obstacle_half: (n_obstacles, 2) half extents along those axes, m.
-        ray_geomgroup: the geomgroup mask that makes rays see obstacles only.
         home_qpos: the home keyframe's qpos.
     """
 
@@ -194,10 +194,10 @@ class Layout:
     lamp_xy: np.ndarray
     lamp_geoms: np.ndarray
     lamp_axis: np.ndarray
+    obstacle_geoms: np.ndarray
     obstacle_center: np.ndarray
     obstacle_rot: np.ndarray
     obstacle_half: np.ndarray
-    ray_geomgroup: np.ndarray
     home_qpos: np.ndarray
 
     @property
@@ -286,9 +286,17 @@ def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
         & (model.geom_type == mujoco.mjtGeom.mjGEOM_BOX)
         & (model.body_weldid[model.geom_bodyid] == 0)
     )
-    rot = data.geom_xmat[obstacles].reshape(-1, 3, 3)[:, :2, :2]
-    geomgroup = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
-    geomgroup[OBSTACLE_GROUP] = 1
+    xmat = data.geom_xmat[obstacles].reshape(-1, 3, 3)
+    # The world treats obstacles as rectangles in the plane (`raycast.py`): boxes turned about z only, standing on
+    # the floor and taller than the sensors.
+    bottom = data.geom_xpos[obstacles, 2] - model.geom_size[obstacles, 2]
+    top = data.geom_xpos[obstacles, 2] + model.geom_size[obstacles, 2]
+    if not np.allclose(xmat[:, 2, 2], 1.0, atol=1e-12) or (bottom > sensor_z).any() or (top < sensor_z).any():
+        raise ValueError(
+            f"obstacle boxes {obstacles.tolist()}: expected boxes turned about z only, reaching from below to above "
+            f"the IR sensors' height {sensor_z} m"
+        )
+    rot = xmat[:, :2, :2]
     return Layout(
         n_substeps=n_substeps,
         pose_qpos=pose_qpos,
@@ -302,9 +310,9 @@ def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
         lamp_xy=data.geom_xpos[lamp_geoms, :2].copy(),
         lamp_geoms=lamp_geoms,
         lamp_axis=data.geom_xmat[lamp_geoms].reshape(-1, 3, 3)[:, :2, 0].copy(),
+        obstacle_geoms=obstacles.astype(np.int32),
         obstacle_center=data.geom_xpos[obstacles, :2].copy(),
         obstacle_rot=rot.copy(),
         obstacle_half=model.geom_size[obstacles, :2].copy(),
-        ray_geomgroup=geomgroup,
         home_qpos=model.key_qpos[home].copy(),
     )

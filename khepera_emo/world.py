@@ -32,6 +32,7 @@ import mujoco.batch
 import numpy as np
 
 from khepera_emo import model as model_lib
+from khepera_emo import raycast
 from khepera_emo.config import N_SENSORS, WorldConfig
 from khepera_emo.seeding import world_generators
 
@@ -150,8 +151,6 @@ class WorldCore:
         self.n_robots = n_robots
         self.layout = model_lib.read_layout(model, model_lib.substeps(model.opt.timestep, config.control_dt))
         self.generators = list(generators)
-        # Rays see only the static obstacles (geom group 0), so one simulation of the model casts every robot's.
-        self._rays = mujoco.batch.Batch(model, 1, nthread=1)
         self._noise = np.empty((n_robots, _N_NOISE))
         self._usage = np.zeros(n_robots)
         n_lamps = self.layout.n_lamps
@@ -166,8 +165,7 @@ class WorldCore:
             selected=np.zeros(n_robots, dtype=bool),
         )
         self._probes = ir_probe_rays()
-        # Beyond this distance from every obstacle a sensor's probe points cannot read anything, m (1 mm spare
-        # against rounding: a sensor cast needlessly reads 0 all the same).
+        # An IR ray's length: a hit beyond the farthest probe point reads nothing, m (1 mm spare against rounding).
         self._ir_reach = self._probes.reach + 0.001
 
     # --- resets -------------------------------------------------------------------------------------------
@@ -396,21 +394,6 @@ class WorldCore:
             dead=energy <= 0.0,
         )
 
-    def _cast(self, pnt: np.ndarray, vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Casts rays (R, 3) from `pnt` along `vec` against the obstacles: one call, whatever the robots.
-
-        Rays see only the static obstacles (geom group 0), the same in every robot's arena, so all robots' rays go
-        to the core's one-simulation batch in one flat row: no call per robot, no padding to the batch's largest
-        count, and a robot's readings do not depend on its batch.
-
-        Returns:
-            dist (R,), m (−1 for a miss), and geom (R,), the geom hit (−1 for a miss).
-        """
-        if not len(pnt):
-            return np.zeros(0), np.zeros(0, dtype=np.int32)
-        dist, geom = self._rays.ray(pnt[None], vec[None], geomgroup=self.layout.ray_geomgroup)
-        return dist[0], geom[0]
-
     def _readings(
         self,
         robots: np.ndarray | slice,
@@ -445,34 +428,26 @@ class WorldCore:
             lit[:, None, :] & (lamp_dist < cfg.light_range) & (np.abs(angle) < np.radians(cfg.light_half_angle))
         ).reshape(n, -1)
 
-        # One ray cast for all robots: the IR rays of each sensor within reach of an obstacle (n probe directions
-        # each; a sensor with no obstacle within reach reads 0 whatever its rays would hit, so they are not cast),
-        # then a line of sight from a sensor to a lamp for each (sensor, lamp) pair that could see light.
-        near = obstacle_distance(layout, sensor_xy.reshape(-1, 2)).reshape(n, N_SENSORS) < self._ir_reach
+        # Two ray casts for all robots, in the plane (`raycast.cast`): the IR rays (8 sensors × n probe directions),
+        # each only as long as the farthest probe point (a hit beyond it reads nothing); then a line of sight from a
+        # sensor to a lamp for each (sensor, lamp) pair that could see light.
         n_probe_rays = len(self._probes.angle)
-        ir_yaw = (sensor_yaw[near][:, None] + self._probes.angle[None]).ravel()
-        ir_origin = np.repeat(sensor_xy[near], n_probe_rays, axis=0)
-        los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[candidate.ravel()]
-        los_dir = los_dir.reshape(-1, 2)[candidate.ravel()]
-        n_ir, n_los = len(ir_yaw), len(los_dir)
-        pnt = np.empty((n_ir + n_los, 3))
-        vec = np.zeros((n_ir + n_los, 3))
-        pnt[:n_ir, :2], pnt[n_ir:, :2] = ir_origin, los_origin
-        pnt[:, 2] = layout.sensor_z  # the robot is planar: its frame stays on the floor
-        vec[:n_ir, 0], vec[:n_ir, 1] = np.cos(ir_yaw), np.sin(ir_yaw)
-        vec[n_ir:, :2] = los_dir
-        dist, geom = self._cast(pnt, vec)
+        ir_yaw = (sensor_yaw[:, :, None] + self._probes.angle).reshape(-1)
+        ir_origin = np.repeat(sensor_xy.reshape(-1, 2), n_probe_rays, axis=0)
+        ir_dir = np.stack([np.cos(ir_yaw), np.sin(ir_yaw)], axis=1)
+        ir_dist = raycast.cast(layout, ir_origin, ir_dir, self._ir_reach)[0].reshape(n, N_SENSORS, n_probe_rays)
+        pairs = candidate.ravel()
+        los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[pairs]
+        los_geom = raycast.cast(layout, los_origin, los_dir.reshape(-1, 2)[pairs])[1]
 
         noise = self._noise[robots]
-        ir_dist = np.full((n, N_SENSORS, n_probe_rays), -1.0)
-        ir_dist[near] = dist[:n_ir].reshape(-1, n_probe_rays)
         reading = self._probes.reading(ir_dist)
         proximity = ir_noisy(reading, noise[:, 2 : 2 + N_SENSORS], cfg.proximity_noise) / PROXIMITY_MAX
 
         # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).
         seen = np.zeros((n, N_SENSORS * n_lamps), dtype=bool)
         lamp_of_pair = np.broadcast_to(layout.lamp_geoms, (n, N_SENSORS, n_lamps)).reshape(n, -1)
-        seen[candidate] = geom[n_ir:] == lamp_of_pair[candidate]
+        seen[candidate] = los_geom == lamp_of_pair[candidate]
         seen = seen.reshape(n, N_SENSORS, n_lamps)
 
         # Light (SPEC §1): a lit, visible lamp within range and ±60° lowers the reading by
