@@ -179,6 +179,7 @@ class Layout:
         obstacle_center: (n_obstacles, 2) centres of the obstacle boxes, m.
         obstacle_rot: (n_obstacles, 2, 2) box axes in world coordinates (columns).
         obstacle_half: (n_obstacles, 2) half extents along those axes, m.
+        obstacle_bound: (n_obstacles,) radius of each box's bounding circle in the plane, m.
         home_qpos: the home keyframe's qpos.
     """
 
@@ -198,6 +199,7 @@ class Layout:
     obstacle_center: np.ndarray
     obstacle_rot: np.ndarray
     obstacle_half: np.ndarray
+    obstacle_bound: np.ndarray
     home_qpos: np.ndarray
 
     @property
@@ -314,5 +316,6 @@ def read_layout(model: mujoco.MjModel, n_substeps: int) -> Layout:
         obstacle_center=data.geom_xpos[obstacles, :2].copy(),
         obstacle_rot=rot.copy(),
         obstacle_half=model.geom_size[obstacles, :2].copy(),
+        obstacle_bound=np.hypot(model.geom_size[obstacles, 0], model.geom_size[obstacles, 1]),
         home_qpos=model.key_qpos[home].copy(),
     )

@@ -431,17 +431,15 @@ class WorldCore:
         # Two ray casts for all robots, in the plane (`raycast.cast`): the IR rays (8 sensors × n probe directions),
         # each only as long as the farthest probe point (a hit beyond it reads nothing); then a line of sight from a
         # sensor to a lamp for each (sensor, lamp) pair that could see light.
-        n_probe_rays = len(self._probes.angle)
-        ir_yaw = (sensor_yaw[:, :, None] + self._probes.angle).reshape(-1)
-        ir_origin = np.repeat(sensor_xy.reshape(-1, 2), n_probe_rays, axis=0)
-        ir_dir = np.stack([np.cos(ir_yaw), np.sin(ir_yaw)], axis=1)
-        ir_dist = raycast.cast(layout, ir_origin, ir_dir, self._ir_reach)[0].reshape(n, N_SENSORS, n_probe_rays)
+        ir_yaw = (sensor_yaw[:, :, None] + self._probes.angle).reshape(n * N_SENSORS, -1)
+        ir_dir = np.stack([np.cos(ir_yaw), np.sin(ir_yaw)], axis=2)
+        ir_dist = raycast.cast(layout, sensor_xy.reshape(-1, 2), ir_dir, self._ir_reach)[0]
         pairs = candidate.ravel()
         los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[pairs]
-        los_geom = raycast.cast(layout, los_origin, los_dir.reshape(-1, 2)[pairs])[1]
+        los_geom = raycast.cast(layout, los_origin, los_dir.reshape(-1, 1, 2)[pairs])[1][:, 0]
 
         noise = self._noise[robots]
-        reading = self._probes.reading(ir_dist)
+        reading = self._probes.reading(ir_dist.reshape(n, N_SENSORS, -1))
         proximity = ir_noisy(reading, noise[:, 2 : 2 + N_SENSORS], cfg.proximity_noise) / PROXIMITY_MAX
 
         # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).

@@ -40,7 +40,7 @@ def _random_rays(n: int, seed: int, axis_aligned: bool = False) -> tuple[np.ndar
 @pytest.mark.parametrize("axis_aligned", [False, True])
 def test_rays_hit_what_mujoco_hits_bit_for_bit(axis_aligned):
     origin, direction = _random_rays(5_000, seed=1, axis_aligned=axis_aligned)
-    dist, geom = raycast.cast(LAYOUT, origin, direction)
+    dist, geom = (a[:, 0] for a in raycast.cast(LAYOUT, origin, direction[:, None]))
     expected_dist, expected_geom = _mujoco_rays(origin, direction)
     assert (geom >= 0).mean() > 0.7 and (geom < 0).any()  # mostly hits, and misses from outside the arena
     np.testing.assert_array_equal(geom, expected_geom)
@@ -49,8 +49,9 @@ def test_rays_hit_what_mujoco_hits_bit_for_bit(axis_aligned):
 
 def test_a_short_ray_reports_every_hit_within_its_length():
     origin, direction = _random_rays(5_000, seed=2)
-    full, full_geom = raycast.cast(LAYOUT, origin, direction)
-    dist, geom = raycast.cast(LAYOUT, origin, direction, 0.06)
+    fans = np.stack([direction, -direction], axis=1)  # two rays from each origin
+    full, full_geom = raycast.cast(LAYOUT, origin, fans)
+    dist, geom = raycast.cast(LAYOUT, origin, fans, 0.06)
     within = (full >= 0) & (full <= 0.06)
     assert within.any() and not within.all()
     np.testing.assert_array_equal(dist[within], full[within])
@@ -60,8 +61,8 @@ def test_a_short_ray_reports_every_hit_within_its_length():
 
 def test_the_lamps_are_obstacles_and_no_ray_is_an_empty_answer():
     assert set(LAYOUT.lamp_geoms) <= set(LAYOUT.obstacle_geoms)
-    dist, geom = raycast.cast(LAYOUT, np.zeros((0, 2)), np.zeros((0, 2)))
-    assert dist.shape == geom.shape == (0,)
+    dist, geom = raycast.cast(LAYOUT, np.zeros((0, 2)), np.zeros((0, 1, 2)))
+    assert dist.shape == geom.shape == (0, 1)
 
 
 def test_an_obstacle_the_plane_caster_cannot_see_is_refused():
