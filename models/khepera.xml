@@ -18,7 +18,7 @@
         <geom group="3"/>
         <!-- The chassis touches obstacles (contype 2) and nothing else; frictionless (R14). -->
         <default class="chassis">
-          <geom type="cylinder" size="0.0275 0.0125" pos="0 0 0.0175" contype="2" conaffinity="2" condim="1" priority="1" mass="0.078"
+          <geom type="cylinder" size="0.0275 0.0125" pos="0 0 0.0175" contype="2" conaffinity="2" condim="1" priority="1" solref="0.02 0.5" mass="0.078"
             rgba="0.2 0.5 0.8 1"/>
         </default>
       </default>

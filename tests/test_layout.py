@@ -9,7 +9,7 @@ import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parent.parent / "khepera_emo"
 MODULES = sorted(path.stem for path in PACKAGE.glob("*.py") if path.stem != "__init__")
-WORLD_SIDE = ("config", "seeding", "model", "world")
+WORLD_SIDE = ("config", "seeding", "model", "raycast", "world")
 AGENT_SIDE = ("emotion", "triggering", "behaviors", "qnetworks", "controller")
 
 

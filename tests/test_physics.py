@@ -84,7 +84,7 @@ def test_the_wheel_servos_do_not_oscillate():
 
 def test_evaluate_passes_the_runner_setting_and_fails_a_coarse_one(reference):
     """`evaluate` (the benchmark's table) agrees with the tests above, and the suite can fail: 2 × 25 ms (2.2×
-    faster physics) misses the curve and the depth of an impact (measured: 1.8 mm off the reference's curve, 1.9 mm
+    faster physics) misses the curve and the depth of an impact (measured: 1.8 mm off the reference's curve, 1.2 mm
     into the wall, against 1.1 and 1.0 mm)."""
     assert all(fidelity.evaluate(SETTING, reference)["passes"].values())
     coarse = fidelity.evaluate(fidelity.PhysicsSetting(0.025), reference)

@@ -86,9 +86,7 @@ def test_exhausted_lamp_is_dark():
 
 
 def _bump_and_soak(world: BatchedWorld):
-    """Drive at lamp_2 until a window opens; spin round; stand with the back to the lamp, a step clear of it (a
-    robot that stops touching the lamp stays touching it, and a touch when the window closes opens the next one).
-    Returns the observations."""
+    """Drive at lamp_2 until a window opens; spin round; stand with the back to the lamp. Returns observations."""
     observations = []
     for _ in range(40):
         observations.append(world.step(np.array([[0.5, 0.5]])))
@@ -98,7 +96,6 @@ def _bump_and_soak(world: BatchedWorld):
         observations.append(world.step(np.array([[-1.0, 1.0]])))
         if abs(np.cos(observations[-1].heading[0] - NORTH)) > 0.99 and np.sin(observations[-1].heading[0]) > 0:
             break
-    observations.append(world.step(np.array([[0.3, 0.3]])))
     while observations[-1].window_open[0, 2]:
         observations.append(world.step(np.zeros((1, 2))))
     return observations
