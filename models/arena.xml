@@ -25,7 +25,7 @@
         <geom material="wall"/>
       </default>
       <!-- A wall of a lamp's nest: a row of Michel's bricks (20 x 50 mm each, 50 mm tall) as one box, their
-           union (one geom instead of several: cheaper contacts and rays, the same surfaces). -->
+           union (the same surfaces, fewer boxes for the ray caster to test). -->
       <default class="nest_wall">
         <geom material="brick"/>
       </default>
