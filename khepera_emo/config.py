@@ -67,7 +67,7 @@ class WorldConfig:
         v_max: wheel rim speed at full command, m/s; 0.1 m/s covers 5 mm per control step (SPEC §1).
         motor_noise: each wheel command is multiplied by U(1 − x, 1 + x) every step [chosen: 0.05].
         proximity_noise: an IR reading of 7 … 1022 × U(1 − x, 1 + x) [SPEC §1: ±10 %]; the probe table itself
-            (Michel's simulator, SPEC §1) is in `world.IR_PROBE_POINTS_MM` and `world.IR_PROBE_VALUES`.
+            (Michel's simulator, SPEC §1) is in `sensors.IR_PROBE_POINTS_MM` and `sensors.IR_PROBE_VALUES`.
         light_range: a lamp farther than this is not seen, m (Michel's simulator: 250 mm).
         light_half_angle: a lamp farther off the sensor axis than this is not seen, degrees (±60°).
         light_noise: ambient-light reading × U(1 − x, 1 + x) [SPEC §1: ±5 %].

@@ -18,51 +18,59 @@ import numpy as np
 from khepera_emo import model as model_lib
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def near_boxes(px, py, length, center, rot, half, near):  # pragma: no cover - compiled
+    """Writes into `near` the boxes within `length` of (px, py) (the distance to the box itself, not to its bounding
+    circle: long walls' circles would reach almost everywhere), in model order; returns how many there are."""
+    n_near = 0
+    for b in range(center.shape[0]):
+        ox, oy = px - center[b, 0], py - center[b, 1]
+        out_a = max(abs(ox * rot[b, 0, 0] + oy * rot[b, 1, 0]) - half[b, 0], 0.0)
+        out_c = max(abs(ox * rot[b, 0, 1] + oy * rot[b, 1, 1]) - half[b, 1], 0.0)
+        if out_a * out_a + out_c * out_c <= length * length:
+            near[n_near] = b
+            n_near += 1
+    return n_near
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def first_hit(px, py, dx, dy, near, n_near, center, rot, half, bound, geoms):  # pragma: no cover - compiled
+    """The nearest of the listed boxes that the ray from (px, py) along unit (dx, dy) hits: (distance m, geom id),
+    or (−1, −1) for a miss; of two hits at the same distance, the first listed."""
+    best, best_geom = np.inf, -1
+    for k in range(n_near):
+        b = near[k]
+        ox, oy = px - center[b, 0], py - center[b, 1]
+        # The bounding circle first: behind the ray, or beside it.
+        closest = -(ox * dx + oy * dy)
+        ax, ay = ox + closest * dx, oy + closest * dy
+        if closest < -bound[b] or ax * ax + ay * ay > bound[b] * bound[b]:
+            continue
+        # The slab test along the box's two axes.
+        enter, leave, miss = -np.inf, np.inf, False
+        for axis in range(2):
+            offset = ox * rot[b, 0, axis] + oy * rot[b, 1, axis]
+            slope = dx * rot[b, 0, axis] + dy * rot[b, 1, axis]
+            if slope == 0.0:
+                miss = miss or abs(offset) > half[b, axis]
+            else:
+                t1, t2 = (-half[b, axis] - offset) / slope, (half[b, axis] - offset) / slope
+                enter, leave = max(enter, min(t1, t2)), min(leave, max(t1, t2))
+        if not miss and enter <= leave and 0.0 <= enter < best:
+            best, best_geom = enter, geoms[b]
+    return (best, best_geom) if best_geom >= 0 else (-1.0, -1)
+
+
 @numba.njit(cache=True, nogil=True)
 def _cast(origin, direction, length, center, rot, half, bound, geoms, dist, geom):  # pragma: no cover - compiled
-    n_boxes = center.shape[0]
-    near = np.empty(n_boxes, dtype=np.int64)
+    near = np.empty(center.shape[0], dtype=np.int64)
     for s in range(origin.shape[0]):
         px, py = origin[s, 0], origin[s, 1]
-        # The boxes within the fan's length of its origin (the distance to the box itself: long walls' bounding
-        # circles would reach almost everywhere): for an IR sensor usually none.
-        n_near = 0
-        for b in range(n_boxes):
-            ox, oy = px - center[b, 0], py - center[b, 1]
-            out_a = max(abs(ox * rot[b, 0, 0] + oy * rot[b, 1, 0]) - half[b, 0], 0.0)
-            out_c = max(abs(ox * rot[b, 0, 1] + oy * rot[b, 1, 1]) - half[b, 1], 0.0)
-            if out_a * out_a + out_c * out_c <= length * length:
-                near[n_near] = b
-                n_near += 1
-        if n_near == 0:  # most sensors: nothing within an IR ray's length
-            for r in range(direction.shape[1]):
-                dist[s, r] = -1.0
-                geom[s, r] = -1
-            continue
+        n_near = near_boxes(px, py, length, center, rot, half, near)  # for an IR sensor usually none
         for r in range(direction.shape[1]):
-            dx, dy = direction[s, r, 0], direction[s, r, 1]
-            best, best_geom = np.inf, -1
-            for k in range(n_near):
-                b = near[k]
-                ox, oy = px - center[b, 0], py - center[b, 1]
-                # The bounding circle again: behind the ray, or beside it.
-                closest = -(ox * dx + oy * dy)
-                ax, ay = ox + closest * dx, oy + closest * dy
-                if closest < -bound[b] or ax * ax + ay * ay > bound[b] * bound[b]:
-                    continue
-                enter, leave, miss = -np.inf, np.inf, False
-                for axis in range(2):
-                    offset = ox * rot[b, 0, axis] + oy * rot[b, 1, axis]
-                    slope = dx * rot[b, 0, axis] + dy * rot[b, 1, axis]
-                    if slope == 0.0:
-                        miss = miss or abs(offset) > half[b, axis]
-                    else:
-                        t1, t2 = (-half[b, axis] - offset) / slope, (half[b, axis] - offset) / slope
-                        enter, leave = max(enter, min(t1, t2)), min(leave, max(t1, t2))
-                if not miss and enter <= leave and 0.0 <= enter < best:
-                    best, best_geom = enter, geoms[b]
-            dist[s, r] = best if best_geom >= 0 else -1.0
-            geom[s, r] = best_geom
+            dist[s, r], geom[s, r] = first_hit(
+                px, py, direction[s, r, 0], direction[s, r, 1], near, n_near, center, rot, half, bound, geoms
+            )
 
 
 def cast(

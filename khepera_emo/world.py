@@ -32,33 +32,11 @@ import mujoco.batch
 import numpy as np
 
 from khepera_emo import model as model_lib
-from khepera_emo import raycast
+from khepera_emo import sensors as sensors_lib
 from khepera_emo.config import N_SENSORS, WorldConfig
 from khepera_emo.seeding import world_generators
+from khepera_emo.sensors import REAR_SENSORS
 
-# Readings of Michel's Khepera simulator (SPEC §1).
-PROXIMITY_MAX = 1023.0  # IR reading when touching
-LIGHT_DARK = 500.0  # ambient-light reading in the dark
-LIGHT_BRIGHTEST = 50.0  # ambient-light reading at its brightest
-LIGHT_DROP = LIGHT_DARK - LIGHT_BRIGHTEST  # the most a lamp can lower a reading
-REAR_SENSORS = (6, 7)  # the two rear sensors, through which energy is taken (§3.1)
-
-# Michel's IR probe model (SPEC §1, the 2-D simulator's IRSensorDistanceValue): three chains of five probe points
-# in the sensor's frame (forward, lateral; mm), nearest first, and the value each point gives when it is the chain's
-# first point inside an obstacle. The reading is the sum of the three chains' values, capped at 1023.
-IR_PROBE_POINTS_MM = np.array(
-    [
-        [(4, 4), (8, 8), (16, 10), (26, 14), (40, 18)],  # left
-        [(12, 0), (20, 0), (32, 0), (44, 0), (58, 0)],  # centre
-        [(4, -4), (8, -8), (16, -10), (26, -14), (40, -18)],  # right
-    ],
-    dtype=float,
-)
-IR_PROBE_VALUES = np.array(
-    [[1023, 800, 600, 400, 60], [900, 750, 650, 160, 40], [1023, 800, 600, 400, 60]], dtype=float
-)
-# A reading below this is noise: replaced by a random integer 0 … IR_NOISE_FLOOR − 1 (SPEC §1).
-IR_NOISE_FLOOR = 7
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
 _N_NOISE = 2 + 2 * N_SENSORS
 
@@ -164,9 +142,7 @@ class WorldCore:
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
-        self._probes = ir_probe_rays()
-        # An IR ray's length: a hit beyond the farthest probe point reads nothing, m (1 mm spare against rounding).
-        self._ir_reach = self._probes.reach + 0.001
+        self.sensors = sensors_lib.Sensors(self.layout, config)
 
     # --- resets -------------------------------------------------------------------------------------------
 
@@ -291,7 +267,7 @@ class WorldCore:
         n, n_lamps = len(robots), self.layout.n_lamps
         lit = s.recovery_steps_left[robots] == 0
         open_now = s.window_steps_left[robots] > 0
-        proximity, light, _ = self._readings(robots, xy, heading, lit, open_now)
+        proximity, light, _ = self.sensors.read(xy, heading, lit, open_now, self._noise[robots, 2:])
         none = np.zeros((n, n_lamps), dtype=bool)
         return self._observation(
             robots, xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now
@@ -317,7 +293,7 @@ class WorldCore:
         window_open = s.window_steps_left > 0
 
         everyone = slice(None)
-        proximity, light, window_light = self._readings(everyone, xy, heading, lit, window_open)
+        proximity, light, window_light = self.sensors.read(xy, heading, lit, window_open, self._noise[:, 2:])
 
         # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
         gained = cfg.energy_gain * window_light[:, list(REAR_SENSORS)].mean(axis=1)
@@ -393,124 +369,6 @@ class WorldCore:
             motor_usage=usage.copy(),
             dead=energy <= 0.0,
         )
-
-    def _readings(
-        self,
-        robots: np.ndarray | slice,
-        xy: np.ndarray,
-        heading: np.ndarray,
-        lit: np.ndarray,
-        window_open: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """IR and light readings of SPEC §1, with one batched ray cast for the robots described.
-
-        Args:
-            robots: the robots (index array, or slice(None) for all) whose poses and lamp states are given.
-
-        Returns:
-            proximity (N, 8) and light (N, 8), normalised and noisy; and (N, 8) the noise-free normalised
-            light of the lamps whose window is open (what the rear sensors feed on).
-        """
-        cfg, layout = self.config, self.layout
-        n, n_lamps = len(xy), layout.n_lamps
-        cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
-        sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
-        sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
-        sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (N, 8)
-
-        # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
-        to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (N, 8, L, 2)
-        lamp_dist = np.linalg.norm(to_lamp, axis=3)
-        los_dir = to_lamp / lamp_dist[..., None]
-        angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
-        angle = (angle + np.pi) % (2 * np.pi) - np.pi
-        candidate = (
-            lit[:, None, :] & (lamp_dist < cfg.light_range) & (np.abs(angle) < np.radians(cfg.light_half_angle))
-        ).reshape(n, -1)
-
-        # Two ray casts for all robots, in the plane (`raycast.cast`): the IR rays (8 sensors × n probe directions),
-        # each only as long as the farthest probe point (a hit beyond it reads nothing); then a line of sight from a
-        # sensor to a lamp for each (sensor, lamp) pair that could see light.
-        ir_yaw = (sensor_yaw[:, :, None] + self._probes.angle).reshape(n * N_SENSORS, -1)
-        ir_dir = np.stack([np.cos(ir_yaw), np.sin(ir_yaw)], axis=2)
-        ir_dist = raycast.cast(layout, sensor_xy.reshape(-1, 2), ir_dir, self._ir_reach)[0]
-        pairs = candidate.ravel()
-        los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[pairs]
-        los_geom = raycast.cast(layout, los_origin, los_dir.reshape(-1, 1, 2)[pairs])[1][:, 0]
-
-        noise = self._noise[robots]
-        reading = self._probes.reading(ir_dist.reshape(n, N_SENSORS, -1))
-        proximity = ir_noisy(reading, noise[:, 2 : 2 + N_SENSORS], cfg.proximity_noise) / PROXIMITY_MAX
-
-        # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).
-        seen = np.zeros((n, N_SENSORS * n_lamps), dtype=bool)
-        lamp_of_pair = np.broadcast_to(layout.lamp_geoms, (n, N_SENSORS, n_lamps)).reshape(n, -1)
-        seen[candidate] = los_geom == lamp_of_pair[candidate]
-        seen = seen.reshape(n, N_SENSORS, n_lamps)
-
-        # Light (SPEC §1): a lit, visible lamp within range and ±60° lowers the reading by
-        # 450 · cos(1.5 · angle) · (range − dist) / range.
-        drop = np.where(seen, LIGHT_DROP * np.cos(1.5 * angle) * (cfg.light_range - lamp_dist) / cfg.light_range, 0.0)
-        reading = np.maximum(LIGHT_BRIGHTEST, LIGHT_DARK - drop.sum(axis=2))
-        light_noise = 1.0 + cfg.light_noise * (2.0 * noise[:, 2 + N_SENSORS :] - 1.0)
-        reading = np.clip(reading * light_noise, LIGHT_BRIGHTEST, LIGHT_DARK)
-        light = (LIGHT_DARK - reading) / LIGHT_DROP
-        window_light = np.minimum(1.0, (drop * window_open[:, None, :]).sum(axis=2) / LIGHT_DROP)
-        return proximity, light, window_light
-
-
-@dataclasses.dataclass(frozen=True)
-class IRProbeRays:
-    """Michel's probe points as rays from the sensor: one ray per distinct probe direction (SPEC §1).
-
-    A probe point counts as inside an obstacle when the ray towards it hits an obstacle at or before the point's
-    distance (in the plane, for convex obstacles, the same as the point lying inside or behind the obstacle's
-    near face).
-
-    Attributes:
-        angle: (n_rays,) ray directions off the sensor's axis, rad (9 rays: the centre chain's axis and four
-            directions on each side).
-        ray: (3, 5) the ray of each probe point (index into angle).
-        distance: (3, 5) each probe point's distance from the sensor, m.
-        reach: the farthest probe point, m: a sensor reads nothing with no obstacle this near.
-    """
-
-    angle: np.ndarray
-    ray: np.ndarray
-    distance: np.ndarray
-    reach: float
-
-    def reading(self, ray_dist: np.ndarray) -> np.ndarray:
-        """(N, 8, n_rays) hit distances (m, negative for no hit) → (N, 8) noise-free readings in 0 … 1023.
-
-        Each chain gives the value of its first probe point inside an obstacle (0 if none); the reading is the sum
-        of the three chains' values, capped at 1023.
-        """
-        hit = np.where(ray_dist >= 0, ray_dist, np.inf)[..., self.ray]  # (N, 8, 3, 5)
-        inside = hit <= self.distance
-        first = inside.argmax(axis=3)  # the nearest point inside (0 when none is; masked below)
-        value = np.where(inside.any(axis=3), IR_PROBE_VALUES[np.arange(3), first], 0.0)
-        return np.minimum(value.sum(axis=2), PROXIMITY_MAX)
-
-
-def ir_probe_rays() -> IRProbeRays:
-    """The rays that sample Michel's probe points (see `IRProbeRays`)."""
-    points = IR_PROBE_POINTS_MM / 1000.0
-    angles = np.round(np.degrees(np.arctan2(points[..., 1], points[..., 0])), 9)
-    unique, ray = np.unique(angles, return_inverse=True)
-    distance = np.hypot(points[..., 0], points[..., 1])
-    return IRProbeRays(np.radians(unique), ray.reshape(points.shape[:2]), distance, float(distance.max()))
-
-
-def ir_noisy(reading: np.ndarray, uniforms: np.ndarray, noise: float) -> np.ndarray:
-    """Michel's IR noise (SPEC §1) on noise-free readings, from one U(0, 1) draw per reading.
-
-    A reading below 7 becomes a random integer 0 … 6, one of 1023 stays 1023, any other is multiplied by
-    U(1 − noise, 1 + noise) and capped at 1023.
-    """
-    floor = np.floor(uniforms * IR_NOISE_FLOOR)
-    scaled = np.minimum(reading * (1.0 + noise * (2.0 * uniforms - 1.0)), PROXIMITY_MAX)
-    return np.where(reading < IR_NOISE_FLOOR, floor, np.where(reading >= PROXIMITY_MAX, PROXIMITY_MAX, scaled))
 
 
 def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:

@@ -8,7 +8,8 @@ import pytest
 from khepera_emo import behaviors
 from khepera_emo.behaviors import BEHAVIOURS, act, avoid_obstacles, seek_light, wall_following
 from khepera_emo.config import WorldConfig
-from khepera_emo.world import LIGHT_DARK, LIGHT_DROP, BatchedWorld, Observation, obstacle_distance
+from khepera_emo.sensors import LIGHT_DARK, LIGHT_DROP
+from khepera_emo.world import BatchedWorld, Observation, obstacle_distance
 
 FUNCTIONS = (avoid_obstacles, seek_light, wall_following)
 WALL = 0.5  # the inner faces of the outer walls are at x, y = ±0.5 m

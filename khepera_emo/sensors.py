@@ -1,0 +1,258 @@
+"""The Khepera's eight IR and eight ambient-light readings (SPEC §1), batched over robots, in one compiled kernel.
+
+The readings are Michel's Khepera simulator's: an IR sensor samples three chains of probe points and reads the
+value of each chain's first point inside an obstacle; a light sensor's reading drops for every lit lamp it sees
+within range and ±60° of its axis. `Sensors.read` computes the light geometry (sensor poses, the angle and
+distance to every lamp) with numpy, then one numba kernel per step does the rest for every robot: the IR rays
+against the obstacle boxes (`raycast.near_boxes`, `raycast.first_hit`), the probe table, each line of sight to a
+lamp, and the noise. The kernel does the same floating-point operations in the same order as the numpy code it
+replaced (tests/test_sensors.py keeps that code as its reference and compares them bit for bit); `np.arctan2` stays
+in numpy, whose SIMD arctan2 rounds differently from the C library's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numba
+import numpy as np
+
+from khepera_emo import model as model_lib
+from khepera_emo import raycast
+from khepera_emo.config import N_SENSORS, WorldConfig
+
+# Readings of Michel's Khepera simulator (SPEC §1).
+PROXIMITY_MAX = 1023.0  # IR reading when touching
+LIGHT_DARK = 500.0  # ambient-light reading in the dark
+LIGHT_BRIGHTEST = 50.0  # ambient-light reading at its brightest
+LIGHT_DROP = LIGHT_DARK - LIGHT_BRIGHTEST  # the most a lamp can lower a reading
+REAR_SENSORS = (6, 7)  # the two rear sensors, through which energy is taken (§3.1)
+
+# Michel's IR probe model (SPEC §1, the 2-D simulator's IRSensorDistanceValue): three chains of five probe points
+# in the sensor's frame (forward, lateral; mm), nearest first, and the value each point gives when it is the chain's
+# first point inside an obstacle. The reading is the sum of the three chains' values, capped at 1023.
+IR_PROBE_POINTS_MM = np.array(
+    [
+        [(4, 4), (8, 8), (16, 10), (26, 14), (40, 18)],  # left
+        [(12, 0), (20, 0), (32, 0), (44, 0), (58, 0)],  # centre
+        [(4, -4), (8, -8), (16, -10), (26, -14), (40, -18)],  # right
+    ],
+    dtype=float,
+)
+IR_PROBE_VALUES = np.array(
+    [[1023, 800, 600, 400, 60], [900, 750, 650, 160, 40], [1023, 800, 600, 400, 60]], dtype=float
+)
+# A reading below this is noise: replaced by a random integer 0 … IR_NOISE_FLOOR − 1 (SPEC §1).
+IR_NOISE_FLOOR = 7
+# The kernel sums a sensor's light drops lamp by lamp, as numpy's sum does for fewer than 8 terms (it sums 8 or more
+# pairwise).
+_MAX_LAMPS = 7
+
+
+@dataclasses.dataclass(frozen=True)
+class IRProbeRays:
+    """Michel's probe points as rays from the sensor: one ray per distinct probe direction (SPEC §1).
+
+    A probe point counts as inside an obstacle when the ray towards it hits an obstacle at or before the point's
+    distance (in the plane, for convex obstacles, the same as the point lying inside or behind the obstacle's
+    near face).
+
+    Attributes:
+        angle: (n_rays,) ray directions off the sensor's axis, rad (9 rays: the centre chain's axis and four
+            directions on each side).
+        ray: (3, 5) the ray of each probe point (index into angle).
+        distance: (3, 5) each probe point's distance from the sensor, m.
+        reach: the farthest probe point, m: a sensor reads nothing with no obstacle this near.
+    """
+
+    angle: np.ndarray
+    ray: np.ndarray
+    distance: np.ndarray
+    reach: float
+
+
+def ir_probe_rays() -> IRProbeRays:
+    """The rays that sample Michel's probe points (see `IRProbeRays`)."""
+    points = IR_PROBE_POINTS_MM / 1000.0
+    angles = np.round(np.degrees(np.arctan2(points[..., 1], points[..., 0])), 9)
+    unique, ray = np.unique(angles, return_inverse=True)
+    distance = np.hypot(points[..., 0], points[..., 1])
+    return IRProbeRays(np.radians(unique), ray.reshape(points.shape[:2]), distance, float(distance.max()))
+
+
+class Sensors:
+    """The readings of N robots at their poses, for one model and one config.
+
+    Args:
+        layout: the model's layout (sensor poses, lamps, obstacle boxes).
+        config: the world parameters (light range and angle, noise levels).
+
+    Raises:
+        ValueError: the model has more lamps than the kernel sums in numpy's order (7).
+    """
+
+    def __init__(self, layout: model_lib.Layout, config: WorldConfig):
+        if layout.n_lamps > _MAX_LAMPS:
+            raise ValueError(f"the model has {layout.n_lamps} lamps: expected at most {_MAX_LAMPS}")
+        self.layout = layout
+        self.config = config
+        self.probes = ir_probe_rays()
+        # An IR ray's length: a hit beyond the farthest probe point reads nothing, m (1 mm spare against rounding).
+        self.ir_reach = self.probes.reach + 0.001
+
+    def read(
+        self, xy: np.ndarray, heading: np.ndarray, lit: np.ndarray, window_open: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """IR and light readings of SPEC §1 for n robots.
+
+        Args:
+            xy: (n, 2) robot centres, m.
+            heading: (n,) yaws, rad.
+            lit: (n, n_lamps) the lamp is lit.
+            window_open: (n, n_lamps) the lamp's release window is open.
+            noise: (n, 16) U(0, 1) draws: 8 for the IR readings, then 8 for the light readings.
+
+        Returns:
+            proximity (n, 8) and light (n, 8), normalised and noisy; and (n, 8) the noise-free normalised
+            light of the lamps whose window is open (what the rear sensors feed on).
+        """
+        cfg, layout, probes = self.config, self.layout, self.probes
+        cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
+        sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
+        sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
+        sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (n, 8)
+
+        # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
+        to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (n, 8, L, 2)
+        lamp_dist = np.linalg.norm(to_lamp, axis=3)
+        los_dir = to_lamp / lamp_dist[..., None]
+        angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
+        angle = (angle + np.pi) % (2 * np.pi) - np.pi
+
+        n = len(xy)
+        proximity, light, window_light = np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS))
+        _read(
+            sensor_xy,
+            sensor_yaw,
+            lamp_dist,
+            angle,
+            los_dir,
+            np.ascontiguousarray(lit),
+            np.ascontiguousarray(window_open),
+            np.ascontiguousarray(noise, dtype=float),
+            probes.angle,
+            probes.ray,
+            probes.distance,
+            IR_PROBE_VALUES,
+            float(self.ir_reach),
+            float(cfg.proximity_noise),
+            float(cfg.light_range),
+            float(np.radians(cfg.light_half_angle)),
+            float(cfg.light_noise),
+            layout.obstacle_center,
+            layout.obstacle_rot,
+            layout.obstacle_half,
+            layout.obstacle_bound,
+            layout.obstacle_geoms,
+            layout.lamp_geoms,
+            proximity,
+            light,
+            window_light,
+        )
+        return proximity, light, window_light
+
+
+@numba.njit(cache=True, nogil=True)
+def _read(  # pragma: no cover - compiled
+    sensor_xy,
+    sensor_yaw,
+    lamp_dist,
+    angle,
+    los_dir,
+    lit,
+    window_open,
+    noise,
+    probe_angle,
+    probe_ray,
+    probe_distance,
+    probe_values,
+    ir_reach,
+    proximity_noise,
+    light_range,
+    half_angle,
+    light_noise,
+    center,
+    rot,
+    half,
+    bound,
+    geoms,
+    lamp_geoms,
+    proximity,
+    light,
+    window_light,
+):
+    n_boxes, n_rays, n_lamps = center.shape[0], probe_angle.shape[0], lamp_geoms.shape[0]
+    near = np.empty(n_boxes, dtype=np.int64)
+    every_box = np.arange(n_boxes)
+    ray_dist = np.empty(n_rays)
+    for r in range(sensor_xy.shape[0]):
+        for s in range(sensor_xy.shape[1]):
+            px, py = sensor_xy[r, s, 0], sensor_xy[r, s, 1]
+
+            # IR (SPEC §1): each chain's first probe point at or beyond its ray's hit gives the chain's value.
+            n_near = raycast.near_boxes(px, py, ir_reach, center, rot, half, near)
+            for k in range(n_rays):
+                if n_near == 0:  # most sensors: nothing within an IR ray's length
+                    ray_dist[k] = np.inf
+                    continue
+                yaw = sensor_yaw[r, s] + probe_angle[k]
+                hit = raycast.first_hit(
+                    px, py, math.cos(yaw), math.sin(yaw), near, n_near, center, rot, half, bound, geoms
+                )[0]
+                ray_dist[k] = hit if hit >= 0 else np.inf
+            reading = 0.0
+            for chain in range(probe_ray.shape[0]):
+                for point in range(probe_ray.shape[1]):
+                    if ray_dist[probe_ray[chain, point]] <= probe_distance[chain, point]:
+                        reading += probe_values[chain, point]
+                        break
+            reading = min(reading, PROXIMITY_MAX)
+            # Michel's noise: below 7 a random integer 0 … 6, 1023 stays, else × U(1 − x, 1 + x), capped.
+            u = noise[r, s]
+            if reading < IR_NOISE_FLOOR:
+                reading = math.floor(u * IR_NOISE_FLOOR)
+            elif reading < PROXIMITY_MAX:
+                reading = min(reading * (1.0 + proximity_noise * (2.0 * u - 1.0)), PROXIMITY_MAX)
+            proximity[r, s] = reading / PROXIMITY_MAX
+
+            # Light (SPEC §1): a lit lamp within range and ±60° whose line of sight first hits the lamp itself
+            # lowers the reading by 450 · cos(1.5 · angle) · (range − dist) / range.
+            total, fed = 0.0, 0.0
+            for lamp in range(n_lamps):
+                dist, off_axis = lamp_dist[r, s, lamp], angle[r, s, lamp]
+                drop = 0.0
+                if lit[r, lamp] and dist < light_range and abs(off_axis) < half_angle:
+                    seen = raycast.first_hit(
+                        px,
+                        py,
+                        los_dir[r, s, lamp, 0],
+                        los_dir[r, s, lamp, 1],
+                        every_box,
+                        n_boxes,
+                        center,
+                        rot,
+                        half,
+                        bound,
+                        geoms,
+                    )[1]
+                    if seen == lamp_geoms[lamp]:
+                        drop = LIGHT_DROP * math.cos(1.5 * off_axis) * (light_range - dist) / light_range
+                total += drop
+                fed += drop * (1.0 if window_open[r, lamp] else 0.0)
+            reading = max(LIGHT_BRIGHTEST, LIGHT_DARK - total)
+            reading = min(
+                max(reading * (1.0 + light_noise * (2.0 * noise[r, N_SENSORS + s] - 1.0)), LIGHT_BRIGHTEST), LIGHT_DARK
+            )
+            light[r, s] = (LIGHT_DARK - reading) / LIGHT_DROP
+            window_light[r, s] = min(1.0, fed / LIGHT_DROP)
