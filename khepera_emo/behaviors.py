@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numba
 import numpy as np
 
 from khepera_emo import model as model_lib
@@ -83,7 +84,7 @@ SPIN_LAG = 0.0  # rad
 # The flee stops when a front, diagonal or side sensor reads this (an obstacle about 32 mm ahead of it, Michel's
 # table): it stands still rather than scrape a nest's brick or run into a wall.
 FLEE_STOP = 0.5
-_FLEE_STOP_SENSORS = [0, 1, 2, 3, 4, 5]  # the six front sensors (side, diagonal, front)
+_FLEE_STOP_SENSORS = (0, 1, 2, 3, 4, 5)  # the six front sensors (side, diagonal, front)
 # The bearing of the nearest obstacle averages the sensors that read at least this share of the highest reading.
 NEAREST_SHARE = 0.5
 LIT_WEIGHT = 10.0  # … and a sensor that sees a lamp's light weighs up to 10 times more
@@ -187,6 +188,9 @@ class Phase:
     DONE = 3  # standing still until the next selection
 
 
+_LOOK, _SPIN, _FLEE, _DONE = Phase.LOOK, Phase.SPIN, Phase.FLEE, Phase.DONE  # as the kernels read them
+
+
 @dataclasses.dataclass
 class BehaviourMemory:
     """The behaviours' per-robot state (SPEC §6): avoid obstacles' committed spin. Arrays of leading axis N.
@@ -224,118 +228,118 @@ class BehaviourMemory:
         return len(self.phase)
 
 
-def _terms(readings: np.ndarray) -> np.ndarray:
-    """(N, 16) readings → (8, N) linear terms of `_build_weights`, exact whatever N (see _READING_QUANTUM)."""
-    # The readings less their thresholds, floored at 0, in units of _READING_QUANTUM (whole numbers); the product
-    # with the weights is then exact (see _READING_QUANTUM), and scaling it by a power of 2 is exact too.
-    units = np.rint(np.maximum(readings - _FLOOR, 0.0) * (1.0 / _READING_QUANTUM))
-    return (_WEIGHTS @ units.T) * _READING_QUANTUM
+# The behaviours are written out robot by robot in two compiled kernels, which do the same floating-point operations
+# in the same order for every robot whatever the batch (tests/test_behavior_kernels.py checks them against the numpy
+# code they replaced, bit for bit). Between them, numpy's arctan2 takes the bearings avoid obstacles commits to:
+# numpy's SIMD arctan2 rounds differently from the C library's that a kernel would call.
 
 
-def _forward_and_turn(readings: np.ndarray, terms: np.ndarray) -> np.ndarray:
-    """(N, 16) readings and their `_terms` → (2, 2, N) forward speeds (row 0) and turns (row 1, positive: left) of
-    seek light and wall following.
+@numba.njit(cache=True, nogil=True)
+def _avoid_looks(readings, behaviour, phase, c, s):  # pragma: no cover - compiled
+    """Marks the robots whose avoid obstacles takes a bearing this step (LOOK with an obstacle in range) and writes
+    the weighted sums (c, s) of their nearest obstacle's direction; returns the mask.
 
-    Forward speeds are in [0, 1], turns in about [−4, 4], before `_wheels` scales them together.
+    The bearing is that of the readings of at least NEAREST_SHARE of the highest one, each on its sensor's axis,
+    averaged by weight: the nearest obstacle's direction, not that of everything in range. Where two obstacles are
+    equally near (a lamp on one side, a brick of its nest on the other), the one that also lights its sensors wins:
+    each weight is multiplied by 1 + LIT_WEIGHT · light.
     """
-    n = len(readings)
-    plan = np.empty((2, 2, n))
-    # Seek light: each term over the total of its readings.
-    per_total = 1.0 / np.maximum(terms[3], _TINY)
-    forward, turn, tie = terms[0:3] * per_total
-    np.minimum(np.maximum(forward, 0.0), 1.0, out=plan[0, 0])
-    np.add(turn, np.maximum(tie, 0.0), out=plan[1, 0])
-    # … and, while it drives towards a light, away from the side where an obstacle that is not lit (a brick, not the
-    # lamp) is near, so that it slides round a nest's corner instead of pushing against it from outside. In
-    # proportion to its forward speed: spinning in place towards a light behind it needs no avoiding (a robot with
-    # a brick beside it and the lamp behind it would otherwise dither between the two turns).
-    proximity, light = readings[:, :N_SENSORS], readings[:, N_SENSORS:]
-    unlit = np.maximum(proximity - PROXIMITY_THRESHOLD, 0.0) * np.maximum(1.0 - light / SEEK_LIT, 0.0)
-    sideways = np.zeros(n)
-    for sensor in range(N_SENSORS):  # sensor by sensor: exact whatever the batch
-        sideways += unlit[:, sensor] * _SIN[sensor]
-    plan[1, 0] -= SEEK_AVOID * sideways * plan[0, 0]
-
-    # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front sensors
-    # (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
-    side = np.sign(terms[6])
-    away = terms[4] + side * terms[5]  # u_left or u_right
-    np.multiply(side, WALL_SIDE * WALL_TARGET - away, out=plan[1, 1])
-    np.maximum(1.0 - terms[7], 0.0, out=plan[0, 1])
-    return plan
+    n = readings.shape[0]
+    looks = np.zeros(n, dtype=np.bool_)
+    weight = np.empty(N_SENSORS)
+    for r in range(n):
+        if behaviour[r] != AVOID_OBSTACLES or phase[r] != _LOOK:
+            continue
+        highest = 0.0
+        for i in range(N_SENSORS):
+            weight[i] = max(readings[r, i] - PROXIMITY_THRESHOLD, 0.0)
+            highest = max(highest, weight[i])
+        if highest == 0.0:  # nothing in range: it looks again on the next step
+            continue
+        looks[r] = True
+        c[r], s[r] = 0.0, 0.0
+        for i in range(N_SENSORS):
+            w = weight[i] if weight[i] >= NEAREST_SHARE * highest else 0.0
+            w = w * (1.0 + LIT_WEIGHT * max(readings[r, N_SENSORS + i] - LIGHT_THRESHOLD, 0.0))
+            c[r] += w * _COS[i]
+            s[r] += w * _SIN[i]
+    return looks
 
 
-def _nearest_bearing(proximity: np.ndarray, light: np.ndarray) -> np.ndarray:
-    """(M, 8) proximity and light readings → (M,) bearing of the nearest obstacle, rad off the heading (+: left).
+@numba.njit(cache=True, nogil=True)
+def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels):  # pragma: no cover - compiled
+    """Every robot's wheel commands under its behaviour (see the module docstring), advancing avoid obstacles'
+    memory (phase, spin_steps, spin_direction: changed in place) of the robots it drives. `bearing` is the bearing
+    of the nearest obstacle (rad off the heading, + left) where `_avoid_looks` marked a robot."""
+    units = np.empty(N_READINGS)
+    terms = np.empty(_WEIGHTS.shape[0])
+    for r in range(readings.shape[0]):
+        if behaviour[r] == AVOID_OBSTACLES:
+            in_range, blocked = False, False
+            for i in range(N_SENSORS):
+                in_range = in_range or readings[r, i] > PROXIMITY_THRESHOLD
+            for i in _FLEE_STOP_SENSORS:
+                blocked = blocked or readings[r, i] >= FLEE_STOP
+            now = phase[r]
+            # LOOK with an obstacle in range: commit to the spin that puts its bearing straight behind (the shorter
+            # way; left from dead ahead, where the bearing's angle is 0 and the spin ±π).
+            if now == _LOOK and in_range:
+                spin = bearing[r] - np.pi if bearing[r] > 0.0 else bearing[r] + np.pi  # in (−π, π]: left when > 0
+                steps = np.int64(np.rint((abs(spin) + SPIN_LAG) / SPIN_RATE))
+                spin_steps[r] = 0 if abs(spin) * 2.0 < SPIN_RATE else steps  # already behind, within half a step
+                spin_direction[r] = 1 if spin >= 0.0 else -1
+                now = _SPIN
+            # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
+            if now == _SPIN and spin_steps[r] <= 0:
+                now = _FLEE
+            if now == _FLEE and (not in_range or blocked):
+                now = _DONE
+            wheels[r, 0], wheels[r, 1] = 0.0, 0.0
+            if now == _SPIN:
+                wheels[r, 0], wheels[r, 1] = -float(spin_direction[r]), float(spin_direction[r])
+                spin_steps[r] -= 1
+            elif now == _FLEE:
+                wheels[r, 0], wheels[r, 1] = 1.0, 1.0
+            phase[r] = now
+            continue
 
-    The readings of at least NEAREST_SHARE of the highest one, each on its sensor's axis, averaged by weight: the
-    nearest obstacle's direction, not that of everything in range. Where two obstacles are equally near (a lamp on one
-    side, a brick of its nest on the other), the one that also lights its sensors wins: each weight is multiplied by
-    1 + LIT_WEIGHT · light. Written out sensor by sensor, so that a robot's bearing does not depend on the robots
-    beside it, to the last bit.
-    """
-    weight = np.maximum(proximity - PROXIMITY_THRESHOLD, 0.0)
-    weight = np.where(weight >= NEAREST_SHARE * weight.max(axis=1, keepdims=True), weight, 0.0)
-    weight = weight * (1.0 + LIT_WEIGHT * np.maximum(light - LIGHT_THRESHOLD, 0.0))
-    c = np.zeros(len(proximity))
-    s = np.zeros(len(proximity))
-    for sensor in range(N_SENSORS):
-        c += weight[:, sensor] * _COS[sensor]
-        s += weight[:, sensor] * _SIN[sensor]
-    return np.arctan2(s, c)
-
-
-def _avoid(readings: np.ndarray, memory: BehaviourMemory, rows: np.ndarray) -> np.ndarray:
-    """Avoid obstacles' wheel commands (len(rows), 2) for the listed robots, advancing their memory by one step.
-
-    Args:
-        readings: (N, 16) readings of all robots.
-        memory: the memory of all N robots; only `rows` are read and changed.
-        rows: indices of the robots driven by avoid obstacles this step.
-    """
-    proximity = readings[rows, :N_SENSORS]
-    in_range = (proximity > PROXIMITY_THRESHOLD).any(axis=1)
-    phase = memory.phase[rows]
-    # LOOK with an obstacle in range: commit to the spin that puts its bearing straight behind (the shorter way;
-    # left from dead ahead, where the bearing's angle is 0 and the spin ±π).
-    commit = (phase == Phase.LOOK) & in_range
-    bearing = _nearest_bearing(proximity, readings[rows, N_SENSORS:])
-    spin = np.where(bearing > 0.0, bearing - np.pi, bearing + np.pi)  # in (−π, π]: left when positive
-    steps = np.rint((np.abs(spin) + SPIN_LAG) / SPIN_RATE).astype(np.int64)
-    steps = np.where(np.abs(spin) * 2.0 < SPIN_RATE, 0, steps)  # already behind, within half a step's turn
-    memory.spin_steps[rows] = np.where(commit, steps, memory.spin_steps[rows])
-    memory.spin_direction[rows] = np.where(commit, np.where(spin >= 0.0, 1, -1), memory.spin_direction[rows])
-    phase = np.where(commit, Phase.SPIN, phase)
-    # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
-    spin_steps = memory.spin_steps[rows]
-    phase = np.where((phase == Phase.SPIN) & (spin_steps <= 0), Phase.FLEE, phase)
-    blocked = (proximity[:, _FLEE_STOP_SENSORS] >= FLEE_STOP).any(axis=1)
-    phase = np.where((phase == Phase.FLEE) & (~in_range | blocked), Phase.DONE, phase)
-
-    wheels = np.zeros((len(rows), 2))
-    spinning = phase == Phase.SPIN
-    direction = memory.spin_direction[rows].astype(float)
-    wheels[spinning, 0] = -direction[spinning]
-    wheels[spinning, 1] = direction[spinning]
-    wheels[phase == Phase.FLEE] = 1.0
-    memory.spin_steps[rows] = spin_steps - spinning
-    memory.phase[rows] = phase
-    return wheels
-
-
-def _wheels(plan: np.ndarray) -> np.ndarray:
-    """(2, N) forward speeds (row 0) and turns (row 1, positive: left) → (N, 2) left and right wheel commands.
-
-    Both are divided by max(1, |fwd| + |turn|), which keeps the wheels in [−1, 1] and their ratio (the curve). The
-    sum and difference come first, then one division each: rounding cannot then take a wheel past ±1.
-    """
-    forward, turn = plan
-    size = np.abs(plan)
-    size = np.maximum(size[0] + size[1], 1.0)
-    wheels = np.empty((len(forward), 2))
-    np.divide(forward - turn, size, out=wheels[:, 0])
-    np.divide(forward + turn, size, out=wheels[:, 1])
-    return wheels
+        # The linear terms of `_build_weights`, exact in any order (see _READING_QUANTUM): the readings less their
+        # thresholds, floored at 0, in units of _READING_QUANTUM (whole numbers), times the weights.
+        for j in range(N_READINGS):
+            units[j] = np.rint(max(readings[r, j] - _FLOOR[j], 0.0) * (1.0 / _READING_QUANTUM))
+        for k in range(terms.shape[0]):
+            total = 0.0
+            for j in range(N_READINGS):
+                total += _WEIGHTS[k, j] * units[j]
+            terms[k] = total * _READING_QUANTUM
+        if behaviour[r] == SEEK_LIGHT:
+            # Each term of the steering law over the total of its readings.
+            per_total = 1.0 / max(terms[3], _TINY)
+            forward = min(max(terms[0] * per_total, 0.0), 1.0)
+            turn = terms[1] * per_total + max(terms[2] * per_total, 0.0)
+            # … and, while it drives towards a light, away from the side where an obstacle that is not lit (a brick,
+            # not the lamp) is near, so that it slides round a nest's corner instead of pushing against it from
+            # outside. In proportion to its forward speed: spinning in place towards a light behind it needs no
+            # avoiding (a robot with a brick beside it and the lamp behind it would otherwise dither between the two
+            # turns).
+            sideways = 0.0
+            for i in range(N_SENSORS):
+                unlit = max(readings[r, i] - PROXIMITY_THRESHOLD, 0.0) * max(
+                    1.0 - readings[r, N_SENSORS + i] / SEEK_LIT, 0.0
+                )
+                sideways += unlit * _SIN[i]
+            turn -= SEEK_AVOID * sideways * forward
+        else:
+            # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front
+            # sensors (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
+            side = np.sign(terms[6])
+            turn = side * (WALL_SIDE * WALL_TARGET - (terms[4] + side * terms[5]))  # u_left or u_right
+            forward = max(1.0 - terms[7], 0.0)
+        # Both wheels divided by max(1, |fwd| + |turn|), which keeps them in [−1, 1] and their ratio (the curve).
+        # The sum and difference come first, then one division each: rounding cannot then take a wheel past ±1.
+        size = max(abs(forward) + abs(turn), 1.0)
+        wheels[r, 0] = (forward - turn) / size
+        wheels[r, 1] = (forward + turn) / size
 
 
 def _behaviour(readings: np.ndarray, index: int, memory: BehaviourMemory | None = None) -> np.ndarray:
@@ -431,13 +435,11 @@ def act(
         if selected.shape != (n,):
             raise ValueError(f"selected of shape {selected.shape}: expected ({n},) booleans")
         memory.reset(selected)
-    terms = _terms(readings)
-    plan = _forward_and_turn(readings, terms).reshape(2, 2 * n)
-    reactive = behaviour != AVOID_OBSTACLES
-    rows = np.flatnonzero(reactive)
+    c, s = np.zeros(n), np.zeros(n)
+    looks = _avoid_looks(readings, behaviour, memory.phase, c, s)
+    bearing = np.zeros(n)
+    if looks.any():
+        bearing[looks] = np.arctan2(s[looks], c[looks])
     wheels = np.empty((n, 2))
-    wheels[rows] = _wheels(np.take(plan, (behaviour[rows] - 1) * n + rows, axis=1))
-    avoiding = np.flatnonzero(~reactive)
-    if len(avoiding):
-        wheels[avoiding] = _avoid(readings, memory, avoiding)
+    _act(readings, behaviour, bearing, memory.phase, memory.spin_steps, memory.spin_direction, wheels)
     return wheels
