@@ -35,10 +35,10 @@ curve is kept. Full speed (1) covers 5 mm per control step; opposite wheels spin
   no wall in sight on the six front sensors it drives straight on at full speed. It can get stuck against a wall;
   that is expected (SPEC §6: avoid obstacles gets it out).
 
-Seek light and wall following are computed together, for every robot, by one weighted sum of the readings and a few
-element-wise operations (`_forward_and_turn`); avoid obstacles steps its memory for the robots it drives (`_avoid`);
-`act` picks each robot's chosen one. Every robot's commands are computed alike
-whatever the batch, to the last bit (SPEC §2: a robot's trajectory does not depend on the robots beside it).
+Seek light and wall following are weighted sums of the readings (`_build_weights`) and a few element-wise
+operations; avoid obstacles steps its memory. `act` runs them for every robot in two compiled kernels (`_avoid_looks`,
+`_act`), robot by robot, so every robot's commands are computed alike whatever the batch, to the last bit (SPEC §2: a
+robot's trajectory does not depend on the robots beside it).
 """
 
 from __future__ import annotations

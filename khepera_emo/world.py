@@ -33,6 +33,7 @@ import numpy as np
 
 from khepera_emo import model as model_lib
 from khepera_emo import sensors as sensors_lib
+from khepera_emo import world_step
 from khepera_emo.config import N_SENSORS, WorldConfig
 from khepera_emo.seeding import world_generators
 from khepera_emo.sensors import REAR_SENSORS
@@ -143,6 +144,18 @@ class WorldCore:
             selected=np.zeros(n_robots, dtype=bool),
         )
         self.sensors = sensors_lib.Sensors(self.layout, config)
+        self._advance_params = tuple(
+            float(getattr(config, name))
+            for name in (
+                "energy_gain",
+                "c_idle",
+                "c_motor",
+                "still_threshold",
+                "restlessness_up",
+                "restlessness_down",
+                "temperature_rate",
+            )
+        )
 
     # --- resets -------------------------------------------------------------------------------------------
 
@@ -281,43 +294,47 @@ class WorldCore:
             history: (N, nhistory) MjData.history after the substeps.
         """
         cfg, layout, s = self.config, self.layout, self.state
+        n, n_lamps = self.n_robots, layout.n_lamps
         xy, heading = model_lib.pose_of(qpos, self.layout)
-        contacts = history[:, layout.contact_history].max(axis=2) > 0  # (N, 1 + n_lamps), any substep
-        collision, bumped = contacts[:, 0], contacts[:, 1:]
-
-        # Lamps (§3.1): a bump on a lit lamp with no open window opens one and spends one of its K windows.
-        lit = s.recovery_steps_left == 0
-        opens = bumped & lit & (s.window_steps_left == 0) & (s.windows_left > 0)
-        s.window_steps_left[opens] = cfg.window_steps
-        s.windows_left[opens] -= 1
-        window_open = s.window_steps_left > 0
-
+        collision, bumped = np.empty(n, dtype=bool), np.empty((n, n_lamps), dtype=bool)
+        lit, window_open = np.empty((n, n_lamps), dtype=bool), np.empty((n, n_lamps), dtype=bool)
+        # Contacts on any substep; lamps (§3.1): a bump on a lit lamp with no open window opens one.
+        world_step.open_windows(
+            history,
+            layout.contact_history,
+            s.recovery_steps_left,
+            s.window_steps_left,
+            s.windows_left,
+            int(cfg.window_steps),
+            collision,
+            bumped,
+            lit,
+            window_open,
+        )
         everyone = slice(None)
         proximity, light, window_light = self.sensors.read(xy, heading, lit, window_open, self._noise[:, 2:])
-
-        # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
-        gained = cfg.energy_gain * window_light[:, list(REAR_SENSORS)].mean(axis=1)
-        spent = cfg.c_idle + cfg.c_motor * self._usage
-        s.energy = np.clip(s.energy - spent + gained, 0.0, 1.0)
-
-        # Window countdown; a lamp whose last window closes is exhausted and dark for R steps.
-        s.window_steps_left[window_open] -= 1
-        exhausted = window_open & (s.window_steps_left == 0) & (s.windows_left == 0)
-        recovering = s.recovery_steps_left > 0
-        s.recovery_steps_left[recovering] -= 1
-        relit = recovering & (s.recovery_steps_left == 0)
-        s.windows_left[relit] = cfg.windows_per_lamp
-        s.recovery_steps_left[exhausted] = cfg.recovery_steps
-
-        # Restlessness (SPEC §3): reset by a selection, then up while standing still, down while moving.
-        s.restlessness[s.selected] = 0.0
-        s.selected[:] = False
-        still = np.hypot(*(xy - s.prev_xy).T) < cfg.still_threshold
-        s.restlessness = np.clip(
-            s.restlessness + np.where(still, cfg.restlessness_up, -cfg.restlessness_down), 0.0, 1.0
+        # Energy (SPEC §2), the windows' countdown, restlessness and temperature (SPEC §3).
+        gained = np.empty(n)
+        world_step.advance(
+            window_light,
+            REAR_SENSORS,
+            self._usage,
+            xy,
+            s.prev_xy,
+            s.selected,
+            window_open,
+            s.window_steps_left,
+            s.windows_left,
+            s.recovery_steps_left,
+            s.energy,
+            s.restlessness,
+            s.temperature,
+            self._advance_params,
+            int(cfg.windows_per_lamp),
+            int(cfg.recovery_steps),
+            gained,
         )
         s.prev_xy = xy
-        s.temperature = s.temperature + cfg.temperature_rate * (self._usage - s.temperature)
         return self._observation(everyone, xy, heading, proximity, light, collision, bumped, gained, window_open)
 
     def _observation(
@@ -339,20 +356,21 @@ class WorldCore:
         """
         cfg, s = self.config, self.state
         energy, usage = s.energy[robots], self._usage[robots]
-        lamp_dist = np.linalg.norm(xy[:, None, :] - self.layout.lamp_xy[None], axis=2)
-        smell = (window_open & (lamp_dist < cfg.odour_radius)).any(axis=1)
-        sensations = np.stack(
-            [
-                1.0 - energy,  # hunger
-                collision.astype(float),  # pain
-                s.restlessness[robots],  # restlessness
-                s.temperature[robots],  # temperature
-                gained / cfg.energy_gain if cfg.energy_gain > 0 else np.zeros_like(gained),  # eating
-                smell.astype(float),  # smell
-                light.max(axis=1),  # warmth
-                proximity.max(axis=1),  # proximity
-            ],
-            axis=1,
+        sensations = np.empty((len(xy), N_SENSORS))
+        world_step.sensations(
+            energy,
+            collision,
+            s.restlessness[robots],
+            s.temperature[robots],
+            gained,
+            window_open,
+            xy,
+            self.layout.lamp_xy,
+            light,
+            proximity,
+            float(cfg.energy_gain),
+            float(cfg.odour_radius),
+            sensations,
         )
         return Observation(
             xy=xy,

@@ -1,0 +1,163 @@
+"""The world core's arithmetic of a control step (SPEC §2, §3, §3.1), robot by robot in compiled kernels.
+
+`world.WorldCore.observe` calls `open_windows` after the physics substeps (contacts and lamps), then the sensors
+(`sensors.Sensors.read`), then `advance` (energy, the lamps' windows, restlessness, temperature) and `sensations`.
+Each kernel does the same floating-point operations in the same order as the numpy code it replaced
+(tests/test_world_step.py keeps that code as its reference and compares them bit for bit), and writes only the rows
+and arrays it is given, so that a robot's values do not depend on its batch.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+
+@numba.njit(cache=True, nogil=True)
+def open_windows(  # pragma: no cover - compiled
+    history,
+    contact_history,
+    recovery_steps_left,
+    window_steps_left,
+    windows_left,
+    window_steps,
+    collision,
+    bumped,
+    lit,
+    window_open,
+):
+    """Contacts of the step and the lamps' release windows (SPEC §3.1), before the readings.
+
+    Args:
+        history: (N, nhistory) MjData.history after the substeps.
+        contact_history: (1 + L, n_substeps) indices into a history row of the chassis contact sensor's values
+            (row 0) and each lamp's, one per substep.
+        recovery_steps_left, window_steps_left, windows_left: (N, L) the lamps' state (`world.CoreState`);
+            the last two are changed in place.
+        window_steps: W, steps of a release window.
+        collision: (N,) out: the chassis touched an obstacle on some substep.
+        bumped: (N, L) out: the chassis touched that lamp on some substep.
+        lit: (N, L) out: the lamp is lit (not recovering).
+        window_open: (N, L) out: the lamp's window is open during this step.
+    """
+    n_substeps = contact_history.shape[1]
+    for r in range(history.shape[0]):
+        touched = False
+        for k in range(n_substeps):
+            touched = touched or history[r, contact_history[0, k]] > 0
+        collision[r] = touched
+        for lamp in range(window_open.shape[1]):
+            touched = False
+            for k in range(n_substeps):
+                touched = touched or history[r, contact_history[1 + lamp, k]] > 0
+            bumped[r, lamp] = touched
+            # A bump on a lit lamp with no open window opens one and spends one of its K windows.
+            lit[r, lamp] = recovery_steps_left[r, lamp] == 0
+            if touched and lit[r, lamp] and window_steps_left[r, lamp] == 0 and windows_left[r, lamp] > 0:
+                window_steps_left[r, lamp] = window_steps
+                windows_left[r, lamp] -= 1
+            window_open[r, lamp] = window_steps_left[r, lamp] > 0
+
+
+@numba.njit(cache=True, nogil=True)
+def advance(  # pragma: no cover - compiled
+    window_light,
+    rear_sensors,
+    usage,
+    xy,
+    prev_xy,
+    selected,
+    window_open,
+    window_steps_left,
+    windows_left,
+    recovery_steps_left,
+    energy,
+    restlessness,
+    temperature,
+    params,
+    windows_per_lamp,
+    recovery_steps,
+    gained,
+):
+    """Energy, the lamps' windows, restlessness and temperature after the readings (SPEC §2, §3, §3.1).
+
+    Args:
+        window_light: (N, 8) the noise-free normalised light of the lamps whose window is open.
+        rear_sensors: the two rear sensors' indices, through which energy is taken.
+        usage: (N,) motor usage u of this step.
+        xy, prev_xy: (N, 2) the centres now and at the end of the previous step, m.
+        selected: (N,) a behaviour was selected since the last step; cleared in place.
+        window_open: (N, L) the windows open during this step.
+        window_steps_left, windows_left, recovery_steps_left: (N, L) the lamps' state, changed in place.
+        energy, restlessness, temperature: (N,) the robots' state, changed in place.
+        params: (energy_gain, c_idle, c_motor, still_threshold, restlessness_up, restlessness_down,
+            temperature_rate), floats (WorldConfig).
+        windows_per_lamp, recovery_steps: K and R (WorldConfig).
+        gained: (N,) out: energy gained this step.
+    """
+    gain, c_idle, c_motor, still_threshold, up, down, temperature_rate = params
+    for r in range(energy.shape[0]):
+        # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
+        gained[r] = gain * ((window_light[r, rear_sensors[0]] + window_light[r, rear_sensors[1]]) / 2.0)
+        spent = c_idle + c_motor * usage[r]
+        energy[r] = min(max(energy[r] - spent + gained[r], 0.0), 1.0)
+
+        # Window countdown; a lamp whose last window closes is exhausted and dark for R steps.
+        for lamp in range(window_open.shape[1]):
+            if window_open[r, lamp]:
+                window_steps_left[r, lamp] -= 1
+            exhausted = window_open[r, lamp] and window_steps_left[r, lamp] == 0 and windows_left[r, lamp] == 0
+            if recovery_steps_left[r, lamp] > 0:
+                recovery_steps_left[r, lamp] -= 1
+                if recovery_steps_left[r, lamp] == 0:  # relit
+                    windows_left[r, lamp] = windows_per_lamp
+            if exhausted:
+                recovery_steps_left[r, lamp] = recovery_steps
+
+        # Restlessness (SPEC §3): reset by a selection, then up while standing still, down while moving.
+        if selected[r]:
+            restlessness[r] = 0.0
+            selected[r] = False
+        still = math.hypot(xy[r, 0] - prev_xy[r, 0], xy[r, 1] - prev_xy[r, 1]) < still_threshold
+        restlessness[r] = min(max(restlessness[r] + (up if still else -down), 0.0), 1.0)
+        temperature[r] = temperature[r] + temperature_rate * (usage[r] - temperature[r])
+
+
+@numba.njit(cache=True, nogil=True)
+def sensations(  # pragma: no cover - compiled
+    energy,
+    collision,
+    restlessness,
+    temperature,
+    gained,
+    window_open,
+    xy,
+    lamp_xy,
+    light,
+    proximity,
+    energy_gain,
+    odour_radius,
+    out,
+):
+    """The eight sensations of SPEC §3, in FEELING_NAMES order, into out (n, 8).
+
+    hunger 1 − E; pain: a collision; restlessness; temperature; eating: the energy gained over g; smell: an open
+    window's lamp nearer than the odour radius; warmth: the highest light reading; proximity: the highest IR reading.
+    """
+    for r in range(energy.shape[0]):
+        smell = False
+        for lamp in range(lamp_xy.shape[0]):
+            dx, dy = xy[r, 0] - lamp_xy[lamp, 0], xy[r, 1] - lamp_xy[lamp, 1]
+            smell = smell or (window_open[r, lamp] and math.sqrt(dx * dx + dy * dy) < odour_radius)
+        warmth, near = light[r, 0], proximity[r, 0]
+        for i in range(1, light.shape[1]):
+            warmth, near = max(warmth, light[r, i]), max(near, proximity[r, i])
+        out[r, 0] = 1.0 - energy[r]
+        out[r, 1] = 1.0 if collision[r] else 0.0
+        out[r, 2] = restlessness[r]
+        out[r, 3] = temperature[r]
+        out[r, 4] = gained[r] / energy_gain if energy_gain > 0 else 0.0
+        out[r, 5] = 1.0 if smell else 0.0
+        out[r, 6] = warmth
+        out[r, 7] = near
