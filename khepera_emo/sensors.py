@@ -2,7 +2,7 @@
 
 The readings are Michel's Khepera simulator's: an IR sensor samples three chains of probe points and reads the
 value of each chain's first point inside an obstacle; a light sensor's reading drops for every lit lamp it sees
-within range and ±60° of its axis. `Sensors.read` computes the light geometry (sensor poses, the angle and
+within range and ±60° of its axis. `read` computes the light geometry (sensor poses, the angle and
 distance to every lamp) with numpy, then one numba kernel per step does the rest for every robot: the IR rays
 against the obstacle boxes (`raycast.near_boxes`, `raycast.first_hit`), the probe table, each line of sight to a
 lamp, and the noise. The kernel does the same floating-point operations in the same order as the numpy code it
@@ -81,86 +81,83 @@ def ir_probe_rays() -> IRProbeRays:
     return IRProbeRays(np.radians(unique), ray.reshape(points.shape[:2]), distance, float(distance.max()))
 
 
-class Sensors:
-    """The readings of N robots at their poses, for one model and one config.
+def read(
+    layout: model_lib.Layout,
+    config: WorldConfig,
+    probes: IRProbeRays,
+    ir_reach: float,
+    xy: np.ndarray,
+    heading: np.ndarray,
+    lit: np.ndarray,
+    window_open: np.ndarray,
+    noise: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """IR and light readings of SPEC §1 for n robots.
 
     Args:
         layout: the model's layout (sensor poses, lamps, obstacle boxes).
         config: the world parameters (light range and angle, noise levels).
+        probes: the IR probe rays (`ir_probe_rays`).
+        ir_reach: an IR ray's length, m (a hit beyond it reads nothing): at least `probes.reach`.
+        xy: (n, 2) robot centres, m.
+        heading: (n,) yaws, rad.
+        lit: (n, n_lamps) the lamp is lit.
+        window_open: (n, n_lamps) the lamp's release window is open.
+        noise: (n, 16) U(0, 1) draws: 8 for the IR readings, then 8 for the light readings.
+
+    Returns:
+        proximity (n, 8) and light (n, 8), normalised and noisy; and (n, 8) the noise-free normalised
+        light of the lamps whose window is open (what the rear sensors feed on).
 
     Raises:
         ValueError: the model has more lamps than the kernel sums in numpy's order (7).
     """
+    if layout.n_lamps > _MAX_LAMPS:
+        raise ValueError(f"the model has {layout.n_lamps} lamps: expected at most {_MAX_LAMPS}")
+    cfg = config
+    cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
+    sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
+    sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (n, 8)
 
-    def __init__(self, layout: model_lib.Layout, config: WorldConfig):
-        if layout.n_lamps > _MAX_LAMPS:
-            raise ValueError(f"the model has {layout.n_lamps} lamps: expected at most {_MAX_LAMPS}")
-        self.layout = layout
-        self.config = config
-        self.probes = ir_probe_rays()
-        # An IR ray's length: a hit beyond the farthest probe point reads nothing, m (1 mm spare against rounding).
-        self.ir_reach = self.probes.reach + 0.001
+    # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
+    to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (n, 8, L, 2)
+    lamp_dist = np.linalg.norm(to_lamp, axis=3)
+    los_dir = to_lamp / lamp_dist[..., None]
+    angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
+    angle = (angle + np.pi) % (2 * np.pi) - np.pi
 
-    def read(
-        self, xy: np.ndarray, heading: np.ndarray, lit: np.ndarray, window_open: np.ndarray, noise: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """IR and light readings of SPEC §1 for n robots.
-
-        Args:
-            xy: (n, 2) robot centres, m.
-            heading: (n,) yaws, rad.
-            lit: (n, n_lamps) the lamp is lit.
-            window_open: (n, n_lamps) the lamp's release window is open.
-            noise: (n, 16) U(0, 1) draws: 8 for the IR readings, then 8 for the light readings.
-
-        Returns:
-            proximity (n, 8) and light (n, 8), normalised and noisy; and (n, 8) the noise-free normalised
-            light of the lamps whose window is open (what the rear sensors feed on).
-        """
-        cfg, layout, probes = self.config, self.layout, self.probes
-        cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
-        sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
-        sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
-        sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (n, 8)
-
-        # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
-        to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (n, 8, L, 2)
-        lamp_dist = np.linalg.norm(to_lamp, axis=3)
-        los_dir = to_lamp / lamp_dist[..., None]
-        angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
-        angle = (angle + np.pi) % (2 * np.pi) - np.pi
-
-        n = len(xy)
-        proximity, light, window_light = np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS))
-        _read(
-            sensor_xy,
-            sensor_yaw,
-            lamp_dist,
-            angle,
-            los_dir,
-            np.ascontiguousarray(lit),
-            np.ascontiguousarray(window_open),
-            np.ascontiguousarray(noise, dtype=float),
-            probes.angle,
-            probes.ray,
-            probes.distance,
-            IR_PROBE_VALUES,
-            float(self.ir_reach),
-            float(cfg.proximity_noise),
-            float(cfg.light_range),
-            float(np.radians(cfg.light_half_angle)),
-            float(cfg.light_noise),
-            layout.obstacle_center,
-            layout.obstacle_rot,
-            layout.obstacle_half,
-            layout.obstacle_bound,
-            layout.obstacle_geoms,
-            layout.lamp_geoms,
-            proximity,
-            light,
-            window_light,
-        )
-        return proximity, light, window_light
+    n = len(xy)
+    proximity, light, window_light = np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS))
+    _read(
+        sensor_xy,
+        sensor_yaw,
+        lamp_dist,
+        angle,
+        los_dir,
+        np.ascontiguousarray(lit),
+        np.ascontiguousarray(window_open),
+        np.ascontiguousarray(noise, dtype=float),
+        probes.angle,
+        probes.ray,
+        probes.distance,
+        IR_PROBE_VALUES,
+        float(ir_reach),
+        float(cfg.proximity_noise),
+        float(cfg.light_range),
+        float(np.radians(cfg.light_half_angle)),
+        float(cfg.light_noise),
+        layout.obstacle_center,
+        layout.obstacle_rot,
+        layout.obstacle_half,
+        layout.obstacle_bound,
+        layout.obstacle_geoms,
+        layout.lamp_geoms,
+        proximity,
+        light,
+        window_light,
+    )
+    return proximity, light, window_light
 
 
 @numba.njit(cache=True, nogil=True)

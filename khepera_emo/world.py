@@ -143,19 +143,9 @@ class WorldCore:
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
-        self.sensors = sensors_lib.Sensors(self.layout, config)
-        self._advance_params = tuple(
-            float(getattr(config, name))
-            for name in (
-                "energy_gain",
-                "c_idle",
-                "c_motor",
-                "still_threshold",
-                "restlessness_up",
-                "restlessness_down",
-                "temperature_rate",
-            )
-        )
+        self._probes = sensors_lib.ir_probe_rays()
+        # An IR ray's length: a hit beyond the farthest probe point reads nothing, m (1 mm spare against rounding).
+        self._ir_reach = self._probes.reach + 0.001
 
     # --- resets -------------------------------------------------------------------------------------------
 
@@ -262,6 +252,10 @@ class WorldCore:
             dead=zeros(n, dtype=bool),
         )
 
+    def _read(self, *args: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`sensors.read` with this world's layout, config and IR probes."""
+        return sensors_lib.read(self.layout, self.config, self._probes, self._ir_reach, *args)
+
     def look(self, qpos: np.ndarray, robots: np.ndarray | None = None) -> Observation:
         """Readings and sensations at the current poses without a step: a reset's first observation.
 
@@ -280,7 +274,7 @@ class WorldCore:
         n, n_lamps = len(robots), self.layout.n_lamps
         lit = s.recovery_steps_left[robots] == 0
         open_now = s.window_steps_left[robots] > 0
-        proximity, light, _ = self.sensors.read(xy, heading, lit, open_now, self._noise[robots, 2:])
+        proximity, light, _ = self._read(xy, heading, lit, open_now, self._noise[robots, 2:])
         none = np.zeros((n, n_lamps), dtype=bool)
         return self._observation(
             robots, xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now
@@ -312,7 +306,7 @@ class WorldCore:
             window_open,
         )
         everyone = slice(None)
-        proximity, light, window_light = self.sensors.read(xy, heading, lit, window_open, self._noise[:, 2:])
+        proximity, light, window_light = self._read(xy, heading, lit, window_open, self._noise[:, 2:])
         # Energy (SPEC §2), the windows' countdown, restlessness and temperature (SPEC §3).
         gained = np.empty(n)
         world_step.advance(
@@ -329,7 +323,7 @@ class WorldCore:
             s.energy,
             s.restlessness,
             s.temperature,
-            self._advance_params,
+            _advance_params(cfg),
             int(cfg.windows_per_lamp),
             int(cfg.recovery_steps),
             gained,
@@ -387,6 +381,12 @@ class WorldCore:
             motor_usage=usage.copy(),
             dead=energy <= 0.0,
         )
+
+
+def _advance_params(config: WorldConfig) -> tuple[float, ...]:
+    """The floats `world_step.advance` takes, in its order."""
+    names = ("energy_gain", "c_idle", "c_motor", "still_threshold", "restlessness_up", "restlessness_down")
+    return tuple(float(getattr(config, name)) for name in names) + (float(config.temperature_rate),)
 
 
 def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The world core's arithmetic of a control step (SPEC §2, §3, §3.1), robot by robot in compiled kernels.
 
 `world.WorldCore.observe` calls `open_windows` after the physics substeps (contacts and lamps), then the sensors
-(`sensors.Sensors.read`), then `advance` (energy, the lamps' windows, restlessness, temperature) and `sensations`.
+(`sensors.read`), then `advance` (energy, the lamps' windows, restlessness, temperature) and `sensations`.
 Each kernel does the same floating-point operations in the same order as the numpy code it replaced
 (tests/test_world_step.py keeps that code as its reference and compares them bit for bit), and writes only the rows
 and arrays it is given, so that a robot's values do not depend on its batch.

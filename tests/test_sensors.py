@@ -17,9 +17,9 @@ from khepera_emo.sensors import IR_PROBE_VALUES, LIGHT_BRIGHTEST, LIGHT_DARK, LI
 from khepera_emo.world import BatchedWorld, obstacle_distance
 
 
-def reference_read(sensors_: sensors.Sensors, xy, heading, lit, window_open, noise):
+def reference_read(world: BatchedWorld, xy, heading, lit, window_open, noise):
     """The numpy readings of SPEC §1 (world.py's `_readings` before the kernel), with `raycast.cast`."""
-    cfg, layout, probes = sensors_.config, sensors_.layout, sensors_.probes
+    cfg, layout, probes, reach = world.config, world.layout, world.core._probes, world.core._ir_reach
     n, n_lamps = len(xy), layout.n_lamps
     cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
     sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
@@ -35,7 +35,7 @@ def reference_read(sensors_: sensors.Sensors, xy, heading, lit, window_open, noi
     ).reshape(n, -1)
     ir_yaw = (sensor_yaw[:, :, None] + probes.angle).reshape(n * N_SENSORS, -1)
     ir_dir = np.stack([np.cos(ir_yaw), np.sin(ir_yaw)], axis=2)
-    ir_dist = raycast.cast(layout, sensor_xy.reshape(-1, 2), ir_dir, sensors_.ir_reach)[0]
+    ir_dist = raycast.cast(layout, sensor_xy.reshape(-1, 2), ir_dir, reach)[0]
     pairs = candidate.ravel()
     los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[pairs]
     los_geom = raycast.cast(layout, los_origin, los_dir.reshape(-1, 1, 2)[pairs])[1][:, 0]
@@ -79,7 +79,6 @@ def random_poses(layout: model_lib.Layout, rng: np.random.Generator, n: int) -> 
 @pytest.mark.parametrize("config", [WorldConfig(), WorldConfig(light_range=0.6, light_half_angle=90.0)])
 def test_the_kernel_reads_what_the_numpy_code_read(config):
     world = BatchedWorld(1, seed=0, config=config)
-    model_sensors = sensors.Sensors(world.layout, config)
     rng = np.random.default_rng(7)
     n, n_lamps = 4000, world.layout.n_lamps
     poses = random_poses(world.layout, rng, n)
@@ -89,8 +88,8 @@ def test_the_kernel_reads_what_the_numpy_code_read(config):
     noise[::5, :N_SENSORS] = 0.0  # the ends of the noise draws' range
     noise[1::5] = np.nextafter(1.0, 0.0)
     xy, heading = poses[:, :2], poses[:, 2]
-    got = model_sensors.read(xy, heading, lit, window_open, noise)
-    expected = reference_read(model_sensors, xy, heading, lit, window_open, noise)
+    got = world.core._read(xy, heading, lit, window_open, noise)
+    expected = reference_read(world, xy, heading, lit, window_open, noise)
     for name, a, b in zip(("proximity", "light", "window light"), got, expected, strict=True):
         np.testing.assert_array_equal(a, b, err_msg=name)
     # The poses were varied enough to test every branch: near and far obstacles, seen and hidden lamps.
@@ -103,18 +102,17 @@ def test_the_kernel_reads_what_the_numpy_code_read(config):
 def test_a_noise_draw_per_reading_is_taken_from_its_column():
     """Each sensor's noise comes from its own column: changing one draw changes one reading."""
     world = BatchedWorld(1, seed=0)
-    model_sensors = world.core.sensors
     layout = world.layout
     xy = layout.lamp_xy[:1] + 0.3 * layout.lamp_axis[:1]
     heading = np.arctan2(-layout.lamp_axis[:1, 1], -layout.lamp_axis[:1, 0]) + np.pi  # rear towards the lamp
     lit, window_open = np.ones((1, layout.n_lamps), bool), np.ones((1, layout.n_lamps), bool)
     noise = np.full((1, 2 * N_SENSORS), 0.5)
-    base = model_sensors.read(xy, heading, lit, window_open, noise)
+    base = world.core._read(xy, heading, lit, window_open, noise)
     moved_columns = []
     for column in range(2 * N_SENSORS):
         changed = noise.copy()
         changed[0, column] = 0.99
-        proximity, light, _ = model_sensors.read(xy, heading, lit, window_open, changed)
+        proximity, light, _ = world.core._read(xy, heading, lit, window_open, changed)
         moved = np.concatenate([proximity != base[0], light != base[1]], axis=1)[0]
         assert set(np.flatnonzero(moved)) <= {column}, f"noise column {column} moved readings {np.flatnonzero(moved)}"
         moved_columns += list(np.flatnonzero(moved))
@@ -125,5 +123,8 @@ def test_too_many_lamps_for_the_kernel_are_refused():
     world = BatchedWorld(1, seed=0)
     layout = world.layout
     many = type(layout)(**{**layout.__dict__, "lamp_geoms": np.arange(8)})
+    one = np.zeros((1, 8), dtype=bool)
     with pytest.raises(ValueError, match="8 lamps: expected at most 7"):
-        sensors.Sensors(many, WorldConfig())
+        sensors.read(
+            many, WorldConfig(), world.core._probes, 0.06, np.zeros((1, 2)), np.zeros(1), one, one, np.zeros((1, 16))
+        )
