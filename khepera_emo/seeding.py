@@ -8,8 +8,10 @@ the ground floor: it imports nothing of the package, and the world, the controll
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Iterable
 
+import numba
 import numpy as np
 
 WORLD_STREAM = 0
@@ -44,3 +46,37 @@ def world_generators(seed: int | None, robots: Iterable[int]) -> list[np.random.
 def agent_generators(seed: int | None, robots: Iterable[int]) -> list[np.random.Generator]:
     """One agent generator per robot (initial weights, then Boltzmann draws)."""
     return _generators(seed, robots, AGENT_STREAM)
+
+
+# Drawing every robot's noise of a step with one Generator.random call per robot costs more than the draws: a compiled
+# loop calls PCG64's own C function for the next double on each robot's state instead (numpy's documented ctypes
+# interface to its bit generators), the very function Generator.random calls, so the values and the generators'
+# states afterwards are the same, bit for bit (tests/test_seeding.py).
+_NEXT_DOUBLE = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_void_p)(
+    ctypes.cast(np.random.PCG64(0).ctypes.next_double, ctypes.c_void_p).value
+)
+
+
+@numba.njit(nogil=True)  # not cached: the function's address is this process's
+def _fill_uniform(states, rows, out):  # pragma: no cover - compiled
+    for k in range(rows.shape[0]):
+        for j in range(out.shape[1]):
+            out[rows[k], j] = _NEXT_DOUBLE(states[k])
+
+
+def fill_uniform(generators: list[np.random.Generator], rows: np.ndarray, out: np.ndarray) -> None:
+    """Fills row r of `out` with generator r's next U(0, 1) draws, for each r in `rows`: what
+    ``generators[r].random(out=out[r])`` does, in one compiled loop where every listed generator is a PCG64.
+
+    Args:
+        generators: one generator per row of `out`.
+        rows: the rows to fill (indices into `generators` and `out`).
+        out: (N, k) float64, C-contiguous; the listed rows are overwritten.
+    """
+    bits = [generators[r].bit_generator for r in rows]
+    if not all(type(b) is np.random.PCG64 for b in bits):  # another bit generator: its own calls
+        for r in rows:
+            generators[r].random(out=out[r])
+        return
+    states = np.fromiter((b.ctypes.state_address for b in bits), np.uint64, len(bits))
+    _fill_uniform(states, np.asarray(rows, dtype=np.intp), out)

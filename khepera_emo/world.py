@@ -35,7 +35,7 @@ from khepera_emo import model as model_lib
 from khepera_emo import sensors as sensors_lib
 from khepera_emo import world_step
 from khepera_emo.config import N_SENSORS, WorldConfig
-from khepera_emo.seeding import world_generators
+from khepera_emo.seeding import fill_uniform, world_generators
 from khepera_emo.sensors import REAR_SENSORS
 
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
@@ -229,8 +229,8 @@ class WorldCore:
 
     def _draw_noise(self, robots: np.ndarray | None = None) -> None:
         """Draws the next step's noise of each robot (all by default) from its own generator."""
-        for robot in range(self.n_robots) if robots is None else robots:
-            self.generators[robot].random(out=self._noise[robot])
+        rows = np.arange(self.n_robots) if robots is None else np.asarray(robots, dtype=np.intp)
+        fill_uniform(self.generators, rows, self._noise)
 
     def blank_observation(self) -> Observation:
         """An all-zero Observation of the right shapes, for code that needs shapes before the first reset."""
