@@ -75,8 +75,14 @@ def emotion_values(inputs: np.ndarray, dependencies: np.ndarray, bias: np.ndarra
 
 def _signed_value(values: np.ndarray, index: np.ndarray, valence: np.ndarray) -> np.ndarray:
     """``sign(e) · values[e]`` at ``e = index`` (index ≥ 0); the shared last step of Eq. 13 and Eq. 14."""
-    picked = np.take_along_axis(values, index[..., None], axis=-1)[..., 0]
-    return valence[index] * picked
+    return valence[index] * _pick(values, index)
+
+
+def _pick(values: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``values[..., index]`` row by row: one value per row of (..., n) values, at (...,) indices."""
+    if values.ndim == 2:  # a batch: plain indexing, much cheaper than take_along_axis for small arrays
+        return values[np.arange(len(values)), index]
+    return np.take_along_axis(values, np.asarray(index)[..., None], axis=-1)[..., 0]
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -114,8 +120,7 @@ class EmotionState:
     @property
     def dominant_intensity(self) -> np.ndarray:
         """I_{e*}, the dominant emotion's intensity, 0.0 where none is dominant; shape of ``dominant``."""
-        index = np.maximum(self.dominant, 0)
-        picked = np.take_along_axis(self.intensities, np.asarray(index)[..., None], axis=-1)[..., 0]
+        picked = _pick(self.intensities, np.maximum(self.dominant, 0))
         return np.where(self.dominant >= 0, picked, 0.0)[()]
 
 
