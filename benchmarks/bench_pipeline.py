@@ -20,11 +20,11 @@ cores would give (an estimate: it ignores the caches and memory bandwidth a busy
   over the two-process throughput (the preset runs two batches of 75 on two cores), and on idle cores;
 - the issue's aims: the pipeline at >= 70 % of raw physics, >= 15,000 robot-steps/s on two cores, `paper` in
   under 9 hours;
-- a profile of the pipeline (N = 75, one process) with cProfile (pyinstrument and py-spy are not installed):
-  the top functions by own time, and the stages of `TrialBatch.run`, `BatchedWorld.step`, the world's sensor
-  readings and `Coordinator.decide` by cumulative time. cProfile's per-call overhead inflates the many small
-  Python calls, so the profiled rate is lower than the timed one and the shares lean towards Python code;
-  its clock is wall time, so a busy machine stretches every entry alike. Run::
+- a profile of the pipeline (N = 75, one process) with pyinstrument, a sampling profiler (1 ms samples, so
+  no per-call overhead leans the shares towards small Python calls): the top functions by own time, and the
+  stages of a control step, `BatchedWorld.step`, `WorldCore.observe` and `Coordinator.decide` by the time under
+  them. The compiled kernels' time counts as their Python caller's own time. Its clock is wall time, so a busy
+  machine stretches every entry alike. Run::
 
     .venv/bin/python benchmarks/bench_pipeline.py
 """
@@ -33,18 +33,17 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import pstats
 from collections.abc import Callable
 
 import numpy as np
 from bench_world import SETUPS as RAW_SETUPS  # the raw physics of bench_world, the same model
 from common import (
-    function_name,
     init_worker,
     interleaved_rates,
     print_tables,
     profile_step,
     set_thread_env,
+    stages,
     top_functions,
 )
 
@@ -222,64 +221,25 @@ def aims(rows: list[dict]) -> list[dict]:
     return out
 
 
-def _is(func: tuple[str, int, str], file: str, name: str) -> bool:
-    return func[0].endswith(file) and func[2] == name
-
-
-def _stages(stats: pstats.Stats, parent: tuple[str, int, str], label: str, total: float, title: str) -> list[dict]:
-    """The direct callees of ``parent`` by cumulative time spent under it (>= 1 % of the total), and its own."""
-    rows = []
-    for func, (_, _, _, _, callers) in stats.stats.items():
-        if parent in callers:
-            _, ncalls, _, cumtime = callers[parent]
-            if cumtime >= 0.01 * total:
-                rows.append((func, ncalls, cumtime))
-    rows.sort(key=lambda r: r[2], reverse=True)
-    own = stats.stats[parent][2]
-    out = [
-        {
-            "table": title,
-            "stage": f"{label} → {function_name(func)}",
-            "calls": ncalls,
-            "cumtime_s": round(cumtime, 3),
-            "pct_of_total": round(100.0 * cumtime / total, 1),
-        }
-        for func, ncalls, cumtime in rows
-    ]
-    out.append(
-        {
-            "table": title,
-            "stage": f"{label} (own time)",
-            "calls": stats.stats[parent][1],
-            "cumtime_s": round(own, 3),
-            "pct_of_total": round(100.0 * own / total, 1),
-        }
-    )
-    return out
-
-
 def profile(n: int = N_PAPER, seconds: float = PROFILE_SECONDS, top: int = 10) -> list[dict]:
-    """The top functions by own time of the full pipeline (one process, cProfile), and its stages."""
+    """The top functions by own time of the full pipeline (one process, pyinstrument), and its stages."""
     set_thread_env()
-    stats, calls, wall, cpu = profile_step(_setup_pipeline(n), seconds, WARMUP)
-    total = stats.total_tt
+    root, calls, wall, cpu = profile_step(_setup_pipeline(n), seconds, WARMUP)
     steps = calls * CHUNK
     title = (
-        f"profile: full pipeline, N = {n}, 1 process, cProfile, {steps:,} steps in {total:.1f} s "
+        f"profile: full pipeline, N = {n}, 1 process, pyinstrument, {steps:,} steps in {root.time:.1f} s "
         f"(CPU {100.0 * cpu / wall:.0f} % of wall)"
     )
-    rows = top_functions(stats, top, f"{title} (top {top} by own time)", steps=steps)
-    stage_title = "profile: stages of one step (same profile, cumulative time under each caller, >= 1 %)"
+    rows = top_functions(root, top, f"{title} (top {top} by own time)", steps=steps)
+    stage_title = "profile: stages of one step (same profile, time under each caller, >= 1 %)"
     parents = (
-        ("trial.py", "run", "run"),
+        ("trial.py", "control_step", "control step"),
         ("world.py", "step", "world step"),
-        ("world.py", "_readings", "readings"),
+        ("world.py", "observe", "observe"),
         ("controller.py", "decide", "decide"),
     )
     for file, name, label in parents:
-        parent = next((func for func in stats.stats if _is(func, file, name)), None)
-        if parent is not None:
-            rows += _stages(stats, parent, label, total, stage_title)
+        rows += stages(root, file, name, label, stage_title)
     return rows
 
 

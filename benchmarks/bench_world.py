@@ -15,7 +15,7 @@ runs the same schedule independently (they start together at a barrier) and the 
   observation's proximity readings; dead robots are respawned;
 - ``make_env``: ``make_env().step`` (dm_control composer, one robot) with the same policy.
 
-A cProfile of the batched world (N = 150, one process) lists the top costs. Run::
+A pyinstrument profile of the batched world (N = 150, one process) lists the top costs. Run::
 
     .venv/bin/python benchmarks/bench_world.py
 """
@@ -234,9 +234,9 @@ def throughput(seconds: float = SECONDS) -> list[dict]:
 
 def profile(n: int = 150, seconds: float = PROFILE_SECONDS, top: int = 8) -> list[dict]:
     """The top functions by own time of the batched world with the scripted policy (one process)."""
-    stats, calls, _, _ = profile_step(_setup_world(n), seconds, WARMUP)
+    root, calls, _, _ = profile_step(_setup_world(n), seconds, WARMUP)
     return top_functions(
-        stats, top, f"profile: batched world, N = {n}, 1 process, {calls} steps (top {top} by own time)"
+        root, top, f"profile: batched world, N = {n}, 1 process, {calls} steps (top {top} by own time)"
     )
 
 

@@ -6,18 +6,20 @@ variables first).
 
 from __future__ import annotations
 
-import cProfile
 import datetime
 import importlib.metadata
 import os
 import pathlib
 import platform
-import pstats
 import statistics
 import time
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from pyinstrument.frame import Frame
 
 # Columns printed with these headers (and units); any other key is printed under its own name.
 HEADERS = {
@@ -27,6 +29,8 @@ HEADERS = {
     "pct_of_total": "% of total",
     "cpu_pct": "CPU % of wall",
     "tottime_s": "own s",
+    "own_s": "own s",
+    "time_s": "s",
     "cumtime_s": "cumulative s",
     "us_per_step": "µs/step",
     "us_per_call": "µs/call",
@@ -90,44 +94,70 @@ def set_thread_env() -> None:
     os.environ.setdefault("MUJOCO_GL", "disable")
 
 
-def function_name(func: tuple[str, int, str]) -> str:
-    """A cProfile function key as a short label: file:line(name), built-ins by name."""
-    file, line, name = func
-    if file == "~":  # a built-in
-        return name
-    path = pathlib.Path(file)
-    where = f"{path.parent.name}/{path.name}" if "site-packages" in path.parts else path.name
-    return f"{where}:{line}({name})"
+def profile_step(step: Callable[[], object], seconds: float, warmup: float) -> tuple[Frame, int, float, float]:
+    """Runs ``step`` under pyinstrument (a sampling profiler: 1 ms samples, no per-call overhead) for about
+    ``seconds`` after ``warmup``; returns (the call tree's root frame, calls, wall s, CPU s)."""
+    from pyinstrument import Profiler  # the test extra's; imported here so that the timing benchmarks need not
 
-
-def profile_step(step: Callable[[], object], seconds: float, warmup: float) -> tuple[pstats.Stats, int, float, float]:
-    """Runs ``step`` under cProfile for about ``seconds`` after ``warmup``; returns (stats, calls, wall s, CPU s)."""
     time_for(step, 0.0, warmup=warmup)
-    profiler = cProfile.Profile()
-    profiler.enable()
+    profiler = Profiler(interval=0.001)
+    profiler.start()
     calls, wall, cpu = time_for(step, seconds, warmup=0.0)
-    profiler.disable()
-    return pstats.Stats(profiler), calls, wall, cpu
+    session = profiler.stop()
+    return session.root_frame(), calls, wall, cpu
 
 
-def top_functions(stats: pstats.Stats, top: int, table: str, steps: int | None = None) -> list[dict]:
-    """The ``top`` functions by own time, as rows of the table named ``table`` (µs per step given ``steps``)."""
-    total = stats.total_tt
-    entries = sorted(stats.stats.items(), key=lambda item: item[1][2], reverse=True)[:top]
+def frame_name(frame: Frame) -> str:
+    """A profiled frame as a short label: file:line(Class.function)."""
+    where = pathlib.Path(frame.file_path or "?")
+    file = f"{where.parent.name}/{where.name}" if "site-packages" in where.parts else where.name
+    name = f"{frame.class_name}.{frame.function}" if frame.class_name else frame.function
+    return f"{file}:{frame.line_no}({name})"
+
+
+def _frames(frame: Frame):
+    yield frame
+    for child in frame.children:
+        yield from _frames(child)
+
+
+def top_functions(root: Frame, top: int, table: str, steps: int | None = None) -> list[dict]:
+    """The ``top`` functions by own time (summed over the call tree), as rows of the table named ``table`` (µs per
+    step given ``steps``)."""
+    own: dict[str, float] = {}
+    for frame in _frames(root):
+        if frame.total_self_time > 0 and not frame.is_synthetic:
+            own[frame_name(frame)] = own.get(frame_name(frame), 0.0) + frame.total_self_time
     rows = []
-    for func, (_, ncalls, tottime, cumtime, _) in entries:
-        row = {
-            "table": table,
-            "function": function_name(func),
-            "calls": ncalls,
-            "tottime_s": round(tottime, 3),
-            "pct_of_total": round(100.0 * tottime / total, 1),
-            "cumtime_s": round(cumtime, 3),
-        }
+    for name, seconds in sorted(own.items(), key=lambda item: item[1], reverse=True)[:top]:
+        row = {"table": table, "function": name, "own_s": round(seconds, 3), "pct_of_total": _pct(seconds, root)}
         if steps:
-            row["us_per_step"] = round(1e6 * tottime / steps, 1)
+            row["us_per_step"] = round(1e6 * seconds / steps, 1)
         rows.append(row)
     return rows
+
+
+def stages(root: Frame, file: str, function: str, label: str, title: str) -> list[dict]:
+    """The direct callees (>= 1 % of the total) and own time of the frames of ``function`` in ``file`` (summed
+    over the call tree), as rows of the table named ``title``."""
+    under: dict[str, float] = {}
+    own = 0.0
+    for frame in _frames(root):
+        if frame.function == function and (frame.file_path or "").endswith(file):
+            for child in frame.children:
+                key = "(own time)" if child.is_synthetic else "→ " + frame_name(child)
+                under[key] = under.get(key, 0.0) + child.time
+            own += frame.time - sum(child.time for child in frame.children)
+    under["(own time)"] = under.get("(own time)", 0.0) + own
+    big = [(key, t) for key, t in under.items() if t >= 0.01 * root.time or key == "(own time)"]
+    return [
+        {"table": title, "stage": f"{label} {key}", "time_s": round(t, 3), "pct_of_total": _pct(t, root)}
+        for key, t in sorted(big, key=lambda item: item[1], reverse=True)
+    ]
+
+
+def _pct(seconds: float, root: Frame) -> float:
+    return round(100.0 * seconds / root.time, 1)
 
 
 def time_for(
