@@ -2,8 +2,9 @@
 
 The readings are Michel's Khepera simulator's: an IR sensor samples three chains of probe points and reads the
 value of each chain's first point inside an obstacle; a light sensor's reading drops for every lit lamp it sees
-within range and ±60° of its axis. `read` computes the light geometry (sensor poses, the angle and
-distance to every lamp) with numpy, then one numba kernel per step does the rest for every robot: the IR rays
+within range and ±60° of its axis. `read` runs two numba kernels: the first places the sensors and finds the
+distance and direction to every lamp, the second, after numpy's arctan2 has turned those into angles, does the rest
+for every robot: the IR rays
 against the obstacle boxes (`raycast.near_boxes`, `raycast.first_hit`), the probe table, each line of sight to a
 lamp, and the noise. The kernel does the same floating-point operations in the same order as the numpy code it
 replaced (tests/test_sensors.py keeps that code as its reference and compares them bit for bit); `np.arctan2` stays
@@ -115,26 +116,32 @@ def read(
     if layout.n_lamps > _MAX_LAMPS:
         raise ValueError(f"the model has {layout.n_lamps} lamps: expected at most {_MAX_LAMPS}")
     cfg = config
-    cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
-    sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
-    sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
-    sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (n, 8)
+    n, n_lamps = len(xy), layout.n_lamps
+    sensor_xy, sensor_yaw = np.empty((n, N_SENSORS, 2)), np.empty((n, N_SENSORS))
+    lamp_dist, los_x, los_y = (np.empty((n, N_SENSORS, n_lamps)) for _ in range(3))
+    _geometry(
+        np.ascontiguousarray(xy, dtype=float),
+        np.ascontiguousarray(heading, dtype=float),
+        layout.sensor_xy,
+        layout.sensor_yaw,
+        layout.lamp_xy,
+        sensor_xy,
+        sensor_yaw,
+        lamp_dist,
+        los_x,
+        los_y,
+    )
+    # The angle off each sensor's axis to each lamp (wrapped into [−π, π) by the kernel): numpy's arctan2.
+    angle = np.arctan2(los_y, los_x) - sensor_yaw[:, :, None]
 
-    # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
-    to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (n, 8, L, 2)
-    lamp_dist = np.linalg.norm(to_lamp, axis=3)
-    los_dir = to_lamp / lamp_dist[..., None]
-    angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
-    angle = (angle + np.pi) % (2 * np.pi) - np.pi
-
-    n = len(xy)
     proximity, light, window_light = np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS))
     _read(
         sensor_xy,
         sensor_yaw,
         lamp_dist,
         angle,
-        los_dir,
+        los_x,
+        los_y,
         np.ascontiguousarray(lit),
         np.ascontiguousarray(window_open),
         np.ascontiguousarray(noise, dtype=float),
@@ -161,12 +168,34 @@ def read(
 
 
 @numba.njit(cache=True, nogil=True)
+def _geometry(  # pragma: no cover - compiled
+    xy, heading, robot_sensor_xy, robot_sensor_yaw, lamp_xy, sensor_xy, sensor_yaw, lamp_dist, los_x, los_y
+):
+    """Each sensor's position (n, 8, 2) and axis (n, 8) in the world, and the distance (n, 8, L) and unit direction
+    (los_x, los_y) from each sensor to each lamp's centre."""
+    for r in range(xy.shape[0]):
+        cos_h, sin_h = math.cos(heading[r]), math.sin(heading[r])
+        for i in range(robot_sensor_xy.shape[0]):
+            sx, sy = robot_sensor_xy[i, 0], robot_sensor_xy[i, 1]
+            px = xy[r, 0] + cos_h * sx - sin_h * sy
+            py = xy[r, 1] + sin_h * sx + cos_h * sy
+            sensor_xy[r, i, 0], sensor_xy[r, i, 1] = px, py
+            sensor_yaw[r, i] = heading[r] + robot_sensor_yaw[i]
+            for lamp in range(lamp_xy.shape[0]):
+                tx, ty = lamp_xy[lamp, 0] - px, lamp_xy[lamp, 1] - py
+                dist = math.sqrt(tx * tx + ty * ty)
+                lamp_dist[r, i, lamp] = dist
+                los_x[r, i, lamp], los_y[r, i, lamp] = tx / dist, ty / dist
+
+
+@numba.njit(cache=True, nogil=True)
 def _read(  # pragma: no cover - compiled
     sensor_xy,
     sensor_yaw,
     lamp_dist,
     angle,
-    los_dir,
+    los_x,
+    los_y,
     lit,
     window_open,
     noise,
@@ -227,14 +256,15 @@ def _read(  # pragma: no cover - compiled
             # lowers the reading by 450 · cos(1.5 · angle) · (range − dist) / range.
             total, fed = 0.0, 0.0
             for lamp in range(n_lamps):
-                dist, off_axis = lamp_dist[r, s, lamp], angle[r, s, lamp]
+                dist = lamp_dist[r, s, lamp]
+                off_axis = (angle[r, s, lamp] + np.pi) % (2 * np.pi) - np.pi
                 drop = 0.0
                 if lit[r, lamp] and dist < light_range and abs(off_axis) < half_angle:
                     seen = raycast.first_hit(
                         px,
                         py,
-                        los_dir[r, s, lamp, 0],
-                        los_dir[r, s, lamp, 1],
+                        los_x[r, s, lamp],
+                        los_y[r, s, lamp],
                         every_box,
                         n_boxes,
                         center,
