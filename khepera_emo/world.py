@@ -32,33 +32,12 @@ import mujoco.batch
 import numpy as np
 
 from khepera_emo import model as model_lib
-from khepera_emo import raycast
+from khepera_emo import sensors as sensors_lib
+from khepera_emo import world_step
 from khepera_emo.config import N_SENSORS, WorldConfig
-from khepera_emo.seeding import world_generators
+from khepera_emo.seeding import fill_uniform, world_generators
+from khepera_emo.sensors import REAR_SENSORS
 
-# Readings of Michel's Khepera simulator (SPEC §1).
-PROXIMITY_MAX = 1023.0  # IR reading when touching
-LIGHT_DARK = 500.0  # ambient-light reading in the dark
-LIGHT_BRIGHTEST = 50.0  # ambient-light reading at its brightest
-LIGHT_DROP = LIGHT_DARK - LIGHT_BRIGHTEST  # the most a lamp can lower a reading
-REAR_SENSORS = (6, 7)  # the two rear sensors, through which energy is taken (§3.1)
-
-# Michel's IR probe model (SPEC §1, the 2-D simulator's IRSensorDistanceValue): three chains of five probe points
-# in the sensor's frame (forward, lateral; mm), nearest first, and the value each point gives when it is the chain's
-# first point inside an obstacle. The reading is the sum of the three chains' values, capped at 1023.
-IR_PROBE_POINTS_MM = np.array(
-    [
-        [(4, 4), (8, 8), (16, 10), (26, 14), (40, 18)],  # left
-        [(12, 0), (20, 0), (32, 0), (44, 0), (58, 0)],  # centre
-        [(4, -4), (8, -8), (16, -10), (26, -14), (40, -18)],  # right
-    ],
-    dtype=float,
-)
-IR_PROBE_VALUES = np.array(
-    [[1023, 800, 600, 400, 60], [900, 750, 650, 160, 40], [1023, 800, 600, 400, 60]], dtype=float
-)
-# A reading below this is noise: replaced by a random integer 0 … IR_NOISE_FLOOR − 1 (SPEC §1).
-IR_NOISE_FLOOR = 7
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
 _N_NOISE = 2 + 2 * N_SENSORS
 
@@ -164,7 +143,7 @@ class WorldCore:
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
-        self._probes = ir_probe_rays()
+        self._probes = sensors_lib.ir_probe_rays()
         # An IR ray's length: a hit beyond the farthest probe point reads nothing, m (1 mm spare against rounding).
         self._ir_reach = self._probes.reach + 0.001
 
@@ -250,8 +229,8 @@ class WorldCore:
 
     def _draw_noise(self, robots: np.ndarray | None = None) -> None:
         """Draws the next step's noise of each robot (all by default) from its own generator."""
-        for robot in range(self.n_robots) if robots is None else robots:
-            self.generators[robot].random(out=self._noise[robot])
+        rows = np.arange(self.n_robots) if robots is None else np.asarray(robots, dtype=np.intp)
+        fill_uniform(self.generators, rows, self._noise)
 
     def blank_observation(self) -> Observation:
         """An all-zero Observation of the right shapes, for code that needs shapes before the first reset."""
@@ -273,6 +252,10 @@ class WorldCore:
             dead=zeros(n, dtype=bool),
         )
 
+    def _read(self, *args: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`sensors.read` with this world's layout, config and IR probes."""
+        return sensors_lib.read(self.layout, self.config, self._probes, self._ir_reach, *args)
+
     def look(self, qpos: np.ndarray, robots: np.ndarray | None = None) -> Observation:
         """Readings and sensations at the current poses without a step: a reset's first observation.
 
@@ -291,7 +274,7 @@ class WorldCore:
         n, n_lamps = len(robots), self.layout.n_lamps
         lit = s.recovery_steps_left[robots] == 0
         open_now = s.window_steps_left[robots] > 0
-        proximity, light, _ = self._readings(robots, xy, heading, lit, open_now)
+        proximity, light, _ = self._read(xy, heading, lit, open_now, self._noise[robots, 2:])
         none = np.zeros((n, n_lamps), dtype=bool)
         return self._observation(
             robots, xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now
@@ -305,43 +288,47 @@ class WorldCore:
             history: (N, nhistory) MjData.history after the substeps.
         """
         cfg, layout, s = self.config, self.layout, self.state
+        n, n_lamps = self.n_robots, layout.n_lamps
         xy, heading = model_lib.pose_of(qpos, self.layout)
-        contacts = history[:, layout.contact_history].max(axis=2) > 0  # (N, 1 + n_lamps), any substep
-        collision, bumped = contacts[:, 0], contacts[:, 1:]
-
-        # Lamps (§3.1): a bump on a lit lamp with no open window opens one and spends one of its K windows.
-        lit = s.recovery_steps_left == 0
-        opens = bumped & lit & (s.window_steps_left == 0) & (s.windows_left > 0)
-        s.window_steps_left[opens] = cfg.window_steps
-        s.windows_left[opens] -= 1
-        window_open = s.window_steps_left > 0
-
+        collision, bumped = np.empty(n, dtype=bool), np.empty((n, n_lamps), dtype=bool)
+        lit, window_open = np.empty((n, n_lamps), dtype=bool), np.empty((n, n_lamps), dtype=bool)
+        # Contacts on any substep; lamps (§3.1): a bump on a lit lamp with no open window opens one.
+        world_step.open_windows(
+            history,
+            layout.contact_history,
+            s.recovery_steps_left,
+            s.window_steps_left,
+            s.windows_left,
+            int(cfg.window_steps),
+            collision,
+            bumped,
+            lit,
+            window_open,
+        )
         everyone = slice(None)
-        proximity, light, window_light = self._readings(everyone, xy, heading, lit, window_open)
-
-        # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
-        gained = cfg.energy_gain * window_light[:, list(REAR_SENSORS)].mean(axis=1)
-        spent = cfg.c_idle + cfg.c_motor * self._usage
-        s.energy = np.clip(s.energy - spent + gained, 0.0, 1.0)
-
-        # Window countdown; a lamp whose last window closes is exhausted and dark for R steps.
-        s.window_steps_left[window_open] -= 1
-        exhausted = window_open & (s.window_steps_left == 0) & (s.windows_left == 0)
-        recovering = s.recovery_steps_left > 0
-        s.recovery_steps_left[recovering] -= 1
-        relit = recovering & (s.recovery_steps_left == 0)
-        s.windows_left[relit] = cfg.windows_per_lamp
-        s.recovery_steps_left[exhausted] = cfg.recovery_steps
-
-        # Restlessness (SPEC §3): reset by a selection, then up while standing still, down while moving.
-        s.restlessness[s.selected] = 0.0
-        s.selected[:] = False
-        still = np.hypot(*(xy - s.prev_xy).T) < cfg.still_threshold
-        s.restlessness = np.clip(
-            s.restlessness + np.where(still, cfg.restlessness_up, -cfg.restlessness_down), 0.0, 1.0
+        proximity, light, window_light = self._read(xy, heading, lit, window_open, self._noise[:, 2:])
+        # Energy (SPEC §2), the windows' countdown, restlessness and temperature (SPEC §3).
+        gained = np.empty(n)
+        world_step.advance(
+            window_light,
+            REAR_SENSORS,
+            self._usage,
+            xy,
+            s.prev_xy,
+            s.selected,
+            window_open,
+            s.window_steps_left,
+            s.windows_left,
+            s.recovery_steps_left,
+            s.energy,
+            s.restlessness,
+            s.temperature,
+            _advance_params(cfg),
+            int(cfg.windows_per_lamp),
+            int(cfg.recovery_steps),
+            gained,
         )
         s.prev_xy = xy
-        s.temperature = s.temperature + cfg.temperature_rate * (self._usage - s.temperature)
         return self._observation(everyone, xy, heading, proximity, light, collision, bumped, gained, window_open)
 
     def _observation(
@@ -363,20 +350,21 @@ class WorldCore:
         """
         cfg, s = self.config, self.state
         energy, usage = s.energy[robots], self._usage[robots]
-        lamp_dist = np.linalg.norm(xy[:, None, :] - self.layout.lamp_xy[None], axis=2)
-        smell = (window_open & (lamp_dist < cfg.odour_radius)).any(axis=1)
-        sensations = np.stack(
-            [
-                1.0 - energy,  # hunger
-                collision.astype(float),  # pain
-                s.restlessness[robots],  # restlessness
-                s.temperature[robots],  # temperature
-                gained / cfg.energy_gain if cfg.energy_gain > 0 else np.zeros_like(gained),  # eating
-                smell.astype(float),  # smell
-                light.max(axis=1),  # warmth
-                proximity.max(axis=1),  # proximity
-            ],
-            axis=1,
+        sensations = np.empty((len(xy), N_SENSORS))
+        world_step.sensations(
+            energy,
+            collision,
+            s.restlessness[robots],
+            s.temperature[robots],
+            gained,
+            window_open,
+            xy,
+            self.layout.lamp_xy,
+            light,
+            proximity,
+            float(cfg.energy_gain),
+            float(cfg.odour_radius),
+            sensations,
         )
         return Observation(
             xy=xy,
@@ -394,123 +382,11 @@ class WorldCore:
             dead=energy <= 0.0,
         )
 
-    def _readings(
-        self,
-        robots: np.ndarray | slice,
-        xy: np.ndarray,
-        heading: np.ndarray,
-        lit: np.ndarray,
-        window_open: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """IR and light readings of SPEC §1, with one batched ray cast for the robots described.
 
-        Args:
-            robots: the robots (index array, or slice(None) for all) whose poses and lamp states are given.
-
-        Returns:
-            proximity (N, 8) and light (N, 8), normalised and noisy; and (N, 8) the noise-free normalised
-            light of the lamps whose window is open (what the rear sensors feed on).
-        """
-        cfg, layout = self.config, self.layout
-        n, n_lamps = len(xy), layout.n_lamps
-        cos_h, sin_h = np.cos(heading)[:, None], np.sin(heading)[:, None]
-        sx, sy = layout.sensor_xy[:, 0][None], layout.sensor_xy[:, 1][None]
-        sensor_xy = np.stack([xy[:, :1] + cos_h * sx - sin_h * sy, xy[:, 1:] + sin_h * sx + cos_h * sy], -1)
-        sensor_yaw = heading[:, None] + layout.sensor_yaw[None]  # (N, 8)
-
-        # Light geometry: distance and angle from each sensor's axis to each lamp's centre.
-        to_lamp = layout.lamp_xy[None, None] - sensor_xy[:, :, None]  # (N, 8, L, 2)
-        lamp_dist = np.linalg.norm(to_lamp, axis=3)
-        los_dir = to_lamp / lamp_dist[..., None]
-        angle = np.arctan2(los_dir[..., 1], los_dir[..., 0]) - sensor_yaw[:, :, None]
-        angle = (angle + np.pi) % (2 * np.pi) - np.pi
-        candidate = (
-            lit[:, None, :] & (lamp_dist < cfg.light_range) & (np.abs(angle) < np.radians(cfg.light_half_angle))
-        ).reshape(n, -1)
-
-        # Two ray casts for all robots, in the plane (`raycast.cast`): the IR rays (8 sensors × n probe directions),
-        # each only as long as the farthest probe point (a hit beyond it reads nothing); then a line of sight from a
-        # sensor to a lamp for each (sensor, lamp) pair that could see light.
-        ir_yaw = (sensor_yaw[:, :, None] + self._probes.angle).reshape(n * N_SENSORS, -1)
-        ir_dir = np.stack([np.cos(ir_yaw), np.sin(ir_yaw)], axis=2)
-        ir_dist = raycast.cast(layout, sensor_xy.reshape(-1, 2), ir_dir, self._ir_reach)[0]
-        pairs = candidate.ravel()
-        los_origin = np.repeat(sensor_xy.reshape(-1, 2), n_lamps, axis=0)[pairs]
-        los_geom = raycast.cast(layout, los_origin, los_dir.reshape(-1, 1, 2)[pairs])[1][:, 0]
-
-        noise = self._noise[robots]
-        reading = self._probes.reading(ir_dist.reshape(n, N_SENSORS, -1))
-        proximity = ir_noisy(reading, noise[:, 2 : 2 + N_SENSORS], cfg.proximity_noise) / PROXIMITY_MAX
-
-        # A candidate lamp is seen when its line of sight first hits the lamp itself (not a brick or wall).
-        seen = np.zeros((n, N_SENSORS * n_lamps), dtype=bool)
-        lamp_of_pair = np.broadcast_to(layout.lamp_geoms, (n, N_SENSORS, n_lamps)).reshape(n, -1)
-        seen[candidate] = los_geom == lamp_of_pair[candidate]
-        seen = seen.reshape(n, N_SENSORS, n_lamps)
-
-        # Light (SPEC §1): a lit, visible lamp within range and ±60° lowers the reading by
-        # 450 · cos(1.5 · angle) · (range − dist) / range.
-        drop = np.where(seen, LIGHT_DROP * np.cos(1.5 * angle) * (cfg.light_range - lamp_dist) / cfg.light_range, 0.0)
-        reading = np.maximum(LIGHT_BRIGHTEST, LIGHT_DARK - drop.sum(axis=2))
-        light_noise = 1.0 + cfg.light_noise * (2.0 * noise[:, 2 + N_SENSORS :] - 1.0)
-        reading = np.clip(reading * light_noise, LIGHT_BRIGHTEST, LIGHT_DARK)
-        light = (LIGHT_DARK - reading) / LIGHT_DROP
-        window_light = np.minimum(1.0, (drop * window_open[:, None, :]).sum(axis=2) / LIGHT_DROP)
-        return proximity, light, window_light
-
-
-@dataclasses.dataclass(frozen=True)
-class IRProbeRays:
-    """Michel's probe points as rays from the sensor: one ray per distinct probe direction (SPEC §1).
-
-    A probe point counts as inside an obstacle when the ray towards it hits an obstacle at or before the point's
-    distance (in the plane, for convex obstacles, the same as the point lying inside or behind the obstacle's
-    near face).
-
-    Attributes:
-        angle: (n_rays,) ray directions off the sensor's axis, rad (9 rays: the centre chain's axis and four
-            directions on each side).
-        ray: (3, 5) the ray of each probe point (index into angle).
-        distance: (3, 5) each probe point's distance from the sensor, m.
-        reach: the farthest probe point, m: a sensor reads nothing with no obstacle this near.
-    """
-
-    angle: np.ndarray
-    ray: np.ndarray
-    distance: np.ndarray
-    reach: float
-
-    def reading(self, ray_dist: np.ndarray) -> np.ndarray:
-        """(N, 8, n_rays) hit distances (m, negative for no hit) → (N, 8) noise-free readings in 0 … 1023.
-
-        Each chain gives the value of its first probe point inside an obstacle (0 if none); the reading is the sum
-        of the three chains' values, capped at 1023.
-        """
-        hit = np.where(ray_dist >= 0, ray_dist, np.inf)[..., self.ray]  # (N, 8, 3, 5)
-        inside = hit <= self.distance
-        first = inside.argmax(axis=3)  # the nearest point inside (0 when none is; masked below)
-        value = np.where(inside.any(axis=3), IR_PROBE_VALUES[np.arange(3), first], 0.0)
-        return np.minimum(value.sum(axis=2), PROXIMITY_MAX)
-
-
-def ir_probe_rays() -> IRProbeRays:
-    """The rays that sample Michel's probe points (see `IRProbeRays`)."""
-    points = IR_PROBE_POINTS_MM / 1000.0
-    angles = np.round(np.degrees(np.arctan2(points[..., 1], points[..., 0])), 9)
-    unique, ray = np.unique(angles, return_inverse=True)
-    distance = np.hypot(points[..., 0], points[..., 1])
-    return IRProbeRays(np.radians(unique), ray.reshape(points.shape[:2]), distance, float(distance.max()))
-
-
-def ir_noisy(reading: np.ndarray, uniforms: np.ndarray, noise: float) -> np.ndarray:
-    """Michel's IR noise (SPEC §1) on noise-free readings, from one U(0, 1) draw per reading.
-
-    A reading below 7 becomes a random integer 0 … 6, one of 1023 stays 1023, any other is multiplied by
-    U(1 − noise, 1 + noise) and capped at 1023.
-    """
-    floor = np.floor(uniforms * IR_NOISE_FLOOR)
-    scaled = np.minimum(reading * (1.0 + noise * (2.0 * uniforms - 1.0)), PROXIMITY_MAX)
-    return np.where(reading < IR_NOISE_FLOOR, floor, np.where(reading >= PROXIMITY_MAX, PROXIMITY_MAX, scaled))
+def _advance_params(config: WorldConfig) -> tuple[float, ...]:
+    """The floats `world_step.advance` takes, in its order."""
+    names = ("energy_gain", "c_idle", "c_motor", "still_threshold", "restlessness_up", "restlessness_down")
+    return tuple(float(getattr(config, name)) for name in names) + (float(config.temperature_rate),)
 
 
 def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:
