@@ -16,8 +16,6 @@ import time
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 if TYPE_CHECKING:
     from pyinstrument.frame import Frame
 
@@ -77,14 +75,15 @@ def interleaved_rates(
         time_for(step, 0.0, warmup=warmup)
     if _barrier is not None:
         _barrier.wait()
-    totals = np.zeros((len(setups), 3))  # calls, wall s, CPU s
+    totals = [[0, 0.0, 0.0] for _ in setups]  # calls, wall s, CPU s
     for _ in range(max(1, round(seconds / slice_s))):
         for i, (step, _) in enumerate(setups):
-            totals[i] += time_for(step, slice_s, warmup=0.0)
-    per_call = np.array([robot_steps for _, robot_steps in setups])
-    rates = totals[:, 0] * per_call / totals[:, 1]
-    cpu = 100.0 * totals[:, 2] / totals[:, 1]
-    return [(float(r), float(c)) for r, c in zip(rates, cpu, strict=True)]
+            for k, value in enumerate(time_for(step, slice_s, warmup=0.0)):
+                totals[i][k] += value
+    return [
+        (calls * robot_steps / wall, 100.0 * cpu / wall)
+        for (calls, wall, cpu), (_, robot_steps) in zip(totals, setups, strict=True)
+    ]
 
 
 def set_thread_env() -> None:
