@@ -19,11 +19,13 @@ from khepera_emo import model as model_lib
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def near_boxes(px, py, length, center, rot, half, near):  # pragma: no cover - compiled
-    """Writes into `near` the boxes within `length` of (px, py) (the distance to the box itself, not to its bounding
-    circle: long walls' circles would reach almost everywhere), in model order; returns how many there are."""
+def near_boxes(px, py, length, among, n_among, center, rot, half, near):  # pragma: no cover - compiled
+    """Writes into `near` the boxes of `among[:n_among]` within `length` of (px, py) (the distance to the box itself,
+    not to its bounding circle: long walls' circles would reach almost everywhere), in their order; returns how many
+    there are."""
     n_near = 0
-    for b in range(center.shape[0]):
+    for k in range(n_among):
+        b = among[k]
         ox, oy = px - center[b, 0], py - center[b, 1]
         out_a = max(abs(ox * rot[b, 0, 0] + oy * rot[b, 1, 0]) - half[b, 0], 0.0)
         out_c = max(abs(ox * rot[b, 0, 1] + oy * rot[b, 1, 1]) - half[b, 1], 0.0)
@@ -63,10 +65,11 @@ def first_hit(px, py, dx, dy, near, n_near, center, rot, half, bound, geoms):  #
 
 @numba.njit(cache=True, nogil=True)
 def _cast(origin, direction, length, center, rot, half, bound, geoms, dist, geom):  # pragma: no cover - compiled
+    every_box = np.arange(center.shape[0])
     near = np.empty(center.shape[0], dtype=np.int64)
     for s in range(origin.shape[0]):
         px, py = origin[s, 0], origin[s, 1]
-        n_near = near_boxes(px, py, length, center, rot, half, near)  # for an IR sensor usually none
+        n_near = near_boxes(px, py, length, every_box, len(every_box), center, rot, half, near)  # IR: usually none
         for r in range(direction.shape[1]):
             dist[s, r], geom[s, r] = first_hit(
                 px, py, direction[s, r, 0], direction[s, r, 1], near, n_near, center, rot, half, bound, geoms

@@ -135,7 +135,11 @@ def read(
     angle = np.arctan2(los_y, los_x) - sensor_yaw[:, :, None]
 
     proximity, light, window_light = np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS))
+    # The farthest any sensor can see an obstacle or a lamp from the robot's centre, m (1 mm spare against rounding).
+    robot_reach = float(np.hypot(*layout.sensor_xy.T).max()) + max(ir_reach, float(cfg.light_range)) + 0.001
     _read(
+        np.ascontiguousarray(xy, dtype=float),
+        robot_reach,
         sensor_xy,
         sensor_yaw,
         lamp_dist,
@@ -190,6 +194,8 @@ def _geometry(  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def _read(  # pragma: no cover - compiled
+    xy,
+    robot_reach,
     sensor_xy,
     sensor_yaw,
     lamp_dist,
@@ -221,13 +227,18 @@ def _read(  # pragma: no cover - compiled
     n_boxes, n_rays, n_lamps = center.shape[0], probe_angle.shape[0], lamp_geoms.shape[0]
     near = np.empty(n_boxes, dtype=np.int64)
     every_box = np.arange(n_boxes)
+    robot_near = np.empty(n_boxes, dtype=np.int64)
     ray_dist = np.empty(n_rays)
     for r in range(sensor_xy.shape[0]):
+        # The boxes within `robot_reach` of the robot's centre: every box an IR ray or a line of sight to a lamp in
+        # range can hit first (a box farther from every sensor than the lamp cannot be hit before it), in model
+        # order, so that the sensors below test only these and find what testing every box would find.
+        n_robot = raycast.near_boxes(xy[r, 0], xy[r, 1], robot_reach, every_box, n_boxes, center, rot, half, robot_near)
         for s in range(sensor_xy.shape[1]):
             px, py = sensor_xy[r, s, 0], sensor_xy[r, s, 1]
 
             # IR (SPEC §1): each chain's first probe point at or beyond its ray's hit gives the chain's value.
-            n_near = raycast.near_boxes(px, py, ir_reach, center, rot, half, near)
+            n_near = raycast.near_boxes(px, py, ir_reach, robot_near, n_robot, center, rot, half, near)
             for k in range(n_rays):
                 if n_near == 0:  # most sensors: nothing within an IR ray's length
                     ray_dist[k] = np.inf
@@ -265,8 +276,8 @@ def _read(  # pragma: no cover - compiled
                         py,
                         los_x[r, s, lamp],
                         los_y[r, s, lamp],
-                        every_box,
-                        n_boxes,
+                        robot_near,
+                        n_robot,
                         center,
                         rot,
                         half,
