@@ -68,7 +68,12 @@ def braitenberg(proximity: np.ndarray) -> np.ndarray:
 
 
 class _Curve:
-    """Scripted wheel commands for raw physics: a forward curve whose direction flips every 40 steps."""
+    """Scripted wheel commands for raw physics: a curve driven forwards for 40 steps, then backwards along it.
+
+    The robots stay on the open floor around their free start poses, as the world's robots mostly are (a curve that
+    only drives forwards pins the planar robots against the walls, where every substep solves contacts, and makes
+    raw physics slower than the pipeline's).
+    """
 
     def __init__(self, n: int, wheel_speed: float):
         self.speeds = np.tile([1.0, 0.8], (n, 1)) * wheel_speed
@@ -77,7 +82,7 @@ class _Curve:
     def __call__(self) -> np.ndarray:
         self.steps += 1
         if self.steps % 40 == 0:
-            self.speeds = self.speeds[:, ::-1].copy()
+            self.speeds = -self.speeds
         return self.speeds
 
 

@@ -11,9 +11,11 @@ emotion and its intensity (`emotion.EmotionState`) once per control step and say
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Sequence
 from typing import Any
 
+import numba
 import numpy as np
 
 from khepera_emo import config as _config
@@ -219,31 +221,83 @@ class EventDetector:
         if validate and not np.isfinite(x).all():
             raise ValueError(f"intensity: not finite at robot(s) {np.flatnonzero(~np.isfinite(x))[:5].tolist()}")
 
-        start = ~self._started
-        since = self._since + 1  # k
-        changed = d != self._prev_dominant  # (a)
-        deviation = np.abs(x - self._mean)
-        sigma = np.sqrt(self._m2 / self._count)  # ddof = 0
-        jump = (deviation > self._tol) & (deviation > self._alpha * sigma) & ~neutral & ~changed  # (b)
-        limit = since >= self._max  # (c)
-        interval = since >= self._every  # interval-triggered
-        cause = np.where(
+        cause = np.empty(n, dtype=np.int8)
+        forced = self._check_mask("force", force) if force is not None else np.zeros(n, dtype=bool)
+        _update(
+            d,
+            x,
+            forced,
             self._event,
-            np.where(changed, 1, np.where(jump, 2, np.where(limit, 3, 0))),
-            np.where(interval, 4, 0),
+            self._tol,
+            self._alpha,
+            self._max,
+            self._every,
+            self._started,
+            self._prev_dominant,
+            self._since,
+            self._count,
+            self._mean,
+            self._m2,
+            cause,
         )
-        if force is not None:
-            cause = np.where(self._check_mask("force", force), 6, cause)
-        cause = np.where(start, 5, cause).astype(np.int8)
         triggered = cause != 0
-
-        # The record: restart at a trigger with this step's value, else add the value (Welford).
-        count = np.where(triggered, 1.0, self._count + 1.0)
-        delta = x - self._mean
-        mean = np.where(triggered, x, self._mean + delta / count)
-        self._m2 = np.where(triggered, 0.0, self._m2 + delta * (x - mean))
-        self._count, self._mean = count, mean
-        self._since = np.where(triggered, 0, since)
-        self._prev_dominant = d.astype(np.int64)
-        self._started = np.ones(n, dtype=bool)
         return triggered, cause
+
+
+@numba.njit(cache=True, nogil=True)
+def _update(  # pragma: no cover - compiled
+    dominant,
+    intensity,
+    forced,
+    event,
+    tol,
+    alpha,
+    max_interval,
+    every,
+    started,
+    prev_dominant,
+    since,
+    count,
+    mean,
+    m2,
+    cause,
+):
+    """`EventDetector.update` robot by robot: writes each robot's cause and advances its record in place (the
+    arithmetic of the numpy code it replaced, in its order: tests/test_detector_kernel.py)."""
+    for r in range(dominant.shape[0]):
+        neutral = dominant[r] < 0
+        x = intensity[r]  # 0 where neutral (`update` sets it)
+        k = since[r] + 1
+        changed = dominant[r] != prev_dominant[r]  # (a)
+        deviation = abs(x - mean[r])
+        sigma = math.sqrt(m2[r] / count[r])  # ddof = 0
+        jump = deviation > tol and deviation > alpha * sigma and not neutral and not changed  # (b)
+        if event[r]:
+            c = DOMINANT if changed else (INTENSITY if jump else (LIMIT if k >= max_interval else 0))  # (c)
+        else:
+            c = INTERVAL if k >= every else 0
+        if forced[r]:
+            c = FORCED
+        if not started[r]:
+            c = START
+        cause[r] = c
+        # The record: restart at a trigger with this step's value, else add the value (Welford).
+        triggered = c != 0
+        n = 1.0 if triggered else count[r] + 1.0
+        delta = x - mean[r]
+        new_mean = x if triggered else mean[r] + delta / n
+        m2[r] = 0.0 if triggered else m2[r] + delta * (x - new_mean)
+        count[r], mean[r] = n, new_mean
+        since[r] = 0 if triggered else k
+        prev_dominant[r] = dominant[r]
+        started[r] = True
+
+
+DOMINANT, INTENSITY, LIMIT, INTERVAL, START, FORCED = (
+    int(TriggerCause.DOMINANT),
+    int(TriggerCause.INTENSITY),
+    int(TriggerCause.LIMIT),
+    int(TriggerCause.INTERVAL),
+    int(TriggerCause.START),
+    int(TriggerCause.FORCED),
+)
