@@ -29,7 +29,7 @@ from khepera_emo.config import WorldConfig
 CONTROL_DT = WorldConfig().control_dt  # s
 V_MAX = WorldConfig().v_max  # m/s
 NOMINAL_STEP = V_MAX * CONTROL_DT  # m per control step at full speed (SPEC §1: 5 mm)
-WHEEL_BASE = 0.05  # m between the wheels' contact points (models/README.md, R5)
+WHEEL_BASE = 0.05  # m between the wheels' contact points (models/README.md, R3)
 NOMINAL_TURN = 2 * V_MAX / WHEEL_BASE * CONTROL_DT  # rad per control step of a spin in place at full speed
 
 # The suite's tolerances, calibrated once on the 5 × 10 ms setting and frozen (never relax them to let a faster

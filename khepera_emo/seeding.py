@@ -51,17 +51,18 @@ def agent_generators(seed: int | None, robots: Iterable[int]) -> list[np.random.
 # Drawing every robot's noise of a step with one Generator.random call per robot costs more than the draws: a compiled
 # loop calls PCG64's own C function for the next double on each robot's state instead (numpy's documented ctypes
 # interface to its bit generators), the very function Generator.random calls, so the values and the generators'
-# states afterwards are the same, bit for bit (tests/test_seeding.py).
+# states afterwards are the same, bit for bit (tests/test_seeding.py). The function comes in as an argument, not as a
+# global of the kernel, so that the kernel can be cached (a global function's address would be baked into it).
 _NEXT_DOUBLE = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_void_p)(
     ctypes.cast(np.random.PCG64(0).ctypes.next_double, ctypes.c_void_p).value
 )
 
 
-@numba.njit(nogil=True)  # not cached: the function's address is this process's
-def _fill_uniform(states, rows, out):  # pragma: no cover - compiled
+@numba.njit(cache=True, nogil=True)
+def _fill_uniform(next_double, states, rows, out):  # pragma: no cover - compiled
     for k in range(rows.shape[0]):
         for j in range(out.shape[1]):
-            out[rows[k], j] = _NEXT_DOUBLE(states[k])
+            out[rows[k], j] = next_double(states[k])
 
 
 def fill_uniform(generators: list[np.random.Generator], rows: np.ndarray, out: np.ndarray) -> None:
@@ -69,7 +70,7 @@ def fill_uniform(generators: list[np.random.Generator], rows: np.ndarray, out: n
     ``generators[r].random(out=out[r])`` does, in one compiled loop where every listed generator is a PCG64.
 
     Args:
-        generators: one generator per row of `out`.
+        generators: one generator per row of `out` (alive for the call: the loop reads their states in place).
         rows: the rows to fill (indices into `generators` and `out`).
         out: (N, k) float64, C-contiguous; the listed rows are overwritten.
     """
@@ -79,4 +80,4 @@ def fill_uniform(generators: list[np.random.Generator], rows: np.ndarray, out: n
             generators[r].random(out=out[r])
         return
     states = np.fromiter((b.ctypes.state_address for b in bits), np.uint64, len(bits))
-    _fill_uniform(states, np.asarray(rows, dtype=np.intp), out)
+    _fill_uniform(_NEXT_DOUBLE, states, np.asarray(rows, dtype=np.intp), out)
