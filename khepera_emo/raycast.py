@@ -7,15 +7,26 @@ each box in a numba kernel and takes the nearest hit, as MuJoCo does; it skips t
 than its rays' length (an IR sensor's rays need no hit beyond its farthest probe point, so most sensors test no box
 at all) and, per ray, the boxes whose bounding circle the ray misses. On rays from outside the boxes it returns the
 same distances and geoms as `mujoco.batch.Batch.ray` bit for bit (tests/test_raycast.py compares them on random
-rays).
+rays). `obstacle_distance` uses the same point-to-box distance for the start poses' clearance.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
 
 from khepera_emo import model as model_lib
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _box_distance_sq(px, py, b, center, rot, half):  # pragma: no cover - compiled
+    """The squared distance from (px, py) to box b in the plane, m² (0 inside it)."""
+    ox, oy = px - center[b, 0], py - center[b, 1]
+    out_a = max(abs(ox * rot[b, 0, 0] + oy * rot[b, 1, 0]) - half[b, 0], 0.0)
+    out_c = max(abs(ox * rot[b, 0, 1] + oy * rot[b, 1, 1]) - half[b, 1], 0.0)
+    return out_a * out_a + out_c * out_c
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -25,14 +36,28 @@ def near_boxes(px, py, length, among, n_among, center, rot, half, near):  # prag
     there are."""
     n_near = 0
     for k in range(n_among):
-        b = among[k]
-        ox, oy = px - center[b, 0], py - center[b, 1]
-        out_a = max(abs(ox * rot[b, 0, 0] + oy * rot[b, 1, 0]) - half[b, 0], 0.0)
-        out_c = max(abs(ox * rot[b, 0, 1] + oy * rot[b, 1, 1]) - half[b, 1], 0.0)
-        if out_a * out_a + out_c * out_c <= length * length:
-            near[n_near] = b
+        if _box_distance_sq(px, py, among[k], center, rot, half) <= length * length:
+            near[n_near] = among[k]
             n_near += 1
     return n_near
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_box_distance(points, center, rot, half, out):  # pragma: no cover - compiled
+    for i in range(points.shape[0]):
+        nearest = np.inf
+        for b in range(center.shape[0]):
+            nearest = min(nearest, _box_distance_sq(points[i, 0], points[i, 1], b, center, rot, half))
+        out[i] = math.sqrt(nearest)
+
+
+def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:
+    """(M, 2) points → (M,) distance to the nearest obstacle box in the plane, m (0 inside one)."""
+    out = np.empty(len(xy))
+    _nearest_box_distance(
+        np.ascontiguousarray(xy, dtype=float), layout.obstacle_center, layout.obstacle_rot, layout.obstacle_half, out
+    )
+    return out
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

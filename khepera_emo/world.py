@@ -35,6 +35,7 @@ from khepera_emo import model as model_lib
 from khepera_emo import sensors as sensors_lib
 from khepera_emo import world_step
 from khepera_emo.config import N_SENSORS, WorldConfig
+from khepera_emo.raycast import obstacle_distance
 from khepera_emo.seeding import fill_uniform, world_generators
 from khepera_emo.sensors import REAR_SENSORS
 
@@ -387,19 +388,6 @@ def _advance_params(config: WorldConfig) -> tuple[float, ...]:
     """The floats `world_step.advance` takes, in its order."""
     names = ("energy_gain", "c_idle", "c_motor", "still_threshold", "restlessness_up", "restlessness_down")
     return tuple(float(getattr(config, name)) for name in names) + (float(config.temperature_rate),)
-
-
-def obstacle_distance(layout: model_lib.Layout, xy: np.ndarray) -> np.ndarray:
-    """(M, 2) points → (M,) distance to the nearest obstacle box in the plane, m (0 inside one)."""
-    # Written out elementwise: the same sums as the rotation matrix product, without einsum's overhead (this
-    # runs every step, to skip IR rays far from obstacles).
-    d = xy[:, None, :] - layout.obstacle_center[None]
-    rot = layout.obstacle_rot
-    along = d[..., 0] * rot[:, 0, 0] + d[..., 1] * rot[:, 1, 0]
-    across = d[..., 0] * rot[:, 0, 1] + d[..., 1] * rot[:, 1, 1]
-    out_along = np.maximum(np.abs(along) - layout.obstacle_half[:, 0], 0.0)
-    out_across = np.maximum(np.abs(across) - layout.obstacle_half[:, 1], 0.0)
-    return np.sqrt(out_along * out_along + out_across * out_across).min(axis=1)
 
 
 class BatchedWorld:

@@ -9,7 +9,8 @@ import pytest
 
 from khepera_emo import model as model_lib
 from khepera_emo import raycast
-from khepera_emo.world import obstacle_distance
+from khepera_emo.raycast import obstacle_distance
+from khepera_emo.world import BatchedWorld
 
 MODEL = model_lib.compile_mjcf(model_lib.build_world_mjcf(0.05))
 LAYOUT = model_lib.read_layout(MODEL, 5)
@@ -70,3 +71,17 @@ def test_an_obstacle_the_plane_caster_cannot_see_is_refused():
     arena.find("geom", "wall_north").euler = [20, 0, 0]  # tilted about x: not a rectangle in the plane
     with pytest.raises(ValueError, match="turned about z only"):
         model_lib.read_layout(model_lib.compile_mjcf(arena), 5)
+
+
+def test_obstacle_distance_is_the_numpy_formula_bit_for_bit():
+    """The compiled point-to-box distance gives what world.py's numpy version (before the kernel) gave."""
+    layout = BatchedWorld(1, seed=0).layout
+    xy = np.random.default_rng(0).uniform(-0.7, 0.7, (20_000, 2))
+    d = xy[:, None, :] - layout.obstacle_center[None]
+    rot = layout.obstacle_rot
+    along = np.maximum(np.abs(d[..., 0] * rot[:, 0, 0] + d[..., 1] * rot[:, 1, 0]) - layout.obstacle_half[:, 0], 0.0)
+    across = np.maximum(np.abs(d[..., 0] * rot[:, 0, 1] + d[..., 1] * rot[:, 1, 1]) - layout.obstacle_half[:, 1], 0.0)
+    expected = np.sqrt(along * along + across * across).min(axis=1)
+    got = obstacle_distance(layout, xy)
+    np.testing.assert_array_equal(got, expected)
+    assert (got == 0).any() and (got > 0.1).any()  # inside boxes and far from them
