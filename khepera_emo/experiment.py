@@ -112,16 +112,35 @@ def load_batch(run: pathlib.Path, manifest: Mapping[str, Any], index: int) -> Tr
     return batch
 
 
-def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
+def run_batch_job(run_dir: str, index: int, progress: Any = None, coordinator: int | None = None) -> int:
     """Runs (or resumes) batch `index` of the run in `run_dir` to its end; returns the robot-steps done now.
 
     Called in a worker process (local backend) or as a Ray task. Writes checkpoints/NNN.npz at every
     `checkpoint_periods` periods and parts/NNN.csv + NNN.npz at the end.
+
+    Args:
+        run_dir: the run directory.
+        index: the batch's index in the manifest's plan.
+        progress: a queue (`put(robot_steps)`) told of the robot-steps done, every 1,000 steps.
+        coordinator: in a pool worker, the process id of the run that started the pool. The job exits, writing
+            nothing more, as soon as this process's parent is no longer that run (it was killed).
     """
     import torch
 
     torch.set_num_threads(1)  # one core per worker: the networks are tiny
     run = pathlib.Path(run_dir)
+
+    def stop_if_orphaned() -> None:
+        # A worker whose coordinator was killed stops rather than run on and write checkpoints into a run that is
+        # believed stopped, or that a --resume is already running again. Checked before every write, so no file is
+        # written once the coordinator is gone, and every 1,000 steps, so the worker exits soon after. The
+        # coordinator's id comes from the coordinator itself: a worker that takes its job only after the kill
+        # (still importing when another worker's checkpoint was written) would find init as its parent.
+        if coordinator is not None and os.getppid() != coordinator:
+            print(f"batch {index} of {run}: the process that started it is gone; stopping", file=sys.stderr)
+            os._exit(1)  # at once: a pool worker that raised would wait for work that never comes
+
+    stop_if_orphaned()
     manifest = json.loads((run / "manifest.json").read_text())
     config = config_from_manifest(manifest)
     n = len(run_batches(manifest)[index])
@@ -131,22 +150,18 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None) -> int:
     batch = load_batch(run, manifest, index)
     start = batch.step
 
-    parent = os.getppid()
-
     def report(steps: int) -> None:
+        stop_if_orphaned()
         if progress is not None:
-            # A worker whose coordinator was killed stops here (every 1,000 steps) rather than run on and write
-            # checkpoints into a run that is believed stopped, or that a --resume is already running again.
-            if os.getppid() != parent:
-                print(f"batch {index} of {run}: the process that started it is gone; stopping", file=sys.stderr)
-                os._exit(1)  # at once: a pool worker that raised would wait for work that never comes
             progress.put(steps * n)
 
     every = config.period * config.checkpoint_periods
     while not batch.done:
         batch.run(until=(batch.step // every + 1) * every, progress=report)
+        stop_if_orphaned()
         checkpoint.save(batch, checkpoint_path(run, index))
     result = batch.result()
+    stop_if_orphaned()
     buffer = pathlib.Path(str(part) + ".tmp")
     result.periods.to_csv(buffer, index=False)
     results.write_networks(run / "parts" / f"{index:03d}.npz", result.weights, batch.controllers, batch.trials)
@@ -211,15 +226,16 @@ Job = tuple[pathlib.Path, int]  # (run directory, batch index)
 
 
 _PROGRESS_QUEUE: Any = None  # in a pool worker: the queue its batches report progress to
+_COORDINATOR: int | None = None  # in a pool worker: the process id of the run that started the pool
 
 
-def _set_progress_queue(queue: Any) -> None:
-    global _PROGRESS_QUEUE
-    _PROGRESS_QUEUE = queue
+def _start_pool_worker(queue: Any, coordinator: int) -> None:
+    global _PROGRESS_QUEUE, _COORDINATOR
+    _PROGRESS_QUEUE, _COORDINATOR = queue, coordinator
 
 
 def _pool_job(run_dir: str, index: int) -> int:
-    return run_batch_job(run_dir, index, _PROGRESS_QUEUE)
+    return run_batch_job(run_dir, index, _PROGRESS_QUEUE, _COORDINATOR)
 
 
 def _run_local(jobs: list[Job], workers: int, progress: _Progress) -> None:
@@ -231,7 +247,7 @@ def _run_local(jobs: list[Job], workers: int, progress: _Progress) -> None:
     # The progress queue goes to each worker as it starts (no manager process that would outlive a killed run).
     queue = context.Queue()
     with concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=_set_progress_queue, initargs=(queue,)
+        max_workers=workers, mp_context=context, initializer=_start_pool_worker, initargs=(queue, os.getpid())
     ) as pool:
         futures = [pool.submit(_pool_job, str(run_dir), index) for run_dir, index in jobs]
         while True:

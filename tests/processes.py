@@ -10,9 +10,38 @@ import sys
 import time
 
 
-def kill_when_written(arguments: list[str], directory: pathlib.Path, pattern: str, timeout: float = 300.0) -> None:
+def children(pid: int) -> list[int]:
+    """The ids of the processes whose parent is `pid` (read from /proc: Linux only)."""
+    found = []
+    for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+        try:
+            # "pid (command) state ppid ...": the command may hold spaces and parentheses, so split after the last ")".
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue  # the process ended while being read
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def running(pid: int) -> bool:
+    """Whether process `pid` exists and is not a zombie."""
+    try:
+        state = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+def kill_when_written(
+    arguments: list[str], directory: pathlib.Path, pattern: str, timeout: float = 300.0
+) -> tuple[float, list[int]]:
     """Runs `python -m khepera_emo.cli ARGUMENTS` and SIGKILLs it as soon as a file matching `pattern` (a glob
     under `directory`, e.g. "checkpoints/*.npz") exists: a run killed between two checkpoints.
+
+    Returns:
+        The time of the kill (s, `time.time()`) and the ids of the processes the run had started, which the kill
+        leaves behind.
 
     Raises:
         AssertionError: the command ended before such a file appeared.
@@ -23,5 +52,8 @@ def kill_when_written(arguments: list[str], directory: pathlib.Path, pattern: st
     while not list(directory.glob(pattern)) and time.time() < deadline and process.poll() is None:
         time.sleep(0.05)
     assert process.poll() is None, "the run ended before it could be killed"
+    started = children(process.pid)
     os.kill(process.pid, signal.SIGKILL)
+    killed_at = time.time()
     process.wait()
+    return killed_at, started

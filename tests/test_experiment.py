@@ -6,13 +6,14 @@ import dataclasses
 import json
 import os
 import pathlib
+import subprocess
 import sys
 import time
 
 import numpy as np
 import pandas as pd
 import pytest
-from processes import kill_when_written
+from processes import kill_when_written, running
 from scipy import stats
 from typer.testing import CliRunner
 
@@ -317,12 +318,44 @@ def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
     """SIGKILL of the coordinating process must not leave its worker processes running its batches."""
     arguments = ["--preset", "tiny", "--steps", "60000", "--period", "100", "--workers", "2"]
     run = tmp_path / "run"
-    kill_when_written(["experiment", *arguments, "--out", str(run)], run, "checkpoints/*.npz")
-    time.sleep(20)  # a worker notices within 1,000 steps (a few seconds)
-    written = {path: path.stat().st_mtime for path in run.glob("checkpoints/*.npz")}
-    time.sleep(10)
-    assert {path: path.stat().st_mtime for path in run.glob("checkpoints/*.npz")} == written
+    killed_at, workers = kill_when_written(["experiment", *arguments, "--out", str(run)], run, "checkpoints/*.npz")
+    assert workers, "the run had started no worker processes"
+    # A worker notices at its next checkpoint or within 1,000 steps; wait for that however slow the machine is.
+    deadline = time.time() + 240
+    while any(running(pid) for pid in workers) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not [pid for pid in workers if running(pid)], "worker processes still run after the run was killed"
+    # A write that began just before the kill may end just after it; none may begin later.
+    late = {path.name: path.stat().st_mtime - killed_at for path in run.glob("checkpoints/*.npz")}
+    assert all(delay < 2.0 for delay in late.values()), f"checkpoints written after the kill (s after it): {late}"
     assert not list(run.glob("parts/*.csv"))
+
+
+class _Sink:
+    def put(self, steps: int) -> None:
+        pass
+
+
+def test_a_worker_whose_coordinator_is_gone_before_its_job_starts_writes_nothing(tmp_path):
+    """A pool worker can take its job only after the run was killed (it was still importing): the parent it finds
+    then is not the run, and it must stop, not take the new parent for its coordinator and run the batch to its end.
+    """
+    run = tmp_path / "run"
+    with pytest.raises(_AbortError):
+        run_experiment(TINY, run, on_start=_abort)  # a run directory with its manifest, nothing run yet
+    gone = 2**22 + 1  # above the default pid_max (2**22): no process has this id, so it is not this job's parent
+    script = (
+        "import sys; sys.path.insert(0, sys.argv[3]); from test_experiment import _Sink; "
+        "from khepera_emo.experiment import run_batch_job; "
+        "run_batch_job(sys.argv[1], 0, _Sink(), coordinator=int(sys.argv[2]))"
+    )
+    command = [sys.executable, "-c", script, str(run), str(gone), str(pathlib.Path(__file__).parent)]
+    finished = subprocess.run(
+        command, capture_output=True, text=True, timeout=300, env=os.environ | {"MUJOCO_GL": "disable"}
+    )
+    assert finished.returncode == 1, finished.stderr
+    assert "the process that started it is gone; stopping" in finished.stderr
+    assert not list(run.glob("checkpoints/*.npz")) and not list(run.glob("parts/*"))
 
 
 def test_a_run_cloned_from_git_resumes(tiny_run, tmp_path):
