@@ -191,6 +191,7 @@ class _Progress:
         from tqdm import tqdm
 
         self.total, self.done, self.start, self._last_line = total, done, time.time(), 0.0
+        self.resumed_at = done  # robot-steps done before this process started: not part of its rate
         self.interactive = sys.stderr.isatty() and not os.environ.get("CI")
         self.bar = tqdm(total=total, initial=done, unit="robot-step", unit_scale=True) if self.interactive else None
 
@@ -200,7 +201,7 @@ class _Progress:
             self.bar.update(steps)
         elif time.time() - self._last_line > 30 or self.done >= self.total:
             self._last_line = time.time()
-            rate = self.done / max(time.time() - self.start, 1e-9)
+            rate = (self.done - self.resumed_at) / max(time.time() - self.start, 1e-9)
             left = (self.total - self.done) / rate if rate > 0 else float("inf")
             print(
                 f"[experiment] {self.done:,}/{self.total:,} robot-steps, {rate:,.0f} robot-steps/s, {left:,.0f} s left",

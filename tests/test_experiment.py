@@ -331,6 +331,16 @@ def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
     assert not list(run.glob("parts/*.csv"))
 
 
+def test_progress_rate_of_a_resumed_run_counts_only_the_steps_done_since(monkeypatch, capsys):
+    now = [1000.0]  # s
+    monkeypatch.setattr(experiment_lib, "time", type("Clock", (), {"time": staticmethod(lambda: now[0])}))
+    monkeypatch.setenv("CI", "true")  # plain log lines, no bar
+    progress = experiment_lib._Progress(total=1_000_000, done=400_000)  # 400,000 done before the resume
+    now[0] += 10.0
+    progress.add(50_000)  # 50,000 in the 10 s since
+    assert "450,000/1,000,000 robot-steps, 5,000 robot-steps/s, 110 s left" in capsys.readouterr().out
+
+
 class _Sink:
     def put(self, steps: int) -> None:
         pass
