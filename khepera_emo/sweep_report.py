@@ -12,7 +12,8 @@ its periods (at least one):
         (Welch, one-sided, each; the largest p counts).
     learn: all learn — every paper controller's energy is higher and its collisions lower in the last half than
         at the start (paired over trials) and than the random coordinator's in the last half (Welch); needs the
-        `random` controller in the sweep.
+        `random` controller in the sweep. Its four parts (energy or collisions, against the start or against
+        random) are reported apart, as `learn_<part>_p`.
 A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
 lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Beside the pooled event
 test, `event_pair_*` compares the two controllers that differ only in triggering (emotional − nonemotional-
@@ -79,6 +80,15 @@ def _start(periods: pd.DataFrame) -> pd.DataFrame:
     return first.groupby(["controller", "trial"], sort=False)[list(STATISTICS)].mean().reset_index()
 
 
+# The parts of the learn verdict: (statistic)_(against what) — the trial's own start, or the random coordinator.
+LEARN_PARTS = ("energy_start", "energy_random", "collisions_start", "collisions_random")
+
+
+def _largest(ps: list[float]) -> float:
+    """The largest of some p-values: NaN when there are none or one is NaN (a test could not be made)."""
+    return math.nan if not ps or any(math.isnan(p) for p in ps) else max(ps)
+
+
 def _verdict(p: float) -> str:
     if math.isnan(p):
         return "undecided"
@@ -115,20 +125,22 @@ def setting_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[
         row["collisions_diff"] = row["collisions_ci"] = row["collisions_p"] = math.nan
     row["collisions"] = _verdict(row["collisions_p"])
 
+    # The learn verdict's four parts, each the largest p over the paper controllers, reported apart so that a
+    # reader sees which part fails: energy or collisions, against the start or against random.
     start = _start(periods).set_index(["controller", "trial"])
-    ps = []
+    parts: dict[str, list[float]] = {part: [] for part in LEARN_PARTS}
     if "random" in of:
         random = of["random"]
         for c in paper:
             trials = of[c].set_index(["controller", "trial"])
             before = start.loc[trials.index]
-            ps += [
-                _paired(trials.energy, before.energy)[2],
-                _paired(before.collisions_pct, trials.collisions_pct)[2],
-                _welch(of[c].energy, random.energy)[2],
-                _welch(random.collisions_pct, of[c].collisions_pct)[2],
-            ]
-    row["learn_p"] = math.nan if not ps or any(math.isnan(p) for p in ps) else max(ps)
+            parts["energy_start"].append(_paired(trials.energy, before.energy)[2])
+            parts["energy_random"].append(_welch(of[c].energy, random.energy)[2])
+            parts["collisions_start"].append(_paired(before.collisions_pct, trials.collisions_pct)[2])
+            parts["collisions_random"].append(_welch(random.collisions_pct, of[c].collisions_pct)[2])
+    for part, ps in parts.items():
+        row[f"learn_{part}_p"] = _largest(ps)
+    row["learn_p"] = _largest([row[f"learn_{part}_p"] for part in LEARN_PARTS])
     row["learn"] = _verdict(row["learn_p"]) if "random" in of else "needs random"
     for statistic in STATISTICS:
         for c in of:
@@ -173,6 +185,14 @@ def _cell(value: float, digits: int = 2) -> str:
     return "—" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
 
 
+_PART_LABELS = {
+    "energy_start": "energy vs start",
+    "energy_random": "vs random",
+    "collisions_start": "collisions vs start",
+    "collisions_random": "vs random",
+}
+
+
 def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) -> str:
     """The sweep's table as Markdown, with how to read it."""
     scale = sweep.experiment
@@ -187,8 +207,10 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         f"event triggering fewer triggers and energy not lower by more than {sweep.margins.energy} (Δ = event −",
         "interval, 95 % CI); **collisions** — the emotional controller fewer than each other paper controller (Δ =",
         "emotional − the closest, CI); **learn** — every paper controller better in the last half than at the start",
-        "and than random. Budget: ȳ, ū and SPEC §2's margins (one lamp short of feeding a robot standing by it;",
-        "three lamps over a moving robot's spend).",
+        "and than random, in energy and in collisions (each part's p in brackets: the largest over the paper",
+        "controllers; the start is each trial's first tenth of periods, which holds the robot's full charge at the",
+        "beginning). Budget: ȳ, ū and SPEC §2's margins (one lamp short of feeding a robot standing by it; three",
+        "lamps over a moving robot's spend).",
         "",
         "| setting | periods | event: ratio, Δ energy ± CI, p | collisions: Δ % ± CI, p | learn: p "
         "| ȳ | ū | one lamp short | three lamps over |",
@@ -207,11 +229,15 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
             f"p = {_cell(row['collisions_p'], 3)}"
         )
         learn = f"{row['learn']}, p = {_cell(row['learn_p'], 3)}"
+        if row["learn"] != "needs random":
+            learn += " ({})".format(
+                ", ".join(f"{_PART_LABELS[part]} {_cell(row[f'learn_{part}_p'], 3)}" for part in LEARN_PARTS)
+            )
         budget = [_cell(row.get("y_bar", math.nan), 3), _cell(row.get("u_bar", math.nan), 3)]
         budget += [_cell(row.get("one_lamp_short", math.nan)), _cell(row.get("three_lamps_over", math.nan))]
         state = "" if row["state"] == "finished" else f" ({row['state']})"
         lines.append(
-            f"| {row['setting']} | {row['periods']}{state} | {event} | {collisions} | {learn} | {' | '.join(budget)} |"
+            f"| {row['setting']} | {int(row['periods'])}{state} | {event} | {collisions} | {learn} | {' | '.join(budget)} |"
         )
     return "\n".join(lines)
 
