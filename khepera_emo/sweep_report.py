@@ -235,10 +235,8 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
             )
         budget = [_cell(row.get("y_bar", math.nan), 3), _cell(row.get("u_bar", math.nan), 3)]
         budget += [_cell(row.get("one_lamp_short", math.nan)), _cell(row.get("three_lamps_over", math.nan))]
-        state = "" if row["state"] == "finished" else f" ({row['state']})"
-        lines.append(
-            f"| {row['setting']} | {int(row['periods'])}{state} | {event} | {collisions} | {learn} | {' | '.join(budget)} |"
-        )
+        periods = f"{int(row['periods'])}" + ("" if row["state"] == "finished" else f" ({row['state']})")
+        lines.append(f"| {row['setting']} | {periods} | {event} | {collisions} | {learn} | {' | '.join(budget)} |")
     return "\n".join(lines)
 
 
