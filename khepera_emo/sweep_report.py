@@ -284,6 +284,8 @@ def sweep_figure(table: pd.DataFrame, sweep: sweep_lib.Sweep, path: pathlib.Path
                     ax.plot(xs, rows[column].to_numpy(dtype=float), marker="o", label=controller)
             if labels is not None:
                 ax.set_xticks(xs, labels, rotation=30, fontsize=7)
+            else:  # ticks at the swept values, written short: 7.5e-05, not 0.000075 running into its neighbour
+                ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=7)
             if r == len(STATISTICS) - 1:
                 ax.set_xlabel(key, fontsize=8)
             if col == 0:
