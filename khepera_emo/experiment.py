@@ -55,9 +55,12 @@ def robot_id(controller: str, trial: int) -> int:
 
 def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:
     """Deals every (controller, trial) round-robin into batches: at least one per worker, each mixing
-    controllers, none larger than max_batch."""
+    controllers, none larger than max_batch, and a whole number of batches per worker where there are more batches
+    than workers (180 robots, 2 workers: 4 × 45, not 3 × 60, whose third would run with one core idle)."""
     jobs = [(name, trial) for trial in range(config.trials) for name in config.controllers]
-    n_batches = max(min(config.n_workers, len(jobs)), math.ceil(len(jobs) / config.max_batch))
+    workers = min(config.n_workers, len(jobs))
+    n_batches = max(workers, math.ceil(len(jobs) / config.max_batch))
+    n_batches = min(len(jobs), math.ceil(n_batches / workers) * workers)
     return [jobs[i::n_batches] for i in range(n_batches)]
 
 

@@ -68,6 +68,24 @@ def test_batches_mix_controllers_and_cover_every_trial():
     assert sorted(sum(batches, [])) == sorted((c, t) for c in config.controllers for t in range(30))
 
 
+@pytest.mark.parametrize(
+    ("controllers", "workers", "sizes"),
+    [
+        (6, 2, [45] * 4),  # the paper's five and random: 3 × 60 would leave one core idle for the third
+        (6, 3, [60] * 3),
+        (6, 1, [60] * 3),
+        (5, 2, [75] * 2),
+        (5, 4, [38, 38, 37, 37]),
+    ],
+)
+def test_batches_are_a_whole_number_per_worker(controllers, workers, sizes):
+    names = (*PRESETS["paper"].controllers, "random")[:controllers]
+    config = dataclasses.replace(PRESETS["paper"], controllers=names, workers=workers)
+    batches = plan_batches(config)
+    assert [len(b) for b in batches] == sizes
+    assert sorted(sum(batches, [])) == sorted((c, t) for c in names for t in range(30))
+
+
 def test_statistics_do_not_depend_on_the_worker_count(tiny_run, tmp_path):
     two = run_experiment(dataclasses.replace(TINY, workers=2), tmp_path / "two")
     pd.testing.assert_frame_equal(_periods(tiny_run), _periods(two))
