@@ -80,8 +80,14 @@ def _start(periods: pd.DataFrame) -> pd.DataFrame:
     return first.groupby(["controller", "trial"], sort=False)[list(STATISTICS)].mean().reset_index()
 
 
-# The parts of the learn verdict: (statistic)_(against what) — the trial's own start, or the random coordinator.
-LEARN_PARTS = ("energy_start", "energy_random", "collisions_start", "collisions_random")
+# The parts of the learn verdict, (statistic)_(against what): the trial's own start, or the random coordinator;
+# each with the label the Markdown table gives it.
+LEARN_PARTS = {
+    "energy_start": "energy vs start",
+    "energy_random": "vs random",
+    "collisions_start": "collisions vs start",
+    "collisions_random": "vs random",
+}
 
 
 def _largest(ps: list[float]) -> float:
@@ -185,14 +191,6 @@ def _cell(value: float, digits: int = 2) -> str:
     return "—" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
 
 
-_PART_LABELS = {
-    "energy_start": "energy vs start",
-    "energy_random": "vs random",
-    "collisions_start": "collisions vs start",
-    "collisions_random": "vs random",
-}
-
-
 def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) -> str:
     """The sweep's table as Markdown, with how to read it."""
     scale = sweep.experiment
@@ -231,7 +229,7 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         learn = f"{row['learn']}, p = {_cell(row['learn_p'], 3)}"
         if row["learn"] != "needs random":
             learn += " ({})".format(
-                ", ".join(f"{_PART_LABELS[part]} {_cell(row[f'learn_{part}_p'], 3)}" for part in LEARN_PARTS)
+                ", ".join(f"{label} {_cell(row[f'learn_{part}_p'], 3)}" for part, label in LEARN_PARTS.items())
             )
         budget = [_cell(row.get("y_bar", math.nan), 3), _cell(row.get("u_bar", math.nan), 3)]
         budget += [_cell(row.get("one_lamp_short", math.nan)), _cell(row.get("three_lamps_over", math.nan))]

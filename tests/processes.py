@@ -10,27 +10,25 @@ import sys
 import time
 
 
+def _stat(path: pathlib.Path) -> list[str] | None:
+    """The fields after the command of a /proc/PID/stat file (state, ppid, ...); None once the process is gone."""
+    try:
+        # "pid (command) state ppid ...": the command may hold spaces and parentheses, so split after the last ")".
+        return path.read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
 def children(pid: int) -> list[int]:
     """The ids of the processes whose parent is `pid` (read from /proc: Linux only)."""
-    found = []
-    for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
-        try:
-            # "pid (command) state ppid ...": the command may hold spaces and parentheses, so split after the last ")".
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue  # the process ended while being read
-        if int(fields[1]) == pid:
-            found.append(int(stat.parent.name))
-    return found
+    stats = ((path, _stat(path)) for path in pathlib.Path("/proc").glob("[0-9]*/stat"))
+    return [int(path.parent.name) for path, fields in stats if fields is not None and int(fields[1]) == pid]
 
 
 def running(pid: int) -> bool:
     """Whether process `pid` exists and is not a zombie."""
-    try:
-        state = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
+    fields = _stat(pathlib.Path(f"/proc/{pid}/stat"))
+    return fields is not None and fields[0] != "Z"
 
 
 def kill_when_written(

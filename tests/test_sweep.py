@@ -223,13 +223,11 @@ def _periods_where(collisions_learnt: bool, energy_learnt: bool) -> pd.DataFrame
 def test_the_learn_verdict_reports_which_part_fails(
     collisions_learnt, energy_learnt, verdict, energy_p_small, collisions_p_small
 ):
-    from khepera_emo.sweep_report import setting_verdicts
+    from khepera_emo.sweep_report import LEARN_PARTS, setting_verdicts
 
     row = setting_verdicts(_periods_where(collisions_learnt, energy_learnt), sweep_lib.Margins())
     assert row["learn"] == verdict
     for part, small in [("energy", energy_p_small), ("collisions", collisions_p_small)]:
         for against in ("start", "random"):
             assert (row[f"learn_{part}_{against}_p"] < 0.025) is small, (part, against, row)
-    assert row["learn_p"] == max(
-        row[f"learn_{p}_p"] for p in ("energy_start", "energy_random", "collisions_start", "collisions_random")
-    )
+    assert row["learn_p"] == max(row[f"learn_{part}_p"] for part in LEARN_PARTS)
