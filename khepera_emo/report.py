@@ -2,9 +2,9 @@
 
 Table 4: per controller, the mean over trials of each trial's mean over the last half of the periods, with a
 95 % confidence interval over trials (Student's t). Figure 11: each statistic per period, mean over trials
-with 95 % error bars. Verdicts: event triggering ≈ six-fold fewer triggers; the emotional controller has the
-fewest collisions; all controllers learn — each stated from the numbers, with Welch's t-test between the
-emotional controller and each other one, after a convergence check (no trend across the last half).
+with 95 % error bars. Verdicts: a convergence check (no trend across the last half), then the paper's three
+claims — event triggering cuts triggers without loss, the emotional controller has the fewest collisions, all
+learn — each from the 95 % CI of a difference against the default margins, with its p-value (`claims`).
 """
 
 from __future__ import annotations
@@ -19,8 +19,6 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
 from scipy import stats
-
-from khepera_emo.config import CONTROLLERS
 
 STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
 EXTRA = ("deaths",)
@@ -135,69 +133,14 @@ def convergence(periods: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def welch(periods: pd.DataFrame, reference: str = "emotional") -> pd.DataFrame:
-    """Welch's t-test of each statistic between the reference controller and each other one (last half)."""
-    per_trial = last_half(periods)
-    ref = per_trial[per_trial.controller == reference]
-    rows = []
-    for controller, group in per_trial.groupby("controller", sort=False):
-        if controller == reference:
-            continue
-        for column in STATISTICS:
-            a, b = ref[column].dropna(), group[column].dropna()
-            welch_test = lambda x, y: stats.ttest_ind(x, y, equal_var=False)  # noqa: E731
-            p = _quiet_pvalue(welch_test, a, b) if len(a) > 1 and len(b) > 1 else float("nan")
-            rows.append({"other": controller, "statistic": column, "reference": a.mean(), "value": b.mean(), "p": p})
-    return pd.DataFrame(rows)
-
-
-def verdicts(periods: pd.DataFrame) -> list[str]:
-    """The paper's claims, each stated from the numbers."""
-    table = table4(periods).set_index("controller")
-    tests = welch(periods)
+def convergence_line(periods: pd.DataFrame) -> str:
+    """The convergence check as a sentence: which statistics still trend across the last half."""
     trend = convergence(periods)
-    lines = []
     moving = trend[(trend.p < 0.05)]
     if len(moving):
         pairs = ", ".join(f"{r.controller}/{r.statistic}" for r in moving.itertuples())
-        lines.append(f"Convergence: NOT converged — trend over the last half (p < 0.05) in {pairs}.")
-    else:
-        lines.append("Convergence: no significant trend across the last half's periods (p ≥ 0.05 for all).")
-    paper = {c: CONTROLLERS[c] for c in table.index if c in CONTROLLERS and CONTROLLERS[c].paper}
-    event = [c for c, spec in paper.items() if spec.triggering == "event"]
-    interval = [c for c, spec in paper.items() if spec.triggering == "interval"]
-    if event and interval:
-        event_pct, interval_pct = table.loc[event, "events_pct"].mean(), table.loc[interval, "events_pct"].mean()
-        if event_pct > 0:
-            ratio = interval_pct / event_pct
-            holds = 4.0 <= ratio <= 9.0
-            lines.append(
-                f"Event triggering cuts controller iterations {ratio:.1f}-fold ({interval_pct:.2f} % vs "
-                f"{event_pct:.2f} %; paper: ≈ 6-fold, 2.9 % vs 0.5 %): {'holds' if holds else 'does not hold'}."
-            )
-        else:
-            lines.append("Event triggering: no event triggers in the last half (the run is too short to tell).")
-    if "emotional" in table.index and len(table) > 1:
-        fewest = table["collisions_pct"].idxmin()
-        worse = tests[(tests.statistic == "collisions_pct") & (tests.value > tests.reference) & (tests.p < 0.05)]
-        lines.append(
-            f"Fewest collisions: {fewest} ({table.loc[fewest, 'collisions_pct']:.2f} %); the emotional controller "
-            f"collides significantly less (Welch p < 0.05) than {len(worse)} of {len(table) - 1} others: "
-            f"{'holds' if fewest == 'emotional' else 'does not hold'}."
-        )
-    first = periods[periods.period == periods.period.min()].groupby("controller")[["energy", "collisions_pct"]].mean()
-    learned = [
-        c
-        for c in table.index
-        if table.loc[c, "energy"] >= first.loc[c, "energy"] - 0.01
-        and table.loc[c, "collisions_pct"] <= first.loc[c, "collisions_pct"] + 0.1
-    ]
-    lines.append(
-        f"All learn (last-half energy not below and collisions not above the first period's): "
-        f"{len(learned)} of {len(table)} ({', '.join(learned) or 'none'}): "
-        f"{'holds' if len(learned) == len(table) else 'does not hold'}."
-    )
-    return lines
+        return f"Convergence: NOT converged — trend over the last half (p < 0.05) in {pairs}."
+    return "Convergence: no significant trend across the last half's periods (p ≥ 0.05 for all)."
 
 
 def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
@@ -285,7 +228,9 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
         FileNotFoundError: no run there.
         ValueError: a beside run that does not match (see `_joined`).
     """
+    from khepera_emo import claims  # here: claims builds on this module's last_half
     from khepera_emo.experiment import load_periods  # here: the experiment imports torch and MuJoCo
+    from khepera_emo.sweep import Margins
 
     run = pathlib.Path(run_dir)
     periods, partial = _closed_by_all(run, load_periods(run))
@@ -304,7 +249,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "",
             "## Verdicts",
             "",
-            *[f"- {line}" for line in verdicts(periods)],
+            *[f"- {line}" for line in [convergence_line(periods), *claims.claim_lines(periods, Margins())]],
             "",
             "Figure 11: figure11.png",
         ]

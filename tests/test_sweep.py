@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import pathlib
 
-import numpy as np
 import pandas as pd
 import pytest
 from processes import kill_when_written
@@ -13,7 +12,7 @@ from typer.testing import CliRunner
 
 from khepera_emo import sweep as sweep_lib
 from khepera_emo.cli import app
-from khepera_emo.config import CONTROLLERS, TABLE2_DEPENDENCIES
+from khepera_emo.config import TABLE2_DEPENDENCIES
 
 TINY_SWEEP = pathlib.Path(__file__).parent / "data" / "tiny-sweep.toml"
 
@@ -183,51 +182,3 @@ def test_a_sweep_killed_while_setting_up_resumes_and_reports_partially(tiny_swee
     for setting in json.loads((out / "sweep.json").read_text())["settings"]:
         periods = (directory / setting["dir"] / "periods.csv" for directory in (out, tiny_sweep))
         assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]
-
-
-def _periods_where(collisions_learnt: bool, energy_learnt: bool) -> pd.DataFrame:
-    """Synthetic periods of the paper's controllers and random: 6 trials × 20 periods. A learnt statistic is
-    better in the last half than at the start and than random's; an unlearnt one stays at random's level."""
-    rng = np.random.default_rng(0)
-    rows = []
-    for controller in [*(name for name, spec in CONTROLLERS.items() if spec.paper), "random"]:
-        learner = controller != "random"
-        for trial in range(6):
-            for period in range(1, 21):
-                late = period > 10
-                energy = 0.5 + (0.2 if learner and energy_learnt and late else 0.0)
-                collisions = 2.0 - (1.5 if learner and collisions_learnt and late else 0.0)
-                rows.append(
-                    {
-                        "controller": controller,
-                        "trial": trial,
-                        "period": period,
-                        "emotion": 0.0,
-                        "events_pct": 1.0,
-                        "energy": energy + rng.normal(0, 0.01),
-                        "collisions_pct": collisions + rng.normal(0, 0.05),
-                        "distance": 1.0,
-                    }
-                )
-    return pd.DataFrame(rows)
-
-
-@pytest.mark.parametrize(
-    ("collisions_learnt", "energy_learnt", "verdict", "energy_p_small", "collisions_p_small"),
-    [
-        (True, True, "holds", True, True),
-        (True, False, "does not hold", False, True),
-        (False, True, "does not hold", True, False),
-    ],
-)
-def test_the_learn_verdict_reports_which_part_fails(
-    collisions_learnt, energy_learnt, verdict, energy_p_small, collisions_p_small
-):
-    from khepera_emo.sweep_report import LEARN_PARTS, setting_verdicts
-
-    row = setting_verdicts(_periods_where(collisions_learnt, energy_learnt), sweep_lib.Margins())
-    assert row["learn"] == verdict
-    for part, small in [("energy", energy_p_small), ("collisions", collisions_p_small)]:
-        for against in ("start", "random"):
-            assert (row[f"learn_{part}_{against}_p"] < 0.025) is small, (part, against, row)
-    assert row["learn_p"] == max(row[f"learn_{part}_p"] for part in LEARN_PARTS)

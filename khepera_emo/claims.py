@@ -1,0 +1,206 @@
+"""The paper's three claims, judged from a run's periods (issue 13): each verdict from the 95 % CI of a
+difference against a stated margin, with its p-value. One source for the experiment report (`report`) and the
+sweep's table (`sweep_report`).
+
+The verdicts, from each trial's last-half means (`report.last_half`) — "start" is each trial's first tenth of
+its periods (at least one):
+    event: event triggering cuts controller iterations without loss — the paper's event-triggered controllers
+        trigger less often than its interval-triggered ones (Welch, one-sided) and their energy is not lower by
+        more than the margin (non-inferiority: the CI's lower end ≥ −margin; Welch, one-sided, shifted).
+        The ratio of the triggering rates is reported beside it (paper: ≈ 6).
+    collisions: the emotional controller has the fewest collisions — fewer than each other paper controller
+        (Welch, one-sided, each; the largest p counts).
+    learn: all learn — every paper controller's energy is higher and its collisions lower in the last half than
+        at the start (paired over trials) and than the random coordinator's in the last half (Welch); needs the
+        `random` controller in the run. Its four parts (energy or collisions, against the start or against
+        random) are reported apart, as `learn_<part>_p`.
+A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
+lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Beside the pooled event
+test, `event_pair_*` compares the two controllers that differ only in triggering (emotional − nonemotional-
+triggering energy), for a reader who wants triggering alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from khepera_emo import sweep as sweep_lib
+from khepera_emo.config import CONTROLLERS
+from khepera_emo.report import STATISTICS, last_half
+
+LEVEL = 0.95
+# Each claim is one-sided; at 0.025 a test passes exactly when the two-sided 95 % CI of its difference excludes
+# the claimed side (beyond the margin, for non-inferiority), so the p-values and the CIs in the table agree.
+ALPHA = 0.025
+
+
+def _welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, float, float]:
+    """mean(a) − mean(b), the half-width of its Welch CI, and the one-sided p of H0: a − b ≤ −shift."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    difference = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan
+    if len(a) < 2 or len(b) < 2:
+        return difference, math.nan, math.nan
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    se = math.sqrt(va + vb)
+    if se == 0:
+        return difference, 0.0, 0.0 if difference + shift > 0 else 1.0
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    half = float(stats.t.ppf(0.5 + LEVEL / 2, df) * se)
+    p = float(stats.t.sf((difference + shift) / se, df))
+    return difference, half, p
+
+
+def _paired(after: np.ndarray, before: np.ndarray) -> tuple[float, float, float]:
+    """mean(after − before) over trials, its CI half-width, and the one-sided p of H0: after − before ≤ 0."""
+    differences = np.asarray(after, dtype=float) - np.asarray(before, dtype=float)
+    mean = float(differences.mean()) if len(differences) else math.nan
+    if len(differences) < 2:
+        return mean, math.nan, math.nan
+    sd = differences.std(ddof=1)
+    if sd == 0:
+        return mean, 0.0, 0.0 if mean > 0 else 1.0
+    se = sd / math.sqrt(len(differences))
+    half = float(stats.t.ppf(0.5 + LEVEL / 2, len(differences) - 1) * se)
+    return mean, half, float(stats.t.sf(mean / se, len(differences) - 1))
+
+
+def _start(periods: pd.DataFrame) -> pd.DataFrame:
+    """Each trial's mean of every statistic over the first tenth of its periods (at least one)."""
+    n_periods = int(periods["period"].max())
+    first = periods[periods["period"] <= max(1, n_periods // 10)]
+    return first.groupby(["controller", "trial"], sort=False)[list(STATISTICS)].mean().reset_index()
+
+
+# The parts of the learn verdict, (statistic)_(against what): the trial's own start, or the random coordinator;
+# each with the label the Markdown table gives it.
+LEARN_PARTS = {
+    "energy_start": "energy vs start",
+    "energy_random": "vs random",
+    "collisions_start": "collisions vs start",
+    "collisions_random": "vs random",
+}
+
+
+def _largest(ps: list[float]) -> float:
+    """The largest of some p-values: NaN when there are none or one is NaN (a test could not be made)."""
+    return math.nan if not ps or any(math.isnan(p) for p in ps) else max(ps)
+
+
+def _verdict(p: float) -> str:
+    if math.isnan(p):
+        return "undecided"
+    return "holds" if p < ALPHA else "does not hold"
+
+
+def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[str, float | str]:
+    """The three verdicts of one run's (or one sweep setting's) periods (see the module's docstring), as one row.
+
+    Args:
+        periods: one row per controller, trial and period (`experiment.load_periods`), over the periods every
+            trial has closed.
+        margins: how large a difference "without loss" tolerates.
+
+    Returns:
+        event_*, collisions_*, learn_* (verdicts, differences, CI half-widths, p-values), the pooled triggering
+        rates `event_events_pct` and `interval_events_pct` (% of steps), and "controller/statistic" means.
+    """
+    late = last_half(periods)
+    paper = [c for c in late.controller.unique() if c in CONTROLLERS and CONTROLLERS[c].paper]
+    of = {c: late[late.controller == c] for c in late.controller.unique()}
+    row: dict[str, float | str] = {}
+
+    event = pd.concat([of[c] for c in paper if CONTROLLERS[c].triggering == "event"] or [late.iloc[:0]])
+    interval = pd.concat([of[c] for c in paper if CONTROLLERS[c].triggering == "interval"] or [late.iloc[:0]])
+    fewer = _welch(interval.events_pct, event.events_pct)[2]
+    energy, energy_ci, no_loss = _welch(event.energy, interval.energy, shift=margins.energy)
+    row["event_events_pct"] = float(event.events_pct.mean())
+    row["interval_events_pct"] = float(interval.events_pct.mean())
+    triggered = len(event) and row["event_events_pct"] > 0  # a short run's last half can hold no event trigger
+    row["event_ratio"] = row["interval_events_pct"] / row["event_events_pct"] if triggered else math.nan
+    row["event_energy_diff"], row["event_energy_ci"] = energy, energy_ci
+    row["event_p"] = max(fewer, no_loss) if not (math.isnan(fewer) or math.isnan(no_loss)) else math.nan
+    row["event"] = _verdict(row["event_p"])
+    if "emotional" in of and "nonemotional-triggering" in of:
+        pair = _welch(of["emotional"].energy, of["nonemotional-triggering"].energy, shift=margins.energy)
+        row["event_pair_energy_diff"], row["event_pair_energy_ci"], row["event_pair_p"] = pair
+
+    others = [c for c in paper if c != "emotional"]
+    tests = [_welch(of[c].collisions_pct, of["emotional"].collisions_pct) for c in others if "emotional" in of]
+    if tests:
+        worst = max(tests, key=lambda t: (math.isnan(t[2]), t[2]))
+        row["collisions_diff"], row["collisions_ci"] = -worst[0], worst[1]  # emotional − the closest other
+        ps = [t[2] for t in tests]
+        row["collisions_p"] = math.nan if any(math.isnan(p) for p in ps) else max(ps)
+    else:
+        row["collisions_diff"] = row["collisions_ci"] = row["collisions_p"] = math.nan
+    row["collisions"] = _verdict(row["collisions_p"])
+
+    # The learn verdict's four parts, each the largest p over the paper controllers, reported apart so that a
+    # reader sees which part fails: energy or collisions, against the start or against random.
+    start = _start(periods).set_index(["controller", "trial"])
+    parts: dict[str, list[float]] = {part: [] for part in LEARN_PARTS}
+    if "random" in of:
+        random = of["random"]
+        for c in paper:
+            trials = of[c].set_index(["controller", "trial"])
+            before = start.loc[trials.index]
+            parts["energy_start"].append(_paired(trials.energy, before.energy)[2])
+            parts["energy_random"].append(_welch(of[c].energy, random.energy)[2])
+            parts["collisions_start"].append(_paired(before.collisions_pct, trials.collisions_pct)[2])
+            parts["collisions_random"].append(_welch(random.collisions_pct, of[c].collisions_pct)[2])
+    for part, ps in parts.items():
+        row[f"learn_{part}_p"] = _largest(ps)
+    row["learn_p"] = _largest([row[f"learn_{part}_p"] for part in LEARN_PARTS])
+    row["learn"] = _verdict(row["learn_p"]) if "random" in of else "needs random"
+    for statistic in STATISTICS:
+        for c in of:
+            row[f"{c}/{statistic}"] = float(of[c][statistic].mean())
+    return row
+
+
+def _p(value: float) -> str:
+    return "—" if math.isnan(value) else f"{value:.3f}"
+
+
+def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
+    """The three verdicts of `claim_verdicts` as sentences for a run's report, each with its numbers."""
+    row = claim_verdicts(periods, margins)
+    of = {c: CONTROLLERS[c] for c in periods.controller.unique() if c in CONTROLLERS}
+    paper = [c for c, spec in of.items() if spec.paper]
+    lines = []
+    both = any(of[c].triggering == "event" for c in paper) and any(of[c].triggering == "interval" for c in paper)
+    if both and math.isnan(row["event_ratio"]):
+        lines.append("Event triggering: undecided (no event trigger in the last half: the run is too short to tell).")
+    elif both:
+        lines.append(
+            f"Event triggering: the interval-triggered controllers run the controller {row['event_ratio']:.1f}× as "
+            f"often as the event-triggered ones ({row['interval_events_pct']:.2f} % vs {row['event_events_pct']:.2f} "
+            f"% of steps; paper: ≈ 6×, 2.9 % vs 0.5 %); energy, event − interval: {row['event_energy_diff']:+.3f} ± "
+            f"{row['event_energy_ci']:.3f} (without loss: not below −{margins.energy}): {row['event']} "
+            f"(p = {_p(row['event_p'])})."
+        )
+    else:
+        lines.append("Event triggering: undecided (needs event- and interval-triggered paper controllers).")
+    if "emotional" in of and len(paper) > 1:
+        means = {c: row[f"{c}/collisions_pct"] for c in paper}
+        fewest = min(means, key=means.get)
+        lines.append(
+            f"Fewest collisions: {fewest} ({means[fewest]:.2f} % of steps); the emotional controller − the closest "
+            f"other paper controller: {row['collisions_diff']:+.2f} ± {row['collisions_ci']:.2f} %: "
+            f"{row['collisions']} (p = {_p(row['collisions_p'])})."
+        )
+    else:
+        lines.append("Fewest collisions: undecided (needs the emotional controller and another paper controller).")
+    if row["learn"] == "needs random":
+        lines.append("All learn: undecided (needs the `random` controller: add `--controllers random`).")
+    else:
+        parts = ", ".join(f"{label} p = {_p(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
+        lines.append(
+            "All learn (every paper controller's last-half energy higher and collisions lower than at its start "
+            f"and than random's): {row['learn']} (p = {_p(row['learn_p'])}; {parts})."
+        )
+    return lines
