@@ -20,6 +20,8 @@ import pandas as pd
 from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
 from scipy import stats
 
+from khepera_emo.sweep import Margins
+
 STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
 EXTRA = ("deaths",)
 LABELS = {
@@ -143,6 +145,18 @@ def convergence_line(periods: pd.DataFrame) -> str:
     return "Convergence: no significant trend across the last half's periods (p ≥ 0.05 for all)."
 
 
+def verdicts(periods: pd.DataFrame, margins: Margins | None = None) -> list[str]:
+    """The report's verdicts, as sentences: the convergence check, then the paper's three claims.
+
+    Args:
+        periods: one row per controller, trial and period.
+        margins: the claims' margins (`sweep.Margins`); the defaults when None.
+    """
+    from khepera_emo import claims  # here: claims builds on this module's last_half
+
+    return [convergence_line(periods), *claims.claim_lines(periods, margins or Margins())]
+
+
 def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
     """Each statistic per period, mean over trials with 95 % error bars, one line per controller."""
     columns = [c for c in (*STATISTICS, *EXTRA) if c in periods]
@@ -228,9 +242,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
         FileNotFoundError: no run there.
         ValueError: a beside run that does not match (see `_joined`).
     """
-    from khepera_emo import claims  # here: claims builds on this module's last_half
     from khepera_emo.experiment import load_periods  # here: the experiment imports torch and MuJoCo
-    from khepera_emo.sweep import Margins
 
     run = pathlib.Path(run_dir)
     periods, partial = _closed_by_all(run, load_periods(run))
@@ -249,7 +261,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "",
             "## Verdicts",
             "",
-            *[f"- {line}" for line in [convergence_line(periods), *claims.claim_lines(periods, Margins())]],
+            *[f"- {line}" for line in verdicts(periods)],
             "",
             "Figure 11: figure11.png",
         ]

@@ -299,9 +299,8 @@ def sixth_controller():
 def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controller):
     """Adding a controller (first in the dict, run in the same batches) leaves every other trial as it was, and
     the report still finds the paper's event and interval controllers from their specs."""
-    from khepera_emo.claims import claim_lines
     from khepera_emo.config import CONTROLLERS, ControllerSpec
-    from khepera_emo.sweep import Margins
+    from khepera_emo.report import verdicts
 
     base = dataclasses.replace(TINY, controllers=("emotional", "nonemotional"), steps=600)
     before = _periods(run_experiment(base, tmp_path / "before"))
@@ -311,7 +310,7 @@ def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controll
     kept = after[after.controller != "sixth"].reset_index(drop=True)
     pd.testing.assert_frame_equal(kept, before)
     assert after[after.controller == "sixth"].robot.unique().tolist() == [600_000]
-    assert "Event triggering: the interval-triggered controllers run" in claim_lines(after, Margins())[0]
+    assert "Event triggering: the interval-triggered controllers run" in verdicts(after)[1]
     CONTROLLERS["seventh"] = ControllerSpec(6, "feelings", "emotion", "event", paper=False)
     with pytest.raises(ValueError, match="'sixth' and 'seventh' share stream=6"):
         ExperimentConfig(controllers=("sixth", "seventh"))
