@@ -67,11 +67,11 @@ def test_the_report_states_each_verdict_with_its_numbers():
     assert row["event"] == "holds" and row["event_ratio"] == pytest.approx(5.8)
     assert event.startswith("Event triggering: the interval-triggered controllers run the controller 5.8× as often")
     assert "(2.90 % vs 0.50 %" in event and f"{row['event_energy_diff']:+.3f}" in event
-    assert event.endswith(f"holds (p = {row['event_p']:.3f}).")
+    assert row["event_p"] < 0.001 and event.endswith("holds (p < 0.001).")
     assert collisions.endswith(f"{row['collisions']} (p = {row['collisions_p']:.3f}).")
-    assert learn.startswith("All learn") and f": holds (p = {row['learn_p']:.3f};" in learn
+    assert learn.startswith("All learn") and ": holds (p < 0.001;" in learn
     for part, label in LEARN_PARTS.items():
-        assert f"{label} p = {row[f'learn_{part}_p']:.3f}" in learn
+        assert row[f"learn_{part}_p"] < 0.001 and f"{label} p < 0.001" in learn
 
 
 def test_without_random_the_learn_verdict_says_what_it_needs():
