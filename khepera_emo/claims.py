@@ -162,8 +162,8 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
     return row
 
 
-def _p(value: float) -> str:
-    """A p-value for a sentence: "p = 0.042", "p < 0.001", or "p: none" when no test could be made."""
+def p_text(value: float) -> str:
+    """A p-value for a sentence or a table cell: "p = 0.042", "p < 0.001", or "p: none" when no test could be made."""
     if math.isnan(value):
         return "p: none"
     return "p < 0.001" if value < 0.001 else f"p = {value:.3f}"
@@ -184,7 +184,7 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
             f"often as the event-triggered ones ({row['interval_events_pct']:.2f} % vs {row['event_events_pct']:.2f} "
             f"% of steps; paper: ≈ 6×, 2.9 % vs 0.5 %); energy, event − interval: {row['event_energy_diff']:+.3f} ± "
             f"{row['event_energy_ci']:.3f} (without loss: not below −{margins.energy}): {row['event']} "
-            f"({_p(row['event_p'])})."
+            f"({p_text(row['event_p'])})."
         )
     else:
         lines.append("Event triggering: undecided (needs event- and interval-triggered paper controllers).")
@@ -194,16 +194,16 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
         lines.append(
             f"Fewest collisions: {fewest} ({means[fewest]:.2f} % of steps); the emotional controller − the closest "
             f"other paper controller: {row['collisions_diff']:+.2f} ± {row['collisions_ci']:.2f} %: "
-            f"{row['collisions']} ({_p(row['collisions_p'])})."
+            f"{row['collisions']} ({p_text(row['collisions_p'])})."
         )
     else:
         lines.append("Fewest collisions: undecided (needs the emotional controller and another paper controller).")
     if row["learn"] == "needs random":
         lines.append("All learn: undecided (needs the `random` controller: add `--controllers random`).")
     else:
-        parts = ", ".join(f"{label} {_p(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
+        parts = ", ".join(f"{label} {p_text(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
         lines.append(
             "All learn (every paper controller's last-half energy higher and collisions lower than at its start "
-            f"and than random's): {row['learn']} ({_p(row['learn_p'])}; {parts})."
+            f"and than random's): {row['learn']} ({p_text(row['learn_p'])}; {parts})."
         )
     return lines

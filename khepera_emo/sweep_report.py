@@ -18,7 +18,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from khepera_emo import sweep as sweep_lib
-from khepera_emo.claims import LEARN_PARTS, claim_verdicts
+from khepera_emo.claims import LEARN_PARTS, claim_verdicts, p_text
 from khepera_emo.config import section_configs
 from khepera_emo.report import STATISTICS
 
@@ -89,16 +89,16 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
             continue
         event = (
             f"{row['event']}: {_cell(row['event_ratio'], 1)}×, {_cell(row['event_energy_diff'], 3)} ± "
-            f"{_cell(row['event_energy_ci'], 3)}, p = {_cell(row['event_p'], 3)}"
+            f"{_cell(row['event_energy_ci'], 3)}, {p_text(row['event_p'])}"
         )
         collisions = (
             f"{row['collisions']}: {_cell(row['collisions_diff'])} ± {_cell(row['collisions_ci'])}, "
-            f"p = {_cell(row['collisions_p'], 3)}"
+            f"{p_text(row['collisions_p'])}"
         )
-        learn = f"{row['learn']}, p = {_cell(row['learn_p'], 3)}"
+        learn = f"{row['learn']}, {p_text(row['learn_p'])}"
         if row["learn"] != "needs random":
             learn += " ({})".format(
-                ", ".join(f"{label} {_cell(row[f'learn_{part}_p'], 3)}" for part, label in LEARN_PARTS.items())
+                ", ".join(f"{label} {p_text(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
             )
         budget = [_cell(row.get("y_bar", math.nan), 3), _cell(row.get("u_bar", math.nan), 3)]
         budget += [_cell(row.get("one_lamp_short", math.nan)), _cell(row.get("three_lamps_over", math.nan))]

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
 
-from khepera_emo.claims import LEARN_PARTS, claim_lines, claim_verdicts
+from khepera_emo.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
 from khepera_emo.config import CONTROLLERS
 from khepera_emo.sweep import Margins
 
@@ -80,3 +82,10 @@ def test_without_random_the_learn_verdict_says_what_it_needs():
     assert lines[-1] == "All learn: undecided (needs the `random` controller: add `--controllers random`)."
     alone = claim_lines(periods[periods.controller == "emotional"], Margins())
     assert alone[0].startswith("Event triggering: undecided") and alone[1].startswith("Fewest collisions: undecided")
+
+
+@pytest.mark.parametrize(
+    ("value", "text"), [(0.0, "p < 0.001"), (0.0009, "p < 0.001"), (0.042, "p = 0.042"), (math.nan, "p: none")]
+)
+def test_a_p_value_reads_the_same_in_the_report_and_the_sweep_table(value, text):
+    assert p_text(value) == text
