@@ -251,17 +251,6 @@ def markdown_table(rows: Sequence[dict]) -> str:
     return "\n".join(out)
 
 
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def _version(package: str) -> str:
     try:
         return importlib.metadata.version(package)
@@ -271,13 +260,15 @@ def _version(package: str) -> str:
 
 def machine_info() -> dict[str, str]:
     """Facts about the machine and software that the numbers depend on."""
+    from khepera_emo import results  # here, not at the top: this module is imported before numpy
+
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         usable = os.cpu_count() or 0
     return {
         "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-        "cpu": _cpu_model(),
+        "cpu": results.cpu()["model"] or platform.machine(),
         "cores": f"{usable} usable of {os.cpu_count()}",
         "python": platform.python_version(),
         "mujoco": _version("mujoco"),

@@ -133,8 +133,38 @@ def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, 
     return differences
 
 
+def cpu() -> dict[str, str | None]:
+    """The processor, as far as a run's floating-point results depend on it.
+
+    The same code and seeds give the same bits only on the same kind of processor (tests/data/README.md): the
+    libraries pick kernels by what the processor offers (torch's vectorised kernels, MKL's paths, numpy's SIMD
+    loops), and a difference in the last bit grows into another trajectory within a few thousand steps.
+
+    Returns:
+        vendor: /proc/cpuinfo's `vendor_id` ("GenuineIntel", "AuthenticAMD"); model: its `model name`; isa: the
+        instruction set torch dispatches to ("AVX2", "AVX512", ...). None where a value cannot be read.
+    """
+    import torch  # lazily: results is imported by tools that never run a network
+
+    fields: dict[str, str] = {}
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if not line.strip():
+                    break  # the first processor's block is enough
+                key, _, value = line.partition(":")
+                fields[key.strip()] = value.strip()
+    except OSError:
+        pass
+    return {
+        "vendor": fields.get("vendor_id"),
+        "model": fields.get("model name") or platform.processor() or None,
+        "isa": torch.backends.cpu.get_cpu_capability(),
+    }
+
+
 def provenance() -> dict:
-    """Package versions, git commit and machine, for a manifest."""
+    """Package versions, git commit and machine (with its processor, `cpu`), for a manifest."""
     versions = {}
     for name in PACKAGES:
         try:
@@ -156,6 +186,7 @@ def provenance() -> dict:
         "git_commit": commit,
         "code_hash": code_hash(),
         "machine": platform.platform(),
+        "cpu": cpu(),
         "cpus": os.cpu_count(),
     }
 

@@ -1,4 +1,8 @@
-"""Today's code reproduces a committed run made before the refactor of issue 12 (tests/data/README.md)."""
+"""Today's code reproduces committed runs made before the refactor of issue 12 (tests/data/README.md).
+
+The same code and seeds give the same bits only on the same kind of processor (`results.cpu`), so each reference
+records the processor it was made on, and the byte-for-byte test compares against the one made on this kind.
+"""
 
 from __future__ import annotations
 
@@ -9,26 +13,52 @@ import pathlib
 import numpy as np
 import pytest
 
+from khepera_emo import results
 from khepera_emo.config import PRESETS, config_from_manifest
 from khepera_emo.experiment import run_experiment
 
-REFERENCE = pathlib.Path(__file__).parent / "data" / "smoke-run"
+REFERENCES = sorted((pathlib.Path(__file__).parent / "data").glob("smoke-run*"))
 
 
-def test_reference_is_the_smoke_preset():
-    manifest = json.loads((REFERENCE / "manifest.json").read_text())
+def _manifest(reference: pathlib.Path) -> dict:
+    return json.loads((reference / "manifest.json").read_text())
+
+
+def _made_on(reference: pathlib.Path, cpu: dict) -> bool:
+    """Whether `reference` was made on a processor like `cpu`: the same vendor, and the same model and instruction
+    set wherever the reference records them (the first reference predates `results.cpu` and records its vendor)."""
+    recorded = _manifest(reference)["cpu"]
+    return recorded["vendor"] == cpu["vendor"] and all(recorded[k] in (None, cpu[k]) for k in ("model", "isa"))
+
+
+@pytest.mark.parametrize("reference", REFERENCES, ids=lambda path: path.name)
+def test_each_reference_is_the_smoke_preset_and_names_its_processor(reference):
+    manifest = _manifest(reference)
     recorded = config_from_manifest(manifest)
     assert recorded.controllers == PRESETS["smoke"].controllers
     assert (recorded.trials, recorded.steps, recorded.period) == (2, 6_000, 100)
+    assert manifest["cpu"]["vendor"], "a reference records the processor it was made on"
+
+
+def test_a_reference_matches_only_its_kind_of_processor():
+    amd = {"vendor": "AuthenticAMD", "model": "AMD EPYC", "isa": "AVX2"}
+    intel = {"vendor": "GenuineIntel", "model": "Intel Xeon", "isa": "AVX512"}
+    assert [r.name for r in REFERENCES if _made_on(r, amd)] == ["smoke-run-amd"]
+    assert [r.name for r in REFERENCES if _made_on(r, intel)] == ["smoke-run"]
+    assert not any(_made_on(r, {**amd, "isa": "AVX512"}) for r in REFERENCES)
 
 
 @pytest.mark.slow
 def test_smoke_run_recomputes_byte_for_byte(tmp_path):
-    manifest = json.loads((REFERENCE / "manifest.json").read_text())
-    config = config_from_manifest(manifest)
+    cpu = results.cpu()
+    matching = [reference for reference in REFERENCES if _made_on(reference, cpu)]
+    if not matching:
+        pytest.skip(f"no reference run was made on this kind of processor ({cpu}); tests/data/README.md says how")
+    reference = matching[0]
+    config = config_from_manifest(_manifest(reference))
     run = run_experiment(dataclasses.replace(config, workers=2), tmp_path / "smoke")
-    assert (run / "periods.csv").read_bytes() == (REFERENCE / "periods.csv").read_bytes()
-    old, new = _networks(REFERENCE), _networks(run)  # rows follow the batches, which follow the worker count
+    assert (run / "periods.csv").read_bytes() == (reference / "periods.csv").read_bytes()
+    old, new = _networks(reference), _networks(run)  # rows follow the batches, which follow the worker count
     assert old.keys() == new.keys()
     for trial, (hidden, output) in old.items():
         np.testing.assert_array_equal(new[trial][0], hidden, err_msg=str(trial))
