@@ -102,7 +102,10 @@ def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, 
 
     Returns:
         One line per difference (empty when none); when there are any (allowed), they are also appended to the
-        manifest's "resumed_with_changes" and the manifest is rewritten.
+        manifest's "resumed_with_changes" and the manifest is rewritten. A resume on another kind of processor than
+        the run last ran on (`cpu`) is no difference of code, but the run's bits then depend on both machines: it is
+        appended to "resumed_on_other_cpu" ({"at", "cpu"}; a run started before manifests recorded `cpu` gets one
+        at its first resume).
 
     Raises:
         RuntimeError: a difference, and changes not allowed; the message names each and the flag.
@@ -125,10 +128,13 @@ def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, 
             f"the run in {str(run)!r} was started with other code or configs than would run now:\n  {listed}\n"
             "resume with --allow-code-change to go on (the batches keep the run's recorded configs)"
         )
+    at = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     if differences:  # allowed: the manifest keeps a record of what changed
-        manifest.setdefault("resumed_with_changes", []).append(
-            {"at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "differences": differences}
-        )
+        manifest.setdefault("resumed_with_changes", []).append({"at": at, "differences": differences})
+    processor, last = cpu(), (manifest.get("resumed_on_other_cpu") or [manifest])[-1].get("cpu")
+    if processor != last:
+        manifest.setdefault("resumed_on_other_cpu", []).append({"at": at, "cpu": processor})
+    if differences or processor != last:
         write_atomic(pathlib.Path(run) / "manifest.json", json.dumps(manifest, indent=2).encode())
     return differences
 

@@ -255,6 +255,7 @@ def test_resume_refuses_changed_code_or_configs_unless_allowed(tiny_run, tmp_pat
     run_experiment(TINY, run, resume=True, allow_code_change=True)
     recorded = json.loads(manifest_path.read_text())["resumed_with_changes"]
     assert recorded[0]["differences"] == ["world.c_idle: run 0.002, now 0.0001"]
+    assert "resumed_on_other_cpu" not in json.loads(manifest_path.read_text())  # the same processor throughout
     # The batches ran with the run's c_idle, 20 times today's: the robots starve faster than the fresh run's.
     assert _periods(run).energy.mean() < _periods(tiny_run).energy.mean() - 0.05
 
@@ -395,3 +396,18 @@ def test_a_run_cloned_from_git_resumes(tiny_run, tmp_path):
     (run / "parts").rmdir()
     run_experiment(TINY, run, resume=True)
     pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
+
+
+def test_a_resume_on_another_kind_of_processor_is_recorded(tmp_path):
+    run = tmp_path / "run"
+    with pytest.raises(_AbortError):
+        run_experiment(TINY, run, on_start=_abort)
+    manifest_path = run / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    assert manifest["cpu"] == results.cpu()
+    other = {"vendor": "GenuineIntel", "model": "another", "isa": "AVX512"}
+    manifest_path.write_text(json.dumps(dict(manifest, cpu=other)))  # as if started on another machine
+    run_experiment(TINY, run, resume=True)  # no code changed: no flag needed
+    recorded = json.loads(manifest_path.read_text())
+    assert [entry["cpu"] for entry in recorded["resumed_on_other_cpu"]] == [results.cpu()]
+    assert recorded["cpu"] == other and "resumed_with_changes" not in recorded
