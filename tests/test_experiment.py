@@ -218,11 +218,16 @@ def _abort(run):
     raise _AbortError
 
 
+def _started(config, run: pathlib.Path) -> None:
+    """A run directory with its manifest and nothing run yet: the run is stopped as it starts."""
+    with pytest.raises(_AbortError):
+        run_experiment(config, run, on_start=_abort)
+
+
 def test_corrupt_checkpoint_is_named_and_other_batches_are_kept(tiny_run, tmp_path):
     config = dataclasses.replace(TINY, workers=2)
     run = tmp_path / "run"
-    with pytest.raises(_AbortError):
-        run_experiment(config, run, on_start=_abort)  # a run directory with its manifest, nothing run yet
+    _started(config, run)  # a run directory with its manifest, nothing run yet
     experiment_lib.run_batch_job(str(run), 0)  # batch 0 finishes
     (run / "checkpoints" / "001.npz").write_bytes(b"garbage")  # batch 1's checkpoint is damaged
     with pytest.raises(RuntimeError, match=r"checkpoints/001\.npz' is corrupt"):
@@ -237,8 +242,7 @@ def test_resume_refuses_changed_code_or_configs_unless_allowed(tiny_run, tmp_pat
     """A resume compares the manifest's code hash and resolved configs with today's, and on --allow-code-change
     builds the batches from the manifest's configs, not today's defaults."""
     run = tmp_path / "run"
-    with pytest.raises(_AbortError):
-        run_experiment(TINY, run, on_start=_abort)
+    _started(TINY, run)
     manifest_path = run / "manifest.json"
     manifest = json.loads(manifest_path.read_text())
     assert manifest["code_hash"] == results.code_hash()
@@ -323,8 +327,7 @@ def test_resume_keeps_the_recorded_batches_on_a_machine_with_more_cpus(tiny_run,
     config = dataclasses.replace(TINY, workers=0)
     run = tmp_path / "run"
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
-    with pytest.raises(_AbortError):
-        run_experiment(config, run, on_start=_abort)
+    _started(config, run)
     experiment_lib.run_batch_job(str(run), 0)  # batch 0 of 2 finishes
     monkeypatch.setattr(os, "cpu_count", lambda: 3)
     assert len(plan_batches(config)) == 3  # what today's machine would plan
@@ -370,8 +373,7 @@ def test_a_worker_whose_coordinator_is_gone_before_its_job_starts_writes_nothing
     then is not the run, and it must stop, not take the new parent for its coordinator and run the batch to its end.
     """
     run = tmp_path / "run"
-    with pytest.raises(_AbortError):
-        run_experiment(TINY, run, on_start=_abort)  # a run directory with its manifest, nothing run yet
+    _started(TINY, run)  # a run directory with its manifest, nothing run yet
     gone = 2**22 + 1  # above the default pid_max (2**22): no process has this id, so it is not this job's parent
     script = (
         "import sys; sys.path.insert(0, sys.argv[3]); from test_experiment import _Sink; "
@@ -390,8 +392,7 @@ def test_a_worker_whose_coordinator_is_gone_before_its_job_starts_writes_nothing
 def test_a_run_cloned_from_git_resumes(tiny_run, tmp_path):
     """git keeps no empty directory: a committed run in progress comes back without checkpoints/ or parts/."""
     run = tmp_path / "run"
-    with pytest.raises(_AbortError):
-        run_experiment(TINY, run, on_start=_abort)
+    _started(TINY, run)
     (run / "checkpoints").rmdir()
     (run / "parts").rmdir()
     run_experiment(TINY, run, resume=True)
@@ -400,8 +401,7 @@ def test_a_run_cloned_from_git_resumes(tiny_run, tmp_path):
 
 def test_a_resume_on_another_kind_of_processor_is_recorded(tmp_path):
     run = tmp_path / "run"
-    with pytest.raises(_AbortError):
-        run_experiment(TINY, run, on_start=_abort)
+    _started(TINY, run)
     manifest_path = run / "manifest.json"
     manifest = json.loads(manifest_path.read_text())
     assert manifest["cpu"] == results.cpu()
