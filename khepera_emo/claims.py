@@ -122,7 +122,7 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
     triggered = len(event) and row["event_events_pct"] > 0  # a short run's last half can hold no event trigger
     row["event_ratio"] = row["interval_events_pct"] / row["event_events_pct"] if triggered else math.nan
     row["event_energy_diff"], row["event_energy_ci"] = energy, energy_ci
-    row["event_p"] = max(fewer, no_loss) if not (math.isnan(fewer) or math.isnan(no_loss)) else math.nan
+    row["event_p"] = _largest([fewer, no_loss])
     row["event"] = _verdict(row["event_p"])
     if "emotional" in of and "nonemotional-triggering" in of:
         pair = _welch(of["emotional"].energy, of["nonemotional-triggering"].energy, shift=margins.energy)
@@ -133,8 +133,7 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
     if tests:
         worst = max(tests, key=lambda t: (math.isnan(t[2]), t[2]))
         row["collisions_diff"], row["collisions_ci"] = -worst[0], worst[1]  # emotional − the closest other
-        ps = [t[2] for t in tests]
-        row["collisions_p"] = math.nan if any(math.isnan(p) for p in ps) else max(ps)
+        row["collisions_p"] = _largest([t[2] for t in tests])
     else:
         row["collisions_diff"] = row["collisions_ci"] = row["collisions_p"] = math.nan
     row["collisions"] = _verdict(row["collisions_p"])
