@@ -2,9 +2,10 @@
 configs, the controllers compared (Table 3, as `ControllerSpec`s), the experiment's config, its presets and the
 `--set` overrides, and the rule for statistics periods.
 
-Physical dimensions of the robot and the arena live in the MJCF files (`models/`); everything else that is a
-number lives here. Values the paper gives carry its section or table; values marked **[chosen]** are ours
-(SPEC.md) and are listed in the README's "departures and choices".
+Physical dimensions of the robot and the arena live in the MJCF files (`models/`), and the hand-made behaviours'
+tuning (thresholds and steering gains, SPEC §6) in `behaviors.py` as module constants, which `--set` cannot change;
+everything else that is a number lives here. Values the paper gives carry its section or table; values marked
+**[chosen]** are ours (SPEC.md) and are listed in the README's "departures and choices".
 
 All per-step quantities count *control steps* of `WorldConfig.control_dt` seconds (SPEC §1: 50 ms), so the
 paper's per-step constants keep their meaning.
@@ -58,6 +59,30 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def _is_sequence(value: Any) -> bool:
+    return isinstance(value, (tuple, list))
+
+
+def check_robot_emotions(config: EmotionConfig) -> None:
+    """An emotion model a robot can run: one row per emotion of Table 2, one column per feeling of the world.
+
+    The standalone `EmotionModel` takes any matrix (Fig. 2's one emotion); the robot's controller, its statistics
+    (dominant_<emotion>_pct) and its Q-networks' 8 inputs need Table 2's 4 × 8.
+
+    Raises:
+        ValueError: naming the dependencies' shape and the one expected.
+    """
+    shape = (len(config.dependencies), len(config.dependencies[0]))
+    expected = (len(EMOTION_NAMES), len(FEELING_NAMES))
+    _check(
+        shape == expected,
+        "emotion.dependencies",
+        config.dependencies,
+        f"a {expected[0]} × {expected[1]} matrix for the robot"
+        f" ({', '.join(EMOTION_NAMES)} × {', '.join(FEELING_NAMES)}), not {shape[0]} × {shape[1]}",
+    )
+
+
 @dataclasses.dataclass(frozen=True)
 class WorldConfig:
     """The survival task: control timing, sensors, energy and food sources (SPEC §1–3).
@@ -69,7 +94,7 @@ class WorldConfig:
         proximity_noise: an IR reading of 7 … 1022 × U(1 − x, 1 + x) [SPEC §1: ±10 %]; the probe table itself
             (Michel's simulator, SPEC §1) is in `sensors.IR_PROBE_POINTS_MM` and `sensors.IR_PROBE_VALUES`.
         light_range: a lamp farther than this is not seen, m (Michel's simulator: 250 mm).
-        light_half_angle: a lamp farther off the sensor axis than this is not seen, degrees (±60°).
+        light_half_angle: a lamp farther off the sensor axis than this is not seen, degrees (±60°; at most 60).
         light_noise: ambient-light reading × U(1 − x, 1 + x) [SPEC §1: ±5 %].
         c_idle: energy spent every step, per unit of full battery [chosen: 1e-4].
         c_motor: extra energy per step at full motor usage u = 1 [chosen: 1e-4; SPEC §2's food budget, issue 9].
@@ -126,10 +151,10 @@ class WorldConfig:
             value = getattr(self, name)
             _check(_is_number(value) and 0 <= value <= 1, name, value, "a number in [0, 1]")
         _check(
-            _is_number(self.light_half_angle) and 0 < self.light_half_angle <= 90,
+            _is_number(self.light_half_angle) and 0 < self.light_half_angle <= 60,
             "light_half_angle",
             self.light_half_angle,
-            "degrees in (0, 90]",
+            "degrees in (0, 60] (Michel's 450·cos(1.5·angle) falls to 0 at 60°; beyond it the light would go negative)",
         )
         for name in ("window_steps", "windows_per_lamp", "recovery_steps"):
             value = getattr(self, name)
@@ -174,19 +199,24 @@ class EmotionConfig:
             _check(_is_number(value) and 0 <= value <= 1, name, value, "a number in [0, 1]")
         rows = self.dependencies
         _check(
-            len(rows) >= 1 and all(len(r) == len(rows[0]) >= 1 for r in rows),
+            _is_sequence(rows)
+            and len(rows) >= 1
+            and all(_is_sequence(r) and len(r) == len(rows[0]) >= 1 for r in rows)
+            and all(_is_number(v) for r in rows for v in r),
             "dependencies",
             rows,
-            "a non-empty rectangular matrix (n_emotions × n_feelings)",
+            "a non-empty rectangular matrix (n_emotions × n_feelings) of finite numbers",
         )
         _check(
-            len(self.bias) == len(rows),
+            _is_sequence(self.bias) and len(self.bias) == len(rows) and all(_is_number(v) for v in self.bias),
             "bias",
             self.bias,
-            f"{len(rows)} values, one per row of dependencies",
+            f"{len(rows)} finite numbers, one per row of dependencies",
         )
         _check(
-            len(self.valence) == len(rows) and all(v in (-1, 1) for v in self.valence),
+            _is_sequence(self.valence)
+            and len(self.valence) == len(rows)
+            and all(_is_number(v) and v in (-1, 1) for v in self.valence),
             "valence",
             self.valence,
             f"{len(rows)} values of +1 or -1, one per emotion",
@@ -441,7 +471,9 @@ def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
         if section not in _SECTIONS:
             raise ValueError(f"--set {key!r}: expected a key starting with one of {', '.join(_SECTIONS)}")
         grouped[section][field] = value
-    return {name: replace_checked(cls(), grouped[name]) for name, cls in _SECTIONS.items()}
+    configs = {name: replace_checked(cls(), grouped[name]) for name, cls in _SECTIONS.items()}
+    check_robot_emotions(configs["emotion"])
+    return configs
 
 
 PRESETS: dict[str, ExperimentConfig] = {

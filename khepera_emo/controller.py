@@ -26,11 +26,12 @@ from khepera_emo.config import (
     ControllerConfig,
     ControllerSpec,
     EmotionConfig,
+    check_robot_emotions,
     check_streams,
     controller_spec,
 )
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
-from khepera_emo.qnetworks import QNetworks
+from khepera_emo.qnetworks import N_STATE, QNetworks
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
 
@@ -99,7 +100,11 @@ class Coordinator:
         seed: the experiment's seed.
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         controller_config: learning and triggering parameters.
-        emotion_config: the emotion model's parameters.
+        emotion_config: the emotion model's parameters (Table 2's 4 emotions × 8 feelings).
+
+    Raises:
+        ValueError: an unknown controller name, a robots list of the wrong length, or an emotion_config whose
+            dependencies are not 4 × 8.
     """
 
     def __init__(
@@ -124,13 +129,14 @@ class Coordinator:
         self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
         self._learning = np.array([s.learning for s in specs])
         self.generators = agent_generators(seed, robots)
+        check_robot_emotions(emotion_config or EmotionConfig())
         self.emotions = EmotionModel(emotion_config, n_robots=n)
         modes = ["event" if s.triggering == "event" else "interval" for s in specs]
         self.detector = EventDetector(n, mode=modes, config=self.config)
         self.networks = QNetworks(n, generators=self.generators, config=self.config)
         self.behaviour = np.zeros(n, dtype=int)
         self.memory = behaviors.BehaviourMemory.fresh(n)
-        self._prev_state = np.zeros((n, 8))
+        self._prev_state = np.zeros((n, N_STATE))
         self._has_prev = np.zeros(n, dtype=bool)
 
     def restart(self, mask: np.ndarray) -> None:

@@ -101,7 +101,7 @@ def table4(periods: pd.DataFrame) -> pd.DataFrame:
 def table4_markdown(table: pd.DataFrame) -> str:
     """Table 4 as Markdown: ours (mean ± CI) beside the paper's."""
     header = "| controller | trials | " + " | ".join(f"{LABELS[c]} (ours) | {LABELS[c]} (paper)" for c in STATISTICS)
-    header += " | deaths per trial (ours) |"
+    header += " | deaths per period (ours) |"
     lines = [header, "|" + "---|" * (2 + 2 * len(STATISTICS) + 1)]
     for _, row in table.iterrows():
         cells = [row["controller"], str(row["trials"])]

@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 
 from khepera_emo.agent import ControllerAgent
 from khepera_emo.cli import app
+from khepera_emo.config import EmotionConfig
 from khepera_emo.controller import CONTROLLERS, PAPER_CONTROLLERS, Coordinator
 from khepera_emo.task import make_env
 from khepera_emo.trial import control_step, run_batch
@@ -38,6 +39,13 @@ def test_the_five_controllers_are_table_3():
 def test_unknown_controller_lists_the_valid_names():
     with pytest.raises(ValueError, match="unknown controller 'emotionl': expected one of emotional, "):
         Coordinator(["emotionl"])
+
+
+def test_an_emotion_model_the_robot_cannot_run_is_refused():
+    # Fig. 2's one-emotion model is a valid EmotionModel, not a robot's (4 emotions × 8 feelings).
+    one_emotion = EmotionConfig(dependencies=((0.8,),), bias=(0.0,), valence=(1,))
+    with pytest.raises(ValueError, match=r"emotion.dependencies=\(\(0.8,\),\): expected a 4 × 8 matrix .* not 1 × 1"):
+        Coordinator(["emotional"], emotion_config=one_emotion)
 
 
 def test_interval_controllers_trigger_on_exactly_one_step_in_35():

@@ -195,6 +195,10 @@ def test_table4_uses_the_last_half_of_the_periods():
         (["--preset", "tiny", "--set", "world.c_idel=1"], "unknown WorldConfig parameter(s) ['c_idel']"),
         (["--preset", "tiny", "--set", "nonsense"], "expected key=value"),
         (["--preset", "tiny", "--backend", "slurm"], "--backend='slurm'"),
+        (["--preset", "tiny", "--set", "emotion.dependencies=0.1"], "dependencies=0.1: expected a non-empty"),
+        (["--preset", "tiny", "--set", 'emotion.bias=["x",0,0,0]'], "bias=('x', 0, 0, 0): expected 4 finite"),
+        (["--preset", "tiny", "--set", "emotion.dependencies=[[1],[1],[1],[1]]"], "expected a 4 × 8 matrix"),
+        (["--preset", "tiny", "--set", "world.light_half_angle=90"], "light_half_angle=90: expected degrees"),
     ],
 )
 def test_experiment_bad_input_exits_2(tmp_path, arguments, message):

@@ -76,7 +76,7 @@ def random_poses(layout: model_lib.Layout, rng: np.random.Generator, n: int) -> 
     return np.array(poses)
 
 
-@pytest.mark.parametrize("config", [WorldConfig(), WorldConfig(light_range=0.6, light_half_angle=90.0)])
+@pytest.mark.parametrize("config", [WorldConfig(), WorldConfig(light_range=0.6, light_half_angle=45.0)])
 def test_the_kernel_reads_what_the_numpy_code_read(config):
     world = BatchedWorld(1, seed=0, config=config)
     rng = np.random.default_rng(7)
