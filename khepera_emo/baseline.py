@@ -29,7 +29,6 @@ import multiprocessing
 import os
 import pathlib
 import shutil
-import time
 from typing import Any
 
 import numpy as np
@@ -37,6 +36,7 @@ import pandas as pd
 
 from khepera_emo import results
 from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS, check_period
+from khepera_emo.wallclock import WallClock
 
 ALGORITHMS = ("dqn", "ppo")
 DECISIONS_PER_STEP = 0.01  # expected decisions per simulator step (emotional controller: 0.8–1.3 % of steps)
@@ -286,17 +286,22 @@ def run_baseline(
     n_trials = manifest["settings"]["trials"]
     pending = [k for k in range(n_trials) if not (run / "parts" / f"trial-{k}.csv").exists()]
     n_workers = max(1, min(workers or os.cpu_count() or 1, len(pending) or 1))
-    started = time.time()
+    clock = WallClock()  # the manifest's wall_seconds, written every minute: a killed session loses at most that
+    clock.start(run)
     try:
         # Spawned workers: a fresh interpreter each, as the experiment's (no forked torch or MuJoCo state).
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(n_workers, mp_context=context) as pool:
-            for future in concurrent.futures.as_completed([pool.submit(_trial_job, str(run), k) for k in pending]):
-                future.result()
+            waiting = {pool.submit(_trial_job, str(run), k) for k in pending}
+            while waiting:
+                done, waiting = concurrent.futures.wait(
+                    waiting, timeout=clock.every, return_when=concurrent.futures.FIRST_COMPLETED
+                )
+                for future in done:
+                    future.result()
+                clock.flush()
     finally:
-        manifest = json.loads(manifest_path.read_text())
-        manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
-        results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
+        clock.close()
     parts = [pd.read_csv(run / "parts" / f"trial-{k}.csv") for k in range(n_trials)]
     periods = pd.concat(parts, ignore_index=True)
     results.write_atomic(run / "periods.csv", periods.to_csv(index=False).encode())

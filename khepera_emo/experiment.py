@@ -43,6 +43,7 @@ from khepera_emo.config import (
     resolved_configs,
 )
 from khepera_emo.trial import TrialBatch
+from khepera_emo.wallclock import WallClock
 
 ROBOTS_PER_CONTROLLER = 100_000  # robot id = the controller's stream id × this + trial
 
@@ -217,13 +218,14 @@ class _Progress:
 
 
 class _Direct:
-    """A progress queue for batches run in this process."""
+    """A progress queue for batches run in this process: it also writes the wall time as it goes."""
 
-    def __init__(self, progress: _Progress):
-        self._progress = progress
+    def __init__(self, progress: _Progress, clock: WallClock):
+        self._progress, self._clock = progress, clock
 
     def put(self, steps: int) -> None:
         self._progress.add(steps)
+        self._clock.flush()
 
 
 Job = tuple[pathlib.Path, int]  # (run directory, batch index)
@@ -239,13 +241,31 @@ def _start_pool_worker(queue: Any, coordinator: int) -> None:
 
 
 def _pool_job(run_dir: str, index: int) -> int:
-    return run_batch_job(run_dir, index, _PROGRESS_QUEUE, _COORDINATOR)
+    # The coordinator charges the run's wall time from the job's start to its end (wallclock.WallClock).
+    _PROGRESS_QUEUE.put(("start", run_dir))
+    try:
+        return run_batch_job(run_dir, index, _PROGRESS_QUEUE, _COORDINATOR)
+    finally:
+        _PROGRESS_QUEUE.put(("end", run_dir))
 
 
-def _run_local(jobs: list[Job], workers: int, progress: _Progress) -> None:
+def _take_message(message: int | tuple[str, str], progress: _Progress, clock: WallClock) -> None:
+    """A worker's message: robot-steps done, or ("start" | "end", run directory) of a job."""
+    if isinstance(message, tuple):
+        kind, run_dir = message
+        (clock.start if kind == "start" else clock.end)(pathlib.Path(run_dir))
+    else:
+        progress.add(message)
+
+
+def _run_local(jobs: list[Job], workers: int, progress: _Progress, clock: WallClock) -> None:
     if workers == 1:  # one worker: this process, no start-up cost of another interpreter
         for run_dir, index in jobs:
-            run_batch_job(str(run_dir), index, _Direct(progress))
+            clock.start(run_dir)
+            try:
+                run_batch_job(str(run_dir), index, _Direct(progress, clock))
+            finally:
+                clock.end(run_dir)
         return
     context = multiprocessing.get_context("spawn")  # no fork of a process holding torch/MuJoCo threads
     # The progress queue goes to each worker as it starts (no manager process that would outlive a killed run).
@@ -258,9 +278,10 @@ def _run_local(jobs: list[Job], workers: int, progress: _Progress) -> None:
             done = all(f.done() for f in futures)
             while True:
                 try:
-                    progress.add(queue.get_nowait())
+                    _take_message(queue.get_nowait(), progress, clock)
                 except Empty:
                     break
+            clock.flush()
             for future in futures:
                 if future.done() and future.exception() is not None:
                     raise future.exception()
@@ -279,17 +300,21 @@ def _import_ray() -> Any:
     return ray
 
 
-def _run_ray(jobs: list[Job], address: str | None, progress: _Progress) -> None:
+def _run_ray(jobs: list[Job], address: str | None, progress: _Progress, clock: WallClock) -> None:
     ray = _import_ray()
     if not ray.is_initialized():
         ray.init(address=address)
     task = ray.remote(num_cpus=1)(run_batch_job)
-    refs = {task.remote(str(run_dir), index): index for run_dir, index in jobs}
+    # Ray does not say when a task leaves its queue: a run's time counts from its tasks' submission.
+    refs = {task.remote(str(run_dir), index): run_dir for run_dir, index in jobs}
+    for run_dir in refs.values():
+        clock.start(run_dir)
     while refs:
-        ready, _ = ray.wait(list(refs), num_returns=1)
+        ready, _ = ray.wait(list(refs), num_returns=1, timeout=max(clock.every, 1.0))
         for ref in ready:
             progress.add(ray.get(ref))
-            del refs[ref]
+            clock.end(refs.pop(ref))
+        clock.flush()
 
 
 def check_backend(backend: str) -> None:
@@ -355,19 +380,27 @@ def run_jobs(
     backend: str = "local",
     address: str | None = None,
 ) -> None:
-    """Runs batches of one or more runs in one pool: `workers` processes (local) or Ray tasks. Each run's
-    manifest gets the wall time spent, also when a batch fails."""
-    started = time.time()
+    """Runs batches of one or more runs in one pool: `workers` processes (local) or Ray tasks.
+
+    Each run's manifest gets, in "wall_seconds", the wall time during which one of its batches was in a worker
+    (with Ray: from the submission of its tasks), written every minute and when the pool stops, also by an error
+    (`wallclock.WallClock`): a killed session loses at most a minute of it.
+
+    Args:
+        jobs: (run directory, batch index) pairs, in the order to start them.
+        workers: worker processes (local backend).
+        progress: told of the robot-steps done.
+        backend: "local" or "ray".
+        address: the Ray cluster's address (ray backend).
+    """
+    clock = WallClock()
     try:
         if backend == "local":
-            _run_local(jobs, min(workers, max(len(jobs), 1)), progress)
+            _run_local(jobs, min(workers, max(len(jobs), 1)), progress, clock)
         else:
-            _run_ray(jobs, address, progress)
+            _run_ray(jobs, address, progress, clock)
     finally:
-        for run in dict.fromkeys(run for run, _ in jobs):
-            manifest = json.loads((run / "manifest.json").read_text())
-            manifest["wall_seconds"] = manifest.get("wall_seconds", 0.0) + time.time() - started
-            results.write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
+        clock.close()
 
 
 def run_experiment(

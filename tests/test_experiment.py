@@ -52,6 +52,7 @@ def test_tiny_run_writes_its_files(tiny_run):
     manifest = json.loads((tiny_run / "manifest.json").read_text())
     assert manifest["state"] == "finished"
     assert manifest["config"]["steps"] == TINY.steps and "git_commit" in manifest and "versions" in manifest
+    assert 0 < manifest["wall_seconds"] < 600  # a few seconds of work
     periods = _periods(tiny_run)
     assert len(periods) == 5 * TINY.trials * (TINY.steps // TINY.period)
     for column in ("controller", "trial", "period", "emotion", "events_pct", "energy", "collisions_pct", "distance"):
@@ -89,6 +90,8 @@ def test_batches_are_a_whole_number_per_worker(controllers, workers, sizes):
 def test_statistics_do_not_depend_on_the_worker_count(tiny_run, tmp_path):
     two = run_experiment(dataclasses.replace(TINY, workers=2), tmp_path / "two")
     pd.testing.assert_frame_equal(_periods(tiny_run), _periods(two))
+    # The pool's workers say when each job starts and ends: the run is charged that time.
+    assert json.loads((two / "manifest.json").read_text())["wall_seconds"] > 0
 
 
 def test_kill_and_resume_gives_the_same_statistics(tmp_path):

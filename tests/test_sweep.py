@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import datetime
 import json
 import pathlib
 
@@ -32,6 +33,13 @@ def test_a_tiny_sweep_runs_every_setting_and_reports(tiny_sweep):
         "controller.fixed_interval=10",
     ]
     assert manifest["command"].startswith("khepera-emo sweep ")
+    # One worker runs the settings' batches one after another: each setting is charged its own time, not the pool's.
+    walls = [
+        json.loads((tiny_sweep / s["dir"] / "manifest.json").read_text())["wall_seconds"] for s in manifest["settings"]
+    ]
+    started = datetime.datetime.strptime(manifest["started"], "%Y-%m-%dT%H:%M:%S%z")
+    finished = datetime.datetime.strptime(manifest["finished"], "%Y-%m-%dT%H:%M:%S%z")
+    assert all(wall > 0 for wall in walls) and sum(walls) <= (finished - started).total_seconds() + 2
     baseline, varied = (pd.read_csv(tiny_sweep / s["dir"] / "periods.csv") for s in manifest["settings"])
     interval = "nonemotional-triggering"
     assert baseline[baseline.controller == interval].events_pct.mean() == pytest.approx(100 / 35, abs=0.2)
