@@ -27,6 +27,8 @@ def demo(
     """A viewer-free rollout of make_env() with a scripted forager touring the lamps; prints what happened."""
     if steps <= 0:
         raise typer.BadParameter(f"--steps={steps}: expected a positive number of steps")
+    if seed < 0:
+        raise typer.BadParameter(f"--seed={seed}: expected a non-negative integer")
     from khepera_emo.scripted import Forager
     from khepera_emo.task import make_env
 
@@ -78,6 +80,8 @@ def trial(
         fail(f"--steps={steps}: expected a positive number of steps")
     if trials <= 0:
         fail(f"--trials={trials}: expected a positive number of trials")
+    if seed < 0:
+        fail(f"--seed={seed}: expected a non-negative integer")
     period = min(period, steps)
     try:
         check_period(period, steps)
@@ -197,6 +201,8 @@ def baseline(
         fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
     if period is None:
         period = max(100, steps // 20 // 100 * 100)
+    if workers < 0:
+        fail(f"--workers={workers}: expected an integer >= 0 (0: one per core)")
     directory = resume or out or f"runs/sb3-{algo}"
     # The command that reproduces the run, every value resolved (for the manifest).
     options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}

@@ -185,7 +185,8 @@ def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFra
     if not manifest_path.exists():
         return periods, ""
     manifest = json.loads(manifest_path.read_text())
-    if manifest.get("state") == "finished":
+    # A trial directory is written whole (older ones recorded no state).
+    if manifest.get("state", "finished") == "finished" or manifest.get("kind") == "trial":
         return periods, ""
     config = manifest.get("config") or manifest["settings"]  # an experiment's, or a baseline's
     planned = config["steps"] // config["period"]

@@ -76,16 +76,20 @@ def resume_manifest(run: pathlib.Path, force: bool, kind: str | None = None) -> 
 
     Raises:
         FileNotFoundError: no manifest there.
-        ValueError: a manifest of another kind.
+        ValueError: a manifest that is not valid JSON, or of another kind (a baseline's, a trial directory's).
         FileExistsError: the run is finished and `force` is not given.
     """
     what = f"{kind} run" if kind else "run"
     path = run / "manifest.json"
     if not path.exists():
         raise FileNotFoundError(f"--resume {str(run)!r}: no {what} there (no manifest.json)")
-    manifest = json.loads(path.read_text())
-    if kind is not None and manifest.get("kind") != kind:
-        raise ValueError(f"--resume {str(run)!r}: expected a {what}, found {manifest.get('kind')!r}")
+    try:
+        manifest = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise ValueError(f"--resume {str(run)!r}: {str(path)!r} is not valid JSON ({error})") from error
+    found = manifest.get("kind") or ("run" if {"config", "state"} <= set(manifest) else "trial")
+    if found != (kind or "run"):
+        raise ValueError(f"--resume {str(run)!r}: expected a {what}, found a {found} directory")
     if manifest["state"] == "finished" and not force:
         raise FileExistsError(f"the {what} in {str(run)!r} is finished; use --force to run it again")
     return manifest
@@ -224,7 +228,7 @@ def write_trial(directory: pathlib.Path, result, settings: dict, controllers, tr
     robot's controller and trial number)."""
     result.periods.to_csv(directory / "periods.csv", index=False)
     write_networks(directory / "networks.npz", result.weights, controllers, trials)
-    manifest = {"settings": settings, **provenance()}
+    manifest = {"kind": "trial", "state": "finished", "settings": settings, **provenance()}  # written whole, at once
     (directory / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
 
 

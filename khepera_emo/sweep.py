@@ -37,6 +37,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import math
 import os
 import pathlib
 import re
@@ -158,6 +159,12 @@ def parse_sweep(text: str) -> Sweep:
     unknown = sorted(set(data) - _TABLES)
     if unknown:
         raise _fail(unknown[0], f"unknown table: expected among {', '.join(sorted(_TABLES))}")
+    for name in ("experiment", "base", "vary", "margins", "budget"):
+        if not isinstance(data.get(name, {}), dict):
+            raise _fail(name, f"{data[name]!r}: expected a table [{name}]")
+    settings_tables = data.get("setting", [])
+    if not isinstance(settings_tables, list) or not all(isinstance(entry, dict) for entry in settings_tables):
+        raise _fail("setting", f"{settings_tables!r}: expected an array of tables [[setting]]")
     experiment = dict(data.get("experiment", {}))
     preset = experiment.pop("preset", "quick")
     if preset not in PRESETS:
@@ -176,11 +183,6 @@ def parse_sweep(text: str) -> Sweep:
     except (TypeError, ValueError) as error:
         raise _fail("experiment", str(error)) from error
 
-    for name in ("experiment", "base", "vary", "margins", "budget"):
-        if not isinstance(data.get(name, {}), dict):
-            raise _fail(name, f"{data[name]!r}: expected a table [{name}]")
-    if not isinstance(data.get("setting", []), list):
-        raise _fail("setting", "expected an array of tables [[setting]]")
     base: tuple[tuple[str, Any], ...] = ()
     for key, value in data.get("base", {}).items():
         base = _with(base, _checked_override(f"base.{key}", key, value, base))
@@ -209,7 +211,7 @@ def parse_sweep(text: str) -> Sweep:
             # A grid point varies several keys: the figure shows it among the named settings.
             settings.append(Setting(",".join(parts), overrides))
 
-    for k, entry in enumerate(data.get("setting", [])):
+    for k, entry in enumerate(settings_tables):
         where = f"setting[{k}]"
         unknown = sorted(set(entry) - {"name", "set"})
         if unknown:
@@ -218,6 +220,8 @@ def parse_sweep(text: str) -> Sweep:
         if not isinstance(name, str) or not name:
             raise _fail(f"{where}.name", f"{name!r}: expected a non-empty string")
         overrides = base
+        if not isinstance(entry.get("set", {}), dict):
+            raise _fail(f"{where}.set", f"{entry['set']!r}: expected a table of overrides, set = {{ key = value }}")
         for key, value in entry.get("set", {}).items():
             overrides = _with(overrides, _checked_override(f"{where}.set.{key}", key, value, overrides))
         settings.append(Setting(name, overrides))
@@ -256,7 +260,7 @@ def _section(data: dict, name: str, cls: type, minimum: float = 0) -> Any:
         raise _fail(f"{name}.{unknown[0]}", f"unknown field: expected among {', '.join(fields)}")
     for key, value in values.items():
         default = getattr(cls(), key)
-        numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+        numeric = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
         if not numeric or (isinstance(default, int) and not isinstance(value, int)) or value < minimum:
             kind = "non-negative" if minimum == 0 else f">= {minimum}"
             raise _fail(f"{name}.{key}", f"{value!r}: expected a {kind} {type(default).__name__}")

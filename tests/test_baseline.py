@@ -46,6 +46,7 @@ def test_trial_seeds_are_distinct_across_trials_and_runs():
         (["--algo", "ppo", "--reinforcement", "pain"], "reinforcement='pain': expected one of emotion, sensation"),
         (["--algo", "dqn", "--trials", "0"], "trials=0: expected an integer >= 1"),
         (["--algo", "dqn", "--seed", "-1"], "seed=-1: expected a non-negative integer"),
+        (["--algo", "dqn", "--workers", "-1"], "--workers=-1: expected an integer >= 0"),
     ],
 )
 def test_bad_input_is_named(arguments, message, tmp_path):

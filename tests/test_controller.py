@@ -131,6 +131,11 @@ def test_trial_command_writes_its_files(tmp_path):
     assert result.exit_code == 0, result.output
     assert {p.name for p in out.iterdir()} == {"periods.csv", "networks.npz", "manifest.json"}
     assert "emotional" in result.output
+    report = CliRunner().invoke(app, ["report", str(out)])
+    assert report.exit_code == 0, report.output
+    assert "Unfinished" not in (out / "table4.md").read_text()  # a trial directory is written whole
+    resumed = CliRunner().invoke(app, ["experiment", "--resume", str(out)])
+    assert resumed.exit_code == 2 and "expected a run, found a trial directory" in resumed.output
 
 
 @pytest.mark.parametrize(
@@ -140,6 +145,7 @@ def test_trial_command_writes_its_files(tmp_path):
         (["--steps", "0"], "--steps=0: expected a positive number of steps"),
         (["--trials", "0"], "--trials=0"),
         (["--steps", "1000", "--period", "150"], "--period=150"),
+        (["--seed", "-1"], "--seed=-1: expected a non-negative integer"),
     ],
 )
 def test_trial_command_bad_input_exits_2(tmp_path, arguments, message):

@@ -210,6 +210,12 @@ def test_experiment_bad_input_exits_2(tmp_path, arguments, message):
     assert message in result.output
 
 
+def test_resuming_a_corrupt_manifest_names_the_file(tmp_path):
+    (tmp_path / "manifest.json").write_text('{"state": "running", ')
+    result = CliRunner().invoke(app, ["experiment", "--resume", str(tmp_path)])
+    assert result.exit_code == 2 and "manifest.json' is not valid JSON" in result.output
+
+
 def test_existing_out_needs_resume_or_force(tiny_run):
     result = CliRunner().invoke(app, ["experiment", "--preset", "tiny", "--out", str(tiny_run)])
     assert result.exit_code == 2 and "--resume" in result.output and "--force" in result.output

@@ -156,6 +156,10 @@ def test_a_killed_sweep_resumes_to_the_same_numbers(tmp_path):
         ('[vary]\n"emotion.dependencie[0]" = [1.0]\n', "emotion.dependencie.*expected one of"),
         ('[vary]\n"emotoin.bias[0]" = [1.0]\n', "emotoin.bias.*expected a key starting with one of"),
         ("vary = 3\n", "vary: 3: expected a table"),
+        ("experiment = 3\n", "experiment: 3: expected a table"),
+        ("setting = [1]\n", r"setting: \[1\]: expected an array of tables"),
+        ('[[setting]]\nname = "x"\nset = 3\n', r"setting\[0\].set: 3: expected a table of overrides"),
+        ("[margins]\nenergy = nan\n", "margins.energy: nan: expected a non-negative float"),
         ("[budget]\nrobots = 0\n", "budget.robots: 0: expected a >= 1 int"),
     ],
 )
