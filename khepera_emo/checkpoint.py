@@ -133,6 +133,11 @@ def _digest(tree_json: bytes, arrays: dict[str, np.ndarray]) -> str:
 def save(obj: Any, path: str | os.PathLike) -> None:
     """Writes `obj`'s state to `path` (an .npz of plain arrays, written atomically).
 
+    Args:
+        obj: the object to save (a `trial.TrialBatch`): its attributes, walked down to arrays, tensors, numpy
+            generators' states and JSON values.
+        path: the file to write.
+
     Raises:
         TypeError: part of the state is not data (names the attribute).
     """
@@ -306,6 +311,10 @@ class _Reader:
 
 def restore(path: str | os.PathLike, fresh: Any) -> Any:
     """Writes the state saved in `path` into `fresh` (built afresh with the run's configs); returns it.
+
+    Args:
+        path: a file written by `save`.
+        fresh: an object of the saved one's class, built with the same configuration.
 
     Raises:
         CheckpointError: the file is unreadable, holds objects, fails its hash, or does not fit `fresh`

@@ -427,6 +427,7 @@ class ExperimentConfig:
 
     @property
     def n_workers(self) -> int:
+        """Worker processes to use: `workers`, or this machine's CPU count when it is 0."""
         return self.workers or os.cpu_count() or 1
 
 
@@ -504,6 +505,12 @@ def resolved_configs(overrides: Sequence[tuple[str, Any]] = ()) -> dict[str, dic
 
 
 def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
+    """The ExperimentConfig a run directory's manifest recorded (its "config"), JSON lists back as tuples.
+
+    Raises:
+        KeyError: the manifest has no "config" (not an experiment's; `results.resume_manifest` checks this first).
+        ValueError: a recorded value that today's validation refuses (named).
+    """
     data = dict(manifest["config"])
     data["controllers"] = tuple(data["controllers"])
     data["overrides"] = tuple((key, _as_field_value(value)) for key, value in data["overrides"])

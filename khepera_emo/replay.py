@@ -407,7 +407,17 @@ def _bundle() -> str:
 def render_html(
     log: log_reader.Recording, max_frames: int = DEFAULT_MAX_FRAMES, speed: float = DEFAULT_SPEED, model=None
 ) -> str:
-    """The standalone replay page of a recording (meshcat's viewer and the commands inlined)."""
+    """The standalone replay page of a recording (meshcat's viewer and the commands inlined).
+
+    Args:
+        log: the recording (`log_reader.read_recording`).
+        max_frames: the most frames shown (a longer recording is sampled evenly).
+        speed: playback speed, × real time.
+        model: the compiled MjModel (default: built from the MJCF files for the log's control_dt).
+
+    Returns:
+        The page's HTML, with no outside reference (it opens from a file).
+    """
     commands = scene_commands(log, max_frames, speed, model)
     packed = ",".join(f'"{base64.b64encode(_pack(c)).decode()}"' for c in commands)
     fps = speed / float(log.metadata["settings"]["control_dt"])
@@ -451,6 +461,11 @@ def write_html(
 
 def serve(log_path: str | os.PathLike, max_frames: int = DEFAULT_MAX_FRAMES, speed: float = DEFAULT_SPEED):
     """Starts a meshcat server on this machine's loopback and loads the replay into it.
+
+    Args:
+        log_path: an MCAP recording (`khepera-emo record`).
+        max_frames: the most frames shown (a longer recording is sampled evenly).
+        speed: playback speed, × real time.
 
     Returns:
         The `meshcat.Visualizer`; `.url()` is the page to open. The server runs until `stop(vis)` or until this

@@ -55,7 +55,15 @@ def _quiet_pvalue(test, *samples) -> float:
 
 
 def confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """Mean and half-width of the Student-t confidence interval of the mean (0 half-width for one value)."""
+    """Mean and half-width of the Student-t confidence interval of the mean.
+
+    Args:
+        values: the sample (non-finite values are left out).
+        level: the interval's confidence level.
+
+    Returns:
+        (mean, half-width); the half-width is NaN for fewer than two values, both are NaN for none.
+    """
     values = np.asarray(values, dtype=float)
     values = values[np.isfinite(values)]
     if len(values) == 0:

@@ -287,6 +287,7 @@ def setting_config(sweep: Sweep, setting: Setting) -> ExperimentConfig:
 
 
 def is_sweep(directory: str | os.PathLike) -> bool:
+    """Whether `directory` is a sweep's (it holds sweep.json) rather than one run's."""
     return (pathlib.Path(directory) / "sweep.json").is_file()
 
 

@@ -113,6 +113,7 @@ class TrialBatch:
 
     @property
     def done(self) -> bool:
+        """Whether every robot has run all `steps` of its trial."""
         return self.step >= self.steps
 
     def run(
@@ -183,7 +184,24 @@ def run_batch(
     initial_weights: dict[str, np.ndarray] | None = None,
     on_step: Callable[[int, Observation, Decision, np.ndarray], None] | None = None,
 ) -> BatchResult:
-    """Runs one trial per robot, all stepped together, from a fresh start, to the end (see `TrialBatch`)."""
+    """Runs one trial per robot, all stepped together, from a fresh start, to the end (see `TrialBatch`).
+
+    Args:
+        controllers: one controller name per robot (`config.CONTROLLERS`).
+        steps: control steps per trial.
+        period: steps per statistics period (`config.check_period`).
+        seed: the seed every robot's streams are spawned from (SPEC §2).
+        robots: the robots' global indices (their random streams); default 0 … N − 1.
+        trials: each robot's trial number, for the statistics' rows; default 0 … N − 1.
+        world_config, controller_config, emotion_config: the configs; the defaults of `config` when None.
+        progress: called with the steps done since its last call.
+        initial_weights: networks to start from instead of fresh ones (`QNetworks.get_weights()` layout).
+        on_step: called after every step with (step, observation, decision, the behaviours' (N, 2) wheel
+            commands); see `TrialBatch.run`.
+
+    Returns:
+        The per-period statistics and final networks (`BatchResult`).
+    """
     batch = TrialBatch(
         controllers,
         steps,

@@ -432,6 +432,7 @@ class BatchedWorld:
 
     @property
     def layout(self) -> model_lib.Layout:
+        """The arena's layout (lamps, nests, walls: `model_lib.Layout`), shared with the composer env's core."""
         return self.core.layout
 
     def reset(self) -> Observation:
