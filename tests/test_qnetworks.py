@@ -142,8 +142,6 @@ def test_one_update_matches_hand_backprop():
         expected_wo = wo - LR * dE_dwo
         expected_Wh = Wh - LR * dE_dWh
         assert np.abs(dE_dwo).min() > 1e-4 and np.abs(dE_dWh).min() > 1e-6  # a non-trivial step
-        np.testing.assert_allclose(new["output"][n, b], expected_wo, rtol=0, atol=1e-6)
-        np.testing.assert_allclose(new["hidden"][n, b], expected_Wh, rtol=0, atol=1e-6)
         np.testing.assert_allclose(new["output"][n, b], expected_wo, rtol=0, atol=1e-12)
         np.testing.assert_allclose(new["hidden"][n, b], expected_Wh, rtol=0, atol=1e-12)
 
