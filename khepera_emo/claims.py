@@ -7,7 +7,9 @@ its periods (at least one):
     event: event triggering cuts controller iterations without loss — the paper's event-triggered controllers
         trigger less often than its interval-triggered ones (Welch, one-sided) and their energy is not lower by
         more than the margin (non-inferiority: the CI's lower end ≥ −margin; Welch, one-sided, shifted).
-        The ratio of the triggering rates is reported beside it (paper: ≈ 6).
+        The ratio of the triggering rates is reported beside it with its 95 % CI (delta method on the log of the
+        ratio of the two pooled means, Welch's degrees of freedom; paper: ≈ 6): the verdict is "fewer, without
+        loss", and the CI says whether the ratio is the paper's.
     collisions: the emotional controller has the fewest collisions — fewer than each other paper controller
         (Welch, one-sided, each; the largest p counts).
     learn: all learn — every paper controller's energy is higher and its collisions lower in the last half than
@@ -15,7 +17,10 @@ its periods (at least one):
         `random` controller in the run. Its four parts (energy or collisions, against the start or against
         random) are reported apart, as `learn_<part>_p`.
 A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
-lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Beside the pooled event
+lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Non-finite values (a
+distance with no interval to measure) are left out of each test; a sample whose values are all equal has variance
+0. A run with fewer than the paper's five controllers is judged on those it has, and its report says how many.
+Beside the pooled event
 test, `event_pair_*` compares the two controllers that differ only in triggering (emotional − nonemotional-
 triggering energy), for a reader who wants triggering alone.
 """
@@ -40,11 +45,11 @@ ALPHA = 0.025
 
 def _welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, float, float]:
     """mean(a) − mean(b), the half-width of its Welch CI, and the one-sided p of H0: a − b ≤ −shift."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a, b = _finite(a), _finite(b)
     difference = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan
     if len(a) < 2 or len(b) < 2:
         return difference, math.nan, math.nan
-    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    va, vb = _variance(a) / len(a), _variance(b) / len(b)
     se = math.sqrt(va + vb)
     if se == 0:
         return difference, 0.0, 0.0 if difference + shift > 0 else 1.0
@@ -56,16 +61,41 @@ def _welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, flo
 
 def _paired(after: np.ndarray, before: np.ndarray) -> tuple[float, float, float]:
     """mean(after − before) over trials, its CI half-width, and the one-sided p of H0: after − before ≤ 0."""
-    differences = np.asarray(after, dtype=float) - np.asarray(before, dtype=float)
+    differences = _finite(np.asarray(after, dtype=float) - np.asarray(before, dtype=float))
     mean = float(differences.mean()) if len(differences) else math.nan
     if len(differences) < 2:
         return mean, math.nan, math.nan
-    sd = differences.std(ddof=1)
+    sd = math.sqrt(_variance(differences))
     if sd == 0:
         return mean, 0.0, 0.0 if mean > 0 else 1.0
     se = sd / math.sqrt(len(differences))
     half = float(stats.t.ppf(0.5 + LEVEL / 2, len(differences) - 1) * se)
     return mean, half, float(stats.t.sf(mean / se, len(differences) - 1))
+
+
+def _finite(values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    return values[np.isfinite(values)]
+
+
+def _variance(values: np.ndarray) -> float:
+    """The sample variance (ddof 1), exactly 0 when every value is the same (numpy's can be 1e-34 then)."""
+    return 0.0 if np.ptp(values) == 0 else float(values.var(ddof=1))
+
+
+def _ratio_ci(numerator: np.ndarray, denominator: np.ndarray) -> tuple[float, float]:
+    """The 95 % CI of mean(numerator) / mean(denominator): the delta method on the log of the ratio, with Welch's
+    degrees of freedom; NaN where a sample has fewer than two values or a mean is not positive."""
+    a, b = _finite(numerator), _finite(denominator)
+    if len(a) < 2 or len(b) < 2 or a.mean() <= 0 or b.mean() <= 0:
+        return math.nan, math.nan
+    ratio = a.mean() / b.mean()
+    va, vb = _variance(a) / len(a) / a.mean() ** 2, _variance(b) / len(b) / b.mean() ** 2  # of log(mean)
+    if va + vb == 0:
+        return float(ratio), float(ratio)
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    half = float(stats.t.ppf(0.5 + LEVEL / 2, df) * math.sqrt(va + vb))
+    return float(ratio * math.exp(-half)), float(ratio * math.exp(half))
 
 
 def _start(periods: pd.DataFrame) -> pd.DataFrame:
@@ -121,20 +151,25 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
     row["interval_events_pct"] = float(interval.events_pct.mean())
     triggered = len(event) and row["event_events_pct"] > 0  # a short run's last half can hold no event trigger
     row["event_ratio"] = row["interval_events_pct"] / row["event_events_pct"] if triggered else math.nan
+    row["event_ratio_low"], row["event_ratio_high"] = _ratio_ci(interval.events_pct, event.events_pct)
     row["event_energy_diff"], row["event_energy_ci"] = energy, energy_ci
-    row["event_p"] = _largest([fewer, no_loss])
+    row["event_p"] = _largest([fewer, no_loss]) if triggered else math.nan  # no trigger to count: undecided
     row["event"] = _verdict(row["event_p"])
     if "emotional" in of and "nonemotional-triggering" in of:
         pair = _welch(of["emotional"].energy, of["nonemotional-triggering"].energy, shift=margins.energy)
         row["event_pair_energy_diff"], row["event_pair_energy_ci"], row["event_pair_p"] = pair
 
+    row["paper_controllers"] = len(paper)
     others = [c for c in paper if c != "emotional"]
-    tests = [_welch(of[c].collisions_pct, of["emotional"].collisions_pct) for c in others if "emotional" in of]
+    tests = {c: _welch(of[c].collisions_pct, of["emotional"].collisions_pct) for c in others if "emotional" in of}
     if tests:
-        worst = max(tests, key=lambda t: (math.isnan(t[2]), t[2]))
-        row["collisions_diff"], row["collisions_ci"] = -worst[0], worst[1]  # emotional − the closest other
-        row["collisions_p"] = _largest([t[2] for t in tests])
+        # The closest other: the one whose test is weakest (largest p), the one that decides the verdict.
+        closest = max(tests, key=lambda c: (math.isnan(tests[c][2]), tests[c][2]))
+        row["collisions_closest"] = closest
+        row["collisions_diff"], row["collisions_ci"] = -tests[closest][0], tests[closest][1]  # emotional − it
+        row["collisions_p"] = _largest([test[2] for test in tests.values()])
     else:
+        row["collisions_closest"] = ""
         row["collisions_diff"] = row["collisions_ci"] = row["collisions_p"] = math.nan
     row["collisions"] = _verdict(row["collisions_p"])
 
@@ -174,16 +209,19 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
     of = {c: CONTROLLERS[c] for c in periods.controller.unique() if c in CONTROLLERS}
     paper = [c for c, spec in of.items() if spec.paper]
     lines = []
+    n_paper = sum(spec.paper for spec in CONTROLLERS.values())
+    subset = f" (judged on {len(paper)} of the paper's {n_paper} controllers)" if len(paper) < n_paper else ""
     both = any(of[c].triggering == "event" for c in paper) and any(of[c].triggering == "interval" for c in paper)
     if both and math.isnan(row["event_ratio"]):
         lines.append("Event triggering: undecided (no event trigger in the last half: the run is too short to tell).")
     elif both:
         lines.append(
-            f"Event triggering: the interval-triggered controllers run the controller {row['event_ratio']:.1f}× as "
-            f"often as the event-triggered ones ({row['interval_events_pct']:.2f} % vs {row['event_events_pct']:.2f} "
-            f"% of steps; paper: ≈ 6×, 2.9 % vs 0.5 %); energy, event − interval: {row['event_energy_diff']:+.3f} ± "
-            f"{row['event_energy_ci']:.3f} (without loss: not below −{margins.energy}): {row['event']} "
-            f"({p_text(row['event_p'])})."
+            f"Event triggering: the interval-triggered controllers run the controller {row['event_ratio']:.1f}× "
+            f"(95 % CI {row['event_ratio_low']:.1f}–{row['event_ratio_high']:.1f}×) as often as the event-triggered "
+            f"ones ({row['interval_events_pct']:.2f} % vs {row['event_events_pct']:.2f} % of steps; paper: ≈ 6×, "
+            f"2.9 % vs 0.5 %); energy, event − interval: {row['event_energy_diff']:+.3f} ± "
+            f"{row['event_energy_ci']:.3f} (without loss: not below −{margins.energy}); fewer without loss: "
+            f"{row['event']} ({p_text(row['event_p'])}){subset}."
         )
     else:
         lines.append("Event triggering: undecided (needs event- and interval-triggered paper controllers).")
@@ -192,8 +230,8 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
         fewest = min(means, key=means.get)
         lines.append(
             f"Fewest collisions: {fewest} ({means[fewest]:.2f} % of steps); the emotional controller − the closest "
-            f"other paper controller: {row['collisions_diff']:+.2f} ± {row['collisions_ci']:.2f} %: "
-            f"{row['collisions']} ({p_text(row['collisions_p'])})."
+            f"other paper controller ({row['collisions_closest']}): {row['collisions_diff']:+.2f} ± "
+            f"{row['collisions_ci']:.2f} %: {row['collisions']} ({p_text(row['collisions_p'])}){subset}."
         )
     else:
         lines.append("Fewest collisions: undecided (needs the emotional controller and another paper controller).")
@@ -202,7 +240,8 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
     else:
         parts = ", ".join(f"{label} {p_text(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
         lines.append(
-            "All learn (every paper controller's last-half energy higher and collisions lower than at its start "
-            f"and than random's): {row['learn']} ({p_text(row['learn_p'])}; {parts})."
+            "All learn (every paper controller's last-half energy higher and collisions lower than at its start, "
+            f"the first tenth of its periods, and than random's): {row['learn']} ({p_text(row['learn_p'])}; "
+            f"{parts}){subset}."
         )
     return lines

@@ -122,6 +122,13 @@ def table4_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def _slope(x: pd.Series, y: pd.Series) -> float:
+    """The least-squares slope of y on x over the rows where y is finite (0 for a flat or too short series)."""
+    finite = np.isfinite(y.to_numpy(dtype=float))
+    x, y = x.to_numpy(dtype=float)[finite], y.to_numpy(dtype=float)[finite]
+    return float(np.polyfit(x, y, 1)[0]) if len(y) > 1 and np.ptp(y) > 0 else 0.0
+
+
 def convergence(periods: pd.DataFrame) -> pd.DataFrame:
     """Per controller and statistic: the trend across the last half's periods (slope per period, p-value).
 
@@ -133,10 +140,7 @@ def convergence(periods: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for controller, group in half.groupby("controller", sort=False):
         for column in STATISTICS:
-            slopes = [
-                np.polyfit(t["period"], t[column], 1)[0] if t[column].notna().sum() > 1 and t[column].std() > 0 else 0.0
-                for _, t in group.groupby("trial")
-            ]
+            slopes = [_slope(t["period"], t[column]) for _, t in group.groupby("trial")]
             slopes = np.array(slopes)
             p = _quiet_pvalue(lambda x: stats.ttest_1samp(x, 0.0), slopes) if len(slopes) > 1 else float("nan")
             rows.append({"controller": controller, "statistic": column, "slope": slopes.mean(), "p": p})

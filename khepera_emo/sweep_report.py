@@ -46,7 +46,7 @@ def sweep_table(directory: str | pathlib.Path) -> pd.DataFrame:
         row["periods"] = int(periods.groupby(["controller", "trial"]).period.max().min())
         periods = periods[periods.period <= row["periods"]]  # the periods every trial has closed
         with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", category=RuntimeWarning)  # a constant sample: its p is NaN
+            warnings.filterwarnings("ignore", category=RuntimeWarning)  # a mean of no values (a missing group)
             row.update(claim_verdicts(periods, sweep.margins))
         budget = budgets.get(setting.name, {})
         row.update(
@@ -71,10 +71,11 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         "",
         "Verdicts from each trial's last-half means; each holds when every one-sided test has p < 0.025, i.e. the",
         "95 % CI of each difference is on the claimed side (see `khepera_emo/claims.py`): **event** —",
-        f"event triggering fewer triggers and energy not lower by more than {sweep.margins.energy} (Δ = event −",
-        "interval, 95 % CI); **collisions** — the emotional controller fewer than each other paper controller (Δ =",
-        "emotional − the closest, CI); **learn** — every paper controller better in the last half than at the start",
-        "and than random, in energy and in collisions (each part's p in brackets: the largest over the paper",
+        f"event triggering fewer triggers and energy not lower by more than {sweep.margins.energy} (ratio of the",
+        "triggering rates [its 95 % CI; the paper's ≈ 6], Δ = event − interval, 95 % CI); **collisions** — the",
+        "emotional controller fewer than each other paper controller (Δ = emotional − the closest, CI); **learn** —",
+        "every paper controller better in the last half than at the start and than random, in energy and in",
+        "collisions (each part's p in brackets: the largest over the paper",
         "controllers; the start is each trial's first tenth of periods, which holds the robot's full charge at the",
         "beginning). Budget: ȳ, ū and SPEC §2's margins (one lamp short of feeding a robot standing by it; three",
         "lamps over a moving robot's spend).",
@@ -88,7 +89,8 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
             lines.append(f"| {row['setting']} | not started | | | | | | | |")
             continue
         event = (
-            f"{row['event']}: {_cell(row['event_ratio'], 1)}×, {_cell(row['event_energy_diff'], 3)} ± "
+            f"{row['event']}: {_cell(row['event_ratio'], 1)}× [{_cell(row.get('event_ratio_low', math.nan), 1)}–"
+            f"{_cell(row.get('event_ratio_high', math.nan), 1)}], {_cell(row['event_energy_diff'], 3)} ± "
             f"{_cell(row['event_energy_ci'], 3)}, {p_text(row['event_p'])}"
         )
         collisions = (

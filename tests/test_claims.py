@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
+from khepera_emo import claims
 from khepera_emo.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
 from khepera_emo.config import CONTROLLERS
 from khepera_emo.sweep import Margins
@@ -67,9 +69,12 @@ def test_the_report_states_each_verdict_with_its_numbers():
     row = claim_verdicts(periods, Margins())
     event, collisions, learn = claim_lines(periods, Margins())
     assert row["event"] == "holds" and row["event_ratio"] == pytest.approx(5.8)
-    assert event.startswith("Event triggering: the interval-triggered controllers run the controller 5.8× as often")
+    # Every trial triggers at exactly its controller's rate: the ratio's CI is the ratio itself.
+    assert (row["event_ratio_low"], row["event_ratio_high"]) == pytest.approx((5.8, 5.8))
+    assert event.startswith("Event triggering: the interval-triggered controllers run the controller 5.8× (95 % CI")
     assert "(2.90 % vs 0.50 %" in event and f"{row['event_energy_diff']:+.3f}" in event
-    assert row["event_p"] < 0.001 and event.endswith("holds (p < 0.001).")
+    assert row["event_p"] < 0.001 and event.endswith("fewer without loss: holds (p < 0.001).")
+    assert f"({row['collisions_closest']})" in collisions
     assert collisions.endswith(f"{row['collisions']} (p = {row['collisions_p']:.3f}).")
     assert learn.startswith("All learn") and ": holds (p < 0.001;" in learn
     for part, label in LEARN_PARTS.items():
@@ -89,3 +94,77 @@ def test_without_random_the_learn_verdict_says_what_it_needs():
 )
 def test_a_p_value_reads_the_same_in_the_report_and_the_sweep_table(value, text):
     assert p_text(value) == text
+
+
+EVENT = [name for name, spec in CONTROLLERS.items() if spec.paper and spec.triggering == "event"]
+PAPER = [name for name, spec in CONTROLLERS.items() if spec.paper]
+
+
+@pytest.mark.parametrize(("loss", "verdict"), [(0.02, "holds"), (0.10, "does not hold")])
+def test_event_triggering_holds_only_within_the_energy_margin(loss, verdict):
+    periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
+    periods.loc[periods.controller.isin(EVENT), "energy"] -= loss
+    row = claim_verdicts(periods, Margins(energy=0.05))
+    assert row["event_energy_diff"] == pytest.approx(-loss, abs=0.01)
+    assert row["event"] == verdict
+
+
+def test_the_ratio_ci_covers_the_ratio_and_narrows_with_less_noise():
+    periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
+    noise = np.random.default_rng(1).normal(0, 0.05, len(periods))
+    noisy = periods.assign(events_pct=periods.events_pct * np.exp(noise))
+    quieter = periods.assign(events_pct=periods.events_pct * np.exp(noise / 10))
+    wide, narrow = claim_verdicts(noisy, Margins()), claim_verdicts(quieter, Margins())
+    assert wide["event_ratio_low"] < 5.8 < wide["event_ratio_high"]
+    assert wide["event_ratio_low"] < narrow["event_ratio_low"] <= narrow["event_ratio_high"] < wide["event_ratio_high"]
+
+
+def test_fewest_collisions_holds_when_the_emotional_controller_collides_least():
+    periods = _periods_where(collisions_learnt=True, energy_learnt=True)
+    periods.loc[periods.controller == "emotional", "collisions_pct"] -= 0.4
+    periods.loc[periods.controller == "nonemotional", "collisions_pct"] -= 0.3  # the closest other
+    row = claim_verdicts(periods, Margins())
+    assert row["collisions"] == "holds" and row["collisions_closest"] == "nonemotional"
+    assert row["collisions_diff"] == pytest.approx(-0.1, abs=0.03)
+    periods.loc[periods.controller == "nonemotional", "collisions_pct"] -= 0.2  # now it collides least
+    assert claim_verdicts(periods, Margins())["collisions"] == "does not hold"
+
+
+def test_one_controller_that_does_not_learn_fails_all_learn():
+    periods = _periods_where(collisions_learnt=True, energy_learnt=True)
+    late = (periods.controller == "nonemotional-reinforcement") & (periods.period > 10)
+    periods.loc[late, "energy"] -= 0.2  # back to its start's, and random's, level
+    row = claim_verdicts(periods, Margins())
+    assert row["learn"] == "does not hold" and row["learn_energy_random_p"] > 0.025
+    assert row["learn_collisions_start_p"] < 0.001  # the other parts still pass
+
+
+def test_a_run_with_some_of_the_paper_controllers_says_so():
+    periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
+    some = periods[periods.controller.isin(["emotional", "nonemotional", "random"])]
+    for line in claim_lines(some, Margins()):
+        assert line.endswith("(judged on 2 of the paper's 5 controllers)."), line
+    for line in claim_lines(periods, Margins()):
+        assert "judged on" not in line
+
+
+def test_the_tests_match_scipy_and_skip_non_finite_values():
+    rng = np.random.default_rng(2)
+    a, b = rng.normal(1.0, 0.3, 7), rng.normal(0.8, 0.5, 9)
+    difference, half, p = claims._welch(a, b, shift=0.1)
+    assert p == pytest.approx(stats.ttest_ind(a + 0.1, b, equal_var=False, alternative="greater").pvalue, rel=1e-9)
+    low, high = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert (difference - half, difference + half) == pytest.approx((low, high), rel=1e-9)
+    assert claims._welch(np.append(a, np.nan), b, shift=0.1) == pytest.approx((difference, half, p))
+    after, before = rng.normal(1.0, 0.2, 8), rng.normal(0.9, 0.2, 8)
+    assert claims._paired(after, before)[2] == pytest.approx(
+        stats.ttest_rel(after, before, alternative="greater").pvalue, rel=1e-9
+    )
+
+
+def test_equal_values_have_no_variance():
+    # numpy's variance of six copies of 0.1 is 2e-34, not 0: a t-test on it would give an arbitrary p.
+    same = np.full(6, 0.1)
+    assert claims._welch(same, same + 0.0) == (0.0, 0.0, 1.0)
+    assert claims._welch(same + 1e-3, same)[1:] == (0.0, 0.0)
+    assert claims._paired(same, same)[1:] == (0.0, 1.0)
