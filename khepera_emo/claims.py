@@ -15,7 +15,10 @@ its periods (at least one):
     learn: all learn — every paper controller's energy is higher and its collisions lower in the last half than
         at the start (paired over trials) and than the random coordinator's in the last half (Welch); needs the
         `random` controller in the run. Its four parts (energy or collisions, against the start or against
-        random) are reported apart, as `learn_<part>_p`.
+        random) are reported apart, as `learn_<part>_p`. Beside the verdict, not part of it: each paper
+        controller's change from its start to its last half against random's own change (Welch over trials,
+        `learn_beyond_random_<statistic>_p`, the largest p over the controllers) — a coordinator that does not learn
+        also changes from its start (its full charge, a start-up transient), and this separates learning from that.
 A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
 lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Non-finite values (a
 distance with no interval to measure) are left out of each test; a sample whose values are all equal has variance
@@ -177,8 +180,11 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
     # reader sees which part fails: energy or collisions, against the start or against random.
     start = _start(periods).set_index(["controller", "trial"])
     parts: dict[str, list[float]] = {part: [] for part in LEARN_PARTS}
+    beyond: dict[str, list[float]] = {"energy": [], "collisions": []}
     if "random" in of:
         random = of["random"]
+        random_trials = random.set_index(["controller", "trial"])[list(STATISTICS)]
+        random_change = random_trials - start.loc[random_trials.index]
         for c in paper:
             trials = of[c].set_index(["controller", "trial"])
             before = start.loc[trials.index]
@@ -186,8 +192,13 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
             parts["energy_random"].append(_welch(of[c].energy, random.energy)[2])
             parts["collisions_start"].append(_paired(before.collisions_pct, trials.collisions_pct)[2])
             parts["collisions_random"].append(_welch(random.collisions_pct, of[c].collisions_pct)[2])
+            change = trials[list(STATISTICS)] - before[list(STATISTICS)]
+            beyond["energy"].append(_welch(change.energy, random_change.energy)[2])
+            beyond["collisions"].append(_welch(random_change.collisions_pct, change.collisions_pct)[2])
     for part, ps in parts.items():
         row[f"learn_{part}_p"] = _largest(ps)
+    for statistic, ps in beyond.items():
+        row[f"learn_beyond_random_{statistic}_p"] = _largest(ps)
     row["learn_p"] = _largest([row[f"learn_{part}_p"] for part in LEARN_PARTS])
     row["learn"] = _verdict(row["learn_p"]) if "random" in of else "needs random"
     for statistic in STATISTICS:
@@ -242,6 +253,8 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
         lines.append(
             "All learn (every paper controller's last-half energy higher and collisions lower than at its start, "
             f"the first tenth of its periods, and than random's): {row['learn']} ({p_text(row['learn_p'])}; "
-            f"{parts}){subset}."
+            f"{parts}; beside it, each paper controller's change from its start against random's own change: "
+            f"energy {p_text(row['learn_beyond_random_energy_p'])}, collisions "
+            f"{p_text(row['learn_beyond_random_collisions_p'])}){subset}."
         )
     return lines

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from khepera_emo import claims
+from khepera_emo import claims, report
 from khepera_emo.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
 from khepera_emo.config import CONTROLLERS
 from khepera_emo.sweep import Margins
@@ -168,3 +168,33 @@ def test_equal_values_have_no_variance():
     assert claims._welch(same, same + 0.0) == (0.0, 0.0, 1.0)
     assert claims._welch(same + 1e-3, same)[1:] == (0.0, 0.0)
     assert claims._paired(same, same)[1:] == (0.0, 1.0)
+
+
+def test_a_start_up_transient_is_not_learning():
+    # Every coordinator, random included, collides more in its first periods (a transient, not learning): the
+    # comparison with the start passes, the comparison of each change with random's own change does not.
+    periods = _periods_where(collisions_learnt=False, energy_learnt=True)
+    periods.loc[periods.period <= 2, "collisions_pct"] += 1.0
+    row = claim_verdicts(periods, Margins())
+    assert row["learn_collisions_start_p"] < 0.001
+    assert row["learn_beyond_random_collisions_p"] > 0.025
+    assert row["learn_beyond_random_energy_p"] < 0.001  # the energy was learnt: +0.2 against random's 0
+    assert "against random's own change: energy p < 0.001, collisions p = " in claim_lines(periods, Margins())[-1]
+
+
+def test_convergence_flags_a_statistic_still_moving_in_the_last_half():
+    periods = _periods_where(collisions_learnt=True, energy_learnt=True)
+    flat = report.convergence(periods)
+    assert (flat.p.dropna() > 0.001).all()  # NaN: a statistic constant in every trial (emotion, distance here)
+    moving = periods.copy()
+    late = (moving.controller == "emotional") & (moving.period > 10)
+    moving.loc[late, "energy"] += 0.01 * moving.loc[late, "period"]
+    trend = report.convergence(moving).set_index(["controller", "statistic"])
+    assert trend.loc[("emotional", "energy"), "p"] < 0.001
+    assert trend.loc[("emotional", "energy"), "slope"] == pytest.approx(0.01, abs=0.002)
+    assert "emotional/energy" in report.convergence_line(moving)
+    moving.loc[moving.controller == "nonemotional", "distance"] = np.nan  # no interval to measure: no slope
+    assert (
+        report.convergence(moving).set_index(["controller", "statistic"]).loc[("nonemotional", "distance"), "slope"]
+        == 0
+    )
