@@ -336,6 +336,14 @@ def open_run(
 ) -> tuple[pathlib.Path, dict]:
     """Creates a run directory with its manifest, or reopens an unfinished one for `resume`; see `run_experiment`.
 
+    Args:
+        config: the experiment (ignored when resuming: the manifest's is used).
+        out: the run directory.
+        resume: reopen the unfinished run in `out` (its code and configs checked, `results.check_resumable`).
+        force: replace an existing `out` (or, with resume, reopen a finished run).
+        backend: recorded in a new manifest ("local" or "ray").
+        allow_code_change: resume although the code or the resolved configs changed (listed in the manifest).
+
     Returns:
         The run directory and its manifest.
     """
@@ -361,7 +369,15 @@ def open_run(
 
 def pending_jobs(run: pathlib.Path, manifest: Mapping[str, Any]) -> tuple[list[Job], int, int]:
     """The batches of a run still to do, the robot-steps already done (finished batches and checkpoints) and the
-    robot-steps of the whole run."""
+    robot-steps of the whole run.
+
+    Args:
+        run: the run directory.
+        manifest: its manifest (the plan of batches, the config).
+
+    Returns:
+        ([(run, batch index) of each unfinished batch], robot-steps done, robot-steps of the whole run).
+    """
     config = config_from_manifest(manifest)
     batches = run_batches(manifest)
     pending = [i for i in range(len(batches)) if not (run / "parts" / f"{i:03d}.csv").exists()]

@@ -170,7 +170,12 @@ def verdicts(periods: pd.DataFrame, margins: Margins | None = None) -> list[str]
 
 
 def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Each statistic per period, mean over trials with 95 % error bars, one line per controller."""
+    """Each statistic per period, mean over trials with 95 % error bars, one line per controller.
+
+    Args:
+        periods: one row per controller, trial and period.
+        path: the PNG to write.
+    """
     columns = [c for c in (*STATISTICS, *EXTRA) if c in periods]
     fig = Figure(figsize=(8, 2.2 * len(columns)))
     axes = fig.subplots(len(columns), 1, sharex=True)

@@ -224,8 +224,15 @@ def write_networks(path: pathlib.Path, weights: dict[str, np.ndarray], controlle
 
 
 def write_trial(directory: pathlib.Path, result, settings: dict, controllers, trials) -> None:
-    """Writes periods.csv, networks.npz and manifest.json of a batch of trials (`controllers`, `trials`: each
-    robot's controller and trial number)."""
+    """Writes periods.csv, networks.npz and manifest.json of a batch of trials (a `khepera-emo trial` directory).
+
+    Args:
+        directory: where to write (a staging directory, published whole by `publish`).
+        result: the batch's `trial.BatchResult` (periods and final weights).
+        settings: the command's settings, recorded in the manifest.
+        controllers: each robot's controller name.
+        trials: each robot's trial number.
+    """
     result.periods.to_csv(directory / "periods.csv", index=False)
     write_networks(directory / "networks.npz", result.weights, controllers, trials)
     manifest = {"kind": "trial", "state": "finished", "settings": settings, **provenance()}  # written whole, at once

@@ -421,7 +421,15 @@ def _batch_size(job: tuple[pathlib.Path, int]) -> int:
 def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
     """Measures the food budget (SPEC §2) of every distinct world among the settings, once each, into
     budgets.json (kept across resumes): per setting ȳ, ū, mean energy and deaths of the oracle and the random
-    coordinator, and the two margins of SPEC §2."""
+    coordinator, and the two margins of SPEC §2.
+
+    Args:
+        out: the sweep directory.
+        sweep: the sweep; its `budget` scale says how many robots and steps measure each world.
+
+    Returns:
+        budgets.json's contents: setting name → its world (as JSON) and `budget_margins`' numbers.
+    """
     from khepera_emo import scripted
 
     path = out / "budgets.json"
