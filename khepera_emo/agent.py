@@ -17,6 +17,7 @@ import dm_env
 import numpy as np
 from dm_control import composer
 
+from khepera_emo.config import ControllerConfig, EmotionConfig
 from khepera_emo.controller import Coordinator, Decision, Sensed
 
 
@@ -27,11 +28,21 @@ class ControllerAgent:
         env: an environment from `task.make_env` (the agent tells its task when it selects a behaviour).
         controller: a name of `controller.CONTROLLERS`.
         seed: the seed of the robot's agent stream (use the env's seed for the runner's robot 0).
+        controller_config, emotion_config: the learner's and the emotion model's parameters (default: config's).
     """
 
-    def __init__(self, env: composer.Environment, controller: str = "emotional", seed: int | None = None):
+    def __init__(
+        self,
+        env: composer.Environment,
+        controller: str = "emotional",
+        seed: int | None = None,
+        controller_config: ControllerConfig | None = None,
+        emotion_config: EmotionConfig | None = None,
+    ):
         self.env = env
-        self.coordinator = Coordinator([controller], seed=seed)
+        self.coordinator = Coordinator(
+            [controller], seed=seed, controller_config=controller_config, emotion_config=emotion_config
+        )
         self.last: Decision | None = None
 
     def step(self, timestep: dm_env.TimeStep) -> np.ndarray:

@@ -306,6 +306,56 @@ def sweep(
     typer.echo(f"finished: {run}; next: khepera-emo report {run}")
 
 
+@app.command()
+def budget(
+    oracle_robots: int = typer.Option(30, help="robots driven by the oracle (SPEC §2 condition (4): at least 30)"),
+    random_robots: int = typer.Option(10, help="robots driven by the random coordinator at the same triggers"),
+    steps: int = typer.Option(150_000, help="control steps per robot (condition (4): at least 150,000)"),
+    period: int = typer.Option(25_000, help="steps per period of the deaths and energy by period"),
+    seed: int = typer.Option(5, help="the seed of every robot's streams"),
+    every_step: bool = typer.Option(False, help="the oracle chooses at every step, not only at the triggers"),
+    out: str = typer.Option(..., help="directory for budget.json and budget.md"),
+    set_: list[str] = typer.Option(None, "--set", help="world.field=value overrides (JSON value)"),  # noqa: B008
+) -> None:
+    """SPEC §2's conditions (4) and (5): the privileged oracle and the random coordinator, deaths by period."""
+    import pathlib
+    import shlex
+    import sys
+
+    from tqdm import tqdm
+
+    from khepera_emo import config as config_lib
+    from khepera_emo import scripted
+
+    if oracle_robots < 0 or random_robots < 0 or steps < 1 or period < 1 or steps % period or seed < 0:
+        fail(
+            f"--oracle-robots={oracle_robots} --random-robots={random_robots} --steps={steps} --period={period} "
+            f"--seed={seed}: expected counts >= 0, steps >= 1, a period dividing steps and a seed >= 0"
+        )
+    try:
+        overrides = tuple(config_lib.parse_override(text) for text in set_ or ())
+        if any(not key.startswith("world.") for key, _ in overrides):
+            raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
+        world = config_lib.section_configs(overrides)["world"]
+        with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
+            budgets = scripted.run_at_triggers(
+                oracle_robots,
+                random_robots,
+                steps,
+                seed,
+                world,
+                every_step=every_step,
+                period=period,
+                progress=bar.update,
+            )
+    except ValueError as error:
+        fail(str(error))
+    command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
+    directory = pathlib.Path(out)
+    scripted.write_budget(directory, budgets, command=command, world=world, every_step=every_step, seed=seed)
+    typer.echo((directory / "budget.md").read_text())
+
+
 def _register_media_commands() -> None:
     from khepera_emo import cli_media
 

@@ -37,6 +37,9 @@ FEELING_NAMES = (
 )
 PERCEPTIONS = ("feelings", "sensations")  # SPEC §7: emotional or non-emotional perception of the controller
 REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s (Eq. 14)
+OUTPUT_UNITS = ("tanh", "linear")  # the Q-networks' output activation (SPEC §7's open choices)
+TARGETS = ("trigger", "smdp")  # Q-learning targets per trigger (SPEC §7 as written) or over the behaviour's run
+EMPTY_BATTERY = ("recharge", "stay")  # what an empty battery does (SPEC §2: ours; the paper has no deaths)
 TABLE2_DEPENDENCIES = (
     # hunger pain  restl. temp.  eating smell  warmth prox.
     (-0.2, -0.3, -0.2, +0.2, +0.4, +0.3, 0.0, 0.0),  # happiness
@@ -108,6 +111,9 @@ class WorldConfig:
         restlessness_down: restlessness lost per moving step [chosen: 0.01].
         temperature_rate: T ← T + rate · (u − T) per step [chosen: 0.01].
         start_clearance: a start pose keeps the robot's centre this far from every obstacle, m [chosen: 0.06].
+        empty_battery: what a learning trial does when E reaches 0 (a death, counted either way): "recharge" (E = 1
+            at a random free pose, emotions and triggering restart; SPEC §2) or "stay" (E stays at 0 and the robot
+            goes on where it is, eating when it can) [chosen; the paper describes no deaths].
     """
 
     control_dt: float = 0.05
@@ -129,8 +135,10 @@ class WorldConfig:
     restlessness_down: float = 0.01
     temperature_rate: float = 0.01
     start_clearance: float = 0.06
+    empty_battery: str = "recharge"
 
     def __post_init__(self) -> None:
+        _check(self.empty_battery in EMPTY_BATTERY, "empty_battery", self.empty_battery, f"one of {EMPTY_BATTERY}")
         positive = ("control_dt", "v_max", "light_range", "odour_radius")
         for name in positive:
             value = getattr(self, name)
@@ -238,6 +246,20 @@ class ControllerConfig:
         event_sigmas: α, standard deviations beyond which a change triggers (§3.4.3: 2).
         max_interval: steps after which a trigger is forced (§3.4.3: 10,000).
         fixed_interval: steps between triggers of interval-triggered controllers (§3.4.3: 35).
+        output_unit: the networks' output activation: "tanh" (§3.3 as printed: Q in (−1, 1)) or "linear"
+            (Q = β w_o · h, unbounded) [the learning issue: the returns under tanh are about −3].
+        targets: "trigger" (SPEC §7 as written: T = R_n + γ max Q(s_n), R at the trigger step, γ per trigger) or
+            "smdp" (Bradtke & Duff 1995; Sutton, Precup & Singh 1999: the reinforcement of every step of the
+            behaviour's run, discounted per step by `step_discount`, plus step_discount^τ max Q(s_n) for a run of
+            τ steps; the sum is multiplied by 1 − step_discount, so that Q is in per-step reinforcement units).
+        step_discount: γ per control step of the "smdp" targets [chosen: 0.998, a horizon of 500 steps].
+        replay: experience replay as in Lin (1992): stored transitions replayed per trigger, each one update
+            towards its target with the current networks; 0 for none (the paper's learner) [chosen].
+        replay_capacity: transitions each robot's replay memory keeps, the newest [chosen: 2,000].
+        min_record: values the record of test (b) of event triggering must hold before (b) can fire; 1 lets it
+            fire on the step after a trigger, where σ = 0 and only the tolerance counts (SPEC §8 as written).
+        keep_memory: a selection that re-selects the behaviour already running keeps the behaviours' per-robot
+            memory (avoid obstacles' committed spin); False resets it at every selection (SPEC §6 as written).
     """
 
     hidden_units: int = 10
@@ -250,9 +272,31 @@ class ControllerConfig:
     event_sigmas: float = 2.0
     max_interval: int = 10_000
     fixed_interval: int = 35
+    output_unit: str = "tanh"
+    targets: str = "trigger"
+    step_discount: float = 0.998
+    replay: int = 0
+    replay_capacity: int = 2_000
+    min_record: int = 1
+    keep_memory: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("hidden_units", "max_interval", "fixed_interval"):
+        for name, valid in (("output_unit", OUTPUT_UNITS), ("targets", TARGETS)):
+            _check(getattr(self, name) in valid, name, getattr(self, name), f"one of {valid}")
+        _check(isinstance(self.keep_memory, bool), "keep_memory", self.keep_memory, "true or false")
+        _check(
+            _is_number(self.step_discount) and 0 <= self.step_discount < 1,
+            "step_discount",
+            self.step_discount,
+            "a number in [0, 1)",
+        )
+        _check(
+            isinstance(self.replay, int) and not isinstance(self.replay, bool) and self.replay >= 0,
+            "replay",
+            self.replay,
+            "an integer >= 0 (transitions replayed per trigger; 0 for none)",
+        )
+        for name in ("hidden_units", "max_interval", "fixed_interval", "replay_capacity", "min_record"):
             value = getattr(self, name)
             _check(
                 isinstance(value, int) and not isinstance(value, bool) and value >= 1,

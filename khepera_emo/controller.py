@@ -138,6 +138,10 @@ class Coordinator:
         self.memory = behaviors.BehaviourMemory.fresh(n)
         self._prev_state = np.zeros((n, N_STATE))
         self._has_prev = np.zeros(n, dtype=bool)
+        # SMDP targets (config.targets == "smdp"): the reinforcement of the running behaviour's steps so far,
+        # Σ_k γ_step^k R_{t+k}, and γ_step^τ for its τ steps so far.
+        self._run_return = np.zeros(n)
+        self._run_discount = np.ones(n)
 
     def restart(self, mask: np.ndarray) -> None:
         """A robot recharged after a death (SPEC §2): emotions and triggering start again, networks are kept.
@@ -150,9 +154,13 @@ class Coordinator:
             self.emotions.reset(mask)
             self.detector.reset(mask)
             self._has_prev[mask] = False
+            self.memory.reset(mask)  # a new place: a kept memory (config.keep_memory) would be of the old one
 
     def step(
-        self, observation: Sensed, choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+        self,
+        observation: Sensed,
+        choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+        force: np.ndarray | None = None,
     ) -> tuple[np.ndarray, Decision]:
         """One control step of the agent: decide, then drive with the chosen behaviours (the loop of SPEC §7).
 
@@ -163,24 +171,41 @@ class Coordinator:
             choose: for scripted coordinators (`scripted.Oracle`): given the indices of the robots triggered on
                 this step and the networks' choice for them, the behaviours they select (the networks' choice is
                 drawn either way, so every robot's random stream stays as it is).
+            force: None, or (N,) bool: robots that decide now whatever the detector says (a FORCED trigger; the
+                scripted oracle that chooses at every step).
 
         Returns:
             The (N, 2) wheel commands and the decision. The caller tells the world which robots selected
             (`decision.triggered`) so their restlessness resets (`trial.control_step` does both).
         """
-        decision = self.decide(observation.sensations, choose)
+        running = self.behaviour.copy()
+        decision = self.decide(observation.sensations, choose, force)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        wheels = behaviors.act(decision.behaviour, readings, self.memory, decision.triggered)
+        wheels = behaviors.act(decision.behaviour, readings, self.memory, self.memory_resets(decision, running))
         return wheels, decision
 
+    def memory_resets(self, decision: Decision, running: np.ndarray) -> np.ndarray:
+        """(N,) bool: the robots whose behaviour memory a selection resets this step (SPEC §6).
+
+        Every selection does (SPEC §6 as written); with `config.keep_memory` only one that changes the behaviour
+        (`running`: what drove each robot before this step's decision), so that re-selecting avoid obstacles in a
+        trigger storm at a lamp does not start its turn again.
+        """
+        if self.config.keep_memory:
+            return decision.triggered & (decision.behaviour != running)
+        return decision.triggered
+
     def decide(
-        self, sensations: np.ndarray, choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+        self,
+        sensations: np.ndarray,
+        choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+        force: np.ndarray | None = None,
     ) -> Decision:
         """One control step of the agent side, for every robot.
 
         Args:
             sensations: (N, 8) the world's sensations at this step (SPEC §3).
-            choose: see `step`.
+            choose, force: see `step`.
 
         Returns:
             The decision; `behaviour` is what drives each robot now. The caller tells the world which robots
@@ -189,20 +214,32 @@ class Coordinator:
         state = self.emotions.step(sensations, validate=False)
         emotion_reward = emotion_reinforcement(state)
         reward = np.where(self._emotion_reward, emotion_reward, sensation_reinforcement(sensations, validate=False))
-        triggered, cause = self.detector.update(state.dominant, state.dominant_intensity, validate=False)
+        triggered, cause = self.detector.update(state.dominant, state.dominant_intensity, force=force, validate=False)
+        smdp = self.config.targets == "smdp"
+        if smdp:  # the running behaviour earns this step's reinforcement
+            self._run_return += self._run_discount * reward
+            self._run_discount *= self.config.step_discount
         robots = np.flatnonzero(triggered)
         if len(robots):
             perceived = np.where(self._feelings_in[robots, None], state.feelings[robots], sensations[robots])
             learn = self._has_prev[robots] & self._learning[robots]
             uniforms = np.array([self.generators[r].random() for r in robots])
+            if smdp:  # the run's reinforcement in per-step units, and γ_step^τ on the bootstrap
+                rewards = (1.0 - self.config.step_discount) * self._run_return[robots]
+                discounts = self._run_discount[robots]
+                self._run_return[robots] = 0.0
+                self._run_discount[robots] = 1.0
+            else:  # SPEC §7 as written: R at the trigger step, γ per trigger
+                rewards, discounts = reward[robots], None
             chosen, _ = self.networks.trigger(
                 robots,
                 perceived,
-                reward[robots],
+                rewards,
                 uniforms,
                 prev_states=self._prev_state[robots],
                 prev_behaviours=self.behaviour[robots],
                 learn=learn,
+                discounts=discounts,
             )
             self.behaviour[robots] = chosen if choose is None else choose(robots, chosen)
             self._prev_state[robots] = perceived

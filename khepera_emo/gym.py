@@ -372,10 +372,17 @@ class CoordinateEnv(gymnasium.Env):
         self.trial_steps = 0  # control steps since the trial started
         self._trial_statistics: PeriodStatistics | None = None
         config = replace_checked(world_config or WorldConfig(), overrides)
+        if config.empty_battery != "recharge":
+            raise ValueError(
+                f"empty_battery={config.empty_battery!r}: expected 'recharge' (in Coordinate-v0 a death ends the "
+                "episode, and the reset after it recharges the robot)"
+            )
         self.world = world_lib.BatchedWorld(1, config=config)
         self.emotions = EmotionModel(emotion_config, n_robots=1)
         self.detector = EventDetector(1, mode="event", config=controller_config)
         self.memory = behaviors.BehaviourMemory.fresh(1)  # avoid obstacles' committed spin (SPEC §6)
+        self._keep_memory = (controller_config or ControllerConfig()).keep_memory
+        self._running = -1  # the behaviour that drove the robot last (-1: none since a trial start or respawn)
         self.action_space = spaces.Discrete(len(behaviors.BEHAVIOURS))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(len(FEELING_NAMES),), dtype=np.float64)
         self._observation: world_lib.Observation | None = None  # the world's last observation
@@ -451,11 +458,13 @@ class CoordinateEnv(gymnasium.Env):
             self.trial_periods, self.trial_steps = [], 0
             self.emotions.reset()
             self.detector.reset()
+            self._running = -1
             _, cause = self._perceive()
         elif self._dead:  # SPEC §2: recharged at a random free pose, lamps kept, emotions and triggering restart
             self._observation = self.world.respawn(robot)
             self.emotions.reset(robot)
             self.detector.reset(robot)
+            self._running = -1
             _, cause = self._perceive()
         else:
             # The robot goes on from where it is: the detector takes the last step's value again as a forced
@@ -499,8 +508,10 @@ class CoordinateEnv(gymnasium.Env):
         while True:
             observation = self._observation
             readings = np.concatenate([observation.proximity, observation.light], axis=1)
-            # The selection resets the behaviours' memory on the first step (SPEC §6), as the coordinator's does.
-            wheels = behaviors.act(behaviour, readings, self.memory, selected=np.array([steps == 0]))
+            # The selection resets the behaviours' memory on the first step (SPEC §6), as the coordinator's does
+            # (`Coordinator.memory_resets`: with keep_memory, only a selection that changes the behaviour).
+            fresh = steps == 0 and not (self._keep_memory and behaviour[0] == self._running)
+            wheels = behaviors.act(behaviour, readings, self.memory, selected=np.array([fresh]))
             emotion_reward, dominant = self._rewards[0].copy(), self._dominant.copy()
             self._observation = observation = self.world.step(wheels)
             steps += 1
@@ -528,6 +539,7 @@ class CoordinateEnv(gymnasium.Env):
             if observation.dead[0] or triggered[0] or limit:
                 break
         self._dead = bool(observation.dead[0])
+        self._running = int(behaviour[0])
         self._cause = cause  # the trigger that the next decision answers
         if self._dead:
             name = "death"

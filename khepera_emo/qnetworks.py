@@ -41,6 +41,7 @@ import torch
 from khepera_emo import config as _config
 from khepera_emo import seeding
 from khepera_emo.config import ControllerConfig
+from khepera_emo.experience import ReplayMemory
 
 __all__ = ["BEHAVIOURS", "N_INPUTS", "N_STATE", "QNetworks", "q_targets", "select"]
 
@@ -248,6 +249,9 @@ class QNetworks:
         else:
             generators = self._check_generators("generators", generators, self.n_robots)
         self._generators: list[np.random.Generator] = list(generators)
+        self._linear = cfg.output_unit == "linear"
+        # Lin's (1992) experience replay, when configured: each robot's newest transitions (SPEC §7's open choices).
+        self.replay = ReplayMemory(self.n_robots, cfg.replay_capacity, N_STATE) if cfg.replay else None
         H = cfg.hidden_units
         self.params = torch.zeros((self.n_robots, len(BEHAVIOURS), H, N_INPUTS + 1), dtype=_DTYPE)
         self._bind_views()
@@ -305,6 +309,8 @@ class QNetworks:
             idx = torch.from_numpy(r)
             self.hidden[idx] = 0.0  # SPEC §7: input→hidden weights start at 0, so every network starts neutral
             self.output[idx] = torch.from_numpy(np.stack(draws))
+        if self.replay is not None:
+            self.replay.reset(r)
 
     # ------------------------------------------------------------------------------------------------------
     # The unchecked computations; the public methods check their arguments and call these.
@@ -330,6 +336,8 @@ class QNetworks:
         # Product and trailing-axis sum, not bmm: the order of additions is the same for every M (SPEC §2).
         h = torch.tanh((P[..., :N_INPUTS] * x).sum(2, keepdim=True))  # (M, 3H, 1): h = tanh(β W_h [s, 1])
         z = (P[..., N_INPUTS:] * h).view(m, len(BEHAVIOURS), H).sum(-1)  # (M, 3): w_o · h, no output bias
+        if self._linear:
+            return z.mul_(self._beta).numpy()  # Q = β w_o · h (the linear output unit)
         return torch.tanh(z.mul_(self._beta)).numpy()  # Q = tanh(β w_o · h)
 
     def _update(
@@ -344,13 +352,15 @@ class QNetworks:
         x = torch.from_numpy(inputs[:, None, :N_INPUTS])  # (M, 1, 9), β·[s, 1]
         h = torch.tanh((P[..., :N_INPUTS] * x).sum(2, keepdim=True))  # (M, H, 1)
         wo = P[..., N_INPUTS:]  # (M, H, 1)
-        q = torch.tanh((wo * h).sum(1).mul_(self._beta)).numpy().reshape(m)  # (M,): Q(s, b)
+        y = (wo * h).sum(1).mul_(self._beta)  # (M, 1): the output's net input β w_o · h
+        q = (y if self._linear else torch.tanh(y)).numpy().reshape(m)  # (M,): Q(s, b)
         # Chain rule, with y = β w_o · h the output's net input and Q = tanh(y):
         #   ∂E/∂y = −(T − Q)(1 − Q²);  ∂E/∂w_o[j] = ∂E/∂y · β h_j;
         #   ∂E/∂W_h[j, i] = ∂E/∂y · β w_o[j] · β (1 − h_j²) · x_i = [β ∂E/∂y] · w_o[j] (1 − h_j²) · (β x_i).
         # The per-robot factor β ∂E/∂y is M numbers: numpy does that arithmetic with less call overhead.
         err = targets - q
-        g = (-self._beta) * err * (1.0 - q * q)  # (M,): β ∂E/∂y
+        # β ∂E/∂y, (M,): a linear output unit has ∂Q/∂y = 1, tanh's 1 − Q².
+        g = (-self._beta) * err if self._linear else (-self._beta) * err * (1.0 - q * q)
         g_inputs = torch.from_numpy((inputs * g[:, None])[:, None, :])  # (M, 1, 10): β ∂E/∂y · [β x, 1]
         per_unit = torch.cat((torch.addcmul(wo, wo * h, h, value=-1.0), h), dim=2)  # (M, H, 2): w_o (1 − h²), h
         # Row j of the gradient: per_unit[j, 0] · g_inputs[i] for the 9 input weights, per_unit[j, 1] · g for
@@ -439,12 +449,16 @@ class QNetworks:
         prev_states: Any = None,
         prev_behaviours: Any = None,
         learn: Any = None,
+        discounts: Any = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Everything SPEC §7 does at trigger n, in its order, for the robots triggered on this step.
 
         1. T = R_n + γ max_k Q(s_n, k) with the networks as they are (Eq. 10);
         2. update the network of b_{n−1} at s_{n−1} towards T (robots with ``learn`` only: there is no update
            at the first trigger of a trial);
+        2b. with ``config.replay`` = k > 0 (Lin 1992): store the transition, then k times update the networks
+           towards the targets of one stored transition each, drawn uniformly from the robot's memory with its
+           own generator, the targets computed with the networks as they are then;
         3. with the updated networks, choose b_n with probability ∝ exp(Q(s_n, b)/τ) (Eq. 11).
 
         Args:
@@ -456,6 +470,8 @@ class QNetworks:
             prev_behaviours: b_{n−1}, shape (M,); may be None when no robot learns.
             learn: bool mask, shape (M,): which robots have a previous trigger to learn from; None means all.
                 Rows of prev_states/prev_behaviours where it is False are ignored (they must still be valid).
+            discounts: the bootstrap's discount per robot, shape (M,): γ for targets per trigger (None: γ for
+                all, ``config.discount``), step_discount^τ for SMDP targets (with R_n their run's reward).
 
         Returns:
             (b_n, Q(s_n, ·) after the update): shapes (M,) int64 and (M, 3) float64.
@@ -480,10 +496,39 @@ class QNetworks:
             ps = _float_array("prev_states", prev_states, (None, N_STATE))
             pb = _index_array("prev_behaviours", prev_behaviours, len(BEHAVIOURS), "behaviour")
             _same_length(robots=r, prev_states=ps, prev_behaviours=pb)
-            T = R[mask] + self.config.discount * q_next[mask].max(axis=1)  # step 1 (Eq. 10), before any update
+            if discounts is None:
+                T = R[mask] + self.config.discount * q_next[mask].max(axis=1)  # step 1 (Eq. 10), before any update
+            else:
+                d = _float_array("discounts", discounts, (None,))
+                _same_length(robots=r, discounts=d)
+                d = d[mask]
+                T = R[mask] + d * q_next[mask].max(axis=1)  # step 1, the SMDP bootstrap (see `discounts`)
             self._update(r[mask], ps[mask], pb[mask], T)  # step 2
+            if self.replay is not None:  # step 2b
+                d = np.full(int(mask.sum()), self.config.discount) if discounts is None else d
+                self._replay(r[mask], ps[mask], pb[mask], R[mask], s[mask], d)
             q_next = self._values(s, r)  # step 3 uses the updated networks
         return _boltzmann(q_next, u, self.config.temperature), q_next  # step 3 (Eq. 11)
+
+    def _replay(
+        self,
+        robots: np.ndarray,
+        states: np.ndarray,
+        behaviours: np.ndarray,
+        rewards: np.ndarray,
+        next_states: np.ndarray,
+        discounts: np.ndarray,
+    ) -> None:
+        """Step 2b of `trigger`: store each robot's transition, then replay `config.replay` stored ones each."""
+        memory = self.replay
+        memory.add(robots, states, behaviours, rewards, next_states, discounts)
+        rows = memory.draw(robots, self.config.replay, self._generators)  # (M, k)
+        for j in range(rows.shape[1]):
+            picked = rows[:, j]
+            targets = memory.rewards[robots, picked] + memory.discounts[robots, picked] * self._values(
+                memory.next_states[robots, picked], robots
+            ).max(axis=1)  # Eq. 10 with the networks as they are now
+            self._update(robots, memory.states[robots, picked], memory.behaviours[robots, picked], targets)
 
     # ------------------------------------------------------------------------------------------------------
 

@@ -220,6 +220,9 @@ class Budget:
         contact_pct: % of steps in contact with an obstacle.
         behaviour_share: {behaviour: share of steps it drove the robot}.
         spend_per_10k: {behaviour: energy spent per 10,000 steps driven by it}.
+        period: steps per period of `deaths_by_period`.
+        deaths_by_period: deaths per robot per 100,000 steps in each period, in order.
+        energy_by_period: mean E in each period.
     """
 
     robots: int
@@ -232,6 +235,9 @@ class Budget:
     contact_pct: float
     behaviour_share: dict[str, float]
     spend_per_10k: dict[str, float]
+    period: int = 0
+    deaths_by_period: tuple[float, ...] = ()
+    energy_by_period: tuple[float, ...] = ()
 
 
 def run_at_triggers(
@@ -241,6 +247,9 @@ def run_at_triggers(
     seed: int,
     world_config=None,
     oracle: Oracle | None = None,
+    every_step: bool = False,
+    period: int | None = None,
+    progress=None,
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
@@ -253,6 +262,11 @@ def run_at_triggers(
         seed: the seed of every robot's streams.
         world_config: the task's parameters (default `WorldConfig()`).
         oracle: the oracle's rules (default `Oracle()`).
+        every_step: the oracle also chooses on every step between triggers (its robots select whenever its choice
+            differs from the running behaviour, so a run is never reset by a selection of itself), instead of only
+            at the emotional controller's triggers; the random coordinator still chooses at triggers only.
+        period: steps per period of the budgets' per-period deaths and energy (default: the whole run).
+        progress: called with 1,000 after every 1,000 steps (a progress bar's update), or None.
 
     Returns:
         {"oracle": Budget, "random": Budget} (a coordinator with no robots is left out).
@@ -267,6 +281,13 @@ def run_at_triggers(
             f"oracle_robots={oracle_robots}, random_robots={random_robots}: expected counts >= 0, not both 0"
         )
     oracle = oracle or Oracle()
+    period = steps if period is None else int(period)
+    if period < 1 or steps % period:
+        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+    n_periods = steps // period
+    deaths_in = np.zeros((n, n_periods))
+    energy_in = np.zeros((n, n_periods))
+    oracle_rows = np.flatnonzero(np.arange(n) < oracle_robots)
     world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
     coordinator = Coordinator(["random"] * n, seed=seed)
     is_oracle = np.arange(n) < oracle_robots
@@ -281,14 +302,18 @@ def run_at_triggers(
     spent = np.zeros((n, len(behaviors.BEHAVIOURS)))
     observation = world.reset()
     rows = np.arange(n)
-    for _ in range(steps):
+    for step in range(steps):
         last = observation
+        force = None
+        if every_step:
+            force = np.zeros(n, dtype=bool)
+            force[oracle_rows] = oracle.choose(last, oracle_rows) != coordinator.behaviour[oracle_rows]
 
         def choose(robots: np.ndarray, chosen: np.ndarray, last=last) -> np.ndarray:
             return np.where(is_oracle[robots], oracle.choose(last, robots), chosen)
 
         windows_left = world.core.state.windows_left.copy()
-        observation, decision, _ = control_step(coordinator, world, observation, choose)
+        observation, decision, _ = control_step(coordinator, world, observation, choose, force)
         energy += observation.energy
         gained += observation.gained
         windows += opened_windows(windows_left, world.core.state.windows_left)
@@ -298,7 +323,11 @@ def run_at_triggers(
         spent[rows, decision.behaviour] += cfg.c_idle + cfg.c_motor * observation.motor_usage
         dead = observation.dead.copy()
         deaths += dead
-        if dead.any():
+        deaths_in[:, step // period] += dead
+        energy_in[:, step // period] += observation.energy
+        if progress is not None and (step + 1) % 1000 == 0:
+            progress(1000)
+        if dead.any() and cfg.empty_battery == "recharge":
             observation = world.respawn(dead)
             coordinator.restart(dead)
     budgets = {}
@@ -320,5 +349,58 @@ def run_at_triggers(
             spend_per_10k={
                 b: float(spent[mask, i].sum() / max(driven[i], 1) * 10_000) for i, b in enumerate(behaviors.BEHAVIOURS)
             },
+            period=period,
+            deaths_by_period=tuple(float(v) for v in deaths_in[mask].sum(axis=0) / (period * mask.sum()) * 100_000),
+            energy_by_period=tuple(float(v) for v in energy_in[mask].sum(axis=0) / (period * mask.sum())),
         )
     return budgets
+
+
+def write_budget(directory, budgets: dict[str, Budget], command: str, world, every_step: bool, seed: int) -> None:
+    """Writes `budget.json` (every number, the world config and the command) and `budget.md` (the tables) into
+    `directory`, atomically; SPEC §2's condition (4) is judged on the oracle's numbers."""
+    import json
+    import pathlib
+
+    from khepera_emo.results import write_atomic
+
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    data = {
+        "command": command,
+        "seed": seed,
+        "oracle_chooses": "every step" if every_step else "at the emotional controller's triggers",
+        "world": dataclasses.asdict(world),
+        "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
+    }
+    write_atomic(directory / "budget.json", json.dumps(data, indent=2).encode())
+    lines = [
+        f"# SPEC §2 conditions (4) and (5): the oracle choosing {data['oracle_chooses']}",
+        "",
+        f"    {command}",
+        "",
+        "| coordinator | robots × steps | mean E | deaths per 100,000 steps | windows | ȳ | ū | contact % |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, b in budgets.items():
+        lines.append(
+            f"| {name} | {b.robots} × {b.steps:,} | {b.mean_energy:.3f} | {b.deaths_per_100k:.2f} | {b.windows:,} "
+            f"| {b.yield_per_window:.3f} | {b.motor_usage:.3f} | {b.contact_pct:.2f} |"
+        )
+    if budgets:
+        first = next(iter(budgets.values()))
+        n = len(first.deaths_by_period)
+        lines += ["", f"By period of {first.period:,} steps: deaths per 100,000 steps (mean E)", ""]
+        lines.append("| coordinator | " + " | ".join(str(k + 1) for k in range(n)) + " |")
+        lines.append("|---|" + "---|" * n)
+        for name, b in budgets.items():
+            cells = [f"{d:.2f} ({e:.2f})" for d, e in zip(b.deaths_by_period, b.energy_by_period, strict=True)]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "oracle" in budgets:
+        b = budgets["oracle"]
+        holds = b.mean_energy >= 0.6 and b.deaths_per_100k < 1.0
+        lines += [
+            "",
+            f"Condition (4) (mean E ≥ 0.6, fewer than 1 death per 100,000 steps): {'HOLDS' if holds else 'FAILS'}.",
+        ]
+    write_atomic(directory / "budget.md", ("\n".join(lines) + "\n").encode())

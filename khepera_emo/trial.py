@@ -24,6 +24,7 @@ def control_step(
     world: BatchedWorld,
     observation: Observation,
     choose: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    force: np.ndarray | None = None,
 ) -> tuple[Observation, Decision, np.ndarray]:
     """One step of the loop (SPEC §7) for every robot: the coordinator decides on `observation` and its
     behaviours give wheel commands, the world learns which robots selected (their restlessness resets, SPEC §3)
@@ -33,13 +34,13 @@ def control_step(
         coordinator: the robots' controllers.
         world: their world.
         observation: the world's observation at this step.
-        choose: see `Coordinator.step`.
+        choose, force: see `Coordinator.step`.
 
     Returns:
         The observation after the step (dead robots not yet respawned), the decision that drove it and the
         (N, 2) wheel commands.
     """
-    actions, decision = coordinator.step(observation, choose)
+    actions, decision = coordinator.step(observation, choose, force)
     world.behaviour_selected(decision.triggered)
     return world.step(actions), decision, actions
 
@@ -135,6 +136,7 @@ class TrialBatch:
         coordinator, world, statistics = self.coordinator, self.world, self.statistics
         observation = self.observation
         reported = self.step
+        recharge = world.config.empty_battery == "recharge"
         while self.step < until:
             self.step += 1
             observation, decision, actions = control_step(coordinator, world, observation)
@@ -152,7 +154,7 @@ class TrialBatch:
                 decision.dominant,
                 dead,
             )
-            if dead.any():  # SPEC §2: recharged at a random free pose, emotions restart, networks kept
+            if recharge and dead.any():  # SPEC §2: recharged at a random free pose, emotions restart, networks kept
                 observation = world.respawn(dead)
                 coordinator.restart(dead)
             if self.step % self.period == 0:

@@ -85,7 +85,8 @@ class EventDetector:
       satisfies ``|x − μ| > event_tolerance`` and ``|x − μ| > event_sigmas · σ``, where μ and σ (population,
       ddof = 0) are over the record: the dominant intensities from the last trigger's step (included) to the
       previous step (included). The current value joins the record after the test. With one value in the
-      record, σ = 0 and only the tolerance matters (INTENSITY);
+      record, σ = 0 and only the tolerance matters (INTENSITY); with ``min_record`` = m > 1, (b) waits until the
+      record holds m values;
       (c) k reaches ``max_interval`` (10,000): the trigger after one on step t is at step t + 10,000 at the
       latest (LIMIT).
     - **interval mode** triggers when k reaches ``fixed_interval`` (35): steps t, t + 35, t + 70, ... after
@@ -127,6 +128,7 @@ class EventDetector:
         self._alpha = float(self.config.event_sigmas)
         self._max = int(self.config.max_interval)
         self._every = int(self.config.fixed_interval)
+        self._min_record = float(self.config.min_record)
         n = self._n
         self._started = np.zeros(n, dtype=bool)
         self._prev_dominant = np.full(n, NONE, dtype=np.int64)
@@ -232,6 +234,7 @@ class EventDetector:
             self._alpha,
             self._max,
             self._every,
+            self._min_record,
             self._started,
             self._prev_dominant,
             self._since,
@@ -254,6 +257,7 @@ def _update(  # pragma: no cover - compiled
     alpha,
     max_interval,
     every,
+    min_record,
     started,
     prev_dominant,
     since,
@@ -272,6 +276,7 @@ def _update(  # pragma: no cover - compiled
         deviation = abs(x - mean[r])
         sigma = math.sqrt(m2[r] / count[r])  # ddof = 0
         jump = deviation > tol and deviation > alpha * sigma and not neutral and not changed  # (b)
+        jump = jump and count[r] >= min_record  # a record too short to tell a jump from its noise: no (b)
         if event[r]:
             c = DOMINANT if changed else (INTENSITY if jump else (LIMIT if k >= max_interval else 0))  # (c)
         else:

@@ -60,7 +60,7 @@ class Observation:
         window_open: (N, n_lamps) the lamp's release window was open during this step (odour released).
         gained: (N,) energy gained this step.
         motor_usage: (N,) u in [0, 1].
-        dead: (N,) energy reached 0 on this step.
+        dead: (N,) energy reached 0 on this step (from above: a robot left at E = 0 is not dead again).
     """
 
     xy: np.ndarray
@@ -277,9 +277,8 @@ class WorldCore:
         open_now = s.window_steps_left[robots] > 0
         proximity, light, _ = self._read(xy, heading, lit, open_now, self._noise[robots, 2:])
         none = np.zeros((n, n_lamps), dtype=bool)
-        return self._observation(
-            robots, xy, heading, proximity, light, np.zeros(n, dtype=bool), none, np.zeros(n), open_now
-        )
+        nothing = np.zeros(n, dtype=bool)
+        return self._observation(robots, xy, heading, proximity, light, nothing, none, np.zeros(n), open_now, nothing)
 
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.
@@ -310,6 +309,7 @@ class WorldCore:
         proximity, light, window_light = self._read(xy, heading, lit, window_open, self._noise[:, 2:])
         # Energy (SPEC §2), the windows' countdown, restlessness and temperature (SPEC §3).
         gained = np.empty(n)
+        alive = s.energy > 0.0  # a death is the step on which E reaches 0 (with "stay", E may then stay at 0)
         world_step.advance(
             window_light,
             REAR_SENSORS,
@@ -330,7 +330,8 @@ class WorldCore:
             gained,
         )
         s.prev_xy = xy
-        return self._observation(everyone, xy, heading, proximity, light, collision, bumped, gained, window_open)
+        dead = alive & (s.energy <= 0.0)
+        return self._observation(everyone, xy, heading, proximity, light, collision, bumped, gained, window_open, dead)
 
     def _observation(
         self,
@@ -343,6 +344,7 @@ class WorldCore:
         bumped: np.ndarray,
         gained: np.ndarray,
         window_open: np.ndarray,
+        dead: np.ndarray,
     ) -> Observation:
         """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation.
 
@@ -380,7 +382,7 @@ class WorldCore:
             window_open=window_open,
             gained=gained,
             motor_usage=usage.copy(),
-            dead=energy <= 0.0,
+            dead=dead,
         )
 
 
