@@ -356,6 +356,54 @@ def budget(
     typer.echo((directory / "budget.md").read_text())
 
 
+@app.command()
+def inspect(
+    source: str = typer.Argument(..., help="a run directory, or a scripted coordinator: oracle | random | eps-oracle"),
+    out: str = typer.Option(None, help="directory for inspect.md and the rest (default: SOURCE/inspect)"),
+    robots: int = typer.Option(20, help="robots run side by side"),
+    steps: int = typer.Option(30_000, help="control steps each"),
+    seed: int = typer.Option(77, help="the seed of every robot's streams"),
+    controller: str = typer.Option("emotional", help="whose networks a run directory gives"),
+    epsilon: float = typer.Option(0.25, help="eps-oracle: the share of its choices made uniformly at random"),
+    frozen: bool = typer.Option(False, help="the run's networks stop learning (default: they learn, as in the run)"),
+    set_: list[str] = typer.Option(None, "--set", help="a scripted coordinator's configs: section.field=value"),  # noqa: B008
+) -> None:
+    """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
+    import pathlib
+    import shlex
+    import sys
+
+    from khepera_emo import config as config_lib
+    from khepera_emo import inspection
+
+    if robots < 1 or steps < 1 or seed < 0:
+        fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
+    scripted_source = source in inspection.COORDINATORS
+    if out is None and scripted_source:
+        fail(f"{source}: a scripted coordinator needs --out DIR")
+    if set_ and not scripted_source:
+        fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
+    try:
+        configs = config_lib.section_configs(tuple(config_lib.parse_override(t) for t in set_ or ()))
+        result = inspection.inspect_run(
+            source if scripted_source else pathlib.Path(source),
+            robots=robots,
+            steps=steps,
+            seed=seed,
+            controller=controller,
+            epsilon=epsilon,
+            learn=not frozen,
+            world_config=configs["world"],
+            controller_config=configs["controller"],
+            emotion_config=configs["emotion"],
+        )
+    except (FileNotFoundError, ValueError) as error:
+        fail(str(error))
+    command = shlex.join(["khepera-emo", "inspect", *sys.argv[2:]])
+    directory = inspection.write_inspection(result, out or pathlib.Path(source) / "inspect", command)
+    typer.echo((directory / "inspect.md").read_text())
+
+
 def _register_media_commands() -> None:
     from khepera_emo import cli_media
 

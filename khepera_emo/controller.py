@@ -143,6 +143,11 @@ class Coordinator:
         self._run_return = np.zeros(n)
         self._run_discount = np.ones(n)
 
+    @property
+    def last_states(self) -> np.ndarray:
+        """(N, 8) the state each robot perceived at its last trigger (feelings or sensations; zeros before one)."""
+        return self._prev_state.copy()
+
     def restart(self, mask: np.ndarray) -> None:
         """A robot recharged after a death (SPEC §2): emotions and triggering start again, networks are kept.
 

@@ -194,16 +194,24 @@ class Oracle:
 
     def choose(self, observation: world_lib.Observation, robots: np.ndarray) -> np.ndarray:
         """(M,) behaviours (indices into behaviors.BEHAVIOURS) for the listed robots."""
-        from khepera_emo import behaviors  # the world's tools do not otherwise need the agent side
+        return ORACLE_PICKS[situations(observation, robots, self.eat_below)]
 
-        smell = observation.sensations[robots, 5] > 0
-        hungry = observation.energy[robots] <= self.eat_below
-        sees_light = observation.light[robots].max(axis=1) > behaviors.LIGHT_THRESHOLD
-        return np.select(
-            [smell, hungry & sees_light, hungry],
-            [behaviors.AVOID_OBSTACLES, behaviors.SEEK_LIGHT, behaviors.WALL_FOLLOWING],
-            behaviors.AVOID_OBSTACLES,
-        )
+
+# The situations the oracle's rules tell apart, from privileged world state (for the oracle and for analysis, never
+# for a learner), and the behaviour it picks in each (indices into behaviors.BEHAVIOURS: avoid, seek, wall, avoid).
+SITUATIONS = ("smell", "hungry_light", "hungry_dark", "fed")
+ORACLE_PICKS = np.array([0, 1, 2, 0])
+
+
+def situations(observation: world_lib.Observation, robots: np.ndarray, eat_below: float = 0.9) -> np.ndarray:
+    """(M,) the situation (index into SITUATIONS) of each listed robot, in the Oracle's order of rules: a window it
+    can smell is open; else hungry (E ≤ eat_below) with a lamp's light seen; else hungry in the dark; else fed."""
+    from khepera_emo import behaviors  # the world's tools do not otherwise need the agent side
+
+    smell = observation.sensations[robots, 5] > 0
+    hungry = observation.energy[robots] <= eat_below
+    sees_light = observation.light[robots].max(axis=1) > behaviors.LIGHT_THRESHOLD
+    return np.select([smell, hungry & sees_light, hungry], [0, 1, 2], 3)
 
 
 @dataclasses.dataclass

@@ -1,0 +1,103 @@
+"""`khepera-emo inspect`: on scripted coordinators whose choices are known, on a trained run, and its returns by
+hand."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest_media import trained_run  # noqa: F401  (a fixture)
+
+from khepera_emo import inspection, scripted
+from khepera_emo.behaviors import BEHAVIOURS
+
+SMALL = dict(robots=4, steps=4000, seed=8)
+
+
+@pytest.fixture(scope="module")
+def oracle():
+    return inspection.inspect_run("oracle", **SMALL)
+
+
+def test_the_oracle_chooses_its_pick_in_every_situation(oracle):
+    table = inspection.situation_table(oracle)
+    seen = table[table.triggers > 0]
+    assert len(seen) >= 3  # smell, hungry in the light, fed at least, in 16,000 steps
+    assert (seen.agrees_with_oracle == 1.0).all()
+    for _, row in seen.iterrows():
+        picked = row[[f"p_{b}" for b in BEHAVIOURS]].to_numpy(dtype=float)
+        assert picked[BEHAVIOURS.index(row.oracle_pick)] == 1.0
+    assert table.triggers.sum() == len(oracle.triggers)
+    assert table.q_spread.isna().all() and oracle.q_grid is None  # a scripted coordinator has no networks
+    causes = table[[c for c in table if c.startswith("per_1000_") and c != "per_1000_steps"]].to_numpy().sum()
+    assert causes == pytest.approx(table.per_1000_steps.sum())
+    assert oracle.deaths == 0 and oracle.energy > 0.8
+
+
+def test_the_window_trace_starts_with_the_bump(oracle):
+    assert oracle.windows >= 3
+    window = oracle.window
+    assert len(window) == inspection.WINDOW_TRACE
+    shares = window[[c for c in window if c.startswith("dominant_")]].sum(axis=1)
+    np.testing.assert_allclose(shares, 1.0)
+    assert window.gained.sum() > 0.1  # the oracle eats through its windows
+
+
+def test_an_eps_oracle_of_zero_is_the_oracle_and_of_one_the_random_coordinator(oracle):
+    same = inspection.inspect_run("eps-oracle", epsilon=0.0, **SMALL)
+    pd.testing.assert_frame_equal(same.triggers, oracle.triggers)
+    random = inspection.inspect_run("random", **SMALL)
+    coin = inspection.inspect_run("eps-oracle", epsilon=1.0, **SMALL)
+    pd.testing.assert_frame_equal(coin.triggers, random.triggers)
+    assert (inspection.situation_table(random).agrees_with_oracle < 0.7).all()
+
+
+def test_returns_by_hand():
+    # Robot 0: triggers at steps 0, 2, 5; a death at step 6; triggers at 7 and 9. Rewards known at every step.
+    steps = 3000
+    rewards = np.zeros((steps, 1))
+    rewards[:10, 0] = [0.0, 0.5, 1.0, 0.0, 0.0, 2.0, 0.0, 3.0, 0.0, 4.0]
+    died = np.zeros((steps, 1), dtype=bool)
+    died[6, 0] = True
+    at = [0, 2, 5, 7, 9] + list(range(100, 2600, 50))  # later triggers, so that the first five are not near the end
+    table = pd.DataFrame({"robot": 0, "step": at})
+    out = inspection._with_returns(table, rewards, died, discount=0.5, step_discount=0.9)
+    got = out.return_trigger.to_numpy()
+    assert got[0] == pytest.approx(1.0 + 0.5 * 2.0)  # R at trigger 2's step, then trigger 5's
+    assert got[1] == pytest.approx(2.0)  # trigger 5 is the last before the death: the chain stops there
+    assert np.isnan(got[2])  # the death comes between trigger 5 and the next: never learned
+    assert got[3] == pytest.approx(4.0 + 0.5 * 0.0)  # trigger 9's R, then zeros
+    assert out.run_length.iloc[0] == 2 and out.run_length.iloc[1] == 3
+    # Per step from trigger 0: (1 − 0.9) Σ_{t ≥ 1} 0.9^(t − 1) R_t up to the death at step 6.
+    expected = 0.1 * sum(0.9 ** (t - 1) * rewards[t, 0] for t in range(1, 7))
+    assert out.return_step.iloc[0] == pytest.approx(expected)
+    assert out.return_trigger.iloc[-1:].isna().all()  # within the tail of the run's end
+
+
+def test_a_trained_run_gives_q_values_and_a_grid(trained_run, tmp_path):  # noqa: F811
+    result = inspection.inspect_run(trained_run, robots=2, steps=1500, seed=3)
+    assert np.isfinite(result.triggers[[f"q_{b}" for b in BEHAVIOURS]].to_numpy()).all()
+    grid = result.q_grid
+    assert grid["q"].shape == (2, inspection.GRID, inspection.GRID, 3) and np.isfinite(grid["q"]).all()
+    out = inspection.write_inspection(result, tmp_path / "inspect", command="khepera-emo inspect RUN")
+    for name in ("inspect.md", "inspect.csv", "returns.csv", "window.csv", "q_grid.npz", "inspect_q.png"):
+        assert (out / name).is_file(), name
+    text = (out / "inspect.md").read_text()
+    assert "khepera-emo inspect RUN" in text and "| smell |" in text
+    assert len(pd.read_csv(out / "inspect.csv")) == len(scripted.SITUATIONS)
+
+
+def test_the_command_on_bad_input_exits_2(tmp_path):
+    for arguments, message in (
+        (["oracle"], "needs --out"),
+        ([str(tmp_path)], "expected a run directory with manifest.json"),
+        (["oracle", "--out", str(tmp_path), "--robots", "0"], "--robots=0"),
+        (["oracle", "--out", str(tmp_path), "--epsilon", "2"], "epsilon=2.0"),
+    ):
+        done = subprocess.run(
+            [sys.executable, "-m", "khepera_emo.cli", "inspect", *arguments], capture_output=True, text=True
+        )
+        assert done.returncode == 2 and message in done.stderr, (arguments, done.stderr)
