@@ -19,6 +19,9 @@ its periods (at least one):
         controller's change from its start to its last half against random's own change (Welch over trials,
         `learn_beyond_random_<statistic>_p`, the largest p over the controllers) — a coordinator that does not learn
         also changes from its start (its full charge, a start-up transient), and this separates learning from that.
+    feeds: the learning issue's criterion for a learner that learns to feed (not one of the paper's claims) — the
+        emotional controller's last-half energy exceeds random's by more than `margins.feeds_energy` (0.10) and its
+        deaths are below `margins.feeds_deaths` (half) of random's: Welch, one-sided, each at p < 0.01 (FEEDS_ALPHA).
 A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
 lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Non-finite values (a
 distance with no interval to measure) are left out of each test; a sample whose values are all equal has variance
@@ -44,6 +47,7 @@ LEVEL = 0.95
 # Each claim is one-sided; at 0.025 a test passes exactly when the two-sided 95 % CI of its difference excludes
 # the claimed side (beyond the margin, for non-inferiority), so the p-values and the CIs in the table agree.
 ALPHA = 0.025
+FEEDS_ALPHA = 0.01  # the learning issue's criterion: Welch p < 0.01
 
 
 def _welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, float, float]:
@@ -201,10 +205,33 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
         row[f"learn_beyond_random_{statistic}_p"] = _largest(ps)
     row["learn_p"] = _largest([row[f"learn_{part}_p"] for part in LEARN_PARTS])
     row["learn"] = _verdict(row["learn_p"]) if "random" in of else "needs random"
+    row.update(_feeds(of, margins))
     for statistic in STATISTICS:
         for c in of:
             row[f"{c}/{statistic}"] = float(of[c][statistic].mean())
     return row
+
+
+def _feeds(of: dict[str, pd.DataFrame], margins: sweep_lib.Margins) -> dict[str, float | str]:
+    """The feeds verdict (see the module's docstring) from the last-half rows of each controller."""
+    if "emotional" not in of or "random" not in of or "deaths" not in of["random"]:
+        return {"feeds": "needs emotional and random"}
+    learner, random = of["emotional"], of["random"]
+    energy, energy_ci, energy_p = _welch(learner.energy, random.energy, shift=-margins.feeds_energy)
+    # H0: deaths ≥ feeds_deaths × random's, i.e. feeds_deaths · d_random − d_learner ≤ 0.
+    _, _, deaths_p = _welch(margins.feeds_deaths * random.deaths.to_numpy(), learner.deaths.to_numpy())
+    random_deaths = float(random.deaths.mean())
+    p = _largest([energy_p, deaths_p])
+    verdict = "undecided" if math.isnan(p) else ("holds" if p < FEEDS_ALPHA else "does not hold")
+    return {
+        "feeds": verdict,
+        "feeds_p": p,
+        "feeds_energy_diff": energy,
+        "feeds_energy_ci": energy_ci,
+        "feeds_energy_p": energy_p,
+        "feeds_deaths_ratio": float(learner.deaths.mean()) / random_deaths if random_deaths > 0 else math.nan,
+        "feeds_deaths_p": deaths_p,
+    }
 
 
 def p_text(value: float) -> str:
@@ -256,5 +283,13 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
             f"{parts}; beside it, each paper controller's change from its start against random's own change: "
             f"energy {p_text(row['learn_beyond_random_energy_p'])}, collisions "
             f"{p_text(row['learn_beyond_random_collisions_p'])}){subset}."
+        )
+    if row["feeds"] not in ("needs emotional and random",):
+        lines.append(
+            f"Feeds (the learning issue's criterion, not the paper's: the emotional controller's energy more than "
+            f"{margins.feeds_energy} above random's, its deaths below {margins.feeds_deaths} of random's, p < "
+            f"{FEEDS_ALPHA}): {row['feeds']} ({p_text(row['feeds_p'])}; energy − random's "
+            f"{row['feeds_energy_diff']:+.3f} ± {row['feeds_energy_ci']:.3f}, {p_text(row['feeds_energy_p'])}; deaths "
+            f"{row['feeds_deaths_ratio']:.2f}× random's, {p_text(row['feeds_deaths_p'])})."
         )
     return lines

@@ -63,9 +63,14 @@ class Margins:
     Attributes:
         energy: "without loss": event-triggered controllers' energy may be this much lower than interval-
             triggered ones' (the lower end of the difference's 95 % CI ≥ −energy).
+        feeds_energy: "feeds": the emotional controller's energy exceeds random's by more than this (the learning
+            issue's criterion for a learner that learns: 0.10).
+        feeds_deaths: "feeds": … and its deaths are below this share of random's (0.5).
     """
 
     energy: float = 0.05
+    feeds_energy: float = 0.10
+    feeds_deaths: float = 0.5
 
 
 @dataclasses.dataclass(frozen=True)

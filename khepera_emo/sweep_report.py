@@ -78,15 +78,17 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         "collisions (each part's p in brackets: the largest over the paper",
         "controllers; the start is each trial's first tenth of periods, which holds the robot's full charge at the",
         "beginning). Budget: ȳ, ū and SPEC §2's margins (one lamp short of feeding a robot standing by it; three",
-        "lamps over a moving robot's spend).",
+        "lamps over a moving robot's spend). **feeds** (the learning issue's criterion, with `emotional` and",
+        f"`random`): the emotional controller's energy more than {sweep.margins.feeds_energy} above random's and its",
+        f"deaths below {sweep.margins.feeds_deaths} of random's, each Welch p < 0.01 (Δ energy, deaths × random's).",
         "",
         "| setting | periods | event: ratio, Δ energy ± CI, p | collisions: Δ % ± CI, p | learn: p "
-        "| ȳ | ū | one lamp short | three lamps over |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| feeds: Δ energy ± CI, deaths ×, p | ȳ | ū | one lamp short | three lamps over |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in table.to_dict("records"):
         if row.get("state") == "not started":
-            lines.append(f"| {row['setting']} | not started | | | | | | | |")
+            lines.append(f"| {row['setting']} | not started | | | | | | | | |")
             continue
         event = (
             f"{row['event']}: {_cell(row['event_ratio'], 1)}× [{_cell(row.get('event_ratio_low', math.nan), 1)}–"
@@ -105,7 +107,15 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         budget = [_cell(row.get("y_bar", math.nan), 3), _cell(row.get("u_bar", math.nan), 3)]
         budget += [_cell(row.get("one_lamp_short", math.nan)), _cell(row.get("three_lamps_over", math.nan))]
         periods = f"{int(row['periods'])}" + ("" if row["state"] == "finished" else f" ({row['state']})")
-        lines.append(f"| {row['setting']} | {periods} | {event} | {collisions} | {learn} | {' | '.join(budget)} |")
+        feeds = row.get("feeds", "")
+        if feeds and "needs" not in feeds:
+            feeds = (
+                f"{feeds}: {_cell(row['feeds_energy_diff'], 3)} ± {_cell(row['feeds_energy_ci'], 3)}, "
+                f"{_cell(row['feeds_deaths_ratio'])}×, {p_text(row['feeds_p'])}"
+            )
+        lines.append(
+            f"| {row['setting']} | {periods} | {event} | {collisions} | {learn} | {feeds} | {' | '.join(budget)} |"
+        )
     return "\n".join(lines)
 
 

@@ -47,3 +47,11 @@ def test_notebook_names_a_missing_input(tmp_path, monkeypatch):
     missing = tmp_path / "absent.mcap"
     with pytest.raises(CellExecutionError, match="absent.mcap does not exist"):
         _execute("emotion_traces.py", tmp_path, monkeypatch, KHEPERA_LOG=str(missing), KHEPERA_FIGURES=str(tmp_path))
+
+
+def test_inspection_notebook_runs_and_writes_its_figures(trained_run, tmp_path, monkeypatch):
+    figures = tmp_path / "figures"
+    env = dict(KHEPERA_RUN=str(trained_run), KHEPERA_FIGURES=str(figures))
+    _execute("inspection.py", tmp_path, monkeypatch, KHEPERA_INSPECT_STEPS="1500", KHEPERA_INSPECT_ROBOTS="2", **env)
+    for name in ("inspect-oracle/inspect_window.png", "inspect-learner/inspect_q.png"):
+        assert (figures / name).stat().st_size > 10_000, name
