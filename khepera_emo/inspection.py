@@ -18,7 +18,8 @@ sees them. From these it writes:
   triggers), as a heat map.
 
 Outputs in the directory given: `inspect.md`, `inspect.csv` (the situation table), `returns.csv`, `window.csv`,
-`q_grid.npz`, and the figures `inspect_window.png`, `inspect_q.png`.
+`deaths.csv` (each death: the behaviour running and how long since its selection), `q_grid.npz`, and the figures
+`inspect_window.png`, `inspect_q.png`.
 """
 
 from __future__ import annotations
@@ -68,6 +69,8 @@ class Inspection:
         window: (WINDOW_TRACE, columns) the mean trace after a window opens (see `window_trace_columns`).
         windows: windows traced.
         deaths: deaths, all robots.
+        death_runs: one row per death: robot, step, the behaviour that was running and the steps since it was
+            selected (a death at the end of one long run is a death between triggers).
         energy: mean E over every step and robot.
         q_grid: {"hunger", "warmth": (GRID,), "q": (2 smell, GRID warmth, GRID hunger, 3)} mean Q over the
             robots' networks, or None for a scripted coordinator.
@@ -81,6 +84,7 @@ class Inspection:
     window: pd.DataFrame
     windows: int
     deaths: int
+    death_runs: pd.DataFrame
     energy: float
     q_grid: dict[str, np.ndarray] | None
     discount: float
@@ -176,6 +180,8 @@ def inspect_run(
     rewards = np.zeros((steps, robots))
     died = np.zeros((steps, robots), dtype=bool)
     traces = _WindowTraces(robots)
+    selected_at = np.zeros(robots, dtype=int)
+    death_rows: list[dict[str, int]] = []
     energy_sum = 0.0
     observation = world.reset()
     for step in range(steps):
@@ -192,6 +198,7 @@ def inspect_run(
         windows_left = world.core.state.windows_left.copy()
         observation, decision, _ = control_step(coordinator, world, observation, choose)
         triggered = np.flatnonzero(decision.triggered)
+        selected_at[triggered] = step
         if len(triggered):
             n_triggers += len(triggered)
             q = (
@@ -219,6 +226,9 @@ def inspect_run(
         energy_sum += float(observation.energy.sum())
         dead = observation.dead.copy()
         died[step] = dead
+        for r in np.flatnonzero(dead).tolist():
+            behaviour = BEHAVIOURS[int(decision.behaviour[r])]
+            death_rows.append({"robot": r, "step": step, "behaviour": behaviour, "run": step - selected_at[r] + 1})
         if dead.any() and world.config.empty_battery == "recharge":
             observation = world.respawn(dead)
             coordinator.restart(dead)
@@ -235,6 +245,7 @@ def inspect_run(
         window=traces.mean(),
         windows=traces.count,
         deaths=int(died.sum()),
+        death_runs=pd.DataFrame(death_rows, columns=["robot", "step", "behaviour", "run"]),
         energy=energy_sum / n_steps,
         q_grid=q_grid,
         discount=discount,
@@ -385,7 +396,9 @@ def write_inspection(inspection: Inspection, out: str | pathlib.Path, command: s
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     situations, returns = situation_table(inspection), return_table(inspection)
-    for name, frame in (("inspect.csv", situations), ("returns.csv", returns), ("window.csv", inspection.window)):
+    frames = {"inspect.csv": situations, "returns.csv": returns, "window.csv": inspection.window}
+    frames["deaths.csv"] = inspection.death_runs
+    for name, frame in frames.items():
         results.write_atomic(out / name, frame.to_csv(index=False, float_format="%.6g").encode())
     if inspection.q_grid is not None:
         np.savez(out / "q_grid.npz", **inspection.q_grid)
@@ -446,6 +459,15 @@ def markdown(inspection: Inspection, situations: pd.DataFrame, returns: pd.DataF
             f"After a window opens ({inspection.windows} windows; `window.csv`, `inspect_window.png`): triggers in "
             f"the first 5 steps {first.triggered.sum():.2f}, in steps 6–60 {settle.triggered.sum():.2f}; pain in "
             f"the first 5 steps {first.pain.mean():.2f}; energy gained over the 60 steps {w.gained.sum():.3f}.",
+        ]
+    runs = inspection.death_runs
+    if len(runs):
+        by = runs.groupby("behaviour").run
+        lines += [
+            "",
+            f"Deaths ({len(runs)}), by the behaviour running: "
+            + "; ".join(f"{b} {len(g)} (median run {g.median():,.0f} steps)" for b, g in by)
+            + f". Of all deaths, {(runs.run > 1000).mean():.0%} came more than 1,000 steps after the last selection.",
         ]
     lines.append("")
     return "\n".join(lines)
