@@ -257,7 +257,7 @@ def report(
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     typer.echo(text)
-    typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png")
+    typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png (and figure11_all.png)")
 
 
 @app.command()

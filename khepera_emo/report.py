@@ -10,6 +10,7 @@ learn — each from the 95 % CI of a difference against the default margins, wit
 from __future__ import annotations
 
 import json
+import math
 import os
 import pathlib
 import warnings
@@ -169,26 +170,58 @@ def verdicts(periods: pd.DataFrame, margins: Margins | None = None) -> list[str]
     return [convergence_line(periods), *claims.claim_lines(periods, margins or Margins())]
 
 
-def figure11(periods: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Each statistic per period, mean over trials with 95 % error bars, one line per controller.
+# Each statistic's range, to which its 95 % band is clipped (a rate below 0 % or an energy above 1 is no value).
+RANGES = {
+    "emotion": (-1.0, 1.0),
+    "events_pct": (0.0, 100.0),
+    "energy": (0.0, 1.0),
+    "collisions_pct": (0.0, 100.0),
+    "distance": (0.0, math.inf),
+    "deaths": (0.0, math.inf),
+}
+# Figure 11 of the paper draws the emotional controller against the plain non-emotional one.
+FIGURE11_PAIR = ("emotional", "nonemotional")
+
+
+def figure11(periods: pd.DataFrame, path: str | os.PathLike, all_path: str | os.PathLike | None = None) -> None:
+    """Figure 11 as the paper draws it: each statistic per period, the emotional controller against the
+    non-emotional one, the mean over trials with its 95 % CI as a band clipped to the statistic's range.
 
     Args:
         periods: one row per controller, trial and period.
-        path: the PNG to write.
+        path: the PNG of the paper's pair; a run without both of them draws every controller it has here.
+        all_path: where to draw every controller of the run as well (skipped when None, or when `path` already
+            holds them all).
     """
+    present = list(dict.fromkeys(periods.controller))
+    pair = [c for c in FIGURE11_PAIR if c in present]
+    if len(pair) == len(FIGURE11_PAIR):
+        _draw_periods(periods[periods.controller.isin(pair)], path, "Figure 11: emotional vs non-emotional")
+        if all_path is not None and len(present) > len(pair):
+            _draw_periods(periods, all_path, "Figure 11, every controller")
+    else:
+        _draw_periods(periods, path, "Figure 11, every controller of this run")
+
+
+def _draw_periods(periods: pd.DataFrame, path: str | os.PathLike, title: str) -> None:
     columns = [c for c in (*STATISTICS, *EXTRA) if c in periods]
-    fig = Figure(figsize=(8, 2.2 * len(columns)))
-    axes = fig.subplots(len(columns), 1, sharex=True)
-    for ax, column in zip(np.atleast_1d(axes), columns, strict=True):
+    fig = Figure(figsize=(8, 2.1 * len(columns)))
+    axes = np.atleast_1d(fig.subplots(len(columns), 1, sharex=True))
+    for ax, column in zip(axes, columns, strict=True):
+        low, high = RANGES[column]
         for controller, group in periods.groupby("controller", sort=False):
             by_period = group.groupby("period")[column]
             means = by_period.mean()
-            half = by_period.apply(lambda v: confidence_interval(v.to_numpy())[1])
-            ax.errorbar(means.index, means.to_numpy(), yerr=np.nan_to_num(half.to_numpy()), label=controller, capsize=2)
+            half = np.nan_to_num(by_period.apply(lambda v: confidence_interval(v.to_numpy())[1]).to_numpy())
+            (line,) = ax.plot(means.index, means.to_numpy(), label=controller, linewidth=1.2)
+            band = np.clip(means.to_numpy() - half, low, high), np.clip(means.to_numpy() + half, low, high)
+            ax.fill_between(means.index, *band, color=line.get_color(), alpha=0.2, linewidth=0)
         ax.set_ylabel(LABELS[column])
-    np.atleast_1d(axes)[-1].set_xlabel("period")
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=2)
-    fig.suptitle("Figure 11: statistics per period (mean over trials, 95 % CI)")
+        if low == 0.0:  # rates, energy, distance: the axis starts at 0 (emotion is left to its data)
+            ax.set_ylim(bottom=0.0)
+    axes[-1].set_xlabel("period")
+    axes[0].legend(fontsize=7, ncol=3)
+    fig.suptitle(f"{title} (mean over trials, shaded: 95 % CI)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
 
@@ -281,9 +314,10 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "",
             *[f"- {line}" for line in verdicts(periods)],
             "",
-            "Figure 11: figure11.png",
+            "Figure 11: figure11.png (emotional vs non-emotional, as the paper's; every controller in "
+            "figure11_all.png when the run has more)",
         ]
     )
     (run / "table4.md").write_text(text + "\n")
-    figure11(periods, run / "figure11.png")
+    figure11(periods, run / "figure11.png", run / "figure11_all.png")
     return text

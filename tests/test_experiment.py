@@ -424,3 +424,18 @@ def test_a_resume_on_another_kind_of_processor_is_recorded(tmp_path):
     recorded = json.loads(manifest_path.read_text())
     assert [entry["cpu"] for entry in recorded["resumed_on_other_cpu"]] == [results.cpu()]
     assert recorded["cpu"] == other and "resumed_with_changes" not in recorded
+
+
+def test_figure11_is_the_papers_pair_and_every_controller_beside(tmp_path):
+    from khepera_emo.report import figure11
+
+    rows = [
+        {"controller": c, "trial": t, "period": p, "emotion": -0.1, "events_pct": 1.0, "energy": 0.5 + 0.01 * t,
+         "collisions_pct": 0.0, "distance": 1.0, "deaths": 0.0}
+        for c in ("emotional", "nonemotional", "random") for t in range(3) for p in (1, 2, 3)
+    ]  # fmt: skip
+    periods = pd.DataFrame(rows)
+    figure11(periods, tmp_path / "pair.png", tmp_path / "all.png")
+    assert (tmp_path / "pair.png").stat().st_size > 10_000 and (tmp_path / "all.png").stat().st_size > 10_000
+    figure11(periods[periods.controller != "nonemotional"], tmp_path / "some.png", tmp_path / "none.png")
+    assert (tmp_path / "some.png").exists() and not (tmp_path / "none.png").exists()
