@@ -314,6 +314,8 @@ def budget(
     period: int = typer.Option(25_000, help="steps per period of the deaths and energy by period"),
     seed: int = typer.Option(5, help="the seed of every robot's streams"),
     every_step: bool = typer.Option(False, help="the oracle chooses at every step, not only at the triggers"),
+    eat_below: float = typer.Option(0.9, help="the oracle seeks a lamp it sees at or below this energy"),
+    search_below: float = typer.Option(None, help="... and searches in the dark at or below this (default: eat-below)"),
     out: str = typer.Option(..., help="directory for budget.json and budget.md"),
     set_: list[str] = typer.Option(None, "--set", help="world.field=value overrides (JSON value)"),  # noqa: B008
 ) -> None:
@@ -344,6 +346,7 @@ def budget(
                 steps,
                 seed,
                 world,
+                oracle=scripted.Oracle(eat_below, search_below),
                 every_step=every_step,
                 period=period,
                 progress=bar.update,
@@ -352,7 +355,8 @@ def budget(
         fail(str(error))
     command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
     directory = pathlib.Path(out)
-    scripted.write_budget(directory, budgets, command=command, world=world, every_step=every_step, seed=seed)
+    oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
+    scripted.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed)
     typer.echo((directory / "budget.md").read_text())
 
 

@@ -187,14 +187,19 @@ class Oracle:
         eat_below: energy at or below which it looks for food [chosen: 0.9]. It tops up early, wasting some of a
             window against the full battery, because the danger is elsewhere: between triggers a wall-following
             robot can lap the arena without a trigger, passing every nest's opening (measured, issue 9: with 0.7
-            most of its deaths came after 3,000 steps of one wall-following run begun at E ≈ 0.5).
+            most of its deaths came after 3,000 steps of one wall-following run begun at E ≈ 0.5). Over 150,000
+            steps the waste is what kills (issue 23: 43 % of its windows' gain lost against the full battery, the
+            three lamps exhausted together, deaths once all are dark).
+        search_below: energy at or below which it goes looking in the dark (wall following); None: `eat_below`.
+            A lower `eat_below` with a higher `search_below` eats only what fits and searches early.
     """
 
     eat_below: float = 0.9
+    search_below: float | None = None
 
     def choose(self, observation: world_lib.Observation, robots: np.ndarray) -> np.ndarray:
         """(M,) behaviours (indices into behaviors.BEHAVIOURS) for the listed robots."""
-        return ORACLE_PICKS[situations(observation, robots, self.eat_below)]
+        return ORACLE_PICKS[situations(observation, robots, self.eat_below, self.search_below)]
 
 
 # The situations the oracle's rules tell apart, from privileged world state (for the oracle and for analysis, never
@@ -203,15 +208,19 @@ SITUATIONS = ("smell", "hungry_light", "hungry_dark", "fed")
 ORACLE_PICKS = np.array([0, 1, 2, 0])
 
 
-def situations(observation: world_lib.Observation, robots: np.ndarray, eat_below: float = 0.9) -> np.ndarray:
+def situations(
+    observation: world_lib.Observation, robots: np.ndarray, eat_below: float = 0.9, search_below: float | None = None
+) -> np.ndarray:
     """(M,) the situation (index into SITUATIONS) of each listed robot, in the Oracle's order of rules: a window it
-    can smell is open; else hungry (E ≤ eat_below) with a lamp's light seen; else hungry in the dark; else fed."""
+    can smell is open; else hungry (E ≤ eat_below) with a lamp's light seen; else hungry (E ≤ search_below, default
+    eat_below) in the dark; else fed."""
     from khepera_emo import behaviors  # the world's tools do not otherwise need the agent side
 
+    energy = observation.energy[robots]
     smell = observation.sensations[robots, 5] > 0
-    hungry = observation.energy[robots] <= eat_below
     sees_light = observation.light[robots].max(axis=1) > behaviors.LIGHT_THRESHOLD
-    return np.select([smell, hungry & sees_light, hungry], [0, 1, 2], 3)
+    search = energy <= (eat_below if search_below is None else search_below)
+    return np.select([smell, (energy <= eat_below) & sees_light, search & ~sees_light], [0, 1, 2], 3)
 
 
 @dataclasses.dataclass
@@ -364,8 +373,9 @@ def run_at_triggers(
     return budgets
 
 
-def write_budget(directory, budgets: dict[str, Budget], command: str, world, every_step: bool, seed: int) -> None:
-    """Writes `budget.json` (every number, the world config and the command) and `budget.md` (the tables) into
+def write_budget(directory, budgets: dict[str, Budget], command: str, world, oracle: dict, seed: int) -> None:
+    """Writes `budget.json` (every number, the world config, the oracle's rules {"eat_below", "search_below",
+    "every_step"} and the command) and `budget.md` (the tables) into
     `directory`, atomically; SPEC §2's condition (4) is judged on the oracle's numbers."""
     import json
     import pathlib
@@ -377,7 +387,8 @@ def write_budget(directory, budgets: dict[str, Budget], command: str, world, eve
     data = {
         "command": command,
         "seed": seed,
-        "oracle_chooses": "every step" if every_step else "at the emotional controller's triggers",
+        "oracle_chooses": "every step" if oracle["every_step"] else "at the emotional controller's triggers",
+        "oracle": oracle,
         "world": dataclasses.asdict(world),
         "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
     }
@@ -386,6 +397,9 @@ def write_budget(directory, budgets: dict[str, Budget], command: str, world, eve
         f"# SPEC §2 conditions (4) and (5): the oracle choosing {data['oracle_chooses']}",
         "",
         f"    {command}",
+        "",
+        f"The oracle seeks a lamp it sees at E ≤ {oracle['eat_below']} and searches in the dark (wall following) at "
+        f"E ≤ {oracle['eat_below'] if oracle['search_below'] is None else oracle['search_below']}.",
         "",
         "| coordinator | robots × steps | mean E | deaths per 100,000 steps | windows | ȳ | ū | contact % |",
         "|---|---|---|---|---|---|---|---|",
