@@ -28,7 +28,6 @@ import math
 import multiprocessing
 import os
 import pathlib
-import shutil
 from typing import Any
 
 import numpy as np
@@ -254,12 +253,7 @@ def run_baseline(
         check_period(period, steps)
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"seed={seed!r}: expected a non-negative integer")
-        if run.exists() and any(run.iterdir()):
-            if not force:
-                raise FileExistsError(
-                    f"--out {str(run)!r} exists: use --resume to continue it or --force to replace it"
-                )
-            shutil.rmtree(run)
+        results.fresh_out(run, force)
         settings = {
             "algo": algo,
             "steps": steps,

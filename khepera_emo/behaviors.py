@@ -49,10 +49,8 @@ import numba
 import numpy as np
 
 from khepera_emo import model as model_lib
-from khepera_emo.config import N_SENSORS
+from khepera_emo.config import BEHAVIOURS, N_SENSORS
 
-# The index order of the behaviours, as the learner numbers them (SPEC §6, §7).
-BEHAVIOURS = ("avoid_obstacles", "seek_light", "wall_following")
 AVOID_OBSTACLES, SEEK_LIGHT, WALL_FOLLOWING = range(len(BEHAVIOURS))
 N_READINGS = 2 * N_SENSORS  # 8 proximity readings, then 8 light readings
 
@@ -126,7 +124,7 @@ def _steering_weights(sign: float, spin_angle: float, full_angle: float, turn: f
 
 
 def _build_weights() -> np.ndarray:
-    """(8, 16) weights of every linear term of seek light and wall following, one row each; see `_forward_and_turn`.
+    """(8, 16) weights of every linear term of seek light and wall following, one row each; the rows are read by `_act`.
 
     Rows 0–3 are seek light's steering law on the light readings: forward, turn, tie, total. Rows 4–7 are wall
     following's, on the proximity readings. With u_left = WALL_SIDE · p0 + WALL_DIAGONAL · p1 + WALL_FRONT · front

@@ -2,7 +2,7 @@
 difference against a stated margin, with its p-value. One source for the experiment report (`report`) and the
 sweep's table (`sweep_report`).
 
-The verdicts, from each trial's last-half means (`report.last_half`) — "start" is each trial's first tenth of
+The verdicts, from each trial's last-half means (`periods.last_half`) — "start" is each trial's first tenth of
 its periods (at least one):
     event: event triggering cuts controller iterations without loss — the paper's event-triggered controllers
         trigger less often than its interval-triggered ones (Welch, one-sided) and their energy is not lower by
@@ -41,7 +41,7 @@ from scipy import stats
 
 from khepera_emo import sweep as sweep_lib
 from khepera_emo.config import CONTROLLERS
-from khepera_emo.report import STATISTICS, last_half
+from khepera_emo.periods import STATISTICS, last_half
 
 LEVEL = 0.95
 # Each claim is one-sided; at 0.025 a test passes exactly when the two-sided 95 % CI of its difference excludes

@@ -35,6 +35,7 @@ FEELING_NAMES = (
     "warmth",
     "proximity",
 )
+BEHAVIOURS = ("avoid_obstacles", "seek_light", "wall_following")  # SPEC §6, in the learner's index order (§7)
 PERCEPTIONS = ("feelings", "sensations")  # SPEC §7: emotional or non-emotional perception of the controller
 REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s (Eq. 14)
 OUTPUT_UNITS = ("tanh", "linear")  # the Q-networks' output activation (SPEC §7's open choices)

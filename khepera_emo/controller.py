@@ -19,35 +19,13 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from khepera_emo import behaviors
-from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.config import (
-    CONTROLLERS,
-    PAPER_CONTROLLERS,
-    ControllerConfig,
-    ControllerSpec,
-    EmotionConfig,
-    check_robot_emotions,
-    check_streams,
-    controller_spec,
-)
+from khepera_emo.config import ControllerConfig, EmotionConfig, check_robot_emotions, controller_spec
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.qnetworks import N_STATE, QNetworks
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
 
-__all__ = [
-    "BEHAVIOURS",
-    "CONTROLLERS",
-    "PAPER_CONTROLLERS",
-    "ControllerSpec",
-    "Coordinator",
-    "Decision",
-    "QNetworks",
-    "Sensed",
-    "agent_generators",
-    "check_streams",
-    "controller_spec",
-]
+__all__ = ["Coordinator", "Decision", "Sensed"]
 
 
 @dataclasses.dataclass
@@ -70,9 +48,9 @@ class Decision:
     """What the coordinator decided on one step, per robot (leading axis N).
 
     Attributes:
-        behaviour: (N,) index into BEHAVIOURS of the behaviour that drives the robot this step.
+        behaviour: (N,) index into `behaviors.BEHAVIOURS` of the behaviour that drives the robot this step.
         triggered: (N,) the controller ran (a state transition) on this step.
-        cause: (N,) `emotion.TriggerCause` of each trigger (0 where none).
+        cause: (N,) `triggering.TriggerCause` of each trigger (0 where none).
         emotion_reward: (N,) R_e (Eq. 12–13).
         reward: (N,) the reinforcement the robot's controller learns from (R_e or R_s).
         dominant: (N,) dominant emotion, −1 for none.
@@ -96,7 +74,7 @@ class Coordinator:
     """The batched adaptive controller: emotion model, triggering, Q-networks, Boltzmann selection.
 
     Args:
-        controllers: one controller name per robot (see CONTROLLERS).
+        controllers: one controller name per robot (see `config.CONTROLLERS`).
         seed: the experiment's seed.
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         controller_config: learning and triggering parameters.

@@ -356,11 +356,8 @@ def open_run(
         (run / "checkpoints").mkdir(exist_ok=True)
         (run / "parts").mkdir(exist_ok=True)
         return run, manifest
-    if run.exists() and any(run.iterdir()):
-        if not force:
-            raise FileExistsError(f"--out {str(run)!r} exists: use --resume to continue it or --force to replace it")
-        shutil.rmtree(run)
-    (run / "checkpoints").mkdir(parents=True, exist_ok=True)
+    results.fresh_out(run, force)
+    (run / "checkpoints").mkdir(exist_ok=True)
     (run / "parts").mkdir(exist_ok=True)
     manifest = _manifest(config, backend)
     results.write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())

@@ -40,13 +40,11 @@ import torch
 
 from khepera_emo import config as _config
 from khepera_emo import seeding
-from khepera_emo.config import ControllerConfig
+from khepera_emo.config import BEHAVIOURS, ControllerConfig  # BEHAVIOURS: the order of every behaviour axis here
 from khepera_emo.experience import ReplayMemory
 
 __all__ = ["BEHAVIOURS", "N_INPUTS", "N_STATE", "QNetworks", "q_targets", "select"]
 
-BEHAVIOURS: tuple[str, ...] = ("avoid_obstacles", "seek_light", "wall_following")
-"""The three hand-designed behaviours (SPEC §6), in the order of the behaviour axis of every array here."""
 N_STATE = 8
 """State inputs of a network: the 8 feelings or sensations (SPEC §3, §7)."""
 N_INPUTS = N_STATE + 1

@@ -246,7 +246,7 @@ def record(
 
     Args:
         out: the .mcap file to write (its directory is created).
-        controller: a name of `controller.CONTROLLERS`.
+        controller: a name of `config.CONTROLLERS`.
         steps: control steps (a multiple of 100).
         seed: the seed of the robot's random streams (it is robot 0 of that seed).
         initial_weights: networks to start from, one row (`trained_weights`); default fresh ones.

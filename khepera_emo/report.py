@@ -21,18 +21,10 @@ import pandas as pd
 from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
 from scipy import stats
 
+from khepera_emo import claims
+from khepera_emo.periods import EXTRA, LABELS, STATISTICS, last_half
 from khepera_emo.sweep import Margins
 
-STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
-EXTRA = ("deaths",)
-LABELS = {
-    "emotion": "emotion",
-    "events_pct": "events %",
-    "energy": "energy",
-    "collisions_pct": "collisions %",
-    "distance": "distance",
-    "deaths": "deaths",
-}
 # The paper's Table 4: mean ± 95 % CI (SPEC §10).
 _PAPER_ROWS = (  # controller: emotion, events %, energy, collisions %, distance — each (mean, 95 % CI)
     ("emotional", (0.24, 0.01), (0.5, 0.0), (0.63, 0.01), (0.6, 0.3), (1.0, 0.2)),
@@ -74,14 +66,6 @@ def confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[float,
         return mean, float("nan")
     half = stats.t.ppf(0.5 + level / 2, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values))
     return mean, float(half)
-
-
-def last_half(periods: pd.DataFrame) -> pd.DataFrame:
-    """Each trial's mean of every statistic over the last half of its periods (periods 31–60 of 60)."""
-    n_periods = int(periods["period"].max())
-    half = periods[periods["period"] > n_periods // 2]
-    columns = [c for c in (*STATISTICS, *EXTRA) if c in half]
-    return half.groupby(["controller", "trial"], sort=False)[columns].mean().reset_index()
 
 
 def last_half_means(periods: pd.DataFrame) -> pd.DataFrame:
@@ -165,8 +149,6 @@ def verdicts(periods: pd.DataFrame, margins: Margins | None = None) -> list[str]
         periods: one row per controller, trial and period.
         margins: the claims' margins (`sweep.Margins`); the defaults when None.
     """
-    from khepera_emo import claims  # here: claims builds on this module's last_half
-
     return [convergence_line(periods), *claims.claim_lines(periods, margins or Margins())]
 
 

@@ -38,6 +38,19 @@ def publish(staging: pathlib.Path, out: str | os.PathLike) -> None:
     os.replace(staging, out)
 
 
+def fresh_out(out: pathlib.Path, force: bool) -> None:
+    """Makes `out` an empty directory for a new run: an existing, non-empty one is replaced only with `force`.
+
+    Raises:
+        FileExistsError: `out` holds something and `force` is False (the message names --resume and --force).
+    """
+    if out.exists() and any(out.iterdir()):
+        if not force:
+            raise FileExistsError(f"--out {str(out)!r} exists: use --resume to continue it or --force to replace it")
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+
+
 def write_atomic(path: pathlib.Path, data: bytes) -> None:
     """Writes a file so that a reader, or a crash, sees the old contents or the new, never a part."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")

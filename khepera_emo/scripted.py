@@ -24,6 +24,7 @@ import enum
 import numpy as np
 
 from khepera_emo import world as world_lib
+from khepera_emo import world_step
 
 # Where a forager stops outside a nest, m from the lamp's centre along the opening.
 _ENTRANCE = 0.14
@@ -270,7 +271,7 @@ def run_at_triggers(
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
-    The random coordinator is the `random` controller (`controller.CONTROLLERS`): the same triggers, uniform choices.
+    The random coordinator is the `random` controller (`config.CONTROLLERS`): the same triggers, uniform choices.
     A robot that dies is recharged and respawned as in a learning trial (SPEC §2), and the death counted.
 
     Args:
@@ -337,7 +338,7 @@ def run_at_triggers(
         usage += observation.motor_usage
         contact += observation.collision
         by_behaviour[rows, decision.behaviour] += 1
-        spent[rows, decision.behaviour] += cfg.c_idle + cfg.c_motor * observation.motor_usage
+        spent[rows, decision.behaviour] += world_step.energy_spent(cfg.c_idle, cfg.c_motor, observation.motor_usage)
         dead = observation.dead.copy()
         deaths += dead
         deaths_in[:, step // period] += dead

@@ -29,7 +29,7 @@ A sweep file (TOML) states the scale every setting runs at, the overrides they s
 
 A "baseline" setting (base alone) is always run. The sweep directory holds `sweep.json` (the file's text, the
 settings and their directories, the code hash) and one experiment run directory per setting under
-`settings/`; `report.write_report` on it writes the sweep's table and figure (`sweep_report`).
+`settings/`; `khepera-emo report` on it (`sweep_report.write_sweep_report`) writes the sweep's table and figure.
 """
 
 from __future__ import annotations
@@ -41,7 +41,6 @@ import math
 import os
 import pathlib
 import re
-import shutil
 import time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -354,13 +353,7 @@ def run_sweep(
                 "started would run other code; use --allow-code-change to go on"
             )
     else:
-        if out.exists() and any(out.iterdir()):
-            if not force:
-                raise FileExistsError(
-                    f"--out {str(out)!r} exists: use --resume to continue it or --force to replace it"
-                )
-            shutil.rmtree(out)
-        out.mkdir(parents=True, exist_ok=True)
+        results.fresh_out(out, force)
         manifest = {
             "format": FORMAT,
             "text": sweep.text,
@@ -463,6 +456,8 @@ def budget_margins(measured: dict, world: Any) -> dict[str, float]:
         margins as fractions: one_lamp_short = 1 − K ȳ / (c_idle R) (> 0: one lamp cannot feed), three_lamps_over
         = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three lamps feed a moving robot).
     """
+    from khepera_emo import world_step  # compiled kernels: not needed to read a sweep file
+
     oracle, random = measured["oracle"], measured["random"]
     y, u = oracle.yield_per_window, oracle.motor_usage
     k, r = world.windows_per_lamp, world.recovery_steps
@@ -474,5 +469,5 @@ def budget_margins(measured: dict, world: Any) -> dict[str, float]:
         "random_energy": random.mean_energy,
         "random_deaths_per_100k": random.deaths_per_100k,
         "one_lamp_short": 1 - k * y / (world.c_idle * r),
-        "three_lamps_over": 3 * k * y / ((world.c_idle + world.c_motor * u) * r) - 1,
+        "three_lamps_over": 3 * k * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1,
     }

@@ -67,7 +67,7 @@ class TrialBatch:
     same arguments continues bit for bit (the experiment's checkpoints).
 
     Args:
-        controllers: the controller of each robot (names of `controller.CONTROLLERS`).
+        controllers: the controller of each robot (names of `config.CONTROLLERS`).
         steps: control steps per trial (a multiple of `period`).
         period: steps per statistics period (a multiple of 100).
         seed: the experiment's seed.

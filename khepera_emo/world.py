@@ -324,7 +324,7 @@ class WorldCore:
             s.energy,
             s.restlessness,
             s.temperature,
-            _advance_params(cfg),
+            world_step.AdvanceParams.of(cfg),
             int(cfg.windows_per_lamp),
             int(cfg.recovery_steps),
             gained,
@@ -384,12 +384,6 @@ class WorldCore:
             motor_usage=usage.copy(),
             dead=dead,
         )
-
-
-def _advance_params(config: WorldConfig) -> tuple[float, ...]:
-    """The floats `world_step.advance` takes, in its order."""
-    names = ("energy_gain", "c_idle", "c_motor", "still_threshold", "restlessness_up", "restlessness_down")
-    return tuple(float(getattr(config, name)) for name in names) + (float(config.temperature_rate),)
 
 
 class BatchedWorld:

@@ -10,8 +10,33 @@ and arrays it is given, so that a robot's values do not depend on its batch.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
+
+
+class AdvanceParams(NamedTuple):
+    """The world's floats that `advance` reads (WorldConfig's fields of the same names), by name."""
+
+    energy_gain: float
+    c_idle: float
+    c_motor: float
+    still_threshold: float
+    restlessness_up: float
+    restlessness_down: float
+    temperature_rate: float
+
+    @classmethod
+    def of(cls, config) -> AdvanceParams:
+        """The fields of a `config.WorldConfig`, as floats."""
+        return cls(*(float(getattr(config, name)) for name in cls._fields))
+
+
+@numba.njit(cache=True, nogil=True)
+def energy_spent(c_idle, c_motor, usage):  # pragma: no cover - compiled
+    """Energy spent in a step at motor usage u (SPEC §2): c_idle + c_motor · u, per step (numbers or arrays); the one
+    place this is written, for the world's step and for the scripted budgets."""
+    return c_idle + c_motor * usage
 
 
 @numba.njit(cache=True, nogil=True)
@@ -91,16 +116,16 @@ def advance(  # pragma: no cover - compiled
         window_open: (N, L) the windows open during this step.
         window_steps_left, windows_left, recovery_steps_left: (N, L) the lamps' state, changed in place.
         energy, restlessness, temperature: (N,) the robots' state, changed in place.
-        params: (energy_gain, c_idle, c_motor, still_threshold, restlessness_up, restlessness_down,
-            temperature_rate), floats (WorldConfig).
+        params: the floats of the world (`AdvanceParams`).
         windows_per_lamp, recovery_steps: K and R (WorldConfig).
         gained: (N,) out: energy gained this step.
     """
-    gain, c_idle, c_motor, still_threshold, up, down, temperature_rate = params
+    gain, still_threshold, temperature_rate = params.energy_gain, params.still_threshold, params.temperature_rate
+    up, down = params.restlessness_up, params.restlessness_down
     for r in range(energy.shape[0]):
         # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
         gained[r] = gain * ((window_light[r, rear_sensors[0]] + window_light[r, rear_sensors[1]]) / 2.0)
-        spent = c_idle + c_motor * usage[r]
+        spent = energy_spent(params.c_idle, params.c_motor, usage[r])
         energy[r] = min(max(energy[r] - spent + gained[r], 0.0), 1.0)
 
         # Window countdown; a lamp whose last window closes is exhausted and dark for R steps.

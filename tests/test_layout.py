@@ -29,18 +29,22 @@ def _imports(module: str, top_level_only: bool) -> set[str]:
     return found & set(MODULES)
 
 
-def _closure(module: str) -> set[str]:
+def _closure(module: str, top_level_only: bool = True) -> set[str]:
     seen, todo = set(), [module]
     while todo:
-        for imported in _imports(todo.pop(), top_level_only=True) - seen:
+        for imported in _imports(todo.pop(), top_level_only) - seen:
             seen.add(imported)
             todo.append(imported)
     return seen
 
 
-def test_module_level_imports_have_no_cycle():
+@pytest.mark.parametrize("top_level_only", [True, False], ids=["module level", "any level"])
+def test_imports_have_no_cycle(top_level_only):
+    """No module reaches itself through the package's imports — neither at module level nor through imports inside
+    functions (a circle hidden in a function is still a circle)."""
     for module in MODULES:
-        assert module not in _closure(module), f"{module} imports itself through {sorted(_closure(module))}"
+        closure = _closure(module, top_level_only)
+        assert module not in closure, f"{module} imports itself through {sorted(closure)}"
 
 
 @pytest.mark.parametrize("module", WORLD_SIDE)

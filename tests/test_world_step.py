@@ -117,18 +117,7 @@ def kernel_step(case: dict, cfg: WorldConfig) -> dict:
         out["lit"],
         out["window_open"],
     )
-    params = tuple(
-        float(getattr(cfg, name))
-        for name in (
-            "energy_gain",
-            "c_idle",
-            "c_motor",
-            "still_threshold",
-            "restlessness_up",
-            "restlessness_down",
-            "temperature_rate",
-        )
-    )
+    params = world_step.AdvanceParams.of(cfg)
     gained = np.empty(N)
     world_step.advance(
         c["window_light"],
