@@ -64,8 +64,9 @@ class Inspection:
     Attributes:
         source: what ran ("oracle", "random", "eps-oracle(0.25)", or a run directory and its controller).
         robots, steps: robots run, and control steps each.
-        triggers: one row per trigger: robot, step, situation, behaviour, oracle's pick, cause, Q of each behaviour
-            (NaN for scripted choices), the energy, the run length until the next trigger, and the two returns.
+        triggers: one row per trigger: robot, step, situation, behaviour, oracle's pick, cause, the dominant emotion
+            before and at it (−1: none) and the highest intensity, Q of each behaviour (NaN for scripted choices),
+            the energy, the run length until the next trigger, and the two returns.
         window: (WINDOW_TRACE, columns) the mean trace after a window opens (see `window_trace_columns`).
         windows: windows traced.
         deaths: deaths, all robots.
@@ -75,6 +76,7 @@ class Inspection:
         q_grid: {"hunger", "warmth": (GRID,), "q": (2 smell, GRID warmth, GRID hunger, 3)} mean Q over the
             robots' networks, or None for a scripted coordinator.
         discount, step_discount: the γ per trigger and γ_s per step of the returns.
+        ith_s: the dominant emotion's selection threshold (Table 1), for the flicker count.
     """
 
     source: str
@@ -89,6 +91,7 @@ class Inspection:
     q_grid: dict[str, np.ndarray] | None
     discount: float
     step_discount: float
+    ith_s: float
 
 
 def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -181,6 +184,7 @@ def inspect_run(
     died = np.zeros((steps, robots), dtype=bool)
     traces = _WindowTraces(robots)
     selected_at = np.zeros(robots, dtype=int)
+    previous_dominant = np.full(robots, -1)
     death_rows: list[dict[str, int]] = []
     energy_sum = 0.0
     observation = world.reset()
@@ -216,11 +220,15 @@ def inspect_run(
                         "behaviour": int(decision.behaviour[r]),
                         "oracle": int(scripted.ORACLE_PICKS[situation[k]]),
                         "cause": int(decision.cause[r]),
+                        "dominant": int(decision.dominant[r]),
+                        "previous_dominant": int(previous_dominant[r]),
+                        "intensity": float(decision.intensities[r].max()),
                         "energy": float(last.energy[r]),
                         **{f"q_{b}": float(q[k, j]) for j, b in enumerate(BEHAVIOURS)},
                     }
                 )
         rewards[step] = decision.reward
+        previous_dominant = decision.dominant.copy()
         opened = scripted.opened_windows(windows_left, world.core.state.windows_left) > 0
         traces.record(step, opened, observation, decision)
         energy_sum += float(observation.energy.sum())
@@ -250,6 +258,7 @@ def inspect_run(
         q_grid=q_grid,
         discount=discount,
         step_discount=step_discount,
+        ith_s=configs["emotion"].ith_s,
     )
 
 
@@ -451,6 +460,19 @@ def markdown(inspection: Inspection, situations: pd.DataFrame, returns: pd.DataF
             star = "*" if r.oracle_pick else ""
             cells.append(f"{star}{_num(r.return_trigger)} / {_num(r.return_step, 3)} (n {r.n:,})")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    table = inspection.triggers
+    if len(table):
+        changes = table[table.cause == int(TriggerCause.DOMINANT)]
+        flicker = changes[
+            ((changes.dominant == -1) | (changes.previous_dominant == -1))
+            & ((changes.intensity - inspection.ith_s).abs() < 0.02)
+        ]
+        lines += [
+            "",
+            f"Changes of the dominant emotion (cause (a)): {len(changes):,} of {len(table):,} triggers; "
+            f"{len(flicker) / max(len(changes), 1):.0%} of them between neutral and an emotion within 0.02 of "
+            f"Ith_s = {inspection.ith_s} (flicker at the selection threshold).",
+        ]
     w = inspection.window
     if inspection.windows:
         first, settle = w.iloc[:5], w.iloc[5:WINDOW_TRACE]
