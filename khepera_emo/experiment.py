@@ -70,7 +70,7 @@ def checkpoint_path(run: pathlib.Path, index: int) -> pathlib.Path:
     return run / "checkpoints" / f"{index:03d}.npz"
 
 
-def run_batches(manifest: Mapping[str, Any]) -> list[list[tuple[str, int]]]:
+def recorded_batches(manifest: Mapping[str, Any]) -> list[list[tuple[str, int]]]:
     """The batches of a run as its manifest recorded them when it started: a resume on a machine with another
     number of CPUs (workers = 0: one per CPU) keeps the plan its checkpoints belong to."""
     if "batches" not in manifest:  # a run directory from before the plan was recorded
@@ -82,7 +82,7 @@ def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
     """Batch `index` of a run at its start, built from the manifest alone (its resolved configs, never today's
     defaults)."""
     config = config_from_manifest(manifest)
-    jobs = run_batches(manifest)[index]
+    jobs = recorded_batches(manifest)[index]
     configs = recorded_configs(manifest)
     return TrialBatch(
         [name for name, _ in jobs],
@@ -116,7 +116,7 @@ def load_batch(run: pathlib.Path, manifest: Mapping[str, Any], index: int) -> Tr
     return batch
 
 
-def run_batch_job(run_dir: str, index: int, progress: Any = None, coordinator: int | None = None) -> int:
+def run_batch_job(run_dir: str, index: int, progress: Any = None, pool_owner: int | None = None) -> int:
     """Runs (or resumes) batch `index` of the run in `run_dir` to its end; returns the robot-steps done now.
 
     Called in a worker process (local backend) or as a Ray task. Writes checkpoints/NNN.npz at every
@@ -126,7 +126,7 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None, coordinator: i
         run_dir: the run directory.
         index: the batch's index in the manifest's plan.
         progress: a queue (`put(robot_steps)`) told of the robot-steps done, every 1,000 steps.
-        coordinator: in a pool worker, the process id of the run that started the pool. The job exits, writing
+        pool_owner: in a pool worker, the process id of the run that started the pool. The job exits, writing
             nothing more, as soon as this process's parent is no longer that run (it was killed).
     """
     import torch
@@ -135,19 +135,19 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None, coordinator: i
     run = pathlib.Path(run_dir)
 
     def stop_if_orphaned() -> None:
-        # A worker whose coordinator was killed stops rather than run on and write checkpoints into a run that is
+        # A worker whose pool owner was killed stops rather than run on and write checkpoints into a run that is
         # believed stopped, or that a --resume is already running again. Checked before every write, so no file is
-        # written once the coordinator is gone, and every 1,000 steps, so the worker exits soon after. The
-        # coordinator's id comes from the coordinator itself: a worker that takes its job only after the kill
-        # (still importing when another worker's checkpoint was written) would find init as its parent.
-        if coordinator is not None and os.getppid() != coordinator:
+        # written once the owner is gone, and every 1,000 steps, so the worker exits soon after. The owner's id
+        # comes from the owner itself: a worker that takes its job only after the kill (still importing when
+        # another worker's checkpoint was written) would find init as its parent.
+        if pool_owner is not None and os.getppid() != pool_owner:
             print(f"batch {index} of {run}: the process that started it is gone; stopping", file=sys.stderr)
             os._exit(1)  # at once: a pool worker that raised would wait for work that never comes
 
     stop_if_orphaned()
     manifest = json.loads((run / "manifest.json").read_text())
     config = config_from_manifest(manifest)
-    n = len(run_batches(manifest)[index])
+    n = len(recorded_batches(manifest)[index])
     part = run / "parts" / f"{index:03d}.csv"
     if part.exists():
         return 0
@@ -217,7 +217,7 @@ class _Progress:
             self.bar.close()
 
 
-class _Direct:
+class _InProcessProgress:
     """A progress queue for batches run in this process: it also writes the wall time as it goes."""
 
     def __init__(self, progress: _Progress, clock: WallClock):
@@ -232,19 +232,19 @@ Job = tuple[pathlib.Path, int]  # (run directory, batch index)
 
 
 _PROGRESS_QUEUE: Any = None  # in a pool worker: the queue its batches report progress to
-_COORDINATOR: int | None = None  # in a pool worker: the process id of the run that started the pool
+_POOL_OWNER: int | None = None  # in a pool worker: the process id of the run that started the pool
 
 
-def _start_pool_worker(queue: Any, coordinator: int) -> None:
-    global _PROGRESS_QUEUE, _COORDINATOR
-    _PROGRESS_QUEUE, _COORDINATOR = queue, coordinator
+def _start_pool_worker(queue: Any, pool_owner: int) -> None:
+    global _PROGRESS_QUEUE, _POOL_OWNER
+    _PROGRESS_QUEUE, _POOL_OWNER = queue, pool_owner
 
 
 def _pool_job(run_dir: str, index: int) -> int:
-    # The coordinator charges the run's wall time from the job's start to its end (wallclock.WallClock).
+    # The pool's owner charges the run's wall time from the job's start to its end (wallclock.WallClock).
     _PROGRESS_QUEUE.put(("start", run_dir))
     try:
-        return run_batch_job(run_dir, index, _PROGRESS_QUEUE, _COORDINATOR)
+        return run_batch_job(run_dir, index, _PROGRESS_QUEUE, _POOL_OWNER)
     finally:
         _PROGRESS_QUEUE.put(("end", run_dir))
 
@@ -263,7 +263,7 @@ def _run_local(jobs: list[Job], workers: int, progress: _Progress, clock: WallCl
         for run_dir, index in jobs:
             clock.start(run_dir)
             try:
-                run_batch_job(str(run_dir), index, _Direct(progress, clock))
+                run_batch_job(str(run_dir), index, _InProcessProgress(progress, clock))
             finally:
                 clock.end(run_dir)
         return
@@ -376,7 +376,7 @@ def pending_jobs(run: pathlib.Path, manifest: Mapping[str, Any]) -> tuple[list[J
         ([(run, batch index) of each unfinished batch], robot-steps done, robot-steps of the whole run).
     """
     config = config_from_manifest(manifest)
-    batches = run_batches(manifest)
+    batches = recorded_batches(manifest)
     pending = [i for i in range(len(batches)) if not (run / "parts" / f"{i:03d}.csv").exists()]
     done = sum(len(batches[i]) * config.steps for i in range(len(batches)) if i not in pending)
     for i in pending:
@@ -465,7 +465,7 @@ def run_experiment(
 
 def finish_run(run: pathlib.Path) -> None:
     """Joins the batches' parts into periods.csv and networks.npz, marks the run finished."""
-    n_batches = len(run_batches(json.loads((run / "manifest.json").read_text())))
+    n_batches = len(recorded_batches(json.loads((run / "manifest.json").read_text())))
     parts = [pd.read_csv(run / "parts" / f"{i:03d}.csv") for i in range(n_batches)]
     periods = pd.concat(parts, ignore_index=True).sort_values(["controller", "trial", "period"], kind="stable")
     periods.to_csv(run / "periods.csv.tmp", index=False)

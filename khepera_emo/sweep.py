@@ -410,10 +410,10 @@ def run_sweep(
 
 
 def _batch_size(job: tuple[pathlib.Path, int]) -> int:
-    from khepera_emo.experiment import run_batches
+    from khepera_emo.experiment import recorded_batches
 
     run, index = job
-    return len(run_batches(json.loads((run / "manifest.json").read_text()))[index])
+    return len(recorded_batches(json.loads((run / "manifest.json").read_text()))[index])
 
 
 def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:

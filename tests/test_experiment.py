@@ -381,9 +381,9 @@ class _Sink:
         pass
 
 
-def test_a_worker_whose_coordinator_is_gone_before_its_job_starts_writes_nothing(tmp_path):
+def test_a_worker_whose_pool_owner_is_gone_before_its_job_starts_writes_nothing(tmp_path):
     """A pool worker can take its job only after the run was killed (it was still importing): the parent it finds
-    then is not the run, and it must stop, not take the new parent for its coordinator and run the batch to its end.
+    then is not the run, and it must stop, not take the new parent for its pool owner and run the batch to its end.
     """
     run = tmp_path / "run"
     _started(TINY, run)  # a run directory with its manifest, nothing run yet
@@ -391,7 +391,7 @@ def test_a_worker_whose_coordinator_is_gone_before_its_job_starts_writes_nothing
     script = (
         "import sys; sys.path.insert(0, sys.argv[3]); from test_experiment import _Sink; "
         "from khepera_emo.experiment import run_batch_job; "
-        "run_batch_job(sys.argv[1], 0, _Sink(), coordinator=int(sys.argv[2]))"
+        "run_batch_job(sys.argv[1], 0, _Sink(), pool_owner=int(sys.argv[2]))"
     )
     command = [sys.executable, "-c", script, str(run), str(gone), str(pathlib.Path(__file__).parent)]
     finished = subprocess.run(
