@@ -504,6 +504,9 @@ def _figures(inspection: Inspection, out: pathlib.Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    greedy_colours = ListedColormap(["tab:orange", "gold", "teal"])  # the replay's behaviour colours
 
     w = inspection.window
     fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
@@ -538,8 +541,8 @@ def _figures(inspection: Inspection, out: pathlib.Path) -> None:
             axes[smell, j].set_xlabel("hunger")
             axes[smell, j].set_ylabel("warmth")
         greedy = q[smell].argmax(axis=-1)
-        axes[smell, 3].imshow(greedy, origin="lower", extent=extent, vmin=0, vmax=2, cmap="Set2")
-        axes[smell, 3].set_title("greedy: 0 avoid, 1 seek, 2 wall", fontsize=9)
+        axes[smell, 3].imshow(greedy, origin="lower", extent=extent, vmin=0, vmax=2, cmap=greedy_colours)
+        axes[smell, 3].set_title("greedy: avoid orange, seek gold, wall teal", fontsize=9)
         axes[smell, 3].set_xlabel("hunger")
     fig.colorbar(image, ax=axes[:, :3], shrink=0.8)
     fig.suptitle(f"{inspection.source}: mean Q over the networks (other feelings at their median at triggers)")
