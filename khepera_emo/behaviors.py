@@ -1,44 +1,18 @@
 """The three hand-designed behaviours (SPEC §6, the paper's §3.3), batched over robots.
 
-Each behaviour maps the 16 normalised readings of a control step — the 8 proximity values, then the 8 light values
-(`np.concatenate([obs.proximity, obs.light], axis=1)`) — to the two wheel commands (left, right) in [−1, 1]. They are
-Braitenberg-style: weighted sums of the readings, with a few clips.
+Each behaviour maps the 16 normalised readings of a control step — the 8 proximity values, then the 8 light values —
+to the two wheel commands (left, right) in [−1, 1]: a forward speed `fwd` and a turn `turn` (positive: left), the
+wheels `(fwd − turn, fwd + turn)` divided by `max(1, |fwd| + |turn|)`.
 
-Every behaviour makes a forward speed `fwd` and a turn `turn` (positive: to the left, counter-clockwise); the wheels
-are `(fwd − turn, fwd + turn)`, both divided by `max(1, |fwd| + |turn|)` so that they stay in [−1, 1] and the
-curve is kept. Full speed (1) covers 5 mm per control step; opposite wheels spin the robot in place.
+- **avoid obstacles** takes the nearest obstacle's bearing, spins until it is straight behind (a committed number
+  of steps, kept in `BehaviourMemory`, which a selection resets) and flees; with nothing in range it stands still;
+- **seek light** steers towards the light, turning away from unlit obstacles (a nest's bricks) as it goes; in the
+  dark it stands still;
+- **wall following** holds the wall seen on one side at a set distance; with no wall in sight, full speed ahead.
 
-- **avoid obstacles** turns its back on the obstacles seen and moves away (SPEC §6). It keeps a little per-robot
-  memory (`BehaviourMemory`), which a behaviour selection resets, because a purely reactive turn stops half-way: no
-  sensor sees a near obstacle between the right side (−90°) and the rear (about −110° … −130°). On its first step
-  after a reset with an obstacle in range it takes the obstacles' bearing — the proximity readings, each on its
-  sensor's axis θ_i, average to `(c, s) = Σ p_i (cos θ_i, sin θ_i)`, the nearest weighing most — and commits to
-  the spin in place that puts that bearing straight behind (the shorter way round; left from an obstacle dead
-  ahead), as a number of full-speed steps (`SPIN_RATE`, `SPIN_LAG`). It then flees straight ahead at full speed
-  until nothing is in range or a front, diagonal or side sensor reads `FLEE_STOP` (about to scrape something),
-  and then stands still until the next selection. With nothing in range on its first step it stands still and
-  looks again on the next. From a bump on a lamp in its nest this leaves the robot standing with the lamp straight
-  behind it, its rear light sensors lit: how it feeds (§2).
-- **seek light** heads *towards* the direction of the light readings (each less `LIGHT_THRESHOLD`, so the dark's
-  noise steers nothing; the brightest weigh most) with a steering law (below): it spins towards a light beside or
-  behind it and drives at one ahead, faster the straighter ahead it is. While it sees a light it also turns away
-  from obstacles that do not light their sensors (a brick, not the lamp: `SEEK_AVOID`), so that from beside a nest
-  it slides round the corner of its bricks instead of pushing against them. A lamp is an obstacle, so seeking one
-  ends in a bump against it (which is how a robot feeds, SPEC §2) — from a nest's opening, or from inside it with
-  the robot's back to the lamp. With no light seen it stands still; that includes a few bearings of a lamp very near
-  (see LIGHT_THRESHOLD).
-- **wall following** keeps the wall on the side where the side and diagonal sensors see more of it, left or right
-  (a wall met head-on, which the front sensors alone see, on the left: `WALL_TIE`; the turn that follows confirms
-  the choice). It holds the side sensor at `WALL_TARGET` (the wall about 32 mm from it) by turning towards the
-  wall in proportion to the shortfall, turns away as the diagonal sensor sees the wall closing in, and spins away
-  from a wall ahead (an inner corner), slowing down for it; it rounds the end of a thin wall (the inner walls). With
-  no wall in sight on the six front sensors it drives straight on at full speed. It can get stuck against a wall;
-  that is expected (SPEC §6: avoid obstacles gets it out).
-
-Seek light and wall following are weighted sums of the readings (`_build_weights`) and a few element-wise
-operations; avoid obstacles steps its memory. `act` runs them for every robot in two compiled kernels (`_avoid_looks`,
-`_act`), robot by robot, so every robot's commands are computed alike whatever the batch, to the last bit (SPEC §2: a
-robot's trajectory does not depend on the robots beside it).
+Their thresholds and gains are the constants below; why each has its value is in the README's departures (item 13).
+`act` runs every robot in two compiled kernels (`_avoid_looks`, `_act`), robot by robot, so that a robot's commands do
+not depend on the robots beside it, to the last bit (SPEC §2).
 """
 
 from __future__ import annotations
@@ -160,6 +134,9 @@ _READING_QUANTUM = 2.0**-24
 _WEIGHT_QUANTUM = 2.0**-16
 _WEIGHT_BOUND = 8.0
 _WEIGHTS = _build_weights()
+# The rows of _WEIGHTS (see `_build_weights`), as `_act` reads them.
+_SEEK_FORWARD, _SEEK_TURN, _SEEK_TIE, _SEEK_TOTAL = 0, 1, 2, 3  # seek light's steering law, and Σ of its values
+_WALL_MEAN, _WALL_DIFFERENCE, _WALL_SIDE_SEEN, _WALL_SLOWING = 4, 5, 6, 7  # wall following's terms
 # Subtracted from the readings before the weights (and the result floored at 0): the thresholds above.
 _FLOOR = np.repeat([PROXIMITY_THRESHOLD, LIGHT_THRESHOLD], N_SENSORS)
 # Totals are divided by max(total, _TINY): a robot that sees nothing (total 0, numerators 0) gets 0, and since a
@@ -312,9 +289,9 @@ def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels
             terms[k] = total * _READING_QUANTUM
         if behaviour[r] == SEEK_LIGHT:
             # Each term of the steering law over the total of its readings.
-            per_total = 1.0 / max(terms[3], _TINY)
-            forward = min(max(terms[0] * per_total, 0.0), 1.0)
-            turn = terms[1] * per_total + max(terms[2] * per_total, 0.0)
+            per_total = 1.0 / max(terms[_SEEK_TOTAL], _TINY)
+            forward = min(max(terms[_SEEK_FORWARD] * per_total, 0.0), 1.0)
+            turn = terms[_SEEK_TURN] * per_total + max(terms[_SEEK_TIE] * per_total, 0.0)
             # … and, while it drives towards a light, away from the side where an obstacle that is not lit (a brick,
             # not the lamp) is near, so that it slides round a nest's corner instead of pushing against it from
             # outside. In proportion to its forward speed: spinning in place towards a light behind it needs no
@@ -330,9 +307,11 @@ def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels
         else:
             # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front
             # sensors (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
-            side = np.sign(terms[6])
-            turn = side * (WALL_SIDE * WALL_TARGET - (terms[4] + side * terms[5]))  # u_left or u_right
-            forward = max(1.0 - terms[7], 0.0)
+            side = np.sign(terms[_WALL_SIDE_SEEN])  # the turn below holds u_left or u_right at the target
+            turn = side * (
+                WALL_SIDE * WALL_TARGET - (terms[_WALL_MEAN] + side * terms[_WALL_DIFFERENCE])
+            )  # u_left/right
+            forward = max(1.0 - terms[_WALL_SLOWING], 0.0)
         # Both wheels divided by max(1, |fwd| + |turn|), which keeps them in [−1, 1] and their ratio (the curve).
         # The sum and difference come first, then one division each: rounding cannot then take a wheel past ±1.
         size = max(abs(forward) + abs(turn), 1.0)

@@ -25,9 +25,11 @@ from __future__ import annotations
 
 import base64
 import html
+import importlib.resources
 import json
 import os
 import pathlib
+import string
 from typing import Any
 
 import numpy as np
@@ -271,129 +273,12 @@ def _panels(data: dict[str, Any]) -> str:
     )
     # "</" cannot occur in the JSON of numbers and plain names; escape it anyway so it can never end the script.
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
-    return _PANELS.format(rows=rows, behaviours=behaviours, data=payload)
+    return _asset("panels.html").substitute(rows=rows, behaviours=behaviours, data=payload)
 
 
-_PANELS = """
-<div id="khepera-panels">{rows}<div id="khepera-behaviours">behaviour rows, top to bottom: {behaviours}</div>
-<div id="khepera-cursor"></div></div>
-<script>
-(function () {{
-  var data = {data};
-  var steps = data.steps, first = steps[0], last = steps[steps.length - 1], span = Math.max(1, last - first);
-  var canvases = Array.prototype.slice.call(document.querySelectorAll("#khepera-panels canvas"));
-  var cursor = document.getElementById("khepera-cursor"), counter = document.getElementById("khepera-step");
-  function width() {{ return canvases[0].width; }}
-  function xOfStep(step) {{ return (step - first) / span * (width() - 1); }}
-  function stepAtX(x) {{  // the recorded frame nearest to x
-    var target = first + x / (width() - 1) * span, lo = 0, hi = steps.length - 1;
-    while (hi - lo > 1) {{ var mid = (lo + hi) >> 1; if (steps[mid] <= target) lo = mid; else hi = mid; }}
-    return target - steps[lo] <= steps[hi] - target ? steps[lo] : steps[hi];
-  }}
-  function band(ctx, values, colours, rowOf, rows, h) {{  // one coloured run per value, in row rowOf(value)
-    for (var i = 0; i < steps.length; i++) {{
-      var x0 = xOfStep(steps[i]), x1 = i + 1 < steps.length ? xOfStep(steps[i + 1]) : x0 + 1;
-      ctx.fillStyle = colours[values[i]];
-      ctx.fillRect(x0, rowOf(values[i]) * h / rows, Math.max(1, x1 - x0), h / rows);
-    }}
-  }}
-  function line(ctx, value, colour, h, fill) {{  // a polyline of value(i) in [0, 1]; fill: the area under it
-    ctx.beginPath();
-    for (var i = 0; i < steps.length; i++) {{
-      var x = xOfStep(steps[i]), y = h - 1 - value(i) * (h - 2);
-      if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y);
-    }}
-    if (fill) {{
-      ctx.lineTo(xOfStep(last), h); ctx.lineTo(0, h); ctx.closePath(); ctx.fillStyle = fill; ctx.fill();
-    }} else {{
-      ctx.strokeStyle = colour; ctx.lineWidth = 1.5; ctx.stroke();
-    }}
-  }}
-  function draw() {{
-    canvases.forEach(function (c) {{ c.width = c.clientWidth; c.height = c.clientHeight; }});
-    var ctx = canvases.map(function (c) {{ return c.getContext("2d"); }}), h = canvases.map(function (c) {{
-      return c.height; }});
-    data.emotion_names.forEach(function (name, e) {{
-      line(ctx[0], function (i) {{ return data.intensities[i][e]; }}, data.dominant_colours[e], h[0]);
-    }});
-    var neutral = data.dominant_colours.length - 1;
-    band(ctx[1], data.dominant.map(function (d) {{ return d < 0 ? neutral : d; }}), data.dominant_colours,
-      function () {{ return 0; }}, 1, h[1]);
-    line(ctx[2], function (i) {{ return data.energy[i]; }}, null, h[2], "rgba(40, 140, 40, 0.35)");
-    line(ctx[2], function (i) {{ return data.energy[i]; }}, "#1b6b1b", h[2]);
-    band(ctx[3], data.behaviour, data.behaviour_colours, function (b) {{ return b; }}, data.behaviour_names.length,
-      h[3]);
-  }}
-  function show(step) {{
-    counter.textContent = String(step);
-    cursor.style.left = (canvases[0].offsetLeft + xOfStep(step)) + "px";
-  }}
-  function jump(step) {{  // pause the replay at a recorded step
-    var animator = viewer.animator, t = (step - first) / data.fps;
-    animator.pause(); animator.seek(t); animator.display_progress(t); show(step);
-  }}
-  canvases.forEach(function (c) {{
-    c.addEventListener("click", function (event) {{
-      jump(stepAtX(event.clientX - c.getBoundingClientRect().left));
-    }});
-  }});
-  document.getElementById("khepera-play").addEventListener("click", function () {{
-    var animator = viewer.animator;
-    if (animator.playing) animator.pause(); else animator.play();
-  }});
-  (function follow() {{
-    var animator = viewer.animator;
-    if (animator && animator.playing) show(Math.round(first + animator.time * data.fps));
-    requestAnimationFrame(follow);
-  }})();
-  window.addEventListener("resize", draw);
-  draw(); show(first);
-  window.khepera = {{ jump: jump, xOfStep: xOfStep, stepAtX: stepAtX, canvases: canvases }};
-}})();
-</script>"""
-
-
-_PAGE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>{title}</title>
-<style>
-  body {{ margin: 0; font: 12px sans-serif; }}
-  #meshcat-pane {{ position: relative; width: 100vw; height: calc(100vh - {panels_height}px); overflow: hidden; }}
-  #khepera-legend {{ position: absolute; left: 8px; top: 8px; padding: 6px 10px; font: 13px sans-serif;
-    background: rgba(255, 255, 255, 0.85); border-radius: 4px; }}
-  .chip {{ display: inline-block; width: 10px; height: 10px; margin: 0 3px 0 6px; border: 1px solid #333; }}
-  #khepera-panels {{ position: relative; height: {panels_height}px; background: #fff; overflow: hidden; }}
-  .panel-row {{ display: flex; align-items: center; margin: 2px 0; }}
-  .panel-label {{ width: 70px; padding-left: 6px; flex: none; color: #333; }}
-  #khepera-panels canvas {{ flex: 1 1 auto; min-width: 0; display: block; background: #fafafa; cursor: pointer; }}
-  #khepera-behaviours {{ padding-left: 76px; color: #333; }}
-  #khepera-cursor {{ position: absolute; top: 0; bottom: 16px; width: 2px; margin-left: -1px; background: #000;
-    pointer-events: none; }}
-</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-<script>{bundle}</script>
-<script>
-  var pane = document.getElementById("meshcat-pane"), viewer = new MeshCat.Viewer(pane);
-  // meshcat sizes its view to the window's height; the panels take the bottom of the window, so size it to the
-  // pane (meshcat calls this method on load and on every resize).
-  viewer.set_3d_pane_size = (function (size) {{
-    return function (width, height) {{ size.call(viewer, width, height === undefined ? pane.offsetHeight : height); }};
-  }})(viewer.set_3d_pane_size);
-  (function (commands) {{
-    for (var i = 0; i < commands.length; i++) {{
-      var text = atob(commands[i]), bytes = new Uint8Array(text.length);
-      for (var j = 0; j < text.length; j++) bytes[j] = text.charCodeAt(j);
-      viewer.handle_command_bytearray(bytes);
-    }}
-  }})([{commands}]);
-</script>
-{legend}
-{panels}
-</body>
-</html>
-"""
+def _asset(name: str) -> string.Template:
+    """One of the page's package files (`khepera_emo/replay_assets/`): HTML and JavaScript with $-placeholders."""
+    return string.Template(importlib.resources.files("khepera_emo").joinpath("replay_assets", name).read_text("utf-8"))
 
 
 def _bundle() -> str:
@@ -422,7 +307,7 @@ def render_html(
     packed = ",".join(f'"{base64.b64encode(_pack(c)).decode()}"' for c in commands)
     fps = speed / float(log.metadata["settings"]["control_dt"])
     panels = panel_data(log, frame_indices(len(log), max_frames), fps)
-    return _PAGE.format(
+    return _asset("page.html").substitute(
         title=html.escape(f"khepera-emo replay: {log.path.name}"),
         bundle=_bundle(),
         commands=packed,
