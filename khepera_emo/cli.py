@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW warning at import
 
@@ -19,40 +21,45 @@ def main() -> None:
     """Gadanho & Hallam (2001), Robot Learning Driven by Emotions, in MuJoCo and dm_control."""
 
 
+# What the library raises for bad input or a run that cannot go on: each becomes one named line and exit code 2.
+_RUN_ERRORS = (FileExistsError, FileNotFoundError, OSError, RuntimeError, ValueError)
+
+
+def _run_then_point_to_report(start: Callable[[], Any], written: str = "", beside: str = "") -> None:
+    """The tail the run commands share: run, a failure as one line (`usage.fail`), then where the run went.
+
+    Args:
+        start: starts the run and returns its directory.
+        written: what in the directory to name (e.g. "/periods.csv").
+        beside: the rest of the suggested report command.
+    """
+    try:
+        run = start()
+    except _RUN_ERRORS as error:
+        fail(str(error))
+    typer.echo(f"finished: {run}{written}; next: khepera-emo report {run}{beside}")
+
+
 @app.command()
 def demo(
     steps: int = typer.Option(6000, help="control steps of 50 ms"),
     seed: int = typer.Option(0, help="seed of the robot's random streams"),
 ) -> None:
     """A viewer-free rollout of make_env() with a scripted forager touring the lamps; prints what happened."""
-    if steps <= 0:
-        raise typer.BadParameter(f"--steps={steps}: expected a positive number of steps")
-    if seed < 0:
-        raise typer.BadParameter(f"--seed={seed}: expected a non-negative integer")
-    from khepera_emo.scripted import Forager
-    from khepera_emo.task import make_env
+    from khepera_emo.scripted import demo_rollout
 
-    env = make_env(seed=seed)
-    timestep = env.reset()
-    readings = env.task.robot.readings
-    forager = Forager(lamps=(0, 1, 2), eat_below=0.9)
-    layout = env.task.core.layout
-    collisions = windows = 0
-    energy = []
-    for _ in range(steps):
-        timestep = env.step(forager.act(readings, 0, layout))
-        before, readings = readings, env.task.robot.readings
-        collisions += int(readings.collision[0])
-        windows += int((readings.window_open[0] & ~before.window_open[0]).sum())
-        energy.append(readings.energy[0])
-        if timestep.last():
-            break
-    energy = np.asarray(energy)
-    typer.echo(f"scripted forager, {len(energy)} steps of {env.task.config.control_dt * 1000:.0f} ms:")
+    try:
+        rollout = demo_rollout(steps, seed)
+    except ValueError as error:
+        fail(str(error))
+    energy = rollout.energy
+    typer.echo(f"scripted forager, {len(energy)} steps of {rollout.control_dt * 1000:.0f} ms:")
     typer.echo(f"  energy: start 1.000, min {energy.min():.3f}, end {energy[-1]:.3f}")
-    typer.echo(f"  lamp windows opened: {windows}; lamps lit at the end: {readings.lamp_lit[0].astype(int).tolist()}")
-    typer.echo(f"  steps in collision: {collisions} ({100 * collisions / len(energy):.2f} %)")
-    typer.echo(f"  alive: {not readings.dead[0]}; final position {np.round(readings.xy[0], 3).tolist()} m")
+    typer.echo(
+        f"  lamp windows opened: {rollout.windows}; lamps lit at the end: {rollout.lamps_lit.astype(int).tolist()}"
+    )
+    typer.echo(f"  steps in collision: {rollout.collisions} ({100 * rollout.collisions / len(energy):.2f} %)")
+    typer.echo(f"  alive: {rollout.alive}; final position {np.round(rollout.xy, 3).tolist()} m")
 
 
 @app.command()
@@ -67,41 +74,18 @@ def trial(
     out: str = typer.Option("runs/trial", help="directory to write periods.csv, networks.npz, manifest.json"),
 ) -> None:
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
-    from khepera_emo import results
-    from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS, check_period
-    from khepera_emo.report import last_half_means
-    from khepera_emo.trial import run_batch
-
-    names = list(PAPER_CONTROLLERS) if controller == ["all"] else controller
-    unknown = [name for name in names if name not in CONTROLLERS]
-    if unknown:
-        fail(f"unknown controller {unknown[0]!r}: expected one of {', '.join(CONTROLLERS)} (or 'all')")
-    if steps <= 0:
-        fail(f"--steps={steps}: expected a positive number of steps")
-    if trials <= 0:
-        fail(f"--trials={trials}: expected a positive number of trials")
-    if seed < 0:
-        fail(f"--seed={seed}: expected a non-negative integer")
-    period = min(period, steps)
-    try:
-        check_period(period, steps)
-    except ValueError as error:
-        fail(f"--{error}")
-    try:
-        staging = results.staging_dir(out)
-    except OSError as error:
-        fail(f"--out={out!r} is not writable: {error}")
-    robots_controllers = [name for name in names for _ in range(trials)]
-    trial_numbers = [k for _ in names for k in range(trials)]
     from tqdm import tqdm
 
-    with tqdm(total=steps, unit="step", desc=f"{len(robots_controllers)} robots", disable=None) as bar:
-        result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, progress=bar.update)
-    settings = {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
-    results.write_trial(staging, result, settings, robots_controllers, trial_numbers)
-    results.publish(staging, out)
+    from khepera_emo.report import last_half_means
+    from khepera_emo.trial import run_trials
+
+    with tqdm(total=steps, unit="step", disable=None) as bar:
+        try:
+            result = run_trials(controller, steps, trials, period, seed, out, progress=bar.update)
+        except (OSError, ValueError) as error:
+            fail(str(error))
     table = last_half_means(result.periods)
-    typer.echo(f"last-half means over {trials} trial(s) of {steps} steps (periods of {period}):")
+    typer.echo(f"last-half means over {trials} trial(s) of {steps} steps (periods of {min(period, steps)}):")
     typer.echo(table.to_string(float_format=lambda v: f"{v:.3f}"))
     typer.echo(f"written to {out}/")
 
@@ -156,8 +140,8 @@ def experiment(
     except ValueError as error:
         fail(str(error))
     directory = resume or out or f"runs/{preset}"
-    try:
-        run = experiment_lib.run_experiment(
+    _run_then_point_to_report(
+        lambda: experiment_lib.run_experiment(
             config,
             directory,
             resume=resume is not None,
@@ -165,10 +149,9 @@ def experiment(
             backend=backend,
             address=address,
             allow_code_change=allow_code_change,
-        )
-    except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
-        fail(str(error))
-    typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run}")
+        ),
+        "/periods.csv",
+    )
 
 
 @app.command()
@@ -208,8 +191,8 @@ def baseline(
     options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
     options |= {"perception": perception, "reinforcement": reinforcement, "workers": workers, "out": directory}
     command = shlex.join(["khepera-emo", "baseline", *(f"--{k}={v}" for k, v in options.items())])
-    try:
-        run = baseline_lib.run_baseline(
+    _run_then_point_to_report(
+        lambda: baseline_lib.run_baseline(
             algo,
             steps,
             seed,
@@ -223,10 +206,10 @@ def baseline(
             force=force,
             command=command,
             allow_code_change=allow_code_change,
-        )
-    except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
-        fail(str(error))
-    typer.echo(f"finished: {run}/periods.csv; next: khepera-emo report {run} --beside <an experiment run>")
+        ),
+        "/periods.csv",
+        " --beside <an experiment run>",
+    )
 
 
 @app.command()
@@ -283,14 +266,15 @@ def sweep(
     if workers is not None and workers < 0:
         fail(f"--workers={workers}: expected an integer >= 0 (0: one per CPU)")
     try:
-        if resume is not None:
-            spec, directory = None, resume
-        else:
-            spec, directory = sweep_lib.load_sweep(sweep_file), out or "runs/sweep"
-        options = {"out": directory, "backend": backend, "workers": workers}
-        given = [f"--{key}={value}" for key, value in options.items() if value is not None]
-        command = shlex.join(["khepera-emo", "sweep", str(sweep_file), *given]) if resume is None else None
-        run = sweep_lib.run_sweep(
+        spec = None if resume is not None else sweep_lib.load_sweep(sweep_file)
+    except _RUN_ERRORS as error:
+        fail(str(error))
+    directory = resume or out or "runs/sweep"
+    options = {"out": directory, "backend": backend, "workers": workers}
+    given = [f"--{key}={value}" for key, value in options.items() if value is not None]
+    command = shlex.join(["khepera-emo", "sweep", str(sweep_file), *given]) if resume is None else None
+    _run_then_point_to_report(
+        lambda: sweep_lib.run_sweep(
             spec,
             directory,
             resume=resume is not None,
@@ -301,9 +285,7 @@ def sweep(
             allow_code_change=allow_code_change,
             command=command,
         )
-    except (FileExistsError, FileNotFoundError, RuntimeError, ValueError) as error:
-        fail(str(error))
-    typer.echo(f"finished: {run}; next: khepera-emo report {run}")
+    )
 
 
 @app.command()

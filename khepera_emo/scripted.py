@@ -160,6 +160,67 @@ def opened_windows(windows_left_before: np.ndarray, windows_left_after: np.ndarr
     return np.maximum(windows_left_before - windows_left_after, 0).sum(axis=1)
 
 
+@dataclasses.dataclass
+class Rollout:
+    """What a scripted forager did through the composer door (`demo_rollout`).
+
+    Attributes:
+        energy: (T,) E after each step; T is the steps run (fewer than asked when the episode ended).
+        windows: release windows opened.
+        collisions: steps in contact.
+        lamps_lit: (n_lamps,) which lamps were lit at the end.
+        alive: the robot's battery was not empty at the end.
+        xy: (2,) its final position, m.
+        control_dt: seconds per step.
+    """
+
+    energy: np.ndarray
+    windows: int
+    collisions: int
+    lamps_lit: np.ndarray
+    alive: bool
+    xy: np.ndarray
+    control_dt: float
+
+
+def demo_rollout(steps: int, seed: int) -> Rollout:
+    """`khepera-emo demo`: a forager touring the three lamps drives `task.make_env(seed)` for `steps` steps.
+
+    Raises:
+        ValueError: steps < 1 or seed < 0 (named).
+    """
+    from khepera_emo.task import make_env  # the composer door: only this demo of the module needs it
+
+    if steps <= 0:
+        raise ValueError(f"--steps={steps}: expected a positive number of steps")
+    if seed < 0:
+        raise ValueError(f"--seed={seed}: expected a non-negative integer")
+    env = make_env(seed=seed)
+    timestep = env.reset()
+    readings = env.task.robot.readings
+    forager = Forager(lamps=(0, 1, 2), eat_below=0.9)
+    layout = env.task.core.layout
+    collisions = windows = 0
+    energy = []
+    for _ in range(steps):
+        timestep = env.step(forager.act(readings, 0, layout))
+        before, readings = readings, env.task.robot.readings
+        collisions += int(readings.collision[0])
+        windows += int((readings.window_open[0] & ~before.window_open[0]).sum())
+        energy.append(readings.energy[0])
+        if timestep.last():
+            break
+    return Rollout(
+        energy=np.asarray(energy),
+        windows=windows,
+        collisions=collisions,
+        lamps_lit=readings.lamp_lit[0].copy(),
+        alive=not bool(readings.dead[0]),
+        xy=readings.xy[0].copy(),
+        control_dt=float(env.task.config.control_dt),
+    )
+
+
 def standing_still(obs: world_lib.Observation, robot: int, layout) -> np.ndarray:
     """The policy that never moves."""
     del obs, robot, layout  # Unused.

@@ -8,6 +8,7 @@ schedules such batches; the `khepera-emo trial` command runs one.
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -218,3 +219,62 @@ def run_batch(
     )
     batch.run(progress=progress, on_step=on_step)
     return batch.result()
+
+
+def run_trials(
+    controllers: Sequence[str],
+    steps: int,
+    trials: int,
+    period: int,
+    seed: int,
+    out: str | os.PathLike,
+    progress: Callable[[int], None] | None = None,
+) -> BatchResult:
+    """`khepera-emo trial`: runs `trials` trials of each controller in one batch and writes the trial directory
+    (periods.csv, networks.npz, manifest.json), whole, at `out` (`results.write_trial`, published at once).
+
+    Args:
+        controllers: controller names (`config.CONTROLLERS`), or ["all"] for the paper's five.
+        steps: control steps per trial.
+        trials: trials per controller.
+        period: steps per statistics period (clipped to `steps`; `config.check_period`).
+        seed: the seed every robot's streams are spawned from.
+        out: the directory to write (replaced whole).
+        progress: called with the steps done since its last call.
+
+    Returns:
+        The batch's result.
+
+    Raises:
+        ValueError: an unknown controller or a bad count, naming the option (--steps=0: ...).
+        OSError: `out` is not writable (named).
+    """
+    from khepera_emo import results
+    from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS, check_period
+
+    names = list(PAPER_CONTROLLERS) if list(controllers) == ["all"] else list(controllers)
+    unknown = [name for name in names if name not in CONTROLLERS]
+    if unknown:
+        raise ValueError(f"unknown controller {unknown[0]!r}: expected one of {', '.join(CONTROLLERS)} (or 'all')")
+    if steps <= 0:
+        raise ValueError(f"--steps={steps}: expected a positive number of steps")
+    if trials <= 0:
+        raise ValueError(f"--trials={trials}: expected a positive number of trials")
+    if seed < 0:
+        raise ValueError(f"--seed={seed}: expected a non-negative integer")
+    period = min(period, steps)
+    try:
+        check_period(period, steps)
+    except ValueError as error:
+        raise ValueError(f"--{error}") from None
+    try:
+        staging = results.staging_dir(out)
+    except OSError as error:
+        raise OSError(f"--out={str(out)!r} is not writable: {error}") from None
+    robots_controllers = [name for name in names for _ in range(trials)]
+    trial_numbers = [k for _ in names for k in range(trials)]
+    result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, progress=progress)
+    settings = {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
+    results.write_trial(staging, result, settings, robots_controllers, trial_numbers)
+    results.publish(staging, out)
+    return result
