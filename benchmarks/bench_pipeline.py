@@ -47,7 +47,7 @@ from common import (
     top_functions,
 )
 
-from khepera_emo.config import PRESETS
+from khepera_emo.experiment_config import PRESETS
 from khepera_emo.trial import TrialBatch
 
 SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))

@@ -26,7 +26,7 @@ class ControllerAgent:
 
     Args:
         env: an environment from `task.make_env` (the agent tells its task when it selects a behaviour).
-        controller: a name of `config.CONTROLLERS`.
+        controller: a name of `controllers.CONTROLLERS`.
         seed: the seed of the robot's agent stream (use the env's seed for the runner's robot 0).
         controller_config, emotion_config: the learner's and the emotion model's parameters (default: config's).
     """

@@ -34,7 +34,8 @@ import numpy as np
 import pandas as pd
 
 from khepera_emo import results
-from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS, check_period
+from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+from khepera_emo.periods import check_period
 from khepera_emo.wallclock import WallClock
 
 ALGORITHMS = ("dqn", "ppo")
@@ -176,7 +177,7 @@ def train_trial(
 
 def _trial_job(run_dir: str, trial: int) -> int:
     """One trial of a run directory (a worker's job): trains it and writes its part and model."""
-    from khepera_emo.config import recorded_configs
+    from khepera_emo.overrides import recorded_configs
 
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
@@ -236,7 +237,7 @@ def run_baseline(
         FileNotFoundError: resume without a run in `out`.
         RuntimeError: a resume whose code or configs changed (named), without allow_code_change.
     """
-    from khepera_emo.config import resolved_configs
+    from khepera_emo.overrides import resolved_configs
 
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"

@@ -40,7 +40,7 @@ import pandas as pd
 from scipy import stats
 
 from khepera_emo import sweep as sweep_lib
-from khepera_emo.config import CONTROLLERS
+from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.periods import STATISTICS, last_half
 
 LEVEL = 0.95

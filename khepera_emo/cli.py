@@ -112,15 +112,16 @@ def experiment(
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
     import dataclasses
 
-    from khepera_emo import config as config_lib
     from khepera_emo import experiment as experiment_lib
+    from khepera_emo import experiment_config as experiment_config_lib
+    from khepera_emo import overrides as overrides_lib
 
     if backend not in ("local", "ray"):
         fail(f"--backend={backend!r}: expected local or ray")
-    if preset not in config_lib.PRESETS:
-        fail(f"unknown preset {preset!r}: expected one of {', '.join(config_lib.PRESETS)}")
+    if preset not in experiment_config_lib.PRESETS:
+        fail(f"unknown preset {preset!r}: expected one of {', '.join(experiment_config_lib.PRESETS)}")
     try:
-        config = config_lib.PRESETS[preset]
+        config = experiment_config_lib.PRESETS[preset]
         changes = {
             key: value
             for key, value in {
@@ -130,7 +131,7 @@ def experiment(
                 "seed": seed,
                 "workers": workers,
                 "controllers": tuple(controllers) if controllers else None,
-                "overrides": tuple(config_lib.parse_override(text) for text in set_) if set_ else None,
+                "overrides": tuple(overrides_lib.parse_override(text) for text in set_) if set_ else None,
             }.items()
             if value is not None
         }
@@ -308,7 +309,7 @@ def budget(
 
     from tqdm import tqdm
 
-    from khepera_emo import config as config_lib
+    from khepera_emo import overrides as overrides_lib
     from khepera_emo import scripted
 
     if oracle_robots < 0 or random_robots < 0 or steps < 1 or period < 1 or steps % period or seed < 0:
@@ -317,10 +318,10 @@ def budget(
             f"--seed={seed}: expected counts >= 0, steps >= 1, a period dividing steps and a seed >= 0"
         )
     try:
-        overrides = tuple(config_lib.parse_override(text) for text in set_ or ())
+        overrides = tuple(overrides_lib.parse_override(text) for text in set_ or ())
         if any(not key.startswith("world.") for key, _ in overrides):
             raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
-        world = config_lib.section_configs(overrides)["world"]
+        world = overrides_lib.section_configs(overrides)["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
             budgets = scripted.run_at_triggers(
                 oracle_robots,
@@ -359,8 +360,8 @@ def inspect(
     import shlex
     import sys
 
-    from khepera_emo import config as config_lib
     from khepera_emo import inspection
+    from khepera_emo import overrides as overrides_lib
 
     if robots < 1 or steps < 1 or seed < 0:
         fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
@@ -370,7 +371,7 @@ def inspect(
     if set_ and not scripted_source:
         fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
     try:
-        configs = config_lib.section_configs(tuple(config_lib.parse_override(t) for t in set_ or ()))
+        configs = overrides_lib.section_configs(tuple(overrides_lib.parse_override(t) for t in set_ or ()))
         result = inspection.inspect_run(
             source if scripted_source else pathlib.Path(source),
             robots=robots,

@@ -28,7 +28,7 @@ def record(
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
     from khepera_emo import recording, results
-    from khepera_emo.config import CONTROLLERS
+    from khepera_emo.controllers import CONTROLLERS
 
     if controller not in CONTROLLERS:
         fail(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")

@@ -19,13 +19,14 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from khepera_emo import behaviors
-from khepera_emo.config import ControllerConfig, EmotionConfig, check_robot_emotions, controller_spec
-from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.config import ControllerConfig, EmotionConfig, check_robot_emotions
+from khepera_emo.controllers import controller_spec
+from khepera_emo.emotion import EmotionModel, EmotionState, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.qnetworks import N_STATE, QNetworks
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
 
-__all__ = ["Coordinator", "Decision", "Sensed"]
+__all__ = ["Coordinator", "Decision", "Perception", "Sensed", "perceive"]
 
 
 @dataclasses.dataclass
@@ -70,11 +71,48 @@ class Decision:
     hormones: np.ndarray
 
 
+@dataclasses.dataclass
+class Perception:
+    """One control step of the emotion model and the trigger detector (SPEC §4, §5, §8), per robot.
+
+    Attributes:
+        state: the emotion model's state (`emotion.EmotionState`: feelings, hormones, intensities, dominant).
+        emotion_reward: (N,) R_e (Eq. 12–13).
+        sensation_reward: (N,) R_s (Eq. 14).
+        triggered: (N,) bool, the controller runs now.
+        cause: (N,) `triggering.TriggerCause` values (0 where none).
+    """
+
+    state: EmotionState
+    emotion_reward: np.ndarray
+    sensation_reward: np.ndarray
+    triggered: np.ndarray
+    cause: np.ndarray
+
+
+def perceive(
+    emotions: EmotionModel, detector: EventDetector, sensations: np.ndarray, force: np.ndarray | None = None
+) -> Perception:
+    """The perception steps every decision starts with — the coordinator's and Coordinate-v0's alike: the emotion
+    model on the sensations, both reinforcements, then the detector on the dominant emotion.
+
+    Args:
+        emotions, detector: the robots' emotion model and trigger detector, each stepped once.
+        sensations: (N, 8) the world's sensations at this step.
+        force: None, or (N,) bool: robots that trigger now whatever the detector says (FORCED).
+    """
+    state = emotions.step(sensations, validate=False)
+    emotion_reward = emotion_reinforcement(state)
+    sensation_reward = sensation_reinforcement(sensations, validate=False)
+    triggered, cause = detector.update(state.dominant, state.dominant_intensity, force=force, validate=False)
+    return Perception(state, emotion_reward, sensation_reward, triggered, cause)
+
+
 class Coordinator:
     """The batched adaptive controller: emotion model, triggering, Q-networks, Boltzmann selection.
 
     Args:
-        controllers: one controller name per robot (see `config.CONTROLLERS`).
+        controllers: one controller name per robot (see `controllers.CONTROLLERS`).
         seed: the experiment's seed.
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         controller_config: learning and triggering parameters.
@@ -194,10 +232,10 @@ class Coordinator:
             The decision; `behaviour` is what drives each robot now. The caller tells the world which robots
             selected (`triggered`) so their restlessness resets.
         """
-        state = self.emotions.step(sensations, validate=False)
-        emotion_reward = emotion_reinforcement(state)
-        reward = np.where(self._emotion_reward, emotion_reward, sensation_reinforcement(sensations, validate=False))
-        triggered, cause = self.detector.update(state.dominant, state.dominant_intensity, force=force, validate=False)
+        perception = perceive(self.emotions, self.detector, sensations, force)
+        state, emotion_reward = perception.state, perception.emotion_reward
+        triggered, cause = perception.triggered, perception.cause
+        reward = np.where(self._emotion_reward, emotion_reward, perception.sensation_reward)
         smdp = self.config.targets == "smdp"
         if smdp:  # the running behaviour earns this step's reinforcement
             self._run_return += self._run_discount * reward

@@ -35,13 +35,9 @@ import numpy as np
 import pandas as pd
 
 from khepera_emo import checkpoint, results
-from khepera_emo.config import (
-    ExperimentConfig,
-    config_from_manifest,
-    controller_spec,
-    recorded_configs,
-    resolved_configs,
-)
+from khepera_emo.controllers import controller_spec
+from khepera_emo.experiment_config import ExperimentConfig, config_from_manifest
+from khepera_emo.overrides import recorded_configs, resolved_configs
 from khepera_emo.trial import TrialBatch
 from khepera_emo.wallclock import WallClock
 

@@ -34,15 +34,9 @@ import pandas as pd
 
 from khepera_emo import results, scripted
 from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.config import (
-    DOMINANT_NAMES,
-    FEELING_NAMES,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-    recorded_configs,
-)
+from khepera_emo.config import DOMINANT_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.controller import Coordinator
+from khepera_emo.overrides import recorded_configs
 from khepera_emo.trial import control_step
 from khepera_emo.triggering import TriggerCause
 from khepera_emo.world import BatchedWorld
@@ -96,20 +90,26 @@ class Inspection:
 
 def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The run's configs (its manifest's, never today's defaults) and its controller's final networks, one row per
-    trial."""
-    manifest_path, networks_path = run / "manifest.json", run / "networks.npz"
-    if not manifest_path.is_file() or not networks_path.is_file():
-        raise ValueError(f"{str(run)!r}: expected a run directory with manifest.json and networks.npz")
-    manifest = json.loads(manifest_path.read_text())
-    configs = recorded_configs(manifest)
-    with np.load(networks_path, allow_pickle=False) as networks:
-        rows = np.flatnonzero(networks["controller"] == controller)
-        if not len(rows):
-            found = sorted(set(networks["controller"].tolist()))
-            raise ValueError(f"controller={controller!r}: {str(run)!r} holds networks of {found}")
-        order = rows[np.argsort(networks["trial"][rows])]
-        weights = {"hidden": networks["hidden"][order], "output": networks["output"][order]}
-    return configs, weights
+    trial: from networks.npz, or, in a run not yet finished (a sweep's setting before the whole sweep ends), from the
+    parts of its finished batches (the same layout)."""
+    manifest_path = run / "manifest.json"
+    sources = [run / "networks.npz"] if (run / "networks.npz").is_file() else sorted((run / "parts").glob("*.npz"))
+    if not manifest_path.is_file() or not sources:
+        raise ValueError(
+            f"{str(run)!r}: expected a run directory with manifest.json and networks.npz (or finished batches' parts)"
+        )
+    configs = recorded_configs(json.loads(manifest_path.read_text()))
+    tables = []
+    for path in sources:
+        with np.load(path, allow_pickle=False) as networks:
+            tables.append({key: networks[key] for key in ("hidden", "output", "controller", "trial")})
+    joined = {key: np.concatenate([t[key] for t in tables]) for key in tables[0]}
+    rows = np.flatnonzero(joined["controller"] == controller)
+    if not len(rows):
+        found = sorted(set(joined["controller"].tolist()))
+        raise ValueError(f"controller={controller!r}: {str(run)!r} holds networks of {found}")
+    order = rows[np.argsort(joined["trial"][rows])]
+    return configs, {"hidden": joined["hidden"][order], "output": joined["output"][order]}
 
 
 def inspect_run(

@@ -6,10 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from khepera_emo.config import (
-    EMOTION_NAMES,
-    FEELING_NAMES,
-)
+from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES
 
 FORMAT_VERSION = 1
 METADATA_NAME = "khepera-emo"

@@ -6,6 +6,8 @@ One row per (controller, trial, period), as `experiment.load_periods` gives it. 
 
 from __future__ import annotations
 
+import numbers
+
 import pandas as pd
 
 STATISTICS = ("emotion", "events_pct", "energy", "collisions_pct", "distance")
@@ -28,3 +30,17 @@ def last_half(periods: pd.DataFrame) -> pd.DataFrame:
     half = periods[periods["period"] > n_periods // 2]
     columns = [c for c in (*STATISTICS, *EXTRA) if c in half]
     return half.groupby(["controller", "trial"], sort=False)[columns].mean().reset_index()
+
+
+DISTANCE_INTERVAL = 100  # steps per bounding-box interval of the distance statistic (§3.5)
+
+
+def check_period(period: int, steps: int) -> None:
+    """The one rule for statistics periods: a positive multiple of the distance interval that divides the steps.
+
+    Raises:
+        ValueError: naming the period and what was expected.
+    """
+    whole = isinstance(period, numbers.Integral) and not isinstance(period, bool) and period > 0
+    if not whole or period % DISTANCE_INTERVAL or steps % period:
+        raise ValueError(f"period={period!r}: expected a multiple of {DISTANCE_INTERVAL} that divides steps={steps}")

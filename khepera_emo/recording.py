@@ -46,14 +46,8 @@ from mcap.writer import CompressionType, Writer
 
 from khepera_emo import behaviors, results, trial
 from khepera_emo import model as model_lib
-from khepera_emo.config import (
-    EMOTION_NAMES,
-    FEELING_NAMES,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-    controller_spec,
-)
+from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.controllers import controller_spec
 from khepera_emo.log_schemas import (
     FORMAT_VERSION,
     METADATA_NAME,
@@ -246,7 +240,7 @@ def record(
 
     Args:
         out: the .mcap file to write (its directory is created).
-        controller: a name of `config.CONTROLLERS`.
+        controller: a name of `controllers.CONTROLLERS`.
         steps: control steps (a multiple of 100).
         seed: the seed of the robot's random streams (it is robot 0 of that seed).
         initial_weights: networks to start from, one row (`trained_weights`); default fresh ones.

@@ -66,13 +66,14 @@ MODELS_DIR = PACKAGE_DIR.parent / "models"
 
 
 def code_hash() -> str:
-    """SHA-256 of the code and models a run executes: every khepera_emo/*.py and models/*.xml, by path and bytes.
+    """SHA-256 of the code and models a run executes: every Python file of the package (its subpackages too) and
+    models/*.xml, by path and bytes.
 
     A run records it in its manifest; resuming compares it with the code as it is now. A content hash, not the
     git commit: committing a run in progress moves the commit without changing what runs.
     """
     digest = hashlib.sha256()
-    files = sorted(PACKAGE_DIR.glob("*.py")) + sorted(MODELS_DIR.glob("*.xml"))
+    files = sorted(PACKAGE_DIR.rglob("*.py")) + sorted(MODELS_DIR.glob("*.xml"))
     for path in files:
         digest.update(str(path.relative_to(PACKAGE_DIR.parent)).encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
@@ -108,6 +109,14 @@ def resume_manifest(run: pathlib.Path, force: bool, kind: str | None = None) -> 
     return manifest
 
 
+def code_difference(manifest: dict) -> str | None:
+    """How the code differs from the code a run or sweep started with (its manifest's "code_hash"), or None."""
+    recorded, current = manifest.get("code_hash"), code_hash()
+    if recorded == current:
+        return None
+    return f"code hash of khepera_emo/ and models/: run {recorded or 'not recorded'}, now {current}"
+
+
 def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, allow_changes: bool) -> list[str]:
     """What differs between a run's manifest and what would run now; raises unless changes are allowed.
 
@@ -127,11 +136,8 @@ def check_resumable(run: os.PathLike | str, manifest: dict, resolved_now: dict, 
     Raises:
         RuntimeError: a difference, and changes not allowed; the message names each and the flag.
     """
-    differences = []
-    recorded = manifest.get("code_hash")
-    current = code_hash()
-    if recorded != current:
-        differences.append(f"code hash of khepera_emo/ and models/: run {recorded or 'not recorded'}, now {current}")
+    changed = code_difference(manifest)
+    differences = [changed] if changed else []
     then = manifest.get("resolved", {})
     for section in sorted(set(then) | set(resolved_now)):
         old, new = then.get(section, {}), resolved_now.get(section, {})

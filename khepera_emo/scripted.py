@@ -332,7 +332,7 @@ def run_at_triggers(
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
-    The random coordinator is the `random` controller (`config.CONTROLLERS`): the same triggers, uniform choices.
+    The random coordinator is the `random` controller (`controllers.CONTROLLERS`): the same triggers, uniform choices.
     A robot that dies is recharged and respawned as in a learning trial (SPEC §2), and the death counted.
 
     Args:

@@ -15,7 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.config import DISTANCE_INTERVAL, DOMINANT_NAMES
+from khepera_emo.config import DOMINANT_NAMES
+from khepera_emo.periods import DISTANCE_INTERVAL
 from khepera_emo.triggering import TriggerCause
 
 MM_PER_M = 1000.0

@@ -2,7 +2,7 @@
 
 A sweep file (TOML) states the scale every setting runs at, the overrides they share, and what varies::
 
-    [experiment]                   # ExperimentConfig fields; `preset` starts from one of config.PRESETS
+    [experiment]                   # ExperimentConfig fields; `preset` starts from one of experiment_config.PRESETS
     preset = "quick"
     controllers = ["emotional", "nonemotional-perception", "nonemotional-reinforcement",
                    "nonemotional-triggering", "nonemotional", "random"]
@@ -47,7 +47,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from khepera_emo import results
-from khepera_emo.config import PRESETS, ExperimentConfig, parse_override, section_configs
+from khepera_emo.experiment_config import PRESETS, ExperimentConfig
+from khepera_emo.overrides import parse_override, section_configs
 
 FORMAT = "khepera-emo-sweep/1"
 _TABLES = {"experiment", "base", "vary", "setting", "margins", "budget"}
@@ -346,11 +347,11 @@ def run_sweep(
             raise FileExistsError(
                 f"the sweep in {str(out)!r} is finished: to run it again, give its file with --out and --force"
             )
-        if manifest.get("code_hash") != results.code_hash() and not allow_code_change:
+        changed = results.code_difference(manifest)
+        if changed and not allow_code_change:
             raise RuntimeError(
-                f"the code changed since the sweep in {str(out)!r} started (khepera_emo/ and models/ hash "
-                f"{manifest.get('code_hash', '?')[:12]}…, now {results.code_hash()[:12]}…): settings not yet "
-                "started would run other code; use --allow-code-change to go on"
+                f"the code changed since the sweep in {str(out)!r} started ({changed}): settings not yet started "
+                "would run other code; use --allow-code-change to go on"
             )
     else:
         results.fresh_out(out, force)
@@ -371,18 +372,15 @@ def run_sweep(
     runs, jobs, done, total = [], [], 0, 0
     directories = [entry["dir"] for entry in manifest["settings"]]  # as recorded, never recomputed
     for setting, directory in zip(sweep.settings, directories, strict=True):
-        run = out / directory
-        run_manifest_path = run / "manifest.json"
-        if run_manifest_path.exists():
-            run_manifest = json.loads(run_manifest_path.read_text())
-            if run_manifest["state"] == "finished":
-                continue
+        config = setting_config(sweep, setting)
+        try:  # a started setting resumes, as `experiment --resume` would resume it
             run, run_manifest = experiment_lib.open_run(
-                setting_config(sweep, setting), run, resume=True, allow_code_change=allow_code_change
+                config, out / directory, resume=True, allow_code_change=allow_code_change
             )
-        else:  # not started (a sweep killed while it set its settings up, maybe mid-way): start it afresh
-            config = setting_config(sweep, setting)
-            run, run_manifest = experiment_lib.open_run(config, run, force=True, backend=backend)
+        except FileExistsError:  # finished
+            continue
+        except FileNotFoundError:  # not started (a sweep killed while it set its settings up): start it afresh
+            run, run_manifest = experiment_lib.open_run(config, out / directory, force=True, backend=backend)
         pending, done_here, total_here = experiment_lib.pending_jobs(run, run_manifest)
         runs.append(run)
         jobs += pending

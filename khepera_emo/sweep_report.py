@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 
 from khepera_emo import sweep as sweep_lib
 from khepera_emo.claims import LEARN_PARTS, claim_verdicts, p_text
-from khepera_emo.config import section_configs
+from khepera_emo.overrides import section_configs
 from khepera_emo.periods import STATISTICS
 
 

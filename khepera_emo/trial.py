@@ -68,7 +68,7 @@ class TrialBatch:
     same arguments continues bit for bit (the experiment's checkpoints).
 
     Args:
-        controllers: the controller of each robot (names of `config.CONTROLLERS`).
+        controllers: the controller of each robot (names of `controllers.CONTROLLERS`).
         steps: control steps per trial (a multiple of `period`).
         period: steps per statistics period (a multiple of 100).
         seed: the experiment's seed.
@@ -190,7 +190,7 @@ def run_batch(
     """Runs one trial per robot, all stepped together, from a fresh start, to the end (see `TrialBatch`).
 
     Args:
-        controllers: one controller name per robot (`config.CONTROLLERS`).
+        controllers: one controller name per robot (`controllers.CONTROLLERS`).
         steps: control steps per trial.
         period: steps per statistics period (`config.check_period`).
         seed: the seed every robot's streams are spawned from (SPEC §2).
@@ -234,7 +234,7 @@ def run_trials(
     (periods.csv, networks.npz, manifest.json), whole, at `out` (`results.write_trial`, published at once).
 
     Args:
-        controllers: controller names (`config.CONTROLLERS`), or ["all"] for the paper's five.
+        controllers: controller names (`controllers.CONTROLLERS`), or ["all"] for the paper's five.
         steps: control steps per trial.
         trials: trials per controller.
         period: steps per statistics period (clipped to `steps`; `config.check_period`).
@@ -250,7 +250,8 @@ def run_trials(
         OSError: `out` is not writable (named).
     """
     from khepera_emo import results
-    from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS, check_period
+    from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS
+    from khepera_emo.periods import check_period
 
     names = list(PAPER_CONTROLLERS) if list(controllers) == ["all"] else list(controllers)
     unknown = [name for name in names if name not in CONTROLLERS]

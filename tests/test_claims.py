@@ -11,7 +11,7 @@ from scipy import stats
 
 from khepera_emo import claims, report
 from khepera_emo.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
-from khepera_emo.config import CONTROLLERS
+from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.sweep import Margins
 
 

@@ -8,8 +8,9 @@ from typer.testing import CliRunner
 
 from khepera_emo.agent import ControllerAgent
 from khepera_emo.cli import app
-from khepera_emo.config import CONTROLLERS, PAPER_CONTROLLERS, EmotionConfig
+from khepera_emo.config import EmotionConfig
 from khepera_emo.controller import Coordinator
+from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS
 from khepera_emo.task import make_env
 from khepera_emo.trial import control_step, run_batch
 from khepera_emo.triggering import TriggerCause

@@ -20,8 +20,9 @@ from typer.testing import CliRunner
 from khepera_emo import experiment as experiment_lib
 from khepera_emo import results
 from khepera_emo.cli import app
-from khepera_emo.config import PRESETS, ExperimentConfig, parse_override
 from khepera_emo.experiment import plan_batches, run_experiment
+from khepera_emo.experiment_config import PRESETS, ExperimentConfig
+from khepera_emo.overrides import parse_override
 from khepera_emo.report import confidence_interval, table4, write_report
 from khepera_emo.statistics import PeriodStatistics
 
@@ -303,7 +304,7 @@ def test_config_validation():
 @pytest.fixture
 def sixth_controller():
     """A sixth controller put first in CONTROLLERS (where a list position would shift every other one's seeds)."""
-    from khepera_emo.config import CONTROLLERS, ControllerSpec
+    from khepera_emo.controllers import CONTROLLERS, ControllerSpec
 
     saved = dict(CONTROLLERS)
     sixth = ControllerSpec(6, "sensations", "emotion", "interval", paper=False)
@@ -317,7 +318,7 @@ def sixth_controller():
 def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controller):
     """Adding a controller (first in the dict, run in the same batches) leaves every other trial as it was, and
     the report still finds the paper's event and interval controllers from their specs."""
-    from khepera_emo.config import CONTROLLERS, ControllerSpec
+    from khepera_emo.controllers import CONTROLLERS, ControllerSpec
     from khepera_emo.report import verdicts
 
     base = dataclasses.replace(TINY, controllers=("emotional", "nonemotional"), steps=600)

@@ -13,8 +13,9 @@ import torch
 from khepera_emo import behaviors, checkpoint
 from khepera_emo import gym as kgym
 from khepera_emo.agent import ControllerAgent
-from khepera_emo.config import ControllerConfig, WorldConfig, parse_override, section_configs
+from khepera_emo.config import ControllerConfig, WorldConfig
 from khepera_emo.controller import Coordinator
+from khepera_emo.overrides import parse_override, section_configs
 from khepera_emo.qnetworks import N_INPUTS, QNetworks
 from khepera_emo.task import make_env
 from khepera_emo.trial import TrialBatch, control_step, run_batch

@@ -1,6 +1,6 @@
 """Does the emotional controller learn the task? (issue 9): emotional against the random coordinator, fixed seeds.
 
-The random coordinator (`config.CONTROLLERS["random"]`) selects at the same emotional triggers, uniformly at
+The random coordinator (`controllers.CONTROLLERS["random"]`) selects at the same emotional triggers, uniformly at
 random; a controller that learned to feed keeps more energy and dies less often over the last half of its trials.
 The committed measurement at a larger scale is `results/learning-500k/` (README, "Does it learn?").
 """

@@ -1,0 +1,77 @@
+"""The controllers compared (the paper's Table 3, and ours beside them), each a `ControllerSpec` with its stream id."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of Table 3 (or one of ours beside them).
+
+    Attributes:
+        stream: the controller's block of robot ids, and so of random streams (SPEC §2): trial t of this
+            controller is robot `stream × experiment.ROBOTS_PER_CONTROLLER + t`. Unique per controller and never
+            reused: it, not the controller's place in CONTROLLERS, keeps a trial's trajectory when controllers
+            are added or reordered.
+        perception: "feelings" (emotional perception: the emotion model's feelings) or "sensations".
+        reinforcement: "emotion" (R_e, Eq. 12–13) or "sensation" (R_s, Eq. 14).
+        triggering: "event" (§3.4.3's emotion events) or "interval" (every 35 steps).
+        learning: False for a baseline that never learns: its networks stay at 0 and Boltzmann selection over
+            equal values picks uniformly at random.
+        paper: one of the paper's five controllers (Table 3): the default experiment runs these, and the report's
+            verdicts compare them.
+    """
+
+    stream: int
+    perception: str
+    reinforcement: str
+    triggering: str
+    learning: bool = True
+    paper: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.stream, int) or isinstance(self.stream, bool) or self.stream < 0:
+            raise ValueError(f"stream={self.stream!r}: expected a non-negative integer")
+        for name, valid in (
+            ("perception", PERCEPTIONS),
+            ("reinforcement", REINFORCEMENTS),
+            ("triggering", ("event", "interval")),
+        ):
+            if getattr(self, name) not in valid:
+                raise ValueError(f"{name}={getattr(self, name)!r}: expected one of {valid}")
+
+
+# Table 3 of the paper, plus a random baseline with the emotional controller's triggering (issue 4's test).
+# A new controller takes a new stream id; the ids below must never change (they are every trial's seeds).
+CONTROLLERS: dict[str, ControllerSpec] = {
+    "emotional": ControllerSpec(0, "feelings", "emotion", "event"),
+    "nonemotional-perception": ControllerSpec(1, "sensations", "emotion", "event"),
+    "nonemotional-reinforcement": ControllerSpec(2, "feelings", "sensation", "event"),
+    "nonemotional-triggering": ControllerSpec(3, "feelings", "emotion", "interval"),
+    "nonemotional": ControllerSpec(4, "sensations", "sensation", "interval"),
+    "random": ControllerSpec(5, "feelings", "emotion", "event", learning=False, paper=False),
+}
+PAPER_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if spec.paper)
+
+
+def check_streams(names: Sequence[str]) -> None:
+    """Raises a ValueError when two of the named controllers share a stream id (their trials would share seeds)."""
+    owners: dict[int, str] = {}
+    for name in names:
+        stream = controller_spec(name).stream
+        if stream in owners and owners[stream] != name:
+            raise ValueError(
+                f"controllers {owners[stream]!r} and {name!r} share stream={stream}: expected one stream id each"
+            )
+        owners[stream] = name
+
+
+def controller_spec(name: str) -> ControllerSpec:
+    """The named controller; a ValueError lists the valid names."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}: expected one of {', '.join(CONTROLLERS)}")
+    return CONTROLLERS[name]

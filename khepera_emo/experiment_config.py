@@ -1,0 +1,85 @@
+"""One experiment's configuration (`ExperimentConfig`), its presets, and the config a run's manifest recorded."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Mapping
+from typing import Any
+
+from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, check_streams
+from khepera_emo.overrides import as_field_value, section_configs
+from khepera_emo.periods import check_period
+
+
+@dataclasses.dataclass(frozen=True)
+class ExperimentConfig:
+    """One experiment.
+
+    Attributes:
+        controllers: the controllers compared.
+        trials: trials per controller.
+        steps: control steps per trial.
+        period: steps per statistics period (a multiple of 100 dividing steps).
+        seed: the seed every robot's streams are spawned from.
+        workers: worker processes (local) or tasks at once (Ray); 0 means one per CPU.
+        max_batch: the most robots stepped together in one batch.
+        checkpoint_periods: periods between checkpoints of a batch.
+        overrides: `--set` values, "section.field" → value (sections: world, emotion, controller).
+    """
+
+    controllers: tuple[str, ...] = PAPER_CONTROLLERS
+    trials: int = 30
+    steps: int = 3_000_000
+    period: int = 50_000
+    seed: int = 1
+    workers: int = 0
+    max_batch: int = 75
+    checkpoint_periods: int = 1
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        unknown = [name for name in self.controllers if name not in CONTROLLERS]
+        if unknown or not self.controllers:
+            raise ValueError(f"controllers={list(self.controllers)!r}: expected names among {', '.join(CONTROLLERS)}")
+        check_streams(self.controllers)
+        for name in ("trials", "steps", "period", "max_batch", "checkpoint_periods"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
+        check_period(self.period, self.steps)
+        if not isinstance(self.workers, int) or self.workers < 0:
+            raise ValueError(f"workers={self.workers!r}: expected an integer >= 0 (0: one per CPU)")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
+        section_configs(self.overrides)  # validates the overrides
+
+    @property
+    def n_workers(self) -> int:
+        """Worker processes to use: `workers`, or this machine's CPU count when it is 0."""
+        return self.workers or os.cpu_count() or 1
+
+
+PRESETS: dict[str, ExperimentConfig] = {
+    # SPEC §10 exactly: 5 controllers × 30 trials × 3,000,000 steps, 60 periods of 50,000 steps.
+    "paper": ExperimentConfig(),
+    # About 10 minutes on 2 cores: the same 60-period structure, scaled.
+    "quick": ExperimentConfig(trials=4, steps=150_000, period=2_500, checkpoint_periods=6),
+    # About 30 s.
+    "smoke": ExperimentConfig(trials=2, steps=6_000, period=100, checkpoint_periods=10),
+    # A few seconds, for tests.
+    "tiny": ExperimentConfig(trials=1, steps=1_200, period=100, checkpoint_periods=3),
+}
+
+
+def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
+    """The ExperimentConfig a run directory's manifest recorded (its "config"), JSON lists back as tuples.
+
+    Raises:
+        KeyError: the manifest has no "config" (not an experiment's; `results.resume_manifest` checks this first).
+        ValueError: a recorded value that today's validation refuses (named).
+    """
+    data = dict(manifest["config"])
+    data["controllers"] = tuple(data["controllers"])
+    data["overrides"] = tuple((key, as_field_value(value)) for key, value in data["overrides"])
+    return ExperimentConfig(**data)

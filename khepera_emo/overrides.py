@@ -1,0 +1,89 @@
+"""`--set section.field=value`: parsing the overrides, the configs they resolve to, and the configs a manifest
+recorded (its "resolved")."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig, check_robot_emotions, replace_checked
+
+_SECTIONS = {"world": WorldConfig, "emotion": EmotionConfig, "controller": ControllerConfig}
+
+
+def as_field_value(value: Any) -> Any:
+    """A JSON value as a config field holds it."""
+    # JSON lists become tuples: the config dataclasses are frozen and hold tuples.
+    if isinstance(value, list):
+        return tuple(as_field_value(v) for v in value)
+    return value
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parses `--set key=value`: key "section.field" or a field name unique among the sections; value JSON.
+
+    Raises:
+        ValueError: no "=", an unknown or ambiguous key.
+    """
+    if "=" not in text:
+        raise ValueError(f"--set {text!r}: expected key=value, e.g. world.c_idle=2e-4")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    if "." not in key:
+        owners = [s for s, cls in _SECTIONS.items() if key in {f.name for f in dataclasses.fields(cls)}]
+        if len(owners) != 1:
+            fields = sorted(f"{s}.{f.name}" for s, cls in _SECTIONS.items() for f in dataclasses.fields(cls))
+            raise ValueError(f"--set {key!r}: expected one of {', '.join(fields)}")
+        key = f"{owners[0]}.{key}"
+    return key, as_field_value(value)
+
+
+def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
+    """The world, emotion and controller configs with the overrides applied (validated)."""
+    grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
+    for key, value in overrides:
+        section, _, field = key.partition(".")
+        if section not in _SECTIONS:
+            raise ValueError(f"--set {key!r}: expected a key starting with one of {', '.join(_SECTIONS)}")
+        grouped[section][field] = value
+    configs = {name: replace_checked(cls(), grouped[name]) for name, cls in _SECTIONS.items()}
+    check_robot_emotions(configs["emotion"])
+    return configs
+
+
+# Fields added after runs were committed, with the value every earlier run ran with: a manifest that lacks one ran
+# with this, whatever today's default is (the learning issue's open choices, whose paper-literal values these are).
+ADDED_LATER = {
+    "controller": {
+        "output_unit": "tanh",
+        "targets": "trigger",
+        "step_discount": 0.998,
+        "replay": 0,
+        "replay_capacity": 2_000,
+        "min_record": 1,
+        "keep_memory": False,
+    },
+    "world": {"empty_battery": "recharge"},
+}
+
+
+def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
+    """The world, emotion and controller configs the run started with (its manifest's "resolved"; a field added
+    since it started has the value it ran with, `ADDED_LATER`)."""
+    resolved = manifest["resolved"]
+    return {
+        name: cls(**{**ADDED_LATER.get(name, {}), **{key: as_field_value(v) for key, v in resolved[name].items()}})
+        for name, cls in _SECTIONS.items()
+    }
+
+
+def resolved_configs(overrides: Sequence[tuple[str, Any]] = ()) -> dict[str, dict[str, Any]]:
+    """The configs the overrides resolve to with today's code, as a manifest records them ("resolved")."""
+    resolved = {name: dataclasses.asdict(value) for name, value in section_configs(overrides).items()}
+    return json.loads(json.dumps(resolved))  # tuples as JSON lists, as in a manifest
