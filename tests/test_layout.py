@@ -66,3 +66,13 @@ def test_the_experiment_side_never_steps_through_composer():
     for module in ("world", "trial", "experiment", "controller", "checkpoint", "recording"):
         source = " ".join((PACKAGE / f"{name}.py").read_text() for name in {module, *_closure(module)})
         assert "dm_control import composer" not in source, module
+
+
+def test_the_readmes_layout_table_matches_the_tree():
+    """Every module, subpackage and package folder has its line in the README's layout, and every line names one."""
+    readme = (PACKAGE.parent / "README.md").read_text()
+    layout = readme[readme.index("## Layout") : readme.index("## Dependencies")]
+    listed = {line.split()[0] for line in layout.splitlines() if line.startswith("khepera_emo/")}
+    present = {f"khepera_emo/{path.name}" for path in PACKAGE.glob("*.py") if path.stem != "__init__"}
+    present |= {f"khepera_emo/{path.name}/" for path in PACKAGE.iterdir() if path.is_dir() and path.name[0] not in "._"}
+    assert listed == present, f"README only: {sorted(listed - present)}; tree only: {sorted(present - listed)}"
