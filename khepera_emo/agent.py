@@ -17,7 +17,7 @@ import dm_env
 import numpy as np
 from dm_control import composer
 
-from khepera_emo.config import ControllerConfig, EmotionConfig
+from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig
 from khepera_emo.controller import Coordinator, Decision, Sensed
 
 
@@ -28,7 +28,8 @@ class ControllerAgent:
         env: an environment from `task.make_env` (the agent tells its task when it selects a behaviour).
         controller: a name of `controllers.CONTROLLERS`.
         seed: the seed of the robot's agent stream (use the env's seed for the runner's robot 0).
-        controller_config, emotion_config: the learner's and the emotion model's parameters (default: config's).
+        controller_config, emotion_config, behaviour_config: the learner's, the emotion model's and the behaviours'
+            parameters (default: config's).
     """
 
     def __init__(
@@ -38,10 +39,15 @@ class ControllerAgent:
         seed: int | None = None,
         controller_config: ControllerConfig | None = None,
         emotion_config: EmotionConfig | None = None,
+        behaviour_config: BehaviourConfig | None = None,
     ):
         self.env = env
         self.coordinator = Coordinator(
-            [controller], seed=seed, controller_config=controller_config, emotion_config=emotion_config
+            [controller],
+            seed=seed,
+            controller_config=controller_config,
+            emotion_config=emotion_config,
+            behaviour_config=behaviour_config,
         )
         self.last: Decision | None = None
 

@@ -134,7 +134,8 @@ def train_trial(
         perception, reinforcement: Coordinate-v0's options (the paper's emotional controller: feelings, R_e).
         hyperparameters: SB3 keyword arguments (default: `scaled_hyperparameters(algo, steps)`).
         model_path: where to save the trained agent (SB3's zip), or None.
-        configs: {"world", "emotion", "controller"} configs (`experiment.recorded_configs`); default today's.
+        configs: {"world", "emotion", "controller", "behaviour"} configs (`experiment.recorded_configs`); default
+            today's.
     """
     import torch
     from stable_baselines3 import DQN, PPO
@@ -151,6 +152,7 @@ def train_trial(
         world_config=configs.get("world"),
         controller_config=configs.get("controller"),
         emotion_config=configs.get("emotion"),
+        behaviour_config=configs.get("behaviour"),
     )
 
     class StopAtBudget(BaseCallback):

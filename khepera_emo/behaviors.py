@@ -10,7 +10,8 @@ wheels `(fwd − turn, fwd + turn)` divided by `max(1, |fwd| + |turn|)`.
   dark it stands still;
 - **wall following** holds the wall seen on one side at a set distance; with no wall in sight, full speed ahead.
 
-Their thresholds and gains are the constants below; why each has its value is in the README's departures (item 13).
+Their thresholds and gains are a `config.BehaviourConfig` (the run's "behaviour" section; why each default has its
+value: the notes on DEFAULT_TUNING below and the README's departures, item 13), compiled by `compile_tuning`.
 `act` runs every robot in two compiled kernels (`_avoid_looks`, `_act`), robot by robot, so that a robot's commands do
 not depend on the robots beside it, to the last bit (SPEC §2).
 """
@@ -18,12 +19,13 @@ not depend on the robots beside it, to the last bit (SPEC §2).
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numba
 import numpy as np
 
 from khepera_emo import model as model_lib
-from khepera_emo.config import BEHAVIOURS, N_SENSORS
+from khepera_emo.config import BEHAVIOURS, N_SENSORS, BehaviourConfig
 
 AVOID_OBSTACLES, SEEK_LIGHT, WALL_FOLLOWING = range(len(BEHAVIOURS))
 N_READINGS = 2 * N_SENSORS  # 8 proximity readings, then 8 light readings
@@ -32,56 +34,65 @@ N_READINGS = 2 * N_SENSORS  # 8 proximity readings, then 8 light readings
 # and s7 rear), rad: read from models/khepera.xml.
 SENSOR_ANGLES = model_lib.sensor_angles()
 
-# Light in the dark reads 500 × U(0.95, 1.05), clipped to [50, 500]: normalised light in [0, 25/450 = 0.056]. A
-# reading above this threshold (≈ 11 raw units above the noise's ceiling) is a lamp, seen within about 230 mm of the
-# sensor; seek light subtracts it from every light reading, so noise neither steers the robot nor moves it in the
-# dark. Lower is better: a lamp's light falls to 0 at 60° off a sensor's axis, so at some bearings (about 130° off the
-# heading, between a side and a rear sensor) a near lamp reads little on every sensor.
-LIGHT_THRESHOLD = 0.08
-# Michel's IR model (SPEC §1) reads a random integer 0 … 6 with nothing within its 58 mm: any reading above 6/1023 is
-# an obstacle in range. Every behaviour subtracts this from the proximity readings (floored at 0), so noise steers
-# nothing.
-PROXIMITY_THRESHOLD = 6.0 / 1023.0
-
-# The steering law of seek light, towards a direction (c, s) (cosine and sine of its angle off the heading, as
-# averaged over the sensors):
-#   fwd  = clip((c − cos SPIN) / (cos FULL − cos SPIN), 0, 1)   stop at SPIN degrees off, full speed within FULL,
-#   turn = TURN · s + TIE · max(−c, 0)                          turn towards its side; straight behind: left.
-# Avoid obstacles' committed spin: turning by an angle φ takes round((|φ| + SPIN_LAG) / SPIN_RATE) steps with the
-# wheels at full speed, opposite. Full speed spins 2 · 5 mm / 50 mm = 0.2 rad a step (SPEC §1); measured in the arena
-# (the wheel servos of models/khepera.xml), n steps of spin turn the robot 0.2000 · n rad to 1e-4: the servos' lag on
-# starting is made up by the coast after stopping (tests/test_behaviors.py checks a committed spin lands within 15°).
-SPIN_RATE = 0.2  # rad per step
-SPIN_LAG = 0.0  # rad
-# The flee stops when a front, diagonal or side sensor reads this (an obstacle about 32 mm ahead of it, Michel's
-# table): it stands still rather than scrape a nest's brick or run into a wall.
-FLEE_STOP = 0.5
-_FLEE_STOP_SENSORS = (0, 1, 2, 3, 4, 5)  # the six front sensors (side, diagonal, front)
-# The bearing of the nearest obstacle averages the sensors that read at least this share of the highest reading.
-NEAREST_SHARE = 0.5
-LIT_WEIGHT = 10.0  # … and a sensor that sees a lamp's light weighs up to 10 times more
+# The default tuning (`config.BehaviourConfig`; a run's own is in its manifest's "behaviour" section). Why each value:
+# - light_threshold: light in the dark reads 500 × U(0.95, 1.05), clipped to [50, 500]: normalised light in
+#   [0, 25/450 = 0.056]. A reading above 0.08 (≈ 11 raw units above the noise's ceiling) is a lamp, seen within about
+#   230 mm of the sensor; seek light subtracts it from every light reading, so noise neither steers the robot nor
+#   moves it in the dark. Lower is better: a lamp's light falls to 0 at 60° off a sensor's axis, so at some bearings
+#   (about 130° off the heading, between a side and a rear sensor) a near lamp reads little on every sensor.
+# - proximity_threshold: Michel's IR model (SPEC §1) reads a random integer 0 … 6 with nothing within its 58 mm: any
+#   reading above 6/1023 is an obstacle in range. Every behaviour subtracts it (floored at 0), so noise steers nothing.
+# - spin_rate, spin_lag: turning by an angle φ takes round((|φ| + spin_lag) / spin_rate) steps with the wheels at
+#   full speed, opposite. Full speed spins 2 · 5 mm / 50 mm = 0.2 rad a step (SPEC §1); measured in the arena (the
+#   wheel servos of models/khepera.xml), n steps of spin turn the robot 0.2000 · n rad to 1e-4: the servos' lag on
+#   starting is made up by the coast after stopping (tests/test_behaviors.py checks a committed spin lands within 15°).
+# - flee_stop: 0.5 is an obstacle about 32 mm ahead (Michel's table): it stands still rather than scrape a nest's brick.
+# - seek light's steering law, towards a direction (c, s) (cosine and sine of its angle off the heading, as averaged
+#   over the sensors):
+#     fwd  = clip((c − cos SPIN) / (cos FULL − cos SPIN), 0, 1)   stop at SPIN degrees off, full speed within FULL,
+#     turn = seek_turn · s + seek_tie · max(−c, 0)                turn towards its side; straight behind: left;
+#   seek_turn 4 turns 1 at 15° off: steering hard lines the robot up with a nest's opening before the bricks. It turns
+#   away from obstacles its light sensors do not see lit: by seek_avoid × Σ q_i sin θ_i, with
+#   q_i = p_i · max(0, 1 − light_i / seek_lit) (a sensor touching a lamp reads light ≈ 0.9: q = 0).
+# - wall following, for a wall on the left (the mirror image for a wall on the right):
+#     turn = wall_side · (wall_target − p0) − wall_diagonal · p1 − wall_front · front,   front = (p2 + p3) / 2,
+#     fwd  = max(1 − wall_slow · front, 0);
+#   wall_diagonal 3 turns away as the wall ahead on that side closes in (less and it often hits corners); wall_slow
+#   1.5 stops at a front reading of 0.67 (≈ 30 mm). A wall seen by the front sensors only (met head-on, beyond the
+#   diagonal sensors' reach) is kept on the left by wall_tie, so that the robot turns right rather than stopping
+#   against it; any reading of a side or diagonal sensor outweighs it.
+DEFAULT_TUNING = BehaviourConfig()
+LIGHT_THRESHOLD = DEFAULT_TUNING.light_threshold  # a lamp in sight, for analyses that use the default behaviours
+_FLEE_STOP_SENSORS = (0, 1, 2, 3, 4, 5)  # the six front sensors (side, diagonal, front), which flee_stop reads
 _COS, _SIN = np.cos(SENSOR_ANGLES), np.sin(SENSOR_ANGLES)
-
-SEEK_SPIN_ANGLE = 45.0  # spin towards a light more than 45° off the heading (a side or rear sensor's) …
-SEEK_FULL_ANGLE = 0.0  # … and drive faster the nearer it is ahead: the robot turns as it goes and enters a nest
-SEEK_TURN = 4.0  # turn 1 at 15° off: steering hard lines the robot up with a nest's opening before the bricks
-# Seek light turns away from obstacles its light sensors do not see lit: by SEEK_AVOID × Σ q_i sin θ_i, with
-# q_i = p_i · max(0, 1 − light_i / SEEK_LIT) (a sensor touching a lamp reads light ≈ 0.9: q = 0).
-SEEK_AVOID = 2.0
-SEEK_LIT = 0.8
-SEEK_TIE = 1.0  # the two rear sensors cannot tell the sides apart: a light straight behind is sought to the left
-
-# Wall following, for a wall on the left (the mirror image for a wall on the right):
-#   turn = WALL_SIDE · (WALL_TARGET − p0) − WALL_DIAGONAL · p1 − WALL_FRONT · front,   front = (p2 + p3) / 2,
-#   fwd  = max(1 − WALL_SLOW · front, 0).
-WALL_TARGET = 0.5  # side reading held: about 32 mm from the side sensor under Michel's table
-WALL_SIDE = 1.5  # turn towards a receding wall, away from one too near
-WALL_DIAGONAL = 3.0  # turn away as the wall ahead on that side closes in (less and it often hits corners)
-WALL_FRONT = 3.0  # spin away from a wall ahead (an inner corner) …
-WALL_SLOW = 1.5  # … slowing down to stop when the front reads 0.67 (≈ 30 mm under Michel's table)
-# A wall seen by the front sensors only (met head-on, beyond the diagonal sensors' reach) is kept on the left, so
-# that the robot turns right rather than stopping against it; any reading of a side or diagonal sensor outweighs it.
-WALL_TIE = 1e-3
+# The kernels' scalar arguments, in this order (`Tuning.scalars`).
+_SCALARS = (
+    "proximity_threshold",
+    "light_threshold",
+    "nearest_share",
+    "lit_weight",
+    "spin_rate",
+    "spin_lag",
+    "flee_stop",
+    "seek_lit",
+    "seek_avoid",
+    "wall_side",
+    "wall_target",
+)
+# Their indices (prefixed: the kernels' globals share one namespace with Phase's _LOOK … _DONE).
+(
+    _P_PROXIMITY,
+    _P_LIGHT,
+    _P_NEAREST,
+    _P_LIT_WEIGHT,
+    _P_SPIN_RATE,
+    _P_SPIN_LAG,
+    _P_FLEE_STOP,
+    _P_SEEK_LIT,
+    _P_SEEK_AVOID,
+    _P_WALL_SIDE,
+    _P_WALL_TARGET,
+) = range(len(_SCALARS))
 
 
 def _steering_weights(sign: float, spin_angle: float, full_angle: float, turn: float, tie: float) -> np.ndarray:
@@ -97,30 +108,37 @@ def _steering_weights(sign: float, spin_angle: float, full_angle: float, turn: f
     return np.stack([forward, turn * sign * sin, -tie * sign * cos, np.ones(N_SENSORS)])
 
 
-def _build_weights() -> np.ndarray:
+def _build_weights(tuning: BehaviourConfig) -> np.ndarray:
     """(8, 16) weights of every linear term of seek light and wall following, one row each; the rows are read by `_act`.
 
     Rows 0–3 are seek light's steering law on the light readings: forward, turn, tie, total. Rows 4–7 are wall
-    following's, on the proximity readings. With u_left = WALL_SIDE · p0 + WALL_DIAGONAL · p1 + WALL_FRONT · front
+    following's, on the proximity readings. With u_left = wall_side · p0 + wall_diagonal · p1 + wall_front · front
     (all that turns it from a wall on the left) and u_right its mirror image:
         4: (u_left + u_right) / 2,  5: (u_left − u_right) / 2,
-        6: (p0 + p1) − (p4 + p5) + WALL_TIE · front (which side sees more),
-        7: WALL_SLOW · front.
+        6: (p0 + p1) − (p4 + p5) + wall_tie · front (which side sees more),
+        7: wall_slow · front.
+
+    Raises:
+        ValueError: a weight at or beyond _WEIGHT_BOUND (the exact sums need it), naming the values that make it.
     """
+    t = tuning
     weights = np.zeros((8, N_READINGS))
     proximity, light = slice(0, N_SENSORS), slice(N_SENSORS, N_READINGS)
-    weights[0:4, light] = _steering_weights(+1.0, SEEK_SPIN_ANGLE, SEEK_FULL_ANGLE, SEEK_TURN, SEEK_TIE)
+    weights[0:4, light] = _steering_weights(+1.0, t.seek_spin_angle, t.seek_full_angle, t.seek_turn, t.seek_tie)
     u_left, u_right = np.zeros(N_SENSORS), np.zeros(N_SENSORS)
-    u_left[[0, 1, 2, 3]] = WALL_SIDE, WALL_DIAGONAL, WALL_FRONT / 2, WALL_FRONT / 2
-    u_right[[5, 4, 2, 3]] = WALL_SIDE, WALL_DIAGONAL, WALL_FRONT / 2, WALL_FRONT / 2
+    u_left[[0, 1, 2, 3]] = t.wall_side, t.wall_diagonal, t.wall_front / 2, t.wall_front / 2
+    u_right[[5, 4, 2, 3]] = t.wall_side, t.wall_diagonal, t.wall_front / 2, t.wall_front / 2
     weights[4, proximity] = (u_left + u_right) / 2
     weights[5, proximity] = (u_left - u_right) / 2
-    weights[6, proximity] = [1.0, 1.0, WALL_TIE / 2, WALL_TIE / 2, -1.0, -1.0, 0.0, 0.0]
-    weights[7, proximity] = [0.0, 0.0, WALL_SLOW / 2, WALL_SLOW / 2, 0.0, 0.0, 0.0, 0.0]
+    weights[6, proximity] = [1.0, 1.0, t.wall_tie / 2, t.wall_tie / 2, -1.0, -1.0, 0.0, 0.0]
+    weights[7, proximity] = [0.0, 0.0, t.wall_slow / 2, t.wall_slow / 2, 0.0, 0.0, 0.0, 0.0]
     # On the grid of _WEIGHT_QUANTUM (this also makes cos(±90°) = 6e-17 exactly 0); see _READING_QUANTUM.
     weights = np.rint(weights / _WEIGHT_QUANTUM) * _WEIGHT_QUANTUM
     if np.abs(weights).max() >= _WEIGHT_BOUND:
-        raise ValueError(f"a behaviour weight of {np.abs(weights).max()}: expected below {_WEIGHT_BOUND}")
+        raise ValueError(
+            f"behaviour tuning {t}: a steering weight of {np.abs(weights).max():.3g}, expected below {_WEIGHT_BOUND} "
+            "(lower the gains, or widen seek_spin_angle − seek_full_angle)"
+        )
     return weights
 
 
@@ -133,15 +151,51 @@ def _build_weights() -> np.ndarray:
 _READING_QUANTUM = 2.0**-24
 _WEIGHT_QUANTUM = 2.0**-16
 _WEIGHT_BOUND = 8.0
-_WEIGHTS = _build_weights()
-# The rows of _WEIGHTS (see `_build_weights`), as `_act` reads them.
+# The rows of the weights (see `_build_weights`), as `_act` reads them.
 _SEEK_FORWARD, _SEEK_TURN, _SEEK_TIE, _SEEK_TOTAL = 0, 1, 2, 3  # seek light's steering law, and Σ of its values
 _WALL_MEAN, _WALL_DIFFERENCE, _WALL_SIDE_SEEN, _WALL_SLOWING = 4, 5, 6, 7  # wall following's terms
-# Subtracted from the readings before the weights (and the result floored at 0): the thresholds above.
-_FLOOR = np.repeat([PROXIMITY_THRESHOLD, LIGHT_THRESHOLD], N_SENSORS)
 # Totals are divided by max(total, _TINY): a robot that sees nothing (total 0, numerators 0) gets 0, and since a
 # numerator is at most a weight × its total, every quotient stays bounded.
 _TINY = 1e-300
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Tuning:
+    """A `BehaviourConfig` as the kernels take it (`compile_tuning`).
+
+    Attributes:
+        config: the values compiled.
+        weights: (8, 16) the linear terms of seek light and wall following (`_build_weights`).
+        floor: (16,) subtracted from the readings before the weights (floored at 0): the two thresholds.
+        scalars: the kernels' scalar values, in `_SCALARS` order.
+    """
+
+    config: BehaviourConfig
+    weights: np.ndarray
+    floor: np.ndarray
+    scalars: np.ndarray
+
+
+def compile_tuning(config: BehaviourConfig) -> Tuning:
+    """The kernels' arguments for a behaviour tuning (cached: a run compiles its one tuning once).
+
+    Raises:
+        ValueError: not a BehaviourConfig, or a tuning whose weights are too large for the exact sums
+            (`_build_weights`).
+    """
+    if not isinstance(config, BehaviourConfig):
+        raise ValueError(f"behaviour tuning {config!r}: expected a BehaviourConfig")
+    return _compile(config)
+
+
+@functools.lru_cache(maxsize=32)
+def _compile(config: BehaviourConfig) -> Tuning:
+    floor = np.repeat([config.proximity_threshold, config.light_threshold], N_SENSORS)
+    scalars = np.array([float(getattr(config, name)) for name in _SCALARS])
+    arrays = (_build_weights(config), floor, scalars)
+    for array in arrays:
+        array.flags.writeable = False  # shared by every caller of the cache
+    return Tuning(config, *arrays)
 
 
 def _check_readings(readings: np.ndarray) -> np.ndarray:
@@ -210,14 +264,14 @@ class BehaviourMemory:
 
 
 @numba.njit(cache=True, nogil=True)
-def _avoid_looks(readings, behaviour, phase, c, s):  # pragma: no cover - compiled
+def _avoid_looks(readings, behaviour, phase, c, s, p):  # pragma: no cover - compiled
     """Marks the robots whose avoid obstacles takes a bearing this step (LOOK with an obstacle in range) and writes
-    the weighted sums (c, s) of their nearest obstacle's direction; returns the mask.
+    the weighted sums (c, s) of their nearest obstacle's direction; returns the mask. `p`: `Tuning.scalars`.
 
-    The bearing is that of the readings of at least NEAREST_SHARE of the highest one, each on its sensor's axis,
+    The bearing is that of the readings of at least nearest_share of the highest one, each on its sensor's axis,
     averaged by weight: the nearest obstacle's direction, not that of everything in range. Where two obstacles are
     equally near (a lamp on one side, a brick of its nest on the other), the one that also lights its sensors wins:
-    each weight is multiplied by 1 + LIT_WEIGHT · light.
+    each weight is multiplied by 1 + lit_weight · light.
     """
     n = readings.shape[0]
     looks = np.zeros(n, dtype=np.bool_)
@@ -227,41 +281,44 @@ def _avoid_looks(readings, behaviour, phase, c, s):  # pragma: no cover - compil
             continue
         highest = 0.0
         for i in range(N_SENSORS):
-            weight[i] = max(readings[r, i] - PROXIMITY_THRESHOLD, 0.0)
+            weight[i] = max(readings[r, i] - p[_P_PROXIMITY], 0.0)
             highest = max(highest, weight[i])
         if highest == 0.0:  # nothing in range: it looks again on the next step
             continue
         looks[r] = True
         c[r], s[r] = 0.0, 0.0
         for i in range(N_SENSORS):
-            w = weight[i] if weight[i] >= NEAREST_SHARE * highest else 0.0
-            w = w * (1.0 + LIT_WEIGHT * max(readings[r, N_SENSORS + i] - LIGHT_THRESHOLD, 0.0))
+            w = weight[i] if weight[i] >= p[_P_NEAREST] * highest else 0.0
+            w = w * (1.0 + p[_P_LIT_WEIGHT] * max(readings[r, N_SENSORS + i] - p[_P_LIGHT], 0.0))
             c[r] += w * _COS[i]
             s[r] += w * _SIN[i]
     return looks
 
 
 @numba.njit(cache=True, nogil=True)
-def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels):  # pragma: no cover - compiled
+def _act(
+    readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels, weights, floor, p
+):  # pragma: no cover
     """Every robot's wheel commands under its behaviour (see the module docstring), advancing avoid obstacles'
     memory (phase, spin_steps, spin_direction: changed in place) of the robots it drives. `bearing` is the bearing
-    of the nearest obstacle (rad off the heading, + left) where `_avoid_looks` marked a robot."""
+    of the nearest obstacle (rad off the heading, + left) where `_avoid_looks` marked a robot. `weights`, `floor`,
+    `p`: a `Tuning`'s."""
     units = np.empty(N_READINGS)
-    terms = np.empty(_WEIGHTS.shape[0])
+    terms = np.empty(weights.shape[0])
     for r in range(readings.shape[0]):
         if behaviour[r] == AVOID_OBSTACLES:
             in_range, blocked = False, False
             for i in range(N_SENSORS):
-                in_range = in_range or readings[r, i] > PROXIMITY_THRESHOLD
+                in_range = in_range or readings[r, i] > p[_P_PROXIMITY]
             for i in _FLEE_STOP_SENSORS:
-                blocked = blocked or readings[r, i] >= FLEE_STOP
+                blocked = blocked or readings[r, i] >= p[_P_FLEE_STOP]
             now = phase[r]
             # LOOK with an obstacle in range: commit to the spin that puts its bearing straight behind (the shorter
             # way; left from dead ahead, where the bearing's angle is 0 and the spin ±π).
             if now == _LOOK and in_range:
                 spin = bearing[r] - np.pi if bearing[r] > 0.0 else bearing[r] + np.pi  # in (−π, π]: left when > 0
-                steps = np.int64(np.rint((abs(spin) + SPIN_LAG) / SPIN_RATE))
-                spin_steps[r] = 0 if abs(spin) * 2.0 < SPIN_RATE else steps  # already behind, within half a step
+                steps = np.int64(np.rint((abs(spin) + p[_P_SPIN_LAG]) / p[_P_SPIN_RATE]))
+                spin_steps[r] = 0 if abs(spin) * 2.0 < p[_P_SPIN_RATE] else steps  # already behind, within half a step
                 spin_direction[r] = 1 if spin >= 0.0 else -1
                 now = _SPIN
             # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
@@ -281,11 +338,11 @@ def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels
         # The linear terms of `_build_weights`, exact in any order (see _READING_QUANTUM): the readings less their
         # thresholds, floored at 0, in units of _READING_QUANTUM (whole numbers), times the weights.
         for j in range(N_READINGS):
-            units[j] = np.rint(max(readings[r, j] - _FLOOR[j], 0.0) * (1.0 / _READING_QUANTUM))
+            units[j] = np.rint(max(readings[r, j] - floor[j], 0.0) * (1.0 / _READING_QUANTUM))
         for k in range(terms.shape[0]):
             total = 0.0
             for j in range(N_READINGS):
-                total += _WEIGHTS[k, j] * units[j]
+                total += weights[k, j] * units[j]
             terms[k] = total * _READING_QUANTUM
         if behaviour[r] == SEEK_LIGHT:
             # Each term of the steering law over the total of its readings.
@@ -299,17 +356,17 @@ def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels
             # turns).
             sideways = 0.0
             for i in range(N_SENSORS):
-                unlit = max(readings[r, i] - PROXIMITY_THRESHOLD, 0.0) * max(
-                    1.0 - readings[r, N_SENSORS + i] / SEEK_LIT, 0.0
+                unlit = max(readings[r, i] - p[_P_PROXIMITY], 0.0) * max(
+                    1.0 - readings[r, N_SENSORS + i] / p[_P_SEEK_LIT], 0.0
                 )
                 sideways += unlit * _SIN[i]
-            turn -= SEEK_AVOID * sideways * forward
+            turn -= p[_P_SEEK_AVOID] * sideways * forward
         else:
             # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front
             # sensors (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
             side = np.sign(terms[_WALL_SIDE_SEEN])  # the turn below holds u_left or u_right at the target
             turn = side * (
-                WALL_SIDE * WALL_TARGET - (terms[_WALL_MEAN] + side * terms[_WALL_DIFFERENCE])
+                p[_P_WALL_SIDE] * p[_P_WALL_TARGET] - (terms[_WALL_MEAN] + side * terms[_WALL_DIFFERENCE])
             )  # u_left/right
             forward = max(1.0 - terms[_WALL_SLOWING], 0.0)
         # Both wheels divided by max(1, |fwd| + |turn|), which keeps them in [−1, 1] and their ratio (the curve).
@@ -319,18 +376,23 @@ def _act(readings, behaviour, bearing, phase, spin_steps, spin_direction, wheels
         wheels[r, 1] = (forward + turn) / size
 
 
-def _behaviour(readings: np.ndarray, index: int, memory: BehaviourMemory | None = None) -> np.ndarray:
+def _behaviour(
+    readings: np.ndarray, index: int, memory: BehaviourMemory | None, tuning: BehaviourConfig | None
+) -> np.ndarray:
     readings = _check_readings(readings)
     n = len(readings)
-    return act(np.full(n, index, dtype=np.intp), readings, memory)
+    return act(np.full(n, index, dtype=np.intp), readings, memory, tuning=tuning)
 
 
-def avoid_obstacles(readings: np.ndarray, memory: BehaviourMemory | None = None) -> np.ndarray:
+def avoid_obstacles(
+    readings: np.ndarray, memory: BehaviourMemory | None = None, tuning: BehaviourConfig | None = None
+) -> np.ndarray:
     """Avoid obstacles (SPEC §6): turn its back on the obstacle seen and move away; none in range: stand still.
 
     Args:
         readings: (N, 16) the 8 normalised proximity readings then the 8 normalised light readings, in [0, 1].
         memory: the robots' memory, advanced by this step; default a fresh one (the first step after a selection).
+        tuning: the behaviours' thresholds and gains; default `DEFAULT_TUNING`.
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1] (1: full speed, 5 mm per control step).
@@ -338,14 +400,15 @@ def avoid_obstacles(readings: np.ndarray, memory: BehaviourMemory | None = None)
     Raises:
         ValueError: readings not of shape (N, 16), or a memory of another length.
     """
-    return _behaviour(readings, AVOID_OBSTACLES, memory)
+    return _behaviour(readings, AVOID_OBSTACLES, memory, tuning)
 
 
-def seek_light(readings: np.ndarray) -> np.ndarray:
-    """Seek light (SPEC §6): head for the brightest light; none seen (all below LIGHT_THRESHOLD): stand still.
+def seek_light(readings: np.ndarray, tuning: BehaviourConfig | None = None) -> np.ndarray:
+    """Seek light (SPEC §6): head for the brightest light; none seen (all below light_threshold): stand still.
 
     Args:
         readings: (N, 16) the 8 normalised proximity readings then the 8 normalised light readings, in [0, 1].
+        tuning: the behaviours' thresholds and gains; default `DEFAULT_TUNING`.
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1].
@@ -353,14 +416,15 @@ def seek_light(readings: np.ndarray) -> np.ndarray:
     Raises:
         ValueError: readings not of shape (N, 16).
     """
-    return _behaviour(readings, SEEK_LIGHT)
+    return _behaviour(readings, SEEK_LIGHT, None, tuning)
 
 
-def wall_following(readings: np.ndarray) -> np.ndarray:
+def wall_following(readings: np.ndarray, tuning: BehaviourConfig | None = None) -> np.ndarray:
     """Wall following (SPEC §6): no wall in sight, full speed ahead; along a wall, follow it on the side it is seen.
 
     Args:
         readings: (N, 16) the 8 normalised proximity readings then the 8 normalised light readings, in [0, 1].
+        tuning: the behaviours' thresholds and gains; default `DEFAULT_TUNING`.
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1].
@@ -368,7 +432,7 @@ def wall_following(readings: np.ndarray) -> np.ndarray:
     Raises:
         ValueError: readings not of shape (N, 16).
     """
-    return _behaviour(readings, WALL_FOLLOWING)
+    return _behaviour(readings, WALL_FOLLOWING, None, tuning)
 
 
 def act(
@@ -376,6 +440,7 @@ def act(
     readings: np.ndarray,
     memory: BehaviourMemory | None = None,
     selected: np.ndarray | None = None,
+    tuning: BehaviourConfig | None = None,
 ) -> np.ndarray:
     """Each robot's wheel commands under its chosen behaviour: the learner's action, every control step (SPEC §7).
 
@@ -385,6 +450,7 @@ def act(
         memory: the robots' behaviour memory, advanced by this step (changed in place); default a fresh one, as
             if every robot had just selected its behaviour.
         selected: (N,) bool, the robots that selected a behaviour this step: their memory is reset first.
+        tuning: the behaviours' thresholds and gains (the run's "behaviour" section); default `DEFAULT_TUNING`.
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1]; row i is `BEHAVIOURS[behaviour[i]]` of row i of readings.
@@ -412,11 +478,23 @@ def act(
         if selected.shape != (n,):
             raise ValueError(f"selected of shape {selected.shape}: expected ({n},) booleans")
         memory.reset(selected)
+    compiled = compile_tuning(DEFAULT_TUNING if tuning is None else tuning)
     c, s = np.zeros(n), np.zeros(n)
-    looks = _avoid_looks(readings, behaviour, memory.phase, c, s)
+    looks = _avoid_looks(readings, behaviour, memory.phase, c, s, compiled.scalars)
     bearing = np.zeros(n)
     if looks.any():
         bearing[looks] = np.arctan2(s[looks], c[looks])
     wheels = np.empty((n, 2))
-    _act(readings, behaviour, bearing, memory.phase, memory.spin_steps, memory.spin_direction, wheels)
+    _act(
+        readings,
+        behaviour,
+        bearing,
+        memory.phase,
+        memory.spin_steps,
+        memory.spin_direction,
+        wheels,
+        compiled.weights,
+        compiled.floor,
+        compiled.scalars,
+    )
     return wheels

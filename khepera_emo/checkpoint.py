@@ -13,6 +13,11 @@ An object reached twice (a generator shared by the coordinator and the networks,
 also keeps) is saved once and restored as one object; arrays restore in place where the fresh object has a
 writable array of the same shape and dtype, so views (MuJoCo bindings, network views) stay views.
 
+Configurations are not state: the fresh object was built from the run's manifest, where a field or section that the
+code gained after the run started reads as the value the run ran with (`overrides.ADDED_LATER`). So a checkpoint
+made before the code gained a configuration field, or an attribute that holds a configuration, still restores: the
+fresh object's value is kept. Every other difference of shape is refused.
+
 Example:
     save(batch, path)
     fresh = TrialBatch(...same arguments...)
@@ -113,6 +118,20 @@ def _json_or_none(value: Any) -> Any:
         return json.loads(json.dumps(dataclasses.asdict(value)))
     except TypeError:  # holds arrays: derived, not configured
         return None
+
+
+def _is_configuration(value: Any) -> bool:
+    """A frozen dataclass of plain values: a configuration, rebuilt from the run's manifest."""
+    is_frozen = dataclasses.is_dataclass(value) and type(value).__dataclass_params__.frozen
+    return is_frozen and not isinstance(value, type) and _json_or_none(value) is not None
+
+
+def _same_configuration(saved: Any, fresh: Any) -> bool:
+    """Whether a checkpoint's configuration is the run's: equal in every field it has (fields the code gained
+    since hold what the manifest says the run ran with)."""
+    if not isinstance(saved, dict) or not isinstance(fresh, dict):
+        return saved == fresh
+    return set(saved) <= set(fresh) and all(fresh[key] == value for key, value in saved.items())
 
 
 def _column_array(column: pd.Series) -> np.ndarray:
@@ -287,7 +306,7 @@ class _Reader:
         if kind == "frozen":
             if type(fresh).__qualname__ != saved["type"]:
                 raise self.fail(path, f"a {saved['type']} in the checkpoint, a {type(fresh).__qualname__} in the run")
-            if saved["value"] is not None and _json_or_none(fresh) != saved["value"]:
+            if saved["value"] is not None and not _same_configuration(saved["value"], _json_or_none(fresh)):
                 raise self.fail(path, f"the checkpoint's configuration {saved['value']} differs from the run's")
             return fresh
         if kind == "object":
@@ -300,8 +319,9 @@ class _Reader:
                 raise self.fail(path, f"a {saved['type']} in the checkpoint, a {type(target).__qualname__} in the run")
             self.restored[path] = target  # before its children, which may refer back to it
             fields = vars(target)
-            if set(fields) != set(saved["items"]):
-                missing = sorted(set(fields) ^ set(saved["items"]))
+            added = {name for name in set(fields) - set(saved["items"]) if _is_configuration(fields[name])}
+            if set(fields) - added != set(saved["items"]):
+                missing = sorted((set(fields) - added) ^ set(saved["items"]))
                 raise self.fail(path, f"attributes {missing} differ (was the checkpoint made by other code?)")
             for name, child in saved["items"].items():
                 setattr(target, name, self.node(child, fields[name], f"{path}.{name}"))

@@ -383,6 +383,7 @@ def inspect(
             world_config=configs["world"],
             controller_config=configs["controller"],
             emotion_config=configs["emotion"],
+            behaviour_config=configs["behaviour"],
         )
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))

@@ -1,12 +1,12 @@
-"""Every parameter of khepera-emo in one place: typed, documented, validated — the world, emotion and controller
-configs (the sections `--set` reaches), and the names every module shares (emotions, feelings, behaviours, options).
-The controllers compared are in `controllers`, the experiment's config and presets in `experiment_config`, the
-`--set` overrides in `overrides`, the rule for statistics periods in `periods`.
+"""Every parameter of khepera-emo in one place: typed, documented, validated — the world, emotion, controller and
+behaviour configs (the sections `--set` reaches), and the names every module shares (emotions, feelings, behaviours,
+options). The controllers compared are in `controllers`, the experiment's config and presets in `experiment_config`,
+the `--set` overrides in `overrides`, the rule for statistics periods in `periods`.
 
-Physical dimensions of the robot and the arena live in the MJCF files (`models/`), and the hand-made behaviours'
-tuning (thresholds and steering gains, SPEC §6) in `behaviors.py` as module constants, which `--set` cannot change;
-everything else that is a number lives here. Values the paper gives carry its section or table; values marked
-**[chosen]** are ours (SPEC.md) and are listed in the README's "departures and choices".
+Physical dimensions of the robot and the arena live in the MJCF files (`models/`); everything else that is a number
+lives here, the hand-made behaviours' thresholds and steering gains (SPEC §6) included. Values the paper gives carry
+its section or table; values marked **[chosen]** are ours (SPEC.md) and are listed in the README's "departures and
+choices".
 
 All per-step quantities count *control steps* of `WorldConfig.control_dt` seconds (SPEC §1: 50 ms), so the
 paper's per-step constants keep their meaning.
@@ -315,6 +315,74 @@ class ControllerConfig:
         for name in ("init_output_scale", "event_tolerance", "event_sigmas"):
             value = getattr(self, name)
             _check(_is_number(value) and value >= 0, name, value, "a finite number >= 0")
+
+
+@dataclasses.dataclass(frozen=True)
+class BehaviourConfig:
+    """The three hand-made behaviours' thresholds and steering gains (SPEC §6; every value ours [chosen]).
+
+    `behaviors.py` compiles them into the kernels' arguments; why each has its value is in the README's departures
+    (item 13). Readings are normalised (proximity and light in [0, 1], SPEC §1); angles are degrees off the heading.
+
+    Attributes:
+        light_threshold: a light reading above this is a lamp (dark noise reads at most 0.056) [0.08].
+        proximity_threshold: a proximity reading above this is an obstacle (IR noise reads at most 6/1023) [6/1023].
+        spin_rate: avoid obstacles' committed spin, rad per step at full opposite wheel speeds [0.2].
+        spin_lag: rad added to a spin's angle before it is cut into steps (servo lag) [0].
+        flee_stop: avoid obstacles' flee stops when a front, diagonal or side sensor reads this [0.5].
+        nearest_share: the nearest obstacle's bearing averages the sensors reading at least this share of the
+            highest reading [0.5].
+        lit_weight: … each weighted by 1 + lit_weight · light, so that a lit obstacle (a lamp) wins a tie [10].
+        seek_spin_angle: seek light spins in place towards a light more than this far off the heading [45°] …
+        seek_full_angle: … and drives at full speed when it is within this [0°].
+        seek_turn: seek light's turn per unit sine of the light's bearing [4].
+        seek_avoid: seek light's turn away from unlit obstacles, per unit of their readings' sines [2].
+        seek_lit: a sensor reading this much light sees its obstacle lit (not avoided) [0.8].
+        seek_tie: the turn towards a light straight behind (the rear sensors cannot tell the sides) [1].
+        wall_target: the side reading wall following holds (about 32 mm from the side sensor) [0.5].
+        wall_side: wall following's turn per unit of side reading off the target [1.5].
+        wall_diagonal: … away from the wall per unit of diagonal reading [3].
+        wall_front: … away from a wall ahead per unit of front reading [3].
+        wall_slow: wall following slows by this per unit of front reading (stops at 0.67) [1.5].
+        wall_tie: a wall seen by the front sensors only is kept on the left by this weight [1e-3].
+    """
+
+    light_threshold: float = 0.08
+    proximity_threshold: float = 6.0 / 1023.0
+    spin_rate: float = 0.2
+    spin_lag: float = 0.0
+    flee_stop: float = 0.5
+    nearest_share: float = 0.5
+    lit_weight: float = 10.0
+    seek_spin_angle: float = 45.0
+    seek_full_angle: float = 0.0
+    seek_turn: float = 4.0
+    seek_avoid: float = 2.0
+    seek_lit: float = 0.8
+    seek_tie: float = 1.0
+    wall_target: float = 0.5
+    wall_side: float = 1.5
+    wall_diagonal: float = 3.0
+    wall_front: float = 3.0
+    wall_slow: float = 1.5
+    wall_tie: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            _check(_is_number(value) and value >= 0, field.name, value, "a finite number >= 0")
+        for name in ("light_threshold", "proximity_threshold"):
+            _check(getattr(self, name) < 1, name, getattr(self, name), "a reading in [0, 1)")
+        for name in ("flee_stop", "nearest_share", "wall_target"):
+            _check(0 < getattr(self, name) <= 1, name, getattr(self, name), "a reading in (0, 1]")
+        for name in ("spin_rate", "seek_lit"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "a finite number > 0")
+        _check(
+            self.seek_full_angle < self.seek_spin_angle <= 180,
+            "seek_spin_angle",
+            self.seek_spin_angle,
+            f"degrees in (seek_full_angle = {self.seek_full_angle}, 180]",
+        )
 
 
 def replace_checked(config: Any, overrides: Mapping[str, Any]) -> Any:

@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from khepera_emo import behaviors
-from khepera_emo.config import ControllerConfig, EmotionConfig, check_robot_emotions
+from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, check_robot_emotions
 from khepera_emo.controllers import controller_spec
 from khepera_emo.emotion import EmotionModel, EmotionState, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.qnetworks import N_STATE, QNetworks
@@ -117,6 +117,7 @@ class Coordinator:
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         controller_config: learning and triggering parameters.
         emotion_config: the emotion model's parameters (Table 2's 4 emotions × 8 feelings).
+        behaviour_config: the behaviours' thresholds and gains (SPEC §6).
 
     Raises:
         ValueError: an unknown controller name, a robots list of the wrong length, or an emotion_config whose
@@ -130,6 +131,7 @@ class Coordinator:
         robots: Sequence[int] | None = None,
         controller_config: ControllerConfig | None = None,
         emotion_config: EmotionConfig | None = None,
+        behaviour_config: BehaviourConfig | None = None,
     ):
         specs = [controller_spec(name) for name in controllers]
         n = len(specs)
@@ -141,6 +143,8 @@ class Coordinator:
         self.names = list(controllers)
         self.n_robots = n
         self.config = controller_config or ControllerConfig()
+        self.behaviour_config = behaviour_config or BehaviourConfig()
+        behaviors.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
         self._feelings_in = np.array([s.perception == "feelings" for s in specs])
         self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
         self._learning = np.array([s.learning for s in specs])
@@ -202,7 +206,8 @@ class Coordinator:
         running = self.behaviour.copy()
         decision = self.decide(observation.sensations, choose, force)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
-        wheels = behaviors.act(decision.behaviour, readings, self.memory, self.memory_resets(decision, running))
+        resets = self.memory_resets(decision, running)
+        wheels = behaviors.act(decision.behaviour, readings, self.memory, resets, self.behaviour_config)
         return wheels, decision
 
     def memory_resets(self, decision: Decision, running: np.ndarray) -> np.ndarray:

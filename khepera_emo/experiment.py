@@ -90,6 +90,7 @@ def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
         world_config=configs["world"],
         controller_config=configs["controller"],
         emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
     )
 
 

@@ -34,7 +34,14 @@ import pandas as pd
 
 from khepera_emo import results, scripted
 from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.config import DOMINANT_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.config import (
+    DOMINANT_NAMES,
+    FEELING_NAMES,
+    BehaviourConfig,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+)
 from khepera_emo.controller import Coordinator
 from khepera_emo.overrides import recorded_configs
 from khepera_emo.trial import control_step
@@ -123,6 +130,7 @@ def inspect_run(
     world_config: WorldConfig | None = None,
     controller_config: ControllerConfig | None = None,
     emotion_config: EmotionConfig | None = None,
+    behaviour_config: BehaviourConfig | None = None,
 ) -> Inspection:
     """Runs robots and measures every trigger (see the module docstring).
 
@@ -137,8 +145,8 @@ def inspect_run(
         controller: whose networks a run directory gives.
         epsilon: the ε-oracle's share of uniform choices, in [0, 1].
         learn: a run directory's networks go on learning (as in the run); False freezes them.
-        world_config, controller_config, emotion_config: the configs of a scripted coordinator's run (a run
-            directory's own are always used for it).
+        world_config, controller_config, emotion_config, behaviour_config: the configs of a scripted coordinator's
+            run (a run directory's own are always used for it).
 
     Returns:
         The Inspection.
@@ -158,6 +166,7 @@ def inspect_run(
             "world": world_config or WorldConfig(),
             "controller": controller_config or ControllerConfig(),
             "emotion": emotion_config or EmotionConfig(),
+            "behaviour": behaviour_config or BehaviourConfig(),
         }
         label = f"eps-oracle({epsilon:g})" if name == "eps-oracle" else name
         controllers = ["random"] * robots
@@ -172,7 +181,11 @@ def inspect_run(
         controllers = [controller if learn else "random"] * robots  # "random": the same networks, never learning
     world = BatchedWorld(robots, seed=seed, config=configs["world"])
     coordinator = Coordinator(
-        controllers, seed=seed, controller_config=configs["controller"], emotion_config=configs["emotion"]
+        controllers,
+        seed=seed,
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
     )
     if weights is not None:
         coordinator.networks.set_weights(weights)

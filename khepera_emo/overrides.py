@@ -8,9 +8,21 @@ import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig, check_robot_emotions, replace_checked
+from khepera_emo.config import (
+    BehaviourConfig,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+    check_robot_emotions,
+    replace_checked,
+)
 
-_SECTIONS = {"world": WorldConfig, "emotion": EmotionConfig, "controller": ControllerConfig}
+_SECTIONS = {
+    "world": WorldConfig,
+    "emotion": EmotionConfig,
+    "controller": ControllerConfig,
+    "behaviour": BehaviourConfig,
+}
 
 
 def as_field_value(value: Any) -> Any:
@@ -45,7 +57,7 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
-    """The world, emotion and controller configs with the overrides applied (validated)."""
+    """The world, emotion, controller and behaviour configs with the overrides applied (validated)."""
     grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
     for key, value in overrides:
         section, _, field = key.partition(".")
@@ -58,7 +70,10 @@ def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
 
 
 # Fields added after runs were committed, with the value every earlier run ran with: a manifest that lacks one ran
-# with this, whatever today's default is (the learning issue's open choices, whose paper-literal values these are).
+# with this, whatever today's default is (the learning issue's open choices, whose paper-literal values these are;
+# the behaviours' tuning, module constants of behaviors.py until the "behaviour" section existed, unchanged since
+# commit e74adfe of 2026-12-17, before every committed run: the smoke references, whose manifests lack the section,
+# recompute byte for byte with these).
 ADDED_LATER = {
     "controller": {
         "output_unit": "tanh",
@@ -70,15 +85,38 @@ ADDED_LATER = {
         "keep_memory": False,
     },
     "world": {"empty_battery": "recharge"},
+    "behaviour": {
+        "light_threshold": 0.08,
+        "proximity_threshold": 6.0 / 1023.0,
+        "spin_rate": 0.2,
+        "spin_lag": 0.0,
+        "flee_stop": 0.5,
+        "nearest_share": 0.5,
+        "lit_weight": 10.0,
+        "seek_spin_angle": 45.0,
+        "seek_full_angle": 0.0,
+        "seek_turn": 4.0,
+        "seek_avoid": 2.0,
+        "seek_lit": 0.8,
+        "seek_tie": 1.0,
+        "wall_target": 0.5,
+        "wall_side": 1.5,
+        "wall_diagonal": 3.0,
+        "wall_front": 3.0,
+        "wall_slow": 1.5,
+        "wall_tie": 1e-3,
+    },
 }
 
 
 def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    """The world, emotion and controller configs the run started with (its manifest's "resolved"; a field added
-    since it started has the value it ran with, `ADDED_LATER`)."""
+    """The world, emotion, controller and behaviour configs the run started with (its manifest's "resolved"; a field
+    or section added since it started has the value it ran with, `ADDED_LATER`)."""
     resolved = manifest["resolved"]
     return {
-        name: cls(**{**ADDED_LATER.get(name, {}), **{key: as_field_value(v) for key, v in resolved[name].items()}})
+        name: cls(
+            **{**ADDED_LATER.get(name, {}), **{key: as_field_value(v) for key, v in resolved.get(name, {}).items()}}
+        )
         for name, cls in _SECTIONS.items()
     }
 

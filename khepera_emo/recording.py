@@ -46,7 +46,14 @@ from mcap.writer import CompressionType, Writer
 
 from khepera_emo import behaviors, results, trial
 from khepera_emo import model as model_lib
-from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES, ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.config import (
+    EMOTION_NAMES,
+    FEELING_NAMES,
+    BehaviourConfig,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+)
 from khepera_emo.controllers import controller_spec
 from khepera_emo.log_schemas import (
     FORMAT_VERSION,
@@ -229,6 +236,7 @@ def record(
     world_config: WorldConfig | None = None,
     controller_config: ControllerConfig | None = None,
     emotion_config: EmotionConfig | None = None,
+    behaviour_config: BehaviourConfig | None = None,
     progress: Callable[[int], None] | None = None,
     on_step: Callable[[int, Any, Any, np.ndarray], None] | None = None,
     chunk_size: int = 1 << 20,
@@ -245,7 +253,8 @@ def record(
         seed: the seed of the robot's random streams (it is robot 0 of that seed).
         initial_weights: networks to start from, one row (`trained_weights`); default fresh ones.
         source: where the networks came from, for the metadata (e.g. {"from_run": DIR, "trial": K}).
-        world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours).
+        world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
+            ours).
         progress: called with the number of steps done since its last call (a progress bar's update).
         on_step: also called after each step, after the step was written (same arguments as run_batch's).
         chunk_size: uncompressed bytes per MCAP chunk.
@@ -261,6 +270,7 @@ def record(
     world_config = world_config or WorldConfig()
     controller_config = controller_config or ControllerConfig()
     emotion_config = emotion_config or EmotionConfig()
+    behaviour_config = behaviour_config or BehaviourConfig()
     controller_spec(controller)  # fail before the file is created
     if initial_weights is not None:
         rows = {key: np.shape(initial_weights.get(key))[:1] for key in ("hidden", "output")}
@@ -287,6 +297,7 @@ def record(
         "world_config": _config_json(world_config),
         "controller_config": _config_json(controller_config),
         "emotion_config": _config_json(emotion_config),
+        "behaviour_config": _config_json(behaviour_config),
         **{key: json.dumps(value) for key, value in results.provenance().items()},
     }
     with open(out, "wb") as stream:
@@ -323,6 +334,7 @@ def record(
                 world_config=world_config,
                 controller_config=controller_config,
                 emotion_config=emotion_config,
+                behaviour_config=behaviour_config,
                 progress=progress,
                 initial_weights=initial_weights,
                 on_step=hook,

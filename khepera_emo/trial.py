@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.controller import Coordinator, Decision
 from khepera_emo.statistics import PeriodStatistics
 from khepera_emo.world import BatchedWorld, Observation
@@ -74,7 +74,8 @@ class TrialBatch:
         seed: the experiment's seed.
         robots: each robot's global index (its random streams); default 0 … N − 1.
         trials: each robot's trial number within its controller, for the table; default = robots.
-        world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours).
+        world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
+            ours).
         initial_weights: networks to start from (`QNetworks.get_weights()` layout, one row per robot), e.g. a
             trained trial's; default fresh networks.
 
@@ -93,6 +94,7 @@ class TrialBatch:
         world_config: WorldConfig | None = None,
         controller_config: ControllerConfig | None = None,
         emotion_config: EmotionConfig | None = None,
+        behaviour_config: BehaviourConfig | None = None,
         initial_weights: dict[str, np.ndarray] | None = None,
     ):
         if not isinstance(steps, (int, np.integer)) or steps <= 0:
@@ -104,7 +106,9 @@ class TrialBatch:
         self.robots = list(range(n)) if robots is None else [int(r) for r in robots]
         self.trials = self.robots if trials is None else [int(t) for t in trials]
         self.steps, self.period = int(steps), int(period)
-        self.coordinator = Coordinator(controllers, seed, self.robots, controller_config, emotion_config)
+        self.coordinator = Coordinator(
+            controllers, seed, self.robots, controller_config, emotion_config, behaviour_config
+        )
         if initial_weights is not None:
             self.coordinator.networks.set_weights(initial_weights)
         self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=world_config)
@@ -183,6 +187,7 @@ def run_batch(
     world_config: WorldConfig | None = None,
     controller_config: ControllerConfig | None = None,
     emotion_config: EmotionConfig | None = None,
+    behaviour_config: BehaviourConfig | None = None,
     progress: Callable[[int], None] | None = None,
     initial_weights: dict[str, np.ndarray] | None = None,
     on_step: Callable[[int, Observation, Decision, np.ndarray], None] | None = None,
@@ -196,7 +201,8 @@ def run_batch(
         seed: the seed every robot's streams are spawned from (SPEC §2).
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         trials: each robot's trial number, for the statistics' rows; default 0 … N − 1.
-        world_config, controller_config, emotion_config: the configs; the defaults of `config` when None.
+        world_config, controller_config, emotion_config, behaviour_config: the configs; the defaults of `config`
+            when None.
         progress: called with the steps done since its last call.
         initial_weights: networks to start from instead of fresh ones (`QNetworks.get_weights()` layout).
         on_step: called after every step with (step, observation, decision, the behaviours' (N, 2) wheel
@@ -215,6 +221,7 @@ def run_batch(
         world_config,
         controller_config,
         emotion_config,
+        behaviour_config,
         initial_weights,
     )
     batch.run(progress=progress, on_step=on_step)

@@ -7,19 +7,46 @@ many robots with random readings, behaviours and memories, the wheel commands an
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from khepera_emo import behaviors as b
+from khepera_emo.config import BehaviourConfig
+
+# A tuning away from every default (each value still one the kernels take), so that a kernel reading a default where
+# it should read its argument fails.
+OTHER_TUNING = BehaviourConfig(
+    light_threshold=0.1,
+    proximity_threshold=8 / 1023,
+    spin_rate=0.25,
+    spin_lag=0.05,
+    flee_stop=0.4,
+    nearest_share=0.6,
+    lit_weight=5.0,
+    seek_spin_angle=50.0,
+    seek_full_angle=5.0,
+    seek_turn=3.0,
+    seek_avoid=1.5,
+    seek_lit=0.7,
+    seek_tie=0.5,
+    wall_target=0.6,
+    wall_side=1.2,
+    wall_diagonal=2.5,
+    wall_front=2.0,
+    wall_slow=1.2,
+    wall_tie=2e-3,
+)
 
 
-def _terms(readings: np.ndarray) -> np.ndarray:
-    """(N, 16) readings → (8, N) linear terms of `_build_weights`, exact whatever N (see b._READING_QUANTUM)."""
+def _terms(readings: np.ndarray, t: BehaviourConfig) -> np.ndarray:
+    """(N, 16) readings → (8, N) linear terms of `_build_weights` under tuning t, exact whatever N."""
     # The readings less their thresholds, floored at 0, in units of b._READING_QUANTUM (whole numbers); the product
     # with the weights is then exact (see b._READING_QUANTUM), and scaling it by a power of 2 is exact too.
-    units = np.rint(np.maximum(readings - b._FLOOR, 0.0) * (1.0 / b._READING_QUANTUM))
-    return (b._WEIGHTS @ units.T) * b._READING_QUANTUM
+    compiled = b.compile_tuning(t)
+    units = np.rint(np.maximum(readings - compiled.floor, 0.0) * (1.0 / b._READING_QUANTUM))
+    return (compiled.weights @ units.T) * b._READING_QUANTUM
 
 
-def _forward_and_turn(readings: np.ndarray, terms: np.ndarray) -> np.ndarray:
+def _forward_and_turn(readings: np.ndarray, terms: np.ndarray, t: BehaviourConfig) -> np.ndarray:
     """(N, 16) readings and their `_terms` → (2, 2, N) forward speeds (row 0) and turns (row 1, positive: left) of
     seek light and wall following.
 
@@ -37,33 +64,33 @@ def _forward_and_turn(readings: np.ndarray, terms: np.ndarray) -> np.ndarray:
     # proportion to its forward speed: spinning in place towards a light behind it needs no avoiding (a robot with
     # a brick beside it and the lamp behind it would otherwise dither between the two turns).
     proximity, light = readings[:, : b.N_SENSORS], readings[:, b.N_SENSORS :]
-    unlit = np.maximum(proximity - b.PROXIMITY_THRESHOLD, 0.0) * np.maximum(1.0 - light / b.SEEK_LIT, 0.0)
+    unlit = np.maximum(proximity - t.proximity_threshold, 0.0) * np.maximum(1.0 - light / t.seek_lit, 0.0)
     sideways = np.zeros(n)
     for sensor in range(b.N_SENSORS):  # sensor by sensor: exact whatever the batch
         sideways += unlit[:, sensor] * b._SIN[sensor]
-    plan[1, 0] -= b.SEEK_AVOID * sideways * plan[0, 0]
+    plan[1, 0] -= t.seek_avoid * sideways * plan[0, 0]
 
     # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front sensors
     # (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
     side = np.sign(terms[6])
     away = terms[4] + side * terms[5]  # u_left or u_right
-    np.multiply(side, b.WALL_SIDE * b.WALL_TARGET - away, out=plan[1, 1])
+    np.multiply(side, t.wall_side * t.wall_target - away, out=plan[1, 1])
     np.maximum(1.0 - terms[7], 0.0, out=plan[0, 1])
     return plan
 
 
-def _nearest_bearing(proximity: np.ndarray, light: np.ndarray) -> np.ndarray:
+def _nearest_bearing(proximity: np.ndarray, light: np.ndarray, t: BehaviourConfig) -> np.ndarray:
     """(M, 8) proximity and light readings → (M,) bearing of the nearest obstacle, rad off the heading (+: left).
 
-    The readings of at least b.NEAREST_SHARE of the highest one, each on its sensor's axis, averaged by weight: the
+    The readings of at least t.nearest_share of the highest one, each on its sensor's axis, averaged by weight: the
     nearest obstacle's direction, not that of everything in range. Where two obstacles are equally near (a lamp on one
     side, a brick of its nest on the other), the one that also lights its sensors wins: each weight is multiplied by
-    1 + b.LIT_WEIGHT · light. Written out sensor by sensor, so that a robot's bearing does not depend on the robots
+    1 + t.lit_weight · light. Written out sensor by sensor, so that a robot's bearing does not depend on the robots
     beside it, to the last bit.
     """
-    weight = np.maximum(proximity - b.PROXIMITY_THRESHOLD, 0.0)
-    weight = np.where(weight >= b.NEAREST_SHARE * weight.max(axis=1, keepdims=True), weight, 0.0)
-    weight = weight * (1.0 + b.LIT_WEIGHT * np.maximum(light - b.LIGHT_THRESHOLD, 0.0))
+    weight = np.maximum(proximity - t.proximity_threshold, 0.0)
+    weight = np.where(weight >= t.nearest_share * weight.max(axis=1, keepdims=True), weight, 0.0)
+    weight = weight * (1.0 + t.lit_weight * np.maximum(light - t.light_threshold, 0.0))
     c = np.zeros(len(proximity))
     s = np.zeros(len(proximity))
     for sensor in range(b.N_SENSORS):
@@ -72,31 +99,32 @@ def _nearest_bearing(proximity: np.ndarray, light: np.ndarray) -> np.ndarray:
     return np.arctan2(s, c)
 
 
-def _avoid(readings: np.ndarray, memory: b.BehaviourMemory, rows: np.ndarray) -> np.ndarray:
+def _avoid(readings: np.ndarray, memory: b.BehaviourMemory, rows: np.ndarray, t: BehaviourConfig) -> np.ndarray:
     """Avoid obstacles' wheel commands (len(rows), 2) for the listed robots, advancing their memory by one step.
 
     Args:
         readings: (N, 16) readings of all robots.
         memory: the memory of all N robots; only `rows` are read and changed.
         rows: indices of the robots driven by avoid obstacles this step.
+        t: the behaviours' tuning.
     """
     proximity = readings[rows, : b.N_SENSORS]
-    in_range = (proximity > b.PROXIMITY_THRESHOLD).any(axis=1)
+    in_range = (proximity > t.proximity_threshold).any(axis=1)
     phase = memory.phase[rows]
     # LOOK with an obstacle in range: commit to the spin that puts its bearing straight behind (the shorter way;
     # left from dead ahead, where the bearing's angle is 0 and the spin ±π).
     commit = (phase == b.Phase.LOOK) & in_range
-    bearing = _nearest_bearing(proximity, readings[rows, b.N_SENSORS :])
+    bearing = _nearest_bearing(proximity, readings[rows, b.N_SENSORS :], t)
     spin = np.where(bearing > 0.0, bearing - np.pi, bearing + np.pi)  # in (−π, π]: left when positive
-    steps = np.rint((np.abs(spin) + b.SPIN_LAG) / b.SPIN_RATE).astype(np.int64)
-    steps = np.where(np.abs(spin) * 2.0 < b.SPIN_RATE, 0, steps)  # already behind, within half a step's turn
+    steps = np.rint((np.abs(spin) + t.spin_lag) / t.spin_rate).astype(np.int64)
+    steps = np.where(np.abs(spin) * 2.0 < t.spin_rate, 0, steps)  # already behind, within half a step's turn
     memory.spin_steps[rows] = np.where(commit, steps, memory.spin_steps[rows])
     memory.spin_direction[rows] = np.where(commit, np.where(spin >= 0.0, 1, -1), memory.spin_direction[rows])
     phase = np.where(commit, b.Phase.SPIN, phase)
     # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
     spin_steps = memory.spin_steps[rows]
     phase = np.where((phase == b.Phase.SPIN) & (spin_steps <= 0), b.Phase.FLEE, phase)
-    blocked = (proximity[:, b._FLEE_STOP_SENSORS] >= b.FLEE_STOP).any(axis=1)
+    blocked = (proximity[:, b._FLEE_STOP_SENSORS] >= t.flee_stop).any(axis=1)
     phase = np.where((phase == b.Phase.FLEE) & (~in_range | blocked), b.Phase.DONE, phase)
 
     wheels = np.zeros((len(rows), 2))
@@ -125,18 +153,18 @@ def _wheels(plan: np.ndarray) -> np.ndarray:
     return wheels
 
 
-def reference_act(behaviour, readings, memory):
-    """`behaviors.act` before the kernels (no selection: the memory is reset by the caller)."""
+def reference_act(behaviour, readings, memory, t):
+    """`behaviors.act` before the kernels (no selection: the memory is reset by the caller), under tuning t."""
     n = len(readings)
-    terms = _terms(readings)
-    plan = _forward_and_turn(readings, terms).reshape(2, 2 * n)
+    terms = _terms(readings, t)
+    plan = _forward_and_turn(readings, terms, t).reshape(2, 2 * n)
     reactive = behaviour != b.AVOID_OBSTACLES
     rows = np.flatnonzero(reactive)
     wheels = np.empty((n, 2))
     wheels[rows] = _wheels(np.take(plan, (behaviour[rows] - 1) * n + rows, axis=1))
     avoiding = np.flatnonzero(~reactive)
     if len(avoiding):
-        wheels[avoiding] = _avoid(readings, memory, avoiding)
+        wheels[avoiding] = _avoid(readings, memory, avoiding, t)
     return wheels
 
 
@@ -152,7 +180,8 @@ def random_readings(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.concatenate([proximity, light], axis=1)
 
 
-def test_the_kernels_act_as_the_numpy_code_did():
+@pytest.mark.parametrize("tuning", [b.DEFAULT_TUNING, OTHER_TUNING], ids=["default", "other"])
+def test_the_kernels_act_as_the_numpy_code_did(tuning):
     rng = np.random.default_rng(3)
     n = 3000
     kernel_memory, numpy_memory = b.BehaviourMemory.fresh(n), b.BehaviourMemory.fresh(n)
@@ -166,8 +195,8 @@ def test_the_kernels_act_as_the_numpy_code_did():
         else:
             selected = np.zeros(n, dtype=bool)
         numpy_memory.reset(selected)
-        expected = reference_act(behaviour, readings, numpy_memory)
-        got = b.act(behaviour, readings, kernel_memory, selected)
+        expected = reference_act(behaviour, readings, numpy_memory, tuning)
+        got = b.act(behaviour, readings, kernel_memory, selected, tuning)
         np.testing.assert_array_equal(got, expected, err_msg=f"wheels at step {step}")
         for name in ("phase", "spin_steps", "spin_direction"):
             np.testing.assert_array_equal(
@@ -175,3 +204,22 @@ def test_the_kernels_act_as_the_numpy_code_did():
             )
         phases_seen |= set(kernel_memory.phase[behaviour == b.AVOID_OBSTACLES].tolist())
     assert phases_seen == {b.Phase.LOOK, b.Phase.SPIN, b.Phase.FLEE, b.Phase.DONE}
+
+
+def test_another_tuning_changes_the_commands():
+    rng = np.random.default_rng(4)
+    n = 500
+    readings = random_readings(rng, n)
+    behaviour = rng.integers(0, 3, n)
+    default = b.act(behaviour, readings, b.BehaviourMemory.fresh(n))
+    other = b.act(behaviour, readings, b.BehaviourMemory.fresh(n), tuning=OTHER_TUNING)
+    for index in range(3):  # every behaviour reads its tuning
+        rows = behaviour == index
+        assert not np.array_equal(default[rows], other[rows]), b.BEHAVIOURS[index]
+
+
+def test_a_tuning_the_kernels_cannot_take_is_refused_by_name():
+    with pytest.raises(ValueError, match="steering weight of .* expected below 8"):
+        b.compile_tuning(BehaviourConfig(seek_spin_angle=10.0))
+    with pytest.raises(ValueError, match="expected a BehaviourConfig"):
+        b.compile_tuning({"wall_target": 0.5})

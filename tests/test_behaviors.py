@@ -160,7 +160,7 @@ def test_avoid_turns_away_from_a_wall_ahead_and_moves_off():
     assert abs(angle(last.heading[3] - np.pi)) < np.radians(10)
     # … moved off, out of the sensors' range, and then stood still.
     assert np.all(WALL - RADIUS - last.xy[:, 0] > 0.03)
-    assert np.all(last.proximity <= behaviors.PROXIMITY_THRESHOLD)
+    assert np.all(last.proximity <= behaviors.DEFAULT_TUNING.proximity_threshold)
     np.testing.assert_array_equal(commands[-1], 0.0)
 
 
@@ -168,7 +168,7 @@ def test_avoid_stands_still_with_no_obstacle_in_range():
     world = placed([[0.0, 0.1, 0.3], [-0.1, 0.3, -2.0]])
     start = world.last.xy.copy()
     observations, commands = drive(world, avoid_obstacles, 20)
-    assert all(np.all(o.proximity <= behaviors.PROXIMITY_THRESHOLD) for o in observations)
+    assert all(np.all(o.proximity <= behaviors.DEFAULT_TUNING.proximity_threshold) for o in observations)
     np.testing.assert_array_equal(np.array(commands), 0.0)
     np.testing.assert_allclose(observations[-1].xy, start, atol=1e-4)
 
@@ -236,7 +236,8 @@ def test_avoid_commits_to_a_spin_and_a_selection_resets_it():
     first = act(np.zeros(2, dtype=int), ahead, memory)
     np.testing.assert_array_equal(first, [[-1.0, 1.0], [-1.0, 1.0]])
     steps = int(memory.spin_steps[0]) + 1
-    assert steps == round((np.pi + behaviors.SPIN_RATE * 0 + behaviors.SPIN_LAG) / behaviors.SPIN_RATE)
+    tuning = behaviors.DEFAULT_TUNING
+    assert steps == round((np.pi + tuning.spin_lag) / tuning.spin_rate)
     nothing = np.zeros((2, 16))
     for _ in range(steps - 1):  # the spin goes on whatever it sees now
         np.testing.assert_array_equal(act(np.zeros(2, dtype=int), nothing, memory), [[-1.0, 1.0], [-1.0, 1.0]])
@@ -281,7 +282,7 @@ def test_avoid_next_to_a_wall_ends_facing_away_out_of_range_and_still():
     observations, commands = drive(world, avoid_obstacles, 50)
     last = observations[-1]
     assert np.all(np.abs(angle(last.heading - np.pi)) < np.radians(35))
-    assert np.all(last.proximity <= behaviors.PROXIMITY_THRESHOLD)
+    assert np.all(last.proximity <= behaviors.DEFAULT_TUNING.proximity_threshold)
     np.testing.assert_array_equal(commands[-1], 0.0)
     assert sum(o.collision.sum() for o in observations) == 0
 

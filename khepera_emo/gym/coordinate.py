@@ -15,6 +15,7 @@ from khepera_emo.config import (
     FEELING_NAMES,
     PERCEPTIONS,
     REINFORCEMENTS,
+    BehaviourConfig,
     ControllerConfig,
     EmotionConfig,
     WorldConfig,
@@ -70,8 +71,8 @@ class CoordinateEnv(gymnasium.Env):
             the trial's SPEC §10 statistics as the batched runner does, one dict per period closed every
             `period` control steps across episodes (deaths and respawns included), in `trial_periods`; a
             reset with a seed starts a new trial and empties it. `trial_steps` counts the trial's control steps.
-        world_config, controller_config, emotion_config: parameters (defaults: the paper's and ours); the
-            detector's thresholds come from controller_config.
+        world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
+            ours); the detector's thresholds come from controller_config.
         **overrides: `WorldConfig` fields by name, e.g. `c_idle=1e-3`.
 
     Raises:
@@ -89,6 +90,7 @@ class CoordinateEnv(gymnasium.Env):
         world_config: WorldConfig | None = None,
         controller_config: ControllerConfig | None = None,
         emotion_config: EmotionConfig | None = None,
+        behaviour_config: BehaviourConfig | None = None,
         period: int | None = None,
         **overrides: Any,
     ):
@@ -115,6 +117,8 @@ class CoordinateEnv(gymnasium.Env):
         self.emotions = EmotionModel(emotion_config, n_robots=1)
         self.detector = EventDetector(1, mode="event", config=controller_config)
         self.memory = behaviors.BehaviourMemory.fresh(1)  # avoid obstacles' committed spin (SPEC §6)
+        self.behaviour_config = behaviour_config or BehaviourConfig()
+        behaviors.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here
         self._keep_memory = (controller_config or ControllerConfig()).keep_memory
         self._running = -1  # the behaviour that drove the robot last (-1: none since a trial start or respawn)
         self.action_space = spaces.Discrete(len(behaviors.BEHAVIOURS))
@@ -246,7 +250,9 @@ class CoordinateEnv(gymnasium.Env):
             # The selection resets the behaviours' memory on the first step (SPEC §6), as the coordinator's does
             # (`Coordinator.memory_resets`: with keep_memory, only a selection that changes the behaviour).
             fresh = steps == 0 and not (self._keep_memory and behaviour[0] == self._running)
-            wheels = behaviors.act(behaviour, readings, self.memory, selected=np.array([fresh]))
+            wheels = behaviors.act(
+                behaviour, readings, self.memory, selected=np.array([fresh]), tuning=self.behaviour_config
+            )
             emotion_reward, dominant = self._rewards[0].copy(), self._dominant.copy()
             self._observation = observation = self.world.step(wheels)
             steps += 1
