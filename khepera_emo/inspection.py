@@ -74,6 +74,8 @@ class Inspection:
         death_runs: one row per death: robot, step, the behaviour that was running and the steps since it was
             selected (a death at the end of one long run is a death between triggers).
         energy: mean E over every step and robot.
+        starving: the share of every step and robot spent at E = 0 (under the `stay` battery a death is a fall to
+            0 and the robot goes on there, so this, not the deaths, says how long it starved).
         q_grid: {"hunger", "warmth": (GRID,), "q": (2 smell, GRID warmth, GRID hunger, 3)} mean Q over the
             robots' networks, or None for a scripted coordinator.
         discount, step_discount: the γ per trigger and γ_s per step of the returns.
@@ -89,6 +91,7 @@ class Inspection:
     deaths: int
     death_runs: pd.DataFrame
     energy: float
+    starving: float
     q_grid: dict[str, np.ndarray] | None
     discount: float
     step_discount: float
@@ -200,6 +203,7 @@ def inspect_run(
     previous_dominant = np.full(robots, -1)
     death_rows: list[dict[str, int]] = []
     energy_sum = 0.0
+    starving_steps = 0
     observation = world.reset()
     for step in range(steps):
         last = observation
@@ -245,6 +249,7 @@ def inspect_run(
         opened = scripted.opened_windows(windows_left, world.core.state.windows_left) > 0
         traces.record(step, opened, observation, decision)
         energy_sum += float(observation.energy.sum())
+        starving_steps += int(np.count_nonzero(observation.energy <= 0.0))
         dead = observation.dead.copy()
         died[step] = dead
         for r in np.flatnonzero(dead).tolist():
@@ -268,6 +273,7 @@ def inspect_run(
         deaths=int(died.sum()),
         death_runs=pd.DataFrame(death_rows, columns=["robot", "step", "behaviour", "run"]),
         energy=energy_sum / n_steps,
+        starving=starving_steps / n_steps,
         q_grid=q_grid,
         discount=discount,
         step_discount=step_discount,
@@ -437,6 +443,7 @@ def markdown(inspection: Inspection, situations: pd.DataFrame, returns: pd.DataF
         lines += [f"    {command}", ""]
     lines += [
         f"{inspection.robots} robots × {inspection.steps:,} steps: mean E {inspection.energy:.3f}, "
+        f"{inspection.starving * 100:.1f} % of steps at E = 0, "
         f"{inspection.deaths / total * 100_000:.2f} deaths per 100,000 steps, "
         f"{len(inspection.triggers) / total * 1000:.1f} triggers per 1,000 steps, {inspection.windows} windows "
         f"opened ({inspection.windows / total * 100_000:.1f} per 100,000 steps).",

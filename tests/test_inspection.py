@@ -35,6 +35,7 @@ def test_the_oracle_chooses_its_pick_in_every_situation(oracle):
     causes = table[[c for c in table if c.startswith("per_1000_") and c != "per_1000_steps"]].to_numpy().sum()
     assert causes == pytest.approx(table.per_1000_steps.sum())
     assert oracle.deaths == 0 and oracle.energy > 0.8
+    assert oracle.starving == 0.0
 
 
 def test_the_window_trace_starts_with_the_bump(oracle):
@@ -53,6 +54,21 @@ def test_an_eps_oracle_of_zero_is_the_oracle_and_of_one_the_random_coordinator(o
     coin = inspection.inspect_run("eps-oracle", epsilon=1.0, **SMALL)
     pd.testing.assert_frame_equal(coin.triggers, random.triggers)
     assert (inspection.situation_table(random).agrees_with_oracle < 0.7).all()
+
+
+def test_the_starving_share_counts_the_steps_at_an_empty_battery():
+    from khepera_emo.config import WorldConfig
+
+    stay = inspection.inspect_run(
+        "random", robots=2, steps=12_000, seed=8, world_config=WorldConfig(empty_battery="stay")
+    )
+    total = stay.robots * stay.steps
+    assert stay.deaths >= 1  # random runs dry within ≈ 7,000 steps
+    # every death is a step at E = 0, and under stay the robot stays there until it eats
+    assert stay.deaths / total < stay.starving < 1.0
+    assert f"{stay.starving * 100:.1f} % of steps at E = 0" in inspection.markdown(
+        stay, inspection.situation_table(stay), inspection.return_table(stay)
+    )
 
 
 def test_returns_by_hand():
