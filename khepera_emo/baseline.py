@@ -239,13 +239,17 @@ def run_baseline(
         FileNotFoundError: resume without a run in `out`.
         RuntimeError: a resume whose code or configs changed (named), without allow_code_change.
     """
+    from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER
     from khepera_emo.overrides import resolved_configs
 
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
     if resume:
         manifest = results.resume_manifest(run, force, kind="baseline")
-        results.check_resumable(run, manifest, resolved_configs(), allow_code_change)
+        # The environment's triggering and behaviour memory are a learner's (a run made before learners had names:
+        # the paper-literal's).
+        learner = manifest["settings"].get("learner", LITERAL_LEARNER)
+        results.check_resumable(run, manifest, resolved_configs(learner=learner), allow_code_change)
     else:
         _check_choice("algo", algo, ALGORITHMS)
         _check_choice("perception", perception, PERCEPTIONS)
@@ -265,6 +269,7 @@ def run_baseline(
             "period": period,
             "perception": perception,
             "reinforcement": reinforcement,
+            "learner": DEFAULT_LEARNER,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
         }
         manifest = {
             "kind": "baseline",
@@ -272,7 +277,7 @@ def run_baseline(
             "settings": settings,
             "hyperparameters": scaled_hyperparameters(algo, steps),
             "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
-            "resolved": resolved_configs(),
+            "resolved": resolved_configs(learner=DEFAULT_LEARNER),
             "state": "running",
             "wall_seconds": 0.0,
             **results.provenance(),

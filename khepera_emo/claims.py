@@ -13,15 +13,21 @@ its periods (at least one):
     collisions: the emotional controller has the fewest collisions — fewer than each other paper controller
         (Welch, one-sided, each; the largest p counts).
     learn: all learn — every paper controller's energy is higher and its collisions lower in the last half than
-        at the start (paired over trials) and than the random coordinator's in the last half (Welch); needs the
-        `random` controller in the run. Its four parts (energy or collisions, against the start or against
-        random) are reported apart, as `learn_<part>_p`. Beside the verdict, not part of it: each paper
-        controller's change from its start to its last half against random's own change (Welch over trials,
-        `learn_beyond_random_<statistic>_p`, the largest p over the controllers) — a coordinator that does not learn
+        at the start (paired over trials) and than the random coordinator's at its own triggers in the last half
+        (Welch): `random` for the event-triggered, `random-interval` for the interval-triggered (`random` where
+        the run has no `random-interval`, as runs made before it existed); needs `random` in the run. Its four
+        parts (energy or collisions, against the start or against random) are reported apart, as
+        `learn_<part>_p`. Beside the verdict, not part of it: each paper controller's change from its start to its
+        last half against random's own change (Welch over trials, `learn_beyond_random_<statistic>_p`, the
+        largest p over the controllers) — a coordinator that does not learn
         also changes from its start (its full charge, a start-up transient), and this separates learning from that.
     feeds: the learning issue's criterion for a learner that learns to feed (not one of the paper's claims) — the
         emotional controller's last-half energy exceeds random's by more than `margins.feeds_energy` (0.10) and its
         deaths are below `margins.feeds_deaths` (half) of random's: Welch, one-sided, each at p < 0.01 (FEEDS_ALPHA).
+    objective: learns its objective, per paper controller (`objective/<controller>`) — its last-half emotion statistic
+        (the paper's "good measure of its overall performance", §3.5) is above the random coordinator's at its own
+        triggers and above its own first tenth, Welch p < 0.01 each (OBJECTIVE_ALPHA); energy and collisions are
+        reported beside it, not judged.
 A verdict holds when its p-value (the largest of its one-sided tests) is < 0.025 — each difference's 95 % CI then
 lies on the claimed side — and is "undecided" when a test has too few trials to say (NaN). Non-finite values (a
 distance with no interval to measure) are left out of each test; a sample whose values are all equal has variance
@@ -40,7 +46,7 @@ import pandas as pd
 from scipy import stats
 
 from khepera_emo import sweep as sweep_lib
-from khepera_emo.controllers import CONTROLLERS
+from khepera_emo.controllers import CONTROLLERS, random_baseline
 from khepera_emo.periods import STATISTICS, last_half
 
 LEVEL = 0.95
@@ -48,6 +54,7 @@ LEVEL = 0.95
 # the claimed side (beyond the margin, for non-inferiority), so the p-values and the CIs in the table agree.
 ALPHA = 0.025
 FEEDS_ALPHA = 0.01  # the learning issue's criterion: Welch p < 0.01
+OBJECTIVE_ALPHA = 0.01  # "learns its objective": Welch p < 0.01 against random and against its own start
 
 
 def _welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, float, float]:
@@ -185,11 +192,13 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
     start = _start(periods).set_index(["controller", "trial"])
     parts: dict[str, list[float]] = {part: [] for part in LEARN_PARTS}
     beyond: dict[str, list[float]] = {"energy": [], "collisions": []}
+    baselines = {c: baseline_of(c, list(of)) for c in paper}
+    row["learn_baselines"] = ", ".join(f"{c}: {baselines[c]}" for c in paper if baselines[c])
     if "random" in of:
-        random = of["random"]
-        random_trials = random.set_index(["controller", "trial"])[list(STATISTICS)]
-        random_change = random_trials - start.loc[random_trials.index]
         for c in paper:
+            random = of[baselines[c]]
+            random_trials = random.set_index(["controller", "trial"])[list(STATISTICS)]
+            random_change = random_trials - start.loc[random_trials.index]
             trials = of[c].set_index(["controller", "trial"])
             before = start.loc[trials.index]
             parts["energy_start"].append(_paired(trials.energy, before.energy)[2])
@@ -205,11 +214,47 @@ def claim_verdicts(periods: pd.DataFrame, margins: sweep_lib.Margins) -> dict[st
         row[f"learn_beyond_random_{statistic}_p"] = _largest(ps)
     row["learn_p"] = _largest([row[f"learn_{part}_p"] for part in LEARN_PARTS])
     row["learn"] = _verdict(row["learn_p"]) if "random" in of else "needs random"
+    for c in paper:
+        row.update(_objective(c, of, baselines[c], start))
     row.update(_feeds(of, margins))
     for statistic in STATISTICS:
         for c in of:
             row[f"{c}/{statistic}"] = float(of[c][statistic].mean())
     return row
+
+
+def baseline_of(controller: str, present: list[str]) -> str | None:
+    """The random coordinator a paper controller is judged against: the one at its own triggers, or `random` where
+    the run has no random coordinator at them (a run made before `random-interval` existed); None without either."""
+    return random_baseline(controller, present) or ("random" if "random" in present else None)
+
+
+def _objective(
+    controller: str, of: dict[str, pd.DataFrame], baseline: str | None, start: pd.DataFrame
+) -> dict[str, float | str]:
+    """ "Learns its objective" for one paper controller (see the module's docstring), as `objective/<controller>*`
+    entries: the verdict, its p (the larger of the two tests), each test's difference and p, and the energy and
+    collisions differences against the same random coordinator beside them."""
+    key = f"objective/{controller}"
+    if baseline is None:
+        return {key: "needs random"}
+    late, random = of[controller], of[baseline]
+    first = start.loc[late.set_index(["controller", "trial"]).index]
+    emotion_random, _, p_random = _welch(late.emotion, random.emotion)
+    emotion_start, _, p_start = _welch(late.emotion.to_numpy(), first.emotion.to_numpy())
+    p = _largest([p_random, p_start])
+    verdict = "undecided" if math.isnan(p) else ("holds" if p < OBJECTIVE_ALPHA else "does not hold")
+    return {
+        key: verdict,
+        f"{key}_p": p,
+        f"{key}_baseline": baseline,
+        f"{key}_emotion_random": emotion_random,
+        f"{key}_emotion_random_p": p_random,
+        f"{key}_emotion_start": emotion_start,
+        f"{key}_emotion_start_p": p_start,
+        f"{key}_energy_random": _welch(late.energy, random.energy)[0],
+        f"{key}_collisions_random": _welch(late.collisions_pct, random.collisions_pct)[0],
+    }
 
 
 def _feeds(of: dict[str, pd.DataFrame], margins: sweep_lib.Margins) -> dict[str, float | str]:
@@ -274,15 +319,39 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
     else:
         lines.append("Fewest collisions: undecided (needs the emotional controller and another paper controller).")
     if row["learn"] == "needs random":
-        lines.append("All learn: undecided (needs the `random` controller: add `--controllers random`).")
+        present = " ".join(f"--controllers {c}" for c in of)
+        lines.append(
+            "All learn: undecided (needs the random coordinators: rerun with "
+            f"`{present} --controllers random --controllers random-interval`, or `--preset quick`, which has them)."
+        )
     else:
         parts = ", ".join(f"{label} {p_text(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
+        interval = any(of[c].triggering == "interval" for c in paper)
+        unmatched = " (the interval-triggered against `random`: no `random-interval` ran)" if interval and (
+            "random-interval" not in of
+        ) else ""
         lines.append(
             "All learn (every paper controller's last-half energy higher and collisions lower than at its start, "
             f"the first tenth of its periods, and than random's): {row['learn']} ({p_text(row['learn_p'])}; "
             f"{parts}; beside it, each paper controller's change from its start against random's own change: "
             f"energy {p_text(row['learn_beyond_random_energy_p'])}, collisions "
-            f"{p_text(row['learn_beyond_random_collisions_p'])}){subset}."
+            f"{p_text(row['learn_beyond_random_collisions_p'])}){unmatched}{subset}."
+        )
+    judged = [c for c in paper if f"objective/{c}_p" in row]
+    if judged:
+        held = [c for c in judged if row[f"objective/{c}"] == "holds"]
+        cells = "; ".join(
+            f"{c} {row[f'objective/{c}']} (emotion {row[f'objective/{c}_emotion_random']:+.3f} vs "
+            f"{row[f'objective/{c}_baseline']}, {p_text(row[f'objective/{c}_emotion_random_p'])}, "
+            f"{row[f'objective/{c}_emotion_start']:+.3f} vs its start, "
+            f"{p_text(row[f'objective/{c}_emotion_start_p'])}; "
+            f"beside it energy {row[f'objective/{c}_energy_random']:+.3f}, collisions "
+            f"{row[f'objective/{c}_collisions_random']:+.2f} % vs {row[f'objective/{c}_baseline']})"
+            for c in judged
+        )
+        lines.append(
+            f"Learns its objective (last-half emotion above the random coordinator's at the same triggers and above "
+            f"its own first tenth, Welch p < {OBJECTIVE_ALPHA} each): {len(held)} of {len(judged)} — {cells}."
         )
     if row["feeds"] not in ("needs emotional and random",):
         lines.append(

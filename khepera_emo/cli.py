@@ -11,6 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW wa
 import numpy as np  # noqa: E402
 import typer  # noqa: E402
 
+from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
 from khepera_emo.usage import fail  # noqa: E402
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -19,6 +20,19 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 @app.callback()
 def main() -> None:
     """Gadanho & Hallam (2001), Robot Learning Driven by Emotions, in MuJoCo and dm_control."""
+
+
+LEARNER_HELP = (
+    f"the learner: {' | '.join(LEARNERS)} (linear-replay: the learning study's, the default; paper-literal: the "
+    "paper's as printed); --set controller.<field> changes single fields on top"
+)
+
+
+def check_learner_option(learner: str) -> str:
+    """`--learner`'s value, or one line naming it and the valid names (exit 2)."""
+    if learner not in LEARNERS:
+        fail(f"--learner={learner!r}: expected one of {', '.join(LEARNERS)}")
+    return learner
 
 
 # What the library raises for bad input or a run that cannot go on: each becomes one named line and exit code 2.
@@ -72,6 +86,7 @@ def trial(
     period: int = typer.Option(50_000, help="steps per statistics period (a multiple of 100 dividing --steps)"),
     seed: int = typer.Option(1, help="the seed every robot's streams are spawned from"),
     out: str = typer.Option("runs/trial", help="directory to write periods.csv, networks.npz, manifest.json"),
+    learner: str = typer.Option(DEFAULT_LEARNER, help=LEARNER_HELP),
 ) -> None:
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from tqdm import tqdm
@@ -79,9 +94,10 @@ def trial(
     from khepera_emo.report import last_half_means
     from khepera_emo.trial import run_trials
 
+    check_learner_option(learner)
     with tqdm(total=steps, unit="step", disable=None) as bar:
         try:
-            result = run_trials(controller, steps, trials, period, seed, out, progress=bar.update)
+            result = run_trials(controller, steps, trials, period, seed, out, progress=bar.update, learner=learner)
         except (OSError, ValueError) as error:
             fail(str(error))
     table = last_half_means(result.periods)
@@ -102,6 +118,8 @@ def experiment(
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
     workers: int = typer.Option(None, help="worker processes (default: one per core)"),
+    max_batch: int = typer.Option(None, help="the most robots stepped together in one batch (default: 75)"),
+    learner: str = typer.Option(None, help=LEARNER_HELP + f" (default: {DEFAULT_LEARNER})"),
     set_: list[str] = typer.Option(None, "--set", help="override a config field: section.field=value (JSON)"),  # noqa: B008
     resume: str = typer.Option(None, help="continue the interrupted run in this directory"),
     force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
@@ -130,7 +148,9 @@ def experiment(
                 "period": period,
                 "seed": seed,
                 "workers": workers,
+                "max_batch": max_batch,
                 "controllers": tuple(controllers) if controllers else None,
+                "learner": check_learner_option(learner) if learner is not None else None,
                 "overrides": tuple(overrides_lib.parse_override(text) for text in set_) if set_ else None,
             }.items()
             if value is not None
@@ -353,6 +373,11 @@ def inspect(
     controller: str = typer.Option("emotional", help="whose networks a run directory gives"),
     epsilon: float = typer.Option(0.25, help="eps-oracle: the share of its choices made uniformly at random"),
     frozen: bool = typer.Option(False, help="the run's networks stop learning (default: they learn, as in the run)"),
+    learner: str = typer.Option(
+        None,
+        help=f"a scripted coordinator's triggering and behaviour memory: {' | '.join(LEARNERS)} (default: "
+        f"{DEFAULT_LEARNER}; a run directory's own is always used)",
+    ),
     set_: list[str] = typer.Option(None, "--set", help="a scripted coordinator's configs: section.field=value"),  # noqa: B008
 ) -> None:
     """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
@@ -370,8 +395,11 @@ def inspect(
         fail(f"{source}: a scripted coordinator needs --out DIR")
     if set_ and not scripted_source:
         fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
+    if learner is not None and not scripted_source:
+        fail("--learner: a run directory's own learner is used; --learner is for a scripted coordinator")
+    learner = check_learner_option(learner or DEFAULT_LEARNER)
     try:
-        configs = overrides_lib.section_configs(tuple(overrides_lib.parse_override(t) for t in set_ or ()))
+        configs = overrides_lib.section_configs(tuple(overrides_lib.parse_override(t) for t in set_ or ()), learner)
         result = inspection.inspect_run(
             source if scripted_source else pathlib.Path(source),
             robots=robots,

@@ -13,6 +13,7 @@ import warnings
 
 import typer
 
+from khepera_emo.config import DEFAULT_LEARNER, LEARNERS
 from khepera_emo.usage import fail
 
 
@@ -25,9 +26,12 @@ def record(
     steps: int = typer.Option(10_000, help="control steps of 50 ms (a multiple of 100)"),
     seed: int = typer.Option(1, help="seed of the robot's random streams"),
     out: str = typer.Option("runs/run.mcap", help="the MCAP file to write"),
+    learner: str = typer.Option(
+        None, help=f"the learner: {' | '.join(LEARNERS)} (default: {DEFAULT_LEARNER}; with --from-run, the run's)"
+    ),
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
-    from khepera_emo import recording, results
+    from khepera_emo import overrides, recording, results
     from khepera_emo.controllers import CONTROLLERS
 
     if controller not in CONTROLLERS:
@@ -36,21 +40,40 @@ def record(
         fail(f"--steps={steps}: expected a positive multiple of 100")
     if seed < 0:
         fail(f"--seed={seed}: expected a non-negative integer")
+    if learner is not None and learner not in LEARNERS:
+        fail(f"--learner={learner!r}: expected one of {', '.join(LEARNERS)}")
     weights, source = None, None
     if from_run is not None:
+        if learner is not None:
+            fail("--learner: with --from-run the run's own learner and configs are used")
         try:
             weights = results.trained_weights(from_run, controller, trial)
+            configs, learner = overrides.run_configs(from_run)
         except (OSError, ValueError) as error:
             fail(str(error))
         source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
+        typer.echo(f"networks of {controller!r} trial {trial} from {from_run} (learner {learner}, the run's configs)")
     elif trial != 0:
         fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
+    else:
+        learner = learner or DEFAULT_LEARNER
+        configs = overrides.section_configs((), learner)
     from tqdm import tqdm
 
     try:
         with tqdm(total=steps, unit="step", desc=f"recording {controller}", disable=None) as bar:
             periods = recording.record(
-                out, controller, steps, seed, initial_weights=weights, source=source, progress=bar.update
+                out,
+                controller,
+                steps,
+                seed,
+                initial_weights=weights,
+                source={**(source or {"networks": "fresh"}), "learner": learner},
+                world_config=configs["world"],
+                controller_config=configs["controller"],
+                emotion_config=configs["emotion"],
+                behaviour_config=configs["behaviour"],
+                progress=bar.update,
             )
     except OSError as error:
         fail(f"--out={out!r} cannot be written: {error}")

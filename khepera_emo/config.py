@@ -246,19 +246,24 @@ class ControllerConfig:
         max_interval: steps after which a trigger is forced (§3.4.3: 10,000).
         fixed_interval: steps between triggers of interval-triggered controllers (§3.4.3: 35).
         output_unit: the networks' output activation: "tanh" (§3.3 as printed: Q in (−1, 1)) or "linear"
-            (Q = β w_o · h, unbounded) [the learning issue: the returns under tanh are about −3].
+            (Q = β w_o · h, unbounded) [chosen: linear, the returns under tanh are about −3].
         targets: "trigger" (SPEC §7 as written: T = R_n + γ max Q(s_n), R at the trigger step, γ per trigger) or
             "smdp" (Bradtke & Duff 1995; Sutton, Precup & Singh 1999: the reinforcement of every step of the
             behaviour's run, discounted per step by `step_discount`, plus step_discount^τ max Q(s_n) for a run of
             τ steps; the sum is multiplied by 1 − step_discount, so that Q is in per-step reinforcement units).
         step_discount: γ per control step of the "smdp" targets [chosen: 0.998, a horizon of 500 steps].
         replay: experience replay as in Lin (1992): stored transitions replayed per trigger, each one update
-            towards its target with the current networks; 0 for none (the paper's learner) [chosen].
+            towards its target with the current networks; 0 for none (the paper's learner) [chosen: 4].
         replay_capacity: transitions each robot's replay memory keeps, the newest [chosen: 2,000].
         min_record: values the record of test (b) of event triggering must hold before (b) can fire; 1 lets it
-            fire on the step after a trigger, where σ = 0 and only the tolerance counts (SPEC §8 as written).
+            fire on the step after a trigger, where σ = 0 and only the tolerance counts (SPEC §8 as written)
+            [chosen: 10].
         keep_memory: a selection that re-selects the behaviour already running keeps the behaviours' per-robot
-            memory (avoid obstacles' committed spin); False resets it at every selection (SPEC §6 as written).
+            memory (avoid obstacles' committed spin); False resets it at every selection (SPEC §6 as written)
+            [chosen: True].
+
+    The defaults of the four fields marked "chosen" above are the learner named "linear-replay" (`LEARNERS`), the
+    learning study's; the learner named "paper-literal" is the paper's as printed.
     """
 
     hidden_units: int = 10
@@ -271,13 +276,13 @@ class ControllerConfig:
     event_sigmas: float = 2.0
     max_interval: int = 10_000
     fixed_interval: int = 35
-    output_unit: str = "tanh"
+    output_unit: str = "linear"
     targets: str = "trigger"
     step_discount: float = 0.998
-    replay: int = 0
+    replay: int = 4
     replay_capacity: int = 2_000
-    min_record: int = 1
-    keep_memory: bool = False
+    min_record: int = 10
+    keep_memory: bool = True
 
     def __post_init__(self) -> None:
         for name, valid in (("output_unit", OUTPUT_UNITS), ("targets", TARGETS)):
@@ -315,6 +320,56 @@ class ControllerConfig:
         for name in ("init_output_scale", "event_tolerance", "event_sigmas"):
             value = getattr(self, name)
             _check(_is_number(value) and value >= 0, name, value, "a finite number >= 0")
+
+
+# The two named learners: the ControllerConfig fields that make each (the rest are the paper's values of §3.3). A
+# learner is one flag away (`--learner NAME`, `ExperimentConfig.learner`); `--set controller.<field>` still changes
+# a single field on top of it.
+LEARNERS: dict[str, dict[str, Any]] = {
+    # The paper as printed (§3.3, §3.4.3, SPEC §6–8): tanh output, one update per trigger, test (b) from the step
+    # after a trigger, every selection resets the behaviours' memory. It learns nothing in this world
+    # (results/paper/: last-half energy at random's).
+    "paper-literal": {
+        "output_unit": "tanh",
+        "targets": "trigger",
+        "replay": 0,
+        "replay_capacity": 2_000,
+        "min_record": 1,
+        "keep_memory": False,
+    },
+    # The learning study's learner (results/learning-study*/): a linear output, Lin's replay of 4 stored
+    # transitions per trigger (2,000 kept), test (b) from a record of 10 values, a re-selected behaviour keeps its
+    # memory. It learns what the paper's reinforcement rewards (docs/departures.md).
+    "linear-replay": {
+        "output_unit": "linear",
+        "targets": "trigger",
+        "replay": 4,
+        "replay_capacity": 2_000,
+        "min_record": 10,
+        "keep_memory": True,
+    },
+}
+DEFAULT_LEARNER = "linear-replay"
+LITERAL_LEARNER = "paper-literal"  # what a run recorded before learners had names ran
+
+
+def check_learner(name: Any) -> str:
+    """Returns a learner's name, or raises a ValueError listing the valid ones."""
+    _check(isinstance(name, str) and name in LEARNERS, "learner", name, f"one of {', '.join(LEARNERS)}")
+    return name
+
+
+def learner_config(name: str = DEFAULT_LEARNER, **fields: Any) -> ControllerConfig:
+    """The ControllerConfig of a named learner, with any single fields changed on top.
+
+    Args:
+        name: a key of `LEARNERS`.
+        **fields: ControllerConfig fields that override the learner's.
+
+    Raises:
+        ValueError: an unknown learner or field, or a value out of range (named).
+    """
+    return replace_checked(ControllerConfig(), {**LEARNERS[check_learner(name)], **fields})
 
 
 @dataclasses.dataclass(frozen=True)

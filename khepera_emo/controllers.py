@@ -45,7 +45,9 @@ class ControllerSpec:
                 raise ValueError(f"{name}={getattr(self, name)!r}: expected one of {valid}")
 
 
-# Table 3 of the paper, plus a random baseline with the emotional controller's triggering (issue 4's test).
+# Table 3 of the paper, plus two random baselines: `random` at the emotional controller's triggers (emotion events),
+# `random-interval` at the interval-triggered controllers' (every 35 steps). Each chooses uniformly at random, so
+# every paper controller has a chooser at its own triggers to be compared with.
 # A new controller takes a new stream id; the ids below must never change (they are every trial's seeds).
 CONTROLLERS: dict[str, ControllerSpec] = {
     "emotional": ControllerSpec(0, "feelings", "emotion", "event"),
@@ -54,8 +56,16 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "nonemotional-triggering": ControllerSpec(3, "feelings", "emotion", "interval"),
     "nonemotional": ControllerSpec(4, "sensations", "sensation", "interval"),
     "random": ControllerSpec(5, "feelings", "emotion", "event", learning=False, paper=False),
+    "random-interval": ControllerSpec(6, "feelings", "emotion", "interval", learning=False, paper=False),
 }
 PAPER_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if spec.paper)
+RANDOM_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if not spec.learning)
+
+
+def random_baseline(name: str, present: Sequence[str] = tuple(CONTROLLERS)) -> str | None:
+    """The random coordinator at the same triggers as controller `name`, among `present` (None if absent)."""
+    triggering = controller_spec(name).triggering
+    return next((r for r in RANDOM_CONTROLLERS if r in present and CONTROLLERS[r].triggering == triggering), None)
 
 
 def check_streams(names: Sequence[str]) -> None:

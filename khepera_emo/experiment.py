@@ -174,7 +174,7 @@ def _manifest(config: ExperimentConfig, backend: str) -> dict:
     batches = plan_batches(config)
     return {
         "config": dataclasses.asdict(config),
-        "resolved": resolved_configs(config.overrides),
+        "resolved": resolved_configs(config.overrides, config.learner),
         "batches": [[[name, trial] for name, trial in batch] for batch in batches],
         "robots": {f"{name}/{trial}": robot_id(name, trial) for name, trial in sum(batches, [])},
         "backend": backend,
@@ -348,7 +348,7 @@ def open_run(
     if resume:
         manifest = results.resume_manifest(run, force)
         config = config_from_manifest(manifest)
-        results.check_resumable(run, manifest, resolved_configs(config.overrides), allow_code_change)
+        results.check_resumable(run, manifest, resolved_configs(config.overrides, config.learner), allow_code_change)
         # A run directory committed to git and cloned has lost its empty directories.
         (run / "checkpoints").mkdir(exist_ok=True)
         (run / "parts").mkdir(exist_ok=True)

@@ -7,7 +7,8 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
-from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, check_streams
+from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
+from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
 from khepera_emo.overrides import as_field_value, section_configs
 from khepera_emo.periods import check_period
 
@@ -25,7 +26,10 @@ class ExperimentConfig:
         workers: worker processes (local) or tasks at once (Ray); 0 means one per CPU.
         max_batch: the most robots stepped together in one batch.
         checkpoint_periods: periods between checkpoints of a batch.
-        overrides: `--set` values, "section.field" → value (sections: world, emotion, controller).
+        overrides: `--set` values, "section.field" → value (sections: world, emotion, controller, behaviour),
+            applied on top of the learner's fields.
+        learner: the named learner every controller's choices come from (`config.LEARNERS`): "linear-replay",
+            the learning study's, by default; "paper-literal", the paper's as printed.
     """
 
     controllers: tuple[str, ...] = PAPER_CONTROLLERS
@@ -37,6 +41,7 @@ class ExperimentConfig:
     max_batch: int = 75
     checkpoint_periods: int = 1
     overrides: tuple[tuple[str, Any], ...] = ()
+    learner: str = DEFAULT_LEARNER
 
     def __post_init__(self) -> None:
         unknown = [name for name in self.controllers if name not in CONTROLLERS]
@@ -52,7 +57,8 @@ class ExperimentConfig:
             raise ValueError(f"workers={self.workers!r}: expected an integer >= 0 (0: one per CPU)")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
-        section_configs(self.overrides)  # validates the overrides
+        check_learner(self.learner)
+        section_configs(self.overrides, self.learner)  # validates the overrides
 
     @property
     def n_workers(self) -> int:
@@ -60,11 +66,15 @@ class ExperimentConfig:
         return self.workers or os.cpu_count() or 1
 
 
+# The paper's five controllers and a random coordinator at each of their two triggerings: every paper controller is
+# compared with a random chooser at its own triggers ("all learn", "learns its objective").
+WITH_RANDOMS = (*PAPER_CONTROLLERS, *RANDOM_CONTROLLERS)
+
 PRESETS: dict[str, ExperimentConfig] = {
-    # SPEC §10 exactly: 5 controllers × 30 trials × 3,000,000 steps, 60 periods of 50,000 steps.
-    "paper": ExperimentConfig(),
-    # About 10 minutes on 2 cores: the same 60-period structure, scaled.
-    "quick": ExperimentConfig(trials=4, steps=150_000, period=2_500, checkpoint_periods=6),
+    # SPEC §10's scale: 30 trials × 3,000,000 steps, 60 periods of 50,000 steps; the five controllers and both randoms.
+    "paper": ExperimentConfig(controllers=WITH_RANDOMS),
+    # A few minutes on 2 cores: the same 60-period structure, scaled.
+    "quick": ExperimentConfig(controllers=WITH_RANDOMS, trials=4, steps=150_000, period=2_500, checkpoint_periods=6),
     # About 30 s.
     "smoke": ExperimentConfig(trials=2, steps=6_000, period=100, checkpoint_periods=10),
     # A few seconds, for tests.
@@ -78,8 +88,12 @@ def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
     Raises:
         KeyError: the manifest has no "config" (not an experiment's; `results.resume_manifest` checks this first).
         ValueError: a recorded value that today's validation refuses (named).
+
+    A manifest without a "learner" ran the paper-literal learner (the only one before learners had names); its
+    "resolved" configs say so field by field.
     """
     data = dict(manifest["config"])
     data["controllers"] = tuple(data["controllers"])
     data["overrides"] = tuple((key, as_field_value(value)) for key, value in data["overrides"])
+    data.setdefault("learner", LITERAL_LEARNER)  # a run made before learners had names ran the paper's
     return ExperimentConfig(**data)

@@ -5,14 +5,20 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import pathlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from khepera_emo.config import (
+    DEFAULT_LEARNER,
+    LEARNERS,
+    LITERAL_LEARNER,
     BehaviourConfig,
     ControllerConfig,
     EmotionConfig,
     WorldConfig,
+    check_learner,
     check_robot_emotions,
     replace_checked,
 )
@@ -56,9 +62,16 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, as_field_value(value)
 
 
-def section_configs(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
-    """The world, emotion, controller and behaviour configs with the overrides applied (validated)."""
+def section_configs(overrides: Sequence[tuple[str, Any]], learner: str = DEFAULT_LEARNER) -> dict[str, Any]:
+    """The world, emotion, controller and behaviour configs with the overrides applied (validated).
+
+    Args:
+        overrides: ("section.field", value) pairs, applied in order.
+        learner: the named learner (`config.LEARNERS`) the controller config starts from; the overrides change
+            single fields on top of it.
+    """
     grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
+    grouped["controller"].update(LEARNERS[check_learner(learner)])
     for key, value in overrides:
         section, _, field = key.partition(".")
         if section not in _SECTIONS:
@@ -121,7 +134,28 @@ def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def resolved_configs(overrides: Sequence[tuple[str, Any]] = ()) -> dict[str, dict[str, Any]]:
-    """The configs the overrides resolve to with today's code, as a manifest records them ("resolved")."""
-    resolved = {name: dataclasses.asdict(value) for name, value in section_configs(overrides).items()}
+def resolved_configs(
+    overrides: Sequence[tuple[str, Any]] = (), learner: str = DEFAULT_LEARNER
+) -> dict[str, dict[str, Any]]:
+    """The configs a learner and the overrides resolve to with today's code, as a manifest records them
+    ("resolved")."""
+    resolved = {name: dataclasses.asdict(value) for name, value in section_configs(overrides, learner).items()}
     return json.loads(json.dumps(resolved))  # tuples as JSON lists, as in a manifest
+
+
+def run_configs(directory: str | os.PathLike) -> tuple[dict[str, Any], str]:
+    """The configs a run directory ran with and the name of its learner: an experiment's or a baseline's from its
+    manifest's "resolved" (`recorded_configs`), a `khepera-emo trial` directory's from the learner it recorded (a
+    run that recorded none ran the paper-literal learner).
+
+    Raises:
+        FileNotFoundError: no manifest.json in `directory`.
+    """
+    path = pathlib.Path(directory) / "manifest.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{str(directory)!r}: expected a run directory with a manifest.json")
+    manifest = json.loads(path.read_text())
+    if "resolved" in manifest:
+        return recorded_configs(manifest), (manifest.get("config") or {}).get("learner", LITERAL_LEARNER)
+    learner = manifest.get("settings", {}).get("learner", LITERAL_LEARNER)
+    return section_configs((), learner), learner

@@ -224,10 +224,31 @@ def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFra
     planned = config["steps"] // config["period"]
     common = int(periods.groupby(["controller", "trial"]).period.max().min())
     note = (
-        f"**Unfinished run**: every trial has closed {common} of its {planned} periods of {config['period']:,} "
-        "steps; this table is over the last half of those, not over the last half of the planned run."
+        f"**Partial: {100 * common / planned:.0f} % done.** This run is unfinished: every trial has closed {common} "
+        f"of its {planned} periods of {config['period']:,} steps; this table is over the last half of those, not "
+        "over the last half of the planned run."
     )
     return periods[periods.period <= common], note
+
+
+def learner_line(run: pathlib.Path) -> str:
+    """Which learner a run's controllers used (its manifest's), as a sentence; empty for a run that does not say
+    (a baseline's, whose agent is Stable-Baselines3's)."""
+    manifest_path = run / "manifest.json"
+    if not manifest_path.exists():
+        return ""
+    from khepera_emo.overrides import run_configs
+
+    manifest = json.loads(manifest_path.read_text())
+    if "algo" in manifest.get("settings", {}):
+        return ""
+    configs, learner = run_configs(run)
+    controller = configs["controller"]
+    return (
+        f"Learner: **{learner}** (output {controller.output_unit}, replay {controller.replay} per trigger, test (b) "
+        f"from a record of {controller.min_record}, a re-selected behaviour keeps its memory: "
+        f"{str(controller.keep_memory).lower()})."
+    )
 
 
 def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.PathLike]) -> pd.DataFrame:
@@ -290,6 +311,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "mean ± 95 % CI over trials",
             "",
             *([partial, ""] if partial else []),
+            *([learned, ""] if (learned := learner_line(run)) else []),
             table4_markdown(table),
             "",
             "## Verdicts",

@@ -8,7 +8,8 @@ A sweep file (TOML) states the scale every setting runs at, the overrides they s
                    "nonemotional-triggering", "nonemotional", "random"]
     trials = 6
 
-    [base]                         # overrides every setting shares ("section.field" = value)
+    [base]                         # overrides every setting shares ("section.field" = value), and its learner
+    learner = "linear-replay"      # (config.LEARNERS; default: the experiment's, "linear-replay")
     "world.c_motor" = 1e-4
 
     [vary]                         # one at a time (mode "one-at-a-time", the default) or every combination
@@ -19,6 +20,7 @@ A sweep file (TOML) states the scale every setting runs at, the overrides they s
     [[setting]]                    # explicit settings, beside the varied ones
     name = "no-odour"
     set = { "world.odour_radius" = 0.0 }
+    learner = "paper-literal"      # optional: this setting's learner (default: the base's)
 
     [margins]                      # the verdicts' margins (sweep_report)
     energy = 0.05
@@ -47,6 +49,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from khepera_emo import results
+from khepera_emo.config import LITERAL_LEARNER, check_learner
 from khepera_emo.experiment_config import PRESETS, ExperimentConfig
 from khepera_emo.overrides import parse_override, section_configs
 
@@ -92,12 +95,14 @@ class Setting:
         key: the varied key in full ("controller.event_tolerance", "emotion.dependencies[0][1]") in a one-at-a-time
             sweep; "" for the baseline, grid points and explicit settings.
         value: the key's value in this setting.
+        learner: its named learner (`config.LEARNERS`); None: the sweep's experiment's.
     """
 
     name: str
     overrides: tuple[tuple[str, Any], ...]
     key: str = ""
     value: Any = None
+    learner: str | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,8 +193,11 @@ def parse_sweep(text: str) -> Sweep:
     except (TypeError, ValueError) as error:
         raise _fail("experiment", str(error)) from error
 
+    base_table = dict(data.get("base", {}))
+    learner = _checked_learner("base.learner", base_table.pop("learner", config.learner))
+    config = dataclasses.replace(config, learner=learner)
     base: tuple[tuple[str, Any], ...] = ()
-    for key, value in data.get("base", {}).items():
+    for key, value in base_table.items():
         base = _with(base, _checked_override(f"base.{key}", key, value, base))
     settings = [Setting("baseline", base)]
 
@@ -218,9 +226,9 @@ def parse_sweep(text: str) -> Sweep:
 
     for k, entry in enumerate(settings_tables):
         where = f"setting[{k}]"
-        unknown = sorted(set(entry) - {"name", "set"})
+        unknown = sorted(set(entry) - {"name", "set", "learner"})
         if unknown:
-            raise _fail(f"{where}.{unknown[0]}", "unknown field: expected name, set")
+            raise _fail(f"{where}.{unknown[0]}", "unknown field: expected name, set, learner")
         name = entry.get("name")
         if not isinstance(name, str) or not name:
             raise _fail(f"{where}.name", f"{name!r}: expected a non-empty string")
@@ -229,7 +237,8 @@ def parse_sweep(text: str) -> Sweep:
             raise _fail(f"{where}.set", f"{entry['set']!r}: expected a table of overrides, set = {{ key = value }}")
         for key, value in entry.get("set", {}).items():
             overrides = _with(overrides, _checked_override(f"{where}.set.{key}", key, value, overrides))
-        settings.append(Setting(name, overrides))
+        setting_learner = _checked_learner(f"{where}.learner", entry["learner"]) if "learner" in entry else None
+        settings.append(Setting(name, overrides, learner=setting_learner))
     names = [s.name for s in settings]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
@@ -238,6 +247,13 @@ def parse_sweep(text: str) -> Sweep:
     margins = _section(data, "margins", Margins)
     budget = _section(data, "budget", BudgetScale, minimum=1) if "budget" in data else None
     return Sweep(config, tuple(settings), margins, budget, text)
+
+
+def _checked_learner(where: str, name: Any) -> str:
+    try:
+        return check_learner(name)
+    except ValueError as error:
+        raise _fail(where, str(error)) from error
 
 
 def _checked_override(where: str, key: Any, value: Any, base: Sequence[tuple[str, Any]]) -> tuple[str, Any]:
@@ -287,8 +303,9 @@ def setting_dirs(sweep: Sweep) -> list[str]:
 
 
 def setting_config(sweep: Sweep, setting: Setting) -> ExperimentConfig:
-    """The experiment a setting runs: the sweep's scale with the setting's overrides."""
-    return dataclasses.replace(sweep.experiment, overrides=setting.overrides)
+    """The experiment a setting runs: the sweep's scale with the setting's learner and overrides."""
+    learner = setting.learner or sweep.experiment.learner
+    return dataclasses.replace(sweep.experiment, overrides=setting.overrides, learner=learner)
 
 
 def is_sweep(directory: str | os.PathLike) -> bool:
@@ -297,11 +314,18 @@ def is_sweep(directory: str | os.PathLike) -> bool:
 
 
 def read_sweep_dir(directory: str | os.PathLike) -> tuple[Sweep, dict]:
-    """A sweep directory's sweep (parsed from the recorded file text) and its manifest."""
+    """A sweep directory's sweep (parsed from the recorded file text) and its manifest.
+
+    Each setting's learner is the one its sweep.json recorded; a sweep started before learners had names ran the
+    paper-literal learner in every setting.
+    """
     manifest = json.loads((pathlib.Path(directory) / "sweep.json").read_text())
     if manifest.get("format") != FORMAT:
         raise ValueError(f"{directory}/sweep.json has format {manifest.get('format')!r}: expected {FORMAT}")
-    return parse_sweep(manifest["text"]), manifest
+    sweep = parse_sweep(manifest["text"])
+    learners = [entry.get("learner", LITERAL_LEARNER) for entry in manifest["settings"]]
+    settings = tuple(dataclasses.replace(s, learner=name) for s, name in zip(sweep.settings, learners, strict=True))
+    return dataclasses.replace(sweep, settings=settings), manifest
 
 
 def run_sweep(
@@ -359,7 +383,13 @@ def run_sweep(
             "format": FORMAT,
             "text": sweep.text,
             "settings": [
-                {"name": s.name, "dir": d, "overrides": [[k, v] for k, v in s.overrides], "key": s.key}
+                {
+                    "name": s.name,
+                    "dir": d,
+                    "overrides": [[k, v] for k, v in s.overrides],
+                    "key": s.key,
+                    "learner": setting_config(sweep, s).learner,
+                }
                 for s, d in zip(sweep.settings, setting_dirs(sweep), strict=True)
             ],
             "state": "running",
@@ -370,8 +400,8 @@ def run_sweep(
         results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
 
     runs, jobs, done, total = [], [], 0, 0
-    directories = [entry["dir"] for entry in manifest["settings"]]  # as recorded, never recomputed
-    for setting, directory in zip(sweep.settings, directories, strict=True):
+    for setting, entry in zip(sweep.settings, manifest["settings"], strict=True):
+        directory = entry["dir"]  # as recorded, never recomputed
         config = setting_config(sweep, setting)
         try:  # a started setting resumes, as `experiment --resume` would resume it
             run, run_manifest = experiment_lib.open_run(

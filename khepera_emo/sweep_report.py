@@ -123,7 +123,8 @@ def _base_value(sweep: sweep_lib.Sweep, key: str):
     """The baseline's value of a varied key (an element key reads its element)."""
     field_key = key.split("[")[0]
     section, field = field_key.split(".")
-    value = getattr(section_configs(sweep.settings[0].overrides)[section], field)
+    baseline = sweep_lib.setting_config(sweep, sweep.settings[0])
+    value = getattr(section_configs(baseline.overrides, baseline.learner)[section], field)
     for index in [int(i) for i in key[len(field_key) :].strip("[]").split("][") if i]:
         value = value[index]
     return value

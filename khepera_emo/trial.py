@@ -14,7 +14,14 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.config import (
+    DEFAULT_LEARNER,
+    BehaviourConfig,
+    ControllerConfig,
+    EmotionConfig,
+    WorldConfig,
+    learner_config,
+)
 from khepera_emo.controller import Coordinator, Decision
 from khepera_emo.statistics import PeriodStatistics
 from khepera_emo.world import BatchedWorld, Observation
@@ -236,6 +243,7 @@ def run_trials(
     seed: int,
     out: str | os.PathLike,
     progress: Callable[[int], None] | None = None,
+    learner: str = DEFAULT_LEARNER,
 ) -> BatchResult:
     """`khepera-emo trial`: runs `trials` trials of each controller in one batch and writes the trial directory
     (periods.csv, networks.npz, manifest.json), whole, at `out` (`results.write_trial`, published at once).
@@ -248,12 +256,13 @@ def run_trials(
         seed: the seed every robot's streams are spawned from.
         out: the directory to write (replaced whole).
         progress: called with the steps done since its last call.
+        learner: the named learner (`config.LEARNERS`), recorded in the manifest's settings.
 
     Returns:
         The batch's result.
 
     Raises:
-        ValueError: an unknown controller or a bad count, naming the option (--steps=0: ...).
+        ValueError: an unknown controller or learner or a bad count, naming the option (--steps=0: ...).
         OSError: `out` is not writable (named).
     """
     from khepera_emo import results
@@ -281,8 +290,18 @@ def run_trials(
         raise OSError(f"--out={str(out)!r} is not writable: {error}") from None
     robots_controllers = [name for name in names for _ in range(trials)]
     trial_numbers = [k for _ in names for k in range(trials)]
-    result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, progress=progress)
+    controller_config = learner_config(learner)
+    result = run_batch(
+        robots_controllers,
+        steps,
+        period,
+        seed,
+        trials=trial_numbers,
+        controller_config=controller_config,
+        progress=progress,
+    )
     settings = {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
+    settings |= {"learner": learner, "controller_config": dataclasses.asdict(controller_config)}
     results.write_trial(staging, result, settings, robots_controllers, trial_numbers)
     results.publish(staging, out)
     return result

@@ -67,7 +67,7 @@ def test_the_report_states_each_verdict_with_its_numbers():
     """claim_lines writes claim_verdicts' verdicts and numbers; nothing is judged twice."""
     periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
     row = claim_verdicts(periods, Margins())
-    event, collisions, learn = claim_lines(periods, Margins())
+    event, collisions, learn, objective = claim_lines(periods, Margins())
     assert row["event"] == "holds" and row["event_ratio"] == pytest.approx(5.8)
     # Every trial triggers at exactly its controller's rate: the ratio's CI is the ratio itself.
     assert (row["event_ratio_low"], row["event_ratio_high"]) == pytest.approx((5.8, 5.8))
@@ -79,12 +79,15 @@ def test_the_report_states_each_verdict_with_its_numbers():
     assert learn.startswith("All learn") and ": holds (p < 0.001;" in learn
     for part, label in LEARN_PARTS.items():
         assert row[f"learn_{part}_p"] < 0.001 and f"{label} p < 0.001" in learn
+    # The emotion of these periods is 0 everywhere: no controller learns its objective.
+    assert objective.startswith("Learns its objective") and ": 0 of 5 — " in objective
 
 
 def test_without_random_the_learn_verdict_says_what_it_needs():
     periods = _periods_where(collisions_learnt=True, energy_learnt=True)
     lines = claim_lines(periods[periods.controller != "random"], Margins())
-    assert lines[-1] == "All learn: undecided (needs the `random` controller: add `--controllers random`)."
+    learn = next(line for line in lines if line.startswith("All learn"))
+    assert learn.startswith("All learn: undecided (needs the random coordinators: rerun with `--controllers emotional")
     alone = claim_lines(periods[periods.controller == "emotional"], Margins())
     assert alone[0].startswith("Event triggering: undecided") and alone[1].startswith("Fewest collisions: undecided")
 
@@ -143,7 +146,8 @@ def test_a_run_with_some_of_the_paper_controllers_says_so():
     periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
     some = periods[periods.controller.isin(["emotional", "nonemotional", "random"])]
     for line in claim_lines(some, Margins()):
-        assert line.endswith("(judged on 2 of the paper's 5 controllers)."), line
+        if not line.startswith("Learns its objective"):  # per controller: it names each
+            assert line.endswith("(judged on 2 of the paper's 5 controllers)."), line
     for line in claim_lines(periods, Margins()):
         assert "judged on" not in line
 
@@ -179,7 +183,8 @@ def test_a_start_up_transient_is_not_learning():
     assert row["learn_collisions_start_p"] < 0.001
     assert row["learn_beyond_random_collisions_p"] > 0.025
     assert row["learn_beyond_random_energy_p"] < 0.001  # the energy was learnt: +0.2 against random's 0
-    assert "against random's own change: energy p < 0.001, collisions p = " in claim_lines(periods, Margins())[-1]
+    learn = next(line for line in claim_lines(periods, Margins()) if line.startswith("All learn"))
+    assert "against random's own change: energy p < 0.001, collisions p = " in learn
 
 
 def test_convergence_flags_a_statistic_still_moving_in_the_last_half():

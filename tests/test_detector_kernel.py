@@ -9,6 +9,7 @@ import types
 
 import numpy as np
 
+from khepera_emo.config import LITERAL_LEARNER, learner_config
 from khepera_emo.triggering import EventDetector
 
 
@@ -50,7 +51,8 @@ def test_the_kernel_updates_as_the_numpy_code_did():
     rng = np.random.default_rng(4)
     n = 2000
     modes = np.where(rng.random(n) < 0.7, "event", "interval")
-    detector = EventDetector(n, modes, max_interval=60, fixed_interval=35)
+    # The numpy code predates test (b)'s minimum record: the paper-literal learner's record of 1 is its behaviour.
+    detector = EventDetector(n, modes, config=learner_config(LITERAL_LEARNER), max_interval=60, fixed_interval=35)
     fields = ("_started", "_prev_dominant", "_since", "_count", "_mean", "_m2")
     copy = types.SimpleNamespace(
         **{name: getattr(detector, name).copy() for name in fields},

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from khepera_emo import config
-from khepera_emo.config import ControllerConfig, EmotionConfig
+from khepera_emo.config import LITERAL_LEARNER, ControllerConfig, EmotionConfig, learner_config
 from khepera_emo.emotion import (
     EMOTIONS,
     FEELINGS,
@@ -21,6 +21,12 @@ from khepera_emo.emotion import (
 from khepera_emo.triggering import EventDetector, TriggerCause
 
 TOL = 1e-12
+
+
+def paper_detector(*args, config: ControllerConfig | None = None, **overrides) -> EventDetector:
+    """An EventDetector as SPEC §8 writes it (the paper-literal learner: test (b) from the step after a trigger), or
+    with `config`; keyword overrides on top. The default learner's minimum record is tested in test_learner_choices."""
+    return EventDetector(*args, config=config or learner_config(LITERAL_LEARNER), **overrides)
 
 
 def close(actual, expected) -> None:
@@ -419,13 +425,13 @@ def trigger_steps(detector, dominants, intensities, force_at=()):
 
 
 def test_first_update_triggers_and_a_steady_value_never_does():
-    det = EventDetector(1)
+    det = paper_detector(1)
     steps = trigger_steps(det, [2] * 500, [0.7] * 500)
     assert steps == {1: TriggerCause.START}
 
 
 def test_dominant_change_triggers_neutral_included():
-    det = EventDetector(1)
+    det = paper_detector(1)
     dominants = [0, 0, 0, -1, -1, 2, 2, 0, 0]
     steps = trigger_steps(det, dominants, [0.5, 0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.5, 0.5])
     assert steps == {1: TriggerCause.START, 4: TriggerCause.DOMINANT, 6: TriggerCause.DOMINANT, 8: 1}
@@ -433,11 +439,11 @@ def test_dominant_change_triggers_neutral_included():
 
 def test_intensity_jump_beyond_tolerance_and_two_sigma():
     # A steady record (σ = 0): only the tolerance counts.
-    det = EventDetector(1)
+    det = paper_detector(1)
     assert trigger_steps(det, [1] * 10, [0.5] * 9 + [0.54]) == {1: TriggerCause.START}  # 0.04 < 0.05
-    det = EventDetector(1)
+    det = paper_detector(1)
     assert trigger_steps(det, [1] * 10, [0.5] * 9 + [0.56]) == {1: 5, 10: TriggerCause.INTENSITY}  # 0.06
-    det = EventDetector(1)
+    det = paper_detector(1)
     assert trigger_steps(det, [1] * 10, [0.5] * 9 + [0.44]) == {1: 5, 10: TriggerCause.INTENSITY}  # downwards
 
     # A ramp of 0.01 a step: the deviation from the mean grows beyond the tolerance, but 2σ grows faster, so
@@ -448,7 +454,7 @@ def test_intensity_jump_beyond_tolerance_and_two_sigma():
     deviation_ok, deviation_big = 0.92 - record.mean(), 1.0 - record.mean()
     two_sigma = 2 * record.std()  # 2 · 0.01 · √(1599/12) = 0.2309
     assert 0.05 < deviation_ok < two_sigma < deviation_big  # 0.225 and 0.305 around it
-    det = EventDetector(2)
+    det = paper_detector(2)
     for x in ramp:
         triggered, _ = det.update(np.array([3, 3]), np.array([x, x]))
     assert triggered.tolist() == [False, False]
@@ -463,37 +469,37 @@ def test_intensity_jump_beyond_tolerance_and_two_sigma():
 
 def test_intensity_test_skipped_while_neutral():
     rng = np.random.default_rng(0)
-    det = EventDetector(1)
+    det = paper_detector(1)
     x = rng.random(300)
     x[::7] = np.nan  # a neutral robot's intensity is ignored, whatever it is
     assert trigger_steps(det, [-1] * 300, x) == {1: TriggerCause.START}
 
 
 def test_limit_triggers_exactly_max_interval_steps_after_the_last_trigger():
-    det = EventDetector(1)  # max_interval = 10,000 (§3.4.3)
+    det = paper_detector(1)  # max_interval = 10,000 (§3.4.3)
     steps = trigger_steps(det, [0] * 10_001, [0.3] * 10_001)
     assert steps == {1: TriggerCause.START, 10_001: TriggerCause.LIMIT}
-    det = EventDetector(1, max_interval=5)
+    det = paper_detector(1, max_interval=5)
     steps = trigger_steps(det, [0] * 20, [0.3] * 20)
     assert steps == {1: 5, 6: 3, 11: 3, 16: 3}
-    det = EventDetector(1, max_interval=5)
+    det = paper_detector(1, max_interval=5)
     steps = trigger_steps(det, [0, 0, 0, 1, 1, 1, 1, 1, 1, 1], [0.3] * 10)  # a change restarts the count
     assert steps == {1: 5, 4: TriggerCause.DOMINANT, 9: TriggerCause.LIMIT}
 
 
 def test_interval_mode_every_35_steps_and_forcing_restarts_it():
-    det = EventDetector(1, mode="interval")
+    det = paper_detector(1, mode="interval")
     rng = np.random.default_rng(1)
     d = rng.integers(-1, 4, 120)  # interval mode ignores the emotions
     steps = trigger_steps(det, d, rng.random(120))
     assert steps == {1: TriggerCause.START, 36: 4, 71: 4, 106: 4}
-    det = EventDetector(1, mode="interval")
+    det = paper_detector(1, mode="interval")
     steps = trigger_steps(det, d, rng.random(120), force_at={50})
     assert steps == {1: 5, 36: 4, 50: TriggerCause.FORCED, 85: 4, 120: 4}
 
 
 def test_forcing_and_reset_in_event_mode():
-    det = EventDetector(3)
+    det = paper_detector(3)
     d, x = np.array([1, 1, 1]), np.array([0.5, 0.5, 0.5])
     assert det.update(d, x)[1].tolist() == [5, 5, 5]
     assert det.update(d, x, force=np.array([False, True, False]))[1].tolist() == [0, 6, 0]
@@ -541,7 +547,7 @@ def _oracle(event, dominants, intensities, cfg, force):
 def test_detector_matches_a_slow_reference_for_a_mixed_batch():
     rng = np.random.default_rng(11)
     T, N = 3000, 6
-    cfg = ControllerConfig(max_interval=200)
+    cfg = learner_config(LITERAL_LEARNER, max_interval=200)
     modes = np.array([True, True, True, True, False, False])
     # Dominant emotions that change now and then; intensities that drift slowly, with occasional jumps.
     change = rng.random((T, N)) < 0.004
@@ -552,7 +558,7 @@ def test_detector_matches_a_slow_reference_for_a_mixed_batch():
     steps = rng.normal(0, 0.001, (T, N)) + (rng.random((T, N)) < 0.002) * rng.normal(0, 0.2, (T, N))
     x = np.clip(0.5 + np.cumsum(steps, axis=0), 0, 1)
     force = rng.random((T, N)) < 0.002
-    det = EventDetector(N, mode=np.where(modes, "event", "interval"), config=cfg)
+    det = paper_detector(N, mode=np.where(modes, "event", "interval"), config=cfg)
     got = np.stack([det.update(d[t], x[t], force=force[t])[1] for t in range(T)])
     for i in range(N):
         want = _oracle(modes[i], d[:, i], x[:, i], cfg, force[:, i])
@@ -563,14 +569,14 @@ def test_detector_matches_a_slow_reference_for_a_mixed_batch():
 
 def test_bad_detector_input():
     with pytest.raises(ValueError, match="n_robots"):
-        EventDetector(0)
+        paper_detector(0)
     with pytest.raises(ValueError, match="mode"):
-        EventDetector(2, mode="sometimes")
+        paper_detector(2, mode="sometimes")
     with pytest.raises(ValueError, match="mode"):
-        EventDetector(2, mode=[True, False, True])
+        paper_detector(2, mode=[True, False, True])
     with pytest.raises(ValueError, match="max_interval"):
-        EventDetector(2, max_interval=0)
-    det = EventDetector(2, mode=[True, False])
+        paper_detector(2, max_interval=0)
+    det = paper_detector(2, mode=[True, False])
     assert det.event_mode.tolist() == [True, False]
     with pytest.raises(ValueError, match="dominant"):
         det.update(np.array([0, 1, 2]), np.zeros(3))

@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 from khepera_emo import experiment as experiment_lib
 from khepera_emo import results
 from khepera_emo.cli import app
+from khepera_emo.controllers import PAPER_CONTROLLERS
 from khepera_emo.experiment import plan_batches, run_experiment
 from khepera_emo.experiment_config import PRESETS, ExperimentConfig
 from khepera_emo.overrides import parse_override
@@ -41,7 +42,7 @@ def _periods(run: pathlib.Path) -> pd.DataFrame:
 def test_paper_preset_is_spec_section_10():
     paper = PRESETS["paper"]
     assert (paper.trials, paper.steps, paper.period) == (30, 3_000_000, 50_000)
-    assert len(paper.controllers) == 5
+    assert paper.controllers == (*PAPER_CONTROLLERS, "random", "random-interval")  # the five and both randoms
     for name in ("quick", "smoke", "tiny"):
         assert PRESETS[name].steps // PRESETS[name].period in (12, 60)
 
@@ -63,7 +64,7 @@ def test_tiny_run_writes_its_files(tiny_run):
 
 
 def test_batches_mix_controllers_and_cover_every_trial():
-    config = dataclasses.replace(PRESETS["paper"], workers=2)
+    config = dataclasses.replace(PRESETS["paper"], controllers=PAPER_CONTROLLERS, workers=2)
     batches = plan_batches(config)
     assert len(batches) == 2 and {len(b) for b in batches} == {75}
     assert all(len({name for name, _ in b}) == 5 for b in batches)
@@ -101,7 +102,8 @@ def test_kill_and_resume_gives_the_same_statistics(tmp_path):
     kill_when_written(["experiment", *arguments, "--out", str(killed)], killed, "checkpoints/000.npz")
     assert not (killed / "periods.csv").exists()
     partial = write_report(killed)  # an unfinished run reports the periods every trial has closed
-    assert "Unfinished run" in partial and "| emotional |" in partial
+    assert "**Partial: 10 % done.** This run is unfinished: every trial has closed 3 of its 30 periods" in partial
+    assert "| emotional |" in partial
     result = CliRunner().invoke(app, ["experiment", "--resume", str(killed)])
     assert result.exit_code == 0, result.output
     whole = tmp_path / "whole"

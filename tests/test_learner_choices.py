@@ -13,7 +13,7 @@ import torch
 from khepera_emo import behaviors, checkpoint
 from khepera_emo import gym as kgym
 from khepera_emo.agent import ControllerAgent
-from khepera_emo.config import ControllerConfig, WorldConfig
+from khepera_emo.config import LITERAL_LEARNER, ControllerConfig, WorldConfig, learner_config
 from khepera_emo.controller import Coordinator
 from khepera_emo.overrides import parse_override, section_configs
 from khepera_emo.qnetworks import N_INPUTS, QNetworks
@@ -52,8 +52,8 @@ def test_a_bad_choice_is_named(key, value, message):
         section_configs([(key, value)])
 
 
-def test_the_defaults_are_the_paper_literal_learner_and_set_reaches_every_choice():
-    literal = ControllerConfig()
+def test_the_literal_learner_is_the_papers_and_set_reaches_every_choice():
+    literal = learner_config(LITERAL_LEARNER)
     assert (literal.output_unit, literal.targets, literal.replay, literal.min_record, literal.keep_memory) == (
         "tanh",
         "trigger",
@@ -62,10 +62,12 @@ def test_the_defaults_are_the_paper_literal_learner_and_set_reaches_every_choice
         False,
     )
     assert WorldConfig().empty_battery == "recharge"
-    assert QNetworks(2, seed=0).replay is None
-    overrides = [parse_override(text) for text in ("replay=4", "controller.keep_memory=true", "output_unit=linear")]
+    assert QNetworks(2, seed=0, config=literal).replay is None
+    assert QNetworks(2, seed=0).replay is not None  # the default learner replays
+    overrides = [parse_override(text) for text in ("replay=2", "controller.keep_memory=false", "output_unit=tanh")]
     configs = section_configs(overrides)["controller"]
-    assert (configs.replay, configs.keep_memory, configs.output_unit) == (4, True, "linear")
+    assert (configs.replay, configs.keep_memory, configs.output_unit) == (2, False, "tanh")
+    assert configs.min_record == 10  # the default learner's, untouched by the overrides
 
 
 def test_a_linear_output_unit_is_beta_w_h_and_its_gradient_is_autograd():

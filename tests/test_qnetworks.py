@@ -7,10 +7,20 @@ import pytest
 import torch
 from scipy import stats
 
-from khepera_emo.config import ControllerConfig
+from khepera_emo.config import LITERAL_LEARNER, ControllerConfig, learner_config
 from khepera_emo.qnetworks import BEHAVIOURS, N_INPUTS, QNetworks, q_targets, select
 
 BETA, LR, GAMMA, TAU, H = 0.25, 0.3, 0.9, 0.1, 10
+
+
+# The hand computations below are the paper's equations as printed (Eq. 9–11: tanh output, one update per trigger):
+# the paper-literal learner's networks. The default learner differs only in its output unit (test_learner_choices).
+PAPER = learner_config(LITERAL_LEARNER)
+
+
+def paper_networks(*args, config: ControllerConfig | None = None, **overrides) -> QNetworks:
+    """QNetworks with the paper-literal learner's config (or `config`), keyword overrides on top."""
+    return QNetworks(*args, config=config or PAPER, **overrides)
 
 
 def random_weights(q: QNetworks, seed: int = 1, scale: float = 1.0) -> dict[str, np.ndarray]:
@@ -34,20 +44,20 @@ def seeded_generators(n: int) -> list[np.random.Generator]:
 
 def test_names_and_paper_sizes():
     assert BEHAVIOURS == ("avoid_obstacles", "seek_light", "wall_following")
-    q = QNetworks(4, seed=0)
+    q = paper_networks(4, seed=0)
     assert q.hidden.shape == (4, 3, 10, 9) and q.output.shape == (4, 3, 10)  # views of q.params
     assert q.params.dtype == torch.float64
     w = q.get_weights()
     assert w["hidden"].shape == (4, 3, 10, 9)
     assert w["output"].shape == (4, 3, 10)
     assert w["hidden"].dtype == w["output"].dtype == np.float64
-    cfg = ControllerConfig()
+    cfg = PAPER
     assert (cfg.hidden_units, cfg.beta, cfg.learning_rate, cfg.discount, cfg.temperature) == (H, BETA, LR, GAMMA, TAU)
 
 
 def test_initial_weights():
     """SPEC §7: W_h = 0, w_o uniform in [−0.1, 0.1], different per robot and per behaviour."""
-    w = QNetworks(50, seed=3).get_weights()
+    w = paper_networks(50, seed=3).get_weights()
     assert np.all(w["hidden"] == 0.0)
     assert np.all(np.abs(w["output"]) <= ControllerConfig().init_output_scale)
     assert np.abs(w["output"]).max() > 0.08  # 1500 draws do fill the interval
@@ -55,30 +65,30 @@ def test_initial_weights():
 
 
 def test_fresh_network_outputs_exactly_zero():
-    q = QNetworks(6, seed=0)
+    q = paper_networks(6, seed=0)
     states = np.random.default_rng(0).uniform(-5, 5, (6, 8))
     assert np.all(q.values(states) == 0.0)
     assert np.all(q.values(states[:2], robots=[4, 1]) == 0.0)
 
 
 def test_keyword_overrides_and_config():
-    q = QNetworks(2, seed=0, beta=0.5, lr=0.1, hidden_units=4)
+    q = paper_networks(2, seed=0, beta=0.5, lr=0.1, hidden_units=4)
     assert (q.config.beta, q.config.learning_rate, q.config.hidden_units) == (0.5, 0.1, 4)
     assert q.get_weights()["hidden"].shape == (2, 3, 4, 9)
     assert q.values(np.ones((2, 8))).shape == (2, 3)
-    q2 = QNetworks(2, seed=0, config=ControllerConfig(temperature=0.5), discount=0.5, learning_rate=0.2)
+    q2 = paper_networks(2, seed=0, config=ControllerConfig(temperature=0.5), discount=0.5, learning_rate=0.2)
     assert (q2.config.temperature, q2.config.discount, q2.config.learning_rate) == (0.5, 0.5, 0.2)
     with pytest.raises(ValueError, match="unknown ControllerConfig parameter"):
-        QNetworks(2, seed=0, gamma=0.3)
+        paper_networks(2, seed=0, gamma=0.3)
     with pytest.raises(ValueError, match="learning_rate given twice"):
-        QNetworks(2, seed=0, lr=0.3, learning_rate=0.3)
+        paper_networks(2, seed=0, lr=0.3, learning_rate=0.3)
     with pytest.raises(ValueError, match="beta"):
-        QNetworks(2, seed=0, beta=-1.0)
+        paper_networks(2, seed=0, beta=-1.0)
 
 
 def test_other_parameters_are_used():
     """β and the learning rate reach the computation (H = 4, β = 0.5, lr = 0.1 against a hand forward pass)."""
-    q = QNetworks(1, seed=0, beta=0.5, lr=0.1, hidden_units=4)
+    q = paper_networks(1, seed=0, beta=0.5, lr=0.1, hidden_units=4)
     w = random_weights(q)
     s = np.random.default_rng(0).random(8)
     x = np.append(s, 1.0)
@@ -102,7 +112,7 @@ def forward_by_hand(Wh: np.ndarray, wo: np.ndarray, s: np.ndarray) -> tuple[np.n
 
 
 def test_values_match_hand_forward_pass():
-    q = QNetworks(3, seed=0)
+    q = paper_networks(3, seed=0)
     w = random_weights(q)
     states = np.random.default_rng(5).random((3, 8))
     Q = q.values(states)
@@ -115,7 +125,7 @@ def test_values_match_hand_forward_pass():
 
 def test_one_update_matches_hand_backprop():
     """Eq. 10 target, E = ½ (T − Q)², the chain rule written out, both layers (SPEC §7)."""
-    q = QNetworks(3, seed=0)
+    q = paper_networks(3, seed=0)
     w = random_weights(q, scale=2.0)
     rng = np.random.default_rng(11)
     s_prev, s_next = rng.random((2, 8)), rng.random((2, 8))
@@ -150,7 +160,7 @@ def test_one_update_matches_hand_backprop():
 def test_bitwise_independent_of_batch(hidden_units):
     """SPEC §2: a robot's values and its update are the same to the last bit whichever robots share the call."""
     n = 40
-    q = QNetworks(n, seed=0, hidden_units=hidden_units)
+    q = paper_networks(n, seed=0, hidden_units=hidden_units)
     w = random_weights(q, scale=0.3)
     rng = np.random.default_rng(8)
     states, behaviours, targets = rng.random((n, 8)), rng.integers(0, 3, n), rng.uniform(-1, 1, n)
@@ -161,7 +171,7 @@ def test_bitwise_independent_of_batch(hidden_units):
     q.update(np.arange(n), states, behaviours, targets)
     together = q.get_weights()
     for r in rng.choice(n, size=5, replace=False):
-        alone = QNetworks(n, seed=0, hidden_units=hidden_units)
+        alone = paper_networks(n, seed=0, hidden_units=hidden_units)
         alone.set_weights(w)
         alone.update([r], states[r : r + 1], behaviours[r : r + 1], targets[r : r + 1])
         for key in ("hidden", "output"):
@@ -169,7 +179,7 @@ def test_bitwise_independent_of_batch(hidden_units):
 
 
 def test_update_returns_error_and_reduces_it():
-    q = QNetworks(1, seed=0)
+    q = paper_networks(1, seed=0)
     random_weights(q, scale=0.5)
     s = np.random.default_rng(2).random((1, 8))
     before = q.values(s)[0, 1]
@@ -180,7 +190,7 @@ def test_update_returns_error_and_reduces_it():
 
 def test_first_update_of_fresh_network_moves_only_hidden_layer():
     """With W_h = 0, h = 0, so ∂E/∂w_o = 0: the first step changes the input→hidden weights only."""
-    q = QNetworks(1, seed=0)
+    q = paper_networks(1, seed=0)
     w0 = q.get_weights()
     q.update([0], np.full((1, 8), 0.5), [0], [1.0])
     w1 = q.get_weights()
@@ -189,7 +199,7 @@ def test_first_update_of_fresh_network_moves_only_hidden_layer():
 
 
 def test_only_chosen_networks_of_listed_robots_change():
-    q = QNetworks(5, seed=0)
+    q = paper_networks(5, seed=0)
     before = random_weights(q)
     q.update([3, 1], np.random.default_rng(0).random((2, 8)), [2, 0], [1.0, -1.0])
     after = q.get_weights()
@@ -215,7 +225,7 @@ def test_q_targets():
 
 def test_batched_equals_robot_by_robot():
     n = 8
-    batched, single = QNetworks(n, seed=0), QNetworks(n, seed=0)
+    batched, single = paper_networks(n, seed=0), paper_networks(n, seed=0)
     w = random_weights(batched)
     single.set_weights(w)
     rng = np.random.default_rng(4)
@@ -240,19 +250,19 @@ def test_batched_equals_robot_by_robot():
 
 
 def test_init_independent_of_batch_size():
-    small = QNetworks(3, generators=seeded_generators(3)).get_weights()
-    large = QNetworks(10, generators=seeded_generators(10)).get_weights()
+    small = paper_networks(3, generators=seeded_generators(3)).get_weights()
+    large = paper_networks(10, generators=seeded_generators(10)).get_weights()
     assert np.array_equal(small["output"][2], large["output"][2])
     # The same holds for the seed path: robot i's stream is SeedSequence(seed, spawn_key=(i, 1)).
-    a, b = QNetworks(3, seed=9).get_weights(), QNetworks(10, seed=9).get_weights()
+    a, b = paper_networks(3, seed=9).get_weights(), paper_networks(10, seed=9).get_weights()
     assert np.array_equal(a["output"][2], b["output"][2])
     g = np.random.Generator(np.random.PCG64(np.random.SeedSequence(9, spawn_key=(2, 1))))
     assert np.array_equal(a["output"][2], g.uniform(-0.1, 0.1, (3, 10)))
-    assert not np.array_equal(QNetworks(3, seed=8).get_weights()["output"][2], a["output"][2])
+    assert not np.array_equal(paper_networks(3, seed=8).get_weights()["output"][2], a["output"][2])
 
 
 def test_reset_reinitialises_only_listed_robots():
-    q = QNetworks(4, generators=seeded_generators(4))
+    q = paper_networks(4, generators=seeded_generators(4))
     first = q.get_weights()
     random_weights(q)
     trained = q.get_weights()
@@ -269,7 +279,7 @@ def test_reset_reinitialises_only_listed_robots():
 
 
 def test_set_get_weights_round_trip_and_copies():
-    q = QNetworks(2, seed=0)
+    q = paper_networks(2, seed=0)
     w = random_weights(q)
     kept = {k: v.copy() for k, v in w.items()}
     got = q.get_weights()
@@ -309,7 +319,7 @@ def test_select_inverse_cdf_edges_and_stability():
 def test_trigger_follows_spec_order():
     """Target from the old networks, update, then selection with the updated networks (SPEC §7)."""
     n = 4
-    a, b = QNetworks(n, seed=0), QNetworks(n, seed=0)
+    a, b = paper_networks(n, seed=0), paper_networks(n, seed=0)
     b.set_weights(random_weights(a))
     rng = np.random.default_rng(3)
     robots = np.array([3, 0, 2])
@@ -360,11 +370,11 @@ def test_trigger_follows_spec_order():
 )
 def test_bad_input_raises_value_error(call, message):
     with pytest.raises(ValueError, match=message):
-        call(QNetworks(4, seed=0))
+        call(paper_networks(4, seed=0))
 
 
 def test_trigger_checks_everything_before_changing_weights():
-    q = QNetworks(3, seed=0)
+    q = paper_networks(3, seed=0)
     random_weights(q)
     before = q.get_weights()
     s = np.full((2, 8), 0.5)
@@ -379,10 +389,10 @@ def test_trigger_checks_everything_before_changing_weights():
 @pytest.mark.parametrize(
     ("call", "message"),
     [
-        (lambda: QNetworks(0), r"n_robots=0"),
-        (lambda: QNetworks(3, seed=-1), r"seed=-1"),
-        (lambda: QNetworks(3, generators=seeded_generators(2)), r"generators has 2 entries: expected 3"),
-        (lambda: QNetworks(1, generators=[0]), r"generators\[0\]=0: expected a numpy.random.Generator"),
+        (lambda: paper_networks(0), r"n_robots=0"),
+        (lambda: paper_networks(3, seed=-1), r"seed=-1"),
+        (lambda: paper_networks(3, generators=seeded_generators(2)), r"generators has 2 entries: expected 3"),
+        (lambda: paper_networks(1, generators=[0]), r"generators\[0\]=0: expected a numpy.random.Generator"),
         (lambda: select([[0.0, 1.0, 2.0]], [1.0], TAU), r"rng_uniforms\[0\]=1.0: expected uniforms in \[0, 1\)"),
         (lambda: select([[0.0, 1.0, 2.0]], [0.5], 0.0), r"temperature=0.0"),
         (lambda: select([[0.0, np.nan, 2.0]], [0.5], TAU), r"q_values\[0, 1\]=nan"),
