@@ -319,7 +319,13 @@ class _Reader:
                 raise self.fail(path, f"a {saved['type']} in the checkpoint, a {type(target).__qualname__} in the run")
             self.restored[path] = target  # before its children, which may refer back to it
             fields = vars(target)
-            added = {name for name in set(fields) - set(saved["items"]) if _is_configuration(fields[name])}
+            # Attributes the code gained since the checkpoint: a configuration (rebuilt from the manifest), or
+            # None (the state of a departure that is switched off, e.g. EventDetector's trend record).
+            added = {
+                name
+                for name in set(fields) - set(saved["items"])
+                if fields[name] is None or _is_configuration(fields[name])
+            }
             if set(fields) - added != set(saved["items"]):
                 missing = sorted((set(fields) - added) ^ set(saved["items"]))
                 raise self.fail(path, f"attributes {missing} differ (was the checkpoint made by other code?)")

@@ -327,9 +327,11 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
     else:
         parts = ", ".join(f"{label} {p_text(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
         interval = any(of[c].triggering == "interval" for c in paper)
-        unmatched = " (the interval-triggered against `random`: no `random-interval` ran)" if interval and (
-            "random-interval" not in of
-        ) else ""
+        unmatched = (
+            " (the interval-triggered against `random`: no `random-interval` ran)"
+            if interval and ("random-interval" not in of)
+            else ""
+        )
         lines.append(
             "All learn (every paper controller's last-half energy higher and collisions lower than at its start, "
             f"the first tenth of its periods, and than random's): {row['learn']} ({p_text(row['learn_p'])}; "

@@ -39,6 +39,10 @@ REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s 
 OUTPUT_UNITS = ("tanh", "linear")  # the Q-networks' output activation (SPEC §7's open choices)
 TARGETS = ("trigger", "smdp")  # Q-learning targets per trigger (SPEC §7 as written) or over the behaviour's run
 EMPTY_BATTERY = ("recharge", "stay")  # what an empty battery does (SPEC §2: ours; the paper has no deaths)
+# Beyond the paper (docs/departures.md): switches whose first value is the paper's model.
+SMELL_SATIETY = ("none", "hunger", "below")  # how a fed robot feels an open window's smell
+HUNGER_SHAPES = ("linear", "squared", "below")  # how the hunger feeling follows the battery
+EVENT_TESTS = ("mean", "trend")  # test (b) of event triggering: against the record's mean, or its linear trend
 TABLE2_DEPENDENCIES = (
     # hunger pain  restl. temp.  eating smell  warmth prox.
     (-0.2, -0.3, -0.2, +0.2, +0.4, +0.3, 0.0, 0.0),  # happiness
@@ -186,6 +190,15 @@ class EmotionConfig:
         dependencies: C_ef, one row per emotion, one column per feeling (Table 2).
         bias: B_e, one per emotion (Table 2).
         valence: +1 for a positive emotion, −1 for a negative one (§3.4.2).
+        smell_satiety: beyond the paper (docs/departures.md, "beyond the paper"): how a fed robot feels an open
+            window's smell. "none": as Table 2, whatever the battery holds (the paper); "hunger": the smell
+            feeling times the hunger sensation (1 − E), so a full robot is indifferent to it; "below": felt only
+            while the hunger sensation exceeds `satiety_hunger`.
+        satiety_hunger: with smell_satiety "below", the hunger sensation above which smell is felt [0.2].
+        hunger_shape: beyond the paper: the hunger feeling's shape, how Eq. 5 takes the hunger sensation
+            S = 1 − E. "linear": as it comes (the paper); "squared": S² (a robot at E 0.6 feels 0.16, not 0.4);
+            "below": felt only below a battery level b = `hunger_battery`, max(0, (b − E) / b), 1 at E = 0.
+        hunger_battery: with hunger_shape "below", the battery level below which hunger is felt [0.7].
     """
 
     ith_a: float = 0.2
@@ -196,8 +209,17 @@ class EmotionConfig:
     dependencies: tuple[tuple[float, ...], ...] = TABLE2_DEPENDENCIES
     bias: tuple[float, ...] = TABLE2_BIAS
     valence: tuple[float, ...] = EMOTION_VALENCE
+    smell_satiety: str = "none"
+    satiety_hunger: float = 0.2
+    hunger_shape: str = "linear"
+    hunger_battery: float = 0.7
 
     def __post_init__(self) -> None:
+        for name, valid in (("smell_satiety", SMELL_SATIETY), ("hunger_shape", HUNGER_SHAPES)):
+            _check(getattr(self, name) in valid, name, getattr(self, name), f"one of {valid}")
+        for name in ("satiety_hunger", "hunger_battery"):
+            value = getattr(self, name)
+            _check(_is_number(value) and 0 < value < 1, name, value, "a number in (0, 1)")
         for name in ("ith_a", "ith_s", "c_h"):
             value = getattr(self, name)
             _check(_is_number(value), name, value, "a finite number")
@@ -261,6 +283,13 @@ class ControllerConfig:
         keep_memory: a selection that re-selects the behaviour already running keeps the behaviours' per-robot
             memory (avoid obstacles' committed spin); False resets it at every selection (SPEC §6 as written)
             [chosen: True].
+        event_test: beyond the paper: test (b) of event triggering measures the newest intensity's deviation
+            from the record's mean ("mean", SPEC §8 as written) or from the record's least-squares linear trend
+            extrapolated to this step, against α times the residuals' σ ("trend"), so that a steadily rising
+            record (a starving robot's sadness) is expected and a dip against it is an event.
+        death_penalty: beyond the paper: 0 for the paper's model (no learning update across a death, whose
+            transition is not one of one world); p > 0: at a death, the learner's last (state, behaviour) is
+            updated towards −p as a terminal transition (no successor), so that the end of starving is felt.
 
     The defaults of the four fields marked "chosen" above are the learner named "linear-replay" (`LEARNERS`), the
     learning study's; the learner named "paper-literal" is the paper's as printed.
@@ -283,8 +312,17 @@ class ControllerConfig:
     replay_capacity: int = 2_000
     min_record: int = 10
     keep_memory: bool = True
+    event_test: str = "mean"
+    death_penalty: float = 0.0
 
     def __post_init__(self) -> None:
+        _check(self.event_test in EVENT_TESTS, "event_test", self.event_test, f"one of {EVENT_TESTS}")
+        _check(
+            _is_number(self.death_penalty) and self.death_penalty >= 0,
+            "death_penalty",
+            self.death_penalty,
+            "a number >= 0 (0: no update at a death, the paper's)",
+        )
         for name, valid in (("output_unit", OUTPUT_UNITS), ("targets", TARGETS)):
             _check(getattr(self, name) in valid, name, getattr(self, name), f"one of {valid}")
         _check(isinstance(self.keep_memory, bool), "keep_memory", self.keep_memory, "true or false")

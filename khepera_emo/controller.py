@@ -168,13 +168,28 @@ class Coordinator:
         """(N, 8) the state each robot perceived at its last trigger (feelings or sensations; zeros before one)."""
         return self._prev_state.copy()
 
-    def restart(self, mask: np.ndarray) -> None:
+    def restart(self, mask: np.ndarray, death: bool = False) -> None:
         """A robot recharged after a death (SPEC §2): emotions and triggering start again, networks are kept.
 
         Its next step triggers (a new behaviour is selected at once) without a learning update: the
-        transition into the death and out of the new start pose is not a transition of one world.
+        transition into the death and out of the new start pose is not a transition of one world. With
+        `config.death_penalty` p > 0 (beyond the paper) and `death`, the transition into the death is learnt
+        first, as a terminal one: the last (state, behaviour) of each learning robot towards −p.
+
+        Args:
+            mask: (N,) bool, the robots that restart.
+            death: they restart because they died (not at the start of an episode).
         """
         mask = np.asarray(mask, dtype=bool)
+        if death and self.config.death_penalty > 0:
+            robots = np.flatnonzero(mask & self._has_prev & self._learning)
+            if len(robots):
+                self.networks.terminal(
+                    robots,
+                    self._prev_state[robots],
+                    self.behaviour[robots],
+                    np.full(len(robots), -float(self.config.death_penalty)),
+                )
         if mask.any():
             self.emotions.reset(mask)
             self.detector.reset(mask)

@@ -43,6 +43,39 @@ FEELINGS: tuple[str, ...] = tuple(_config.FEELING_NAMES)
 """Names of the eight feelings/sensations, in the order of the columns of Table 2 (SPEC §3)."""
 
 NONE = -1
+_HUNGER, _SMELL = FEELINGS.index("hunger"), FEELINGS.index("smell")
+
+
+def felt_hunger(hunger: np.ndarray, config: EmotionConfig) -> np.ndarray:
+    """The hunger sensation as Eq. 5 takes it under `config.hunger_shape` (beyond the paper; "linear" is the paper).
+
+    Args:
+        hunger: (N,) the hunger sensation 1 − E.
+        config: the emotion model's parameters.
+    """
+    if config.hunger_shape == "squared":
+        return hunger * hunger
+    if config.hunger_shape == "below":  # felt only below the battery level b: (b − E) / b, with E = 1 − hunger
+        battery = config.hunger_battery
+        return np.maximum(0.0, (battery - (1.0 - hunger)) / battery)
+    return hunger
+
+
+def sated_smell(smell: np.ndarray, hunger: np.ndarray, config: EmotionConfig) -> np.ndarray:
+    """The smell feeling under `config.smell_satiety` (beyond the paper; "none" is the paper).
+
+    Args:
+        smell: (N,) the smell feeling I_smell of Eq. 5.
+        hunger: (N,) the hunger sensation 1 − E (the battery, not the shaped hunger feeling).
+        config: the emotion model's parameters.
+    """
+    if config.smell_satiety == "hunger":
+        return smell * hunger
+    if config.smell_satiety == "below":
+        return np.where(hunger > config.satiety_hunger, smell, 0.0)
+    return smell
+
+
 """The value of ``dominant`` when no emotion is dominant (the neutral state)."""
 
 
@@ -326,7 +359,11 @@ class EmotionModel:
         A = np.einsum("ne,ef->nf", active, self._C)  # Eq. 7
         eta = np.where(np.abs(A) > np.abs(H_prev), self._eta_up, self._eta_dn)  # Eq. 8
         H = eta * H_prev + (1.0 - eta) * A  # Eq. 6 (gives H^1 = 0 on step 1, see the class)
-        I_f = _unit_clamp(self._c_h * H + S2)  # Eq. 5
+        departs = self.config.hunger_shape != "linear" or self.config.smell_satiety != "none"
+        felt = self._departed(S2) if departs else S2  # beyond the paper, switched off by default
+        I_f = _unit_clamp(self._c_h * H + felt)  # Eq. 5
+        if self.config.smell_satiety != "none":  # beyond the paper: a fed robot's smell feeling
+            I_f[:, _SMELL] = sated_smell(I_f[:, _SMELL], S2[:, _HUNGER], self.config)
         I_e = emotion_values(I_f, self._C, self._B)  # Eq. 4
         best = I_e.argmax(axis=1)  # first index on ties
         top = I_e[self._rows, best]
@@ -338,6 +375,17 @@ class EmotionModel:
         if single:
             return EmotionState(I_f[0], H[0], I_e[0], dominant[0], A[0], eta[0], step[0], self._valence)
         return EmotionState(I_f, H, I_e, dominant, A, eta, step, self._valence)
+
+    def _departed(self, S: np.ndarray) -> np.ndarray:
+        """The sensations with the hunger shape applied (a copy): what Eq. 5 adds to the hormones."""
+        if self.n_feelings != len(FEELINGS):
+            raise ValueError(
+                f"hunger_shape={self.config.hunger_shape!r}, smell_satiety={self.config.smell_satiety!r}: expected "
+                f"the robot's {len(FEELINGS)} feelings, got {self.n_feelings}"
+            )
+        felt = S.copy()
+        felt[:, _HUNGER] = felt_hunger(S[:, _HUNGER], self.config)
+        return felt
 
     # -- the truncated model, for convenience ----------------------------------------------------------
 

@@ -257,7 +257,7 @@ def inspect_run(
             death_rows.append({"robot": r, "step": step, "behaviour": behaviour, "run": step - selected_at[r] + 1})
         if dead.any() and world.config.empty_battery == "recharge":
             observation = world.respawn(dead)
-            coordinator.restart(dead)
+            coordinator.restart(dead, death=True)
     discount, step_discount = configs["controller"].discount, configs["controller"].step_discount
     table = pd.DataFrame(rows)
     if len(table):

@@ -96,7 +96,10 @@ ADDED_LATER = {
         "replay_capacity": 2_000,
         "min_record": 1,
         "keep_memory": False,
+        "event_test": "mean",
+        "death_penalty": 0.0,
     },
+    "emotion": {"smell_satiety": "none", "satiety_hunger": 0.2, "hunger_shape": "linear", "hunger_battery": 0.7},
     "world": {"empty_battery": "recharge"},
     "behaviour": {
         "light_threshold": 0.08,

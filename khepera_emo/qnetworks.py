@@ -508,6 +508,25 @@ class QNetworks:
             q_next = self._values(s, r)  # step 3 uses the updated networks
         return _boltzmann(q_next, u, self.config.temperature), q_next  # step 3 (Eq. 11)
 
+    def terminal(self, robots: Any, states: Any, behaviours: Any, targets: Any) -> None:
+        """A terminal transition for some robots (beyond the paper: a death that costs): network `behaviours[m]`
+        of robot `robots[m]` one step towards `targets[m]` at `states[m]` (Eq. 10 with no successor); with replay,
+        the transition is stored (its discount 0) and `config.replay` stored ones are replayed, as at a trigger.
+
+        Args:
+            robots: (M,) robot indices.
+            states: (M, 8) the state at each robot's last trigger.
+            behaviours: (M,) the behaviour it chose there.
+            targets: (M,) the terminal values.
+        """
+        robots = np.asarray(robots, dtype=np.int64)
+        states = np.asarray(states, dtype=np.float64)
+        behaviours = np.asarray(behaviours, dtype=np.int64)
+        targets = np.asarray(targets, dtype=np.float64)
+        self._update(robots, states, behaviours, targets)
+        if self.replay is not None:
+            self._replay(robots, states, behaviours, targets, states, np.zeros(len(robots)))
+
     def _replay(
         self,
         robots: np.ndarray,

@@ -408,7 +408,7 @@ def run_at_triggers(
             progress(1000)
         if dead.any() and cfg.empty_battery == "recharge":
             observation = world.respawn(dead)
-            coordinator.restart(dead)
+            coordinator.restart(dead, death=True)
     budgets = {}
     for name, mask in (("oracle", is_oracle), ("random", ~is_oracle)):
         if not mask.any():

@@ -168,7 +168,7 @@ class TrialBatch:
             )
             if recharge and dead.any():  # SPEC §2: recharged at a random free pose, emotions restart, networks kept
                 observation = world.respawn(dead)
-                coordinator.restart(dead)
+                coordinator.restart(dead, death=True)
             if self.step % self.period == 0:
                 table = pd.DataFrame({"controller": self.controllers, "trial": self.trials, "robot": self.robots})
                 table["period"] = self.step // self.period

@@ -96,6 +96,11 @@ class EventDetector:
     The record is kept as running moments (Welford: count, mean, sum of squared deviations), so an update
     costs the same whatever the record's length.
 
+    With ``event_test`` "trend" (beyond the paper), test (b) measures x against the record's least-squares line
+    over its steps 0 … n − 1 extrapolated to step n, and σ is the residuals' (ddof = 0): a record that rises or
+    falls steadily is expected, a value off its course is an event. The line needs one more running sum,
+    Σ t · x (the others follow from the count, the mean and the squared deviations).
+
     Args:
         n_robots: batch size N.
         mode: 'event' or 'interval' for every robot, or one per robot (a sequence of those names, or a
@@ -136,6 +141,8 @@ class EventDetector:
         self._count = np.ones(n)  # record length, as float for the divisions
         self._mean = np.zeros(n)
         self._m2 = np.zeros(n)  # Σ (x − mean)², Welford
+        # Σ t · x over the record, t = 0 … n − 1 (event_test "trend" only; None keeps the paper's state as it was).
+        self._sum_tx = np.zeros(n) if self.config.event_test == "trend" else None
 
     @property
     def n_robots(self) -> int:
@@ -182,6 +189,8 @@ class EventDetector:
         self._count = np.where(mask, 1.0, self._count)
         self._mean = np.where(mask, 0.0, self._mean)
         self._m2 = np.where(mask, 0.0, self._m2)
+        if self._sum_tx is not None:
+            self._sum_tx = np.where(mask, 0.0, self._sum_tx)
 
     def _check_mask(self, name: str, mask: Any) -> np.ndarray:
         mask = np.asarray(mask)
@@ -225,6 +234,27 @@ class EventDetector:
 
         cause = np.empty(n, dtype=np.int8)
         forced = self._check_mask("force", force) if force is not None else np.zeros(n, dtype=bool)
+        if self._sum_tx is not None:
+            _update_trend(
+                d,
+                x,
+                forced,
+                self._event,
+                self._tol,
+                self._alpha,
+                self._max,
+                self._every,
+                self._min_record,
+                self._started,
+                self._prev_dominant,
+                self._since,
+                self._count,
+                self._mean,
+                self._m2,
+                self._sum_tx,
+                cause,
+            )
+            return cause != 0, cause
         _update(
             d,
             x,
@@ -293,6 +323,65 @@ def _update(  # pragma: no cover - compiled
         new_mean = x if triggered else mean[r] + delta / n
         m2[r] = 0.0 if triggered else m2[r] + delta * (x - new_mean)
         count[r], mean[r] = n, new_mean
+        since[r] = 0 if triggered else k
+        prev_dominant[r] = dominant[r]
+        started[r] = True
+
+
+@numba.njit(cache=True, nogil=True)
+def _update_trend(  # pragma: no cover - compiled
+    dominant,
+    intensity,
+    forced,
+    event,
+    tol,
+    alpha,
+    max_interval,
+    every,
+    min_record,
+    started,
+    prev_dominant,
+    since,
+    count,
+    mean,
+    m2,
+    sum_tx,
+    cause,
+):
+    """`_update` with test (b) against the record's linear trend (event_test "trend"; see `EventDetector`)."""
+    for r in range(dominant.shape[0]):
+        neutral = dominant[r] < 0
+        x = intensity[r]
+        k = since[r] + 1
+        changed = dominant[r] != prev_dominant[r]  # (a)
+        n = count[r]
+        # The least-squares line x ≈ mean + slope · (t − t̄) over t = 0 … n − 1: Σ (t − t̄)² = n (n² − 1) / 12,
+        # Σ (t − t̄)(x − mean) = Σ t x − n t̄ mean.
+        t_bar = 0.5 * (n - 1.0)
+        s_tt = n * (n * n - 1.0) / 12.0
+        s_tx = sum_tx[r] - n * t_bar * mean[r]
+        slope = s_tx / s_tt if n > 1.0 else 0.0
+        residuals = m2[r] - slope * s_tx  # Σ of the squared residuals
+        sigma = math.sqrt(max(residuals, 0.0) / n)  # ddof = 0
+        deviation = abs(x - (mean[r] + slope * (n - t_bar)))  # against the line at step n
+        jump = deviation > tol and deviation > alpha * sigma and not neutral and not changed  # (b)
+        jump = jump and n >= min_record
+        if event[r]:
+            c = DOMINANT if changed else (INTENSITY if jump else (LIMIT if k >= max_interval else 0))  # (c)
+        else:
+            c = INTERVAL if k >= every else 0
+        if forced[r]:
+            c = FORCED
+        if not started[r]:
+            c = START
+        cause[r] = c
+        triggered = c != 0
+        new_n = 1.0 if triggered else n + 1.0
+        delta = x - mean[r]
+        new_mean = x if triggered else mean[r] + delta / new_n
+        m2[r] = 0.0 if triggered else m2[r] + delta * (x - new_mean)
+        sum_tx[r] = 0.0 if triggered else sum_tx[r] + n * x  # x is the record's value at t = n
+        count[r], mean[r] = new_n, new_mean
         since[r] = 0 if triggered else k
         prev_dominant[r] = dominant[r]
         started[r] = True

@@ -6,6 +6,13 @@ random. A controller that learned what the paper's reinforcement rewards is happ
 paper's "good measure of its overall performance", §3.5) and keeps more energy over the last half of its trials.
 The default learner ("linear-replay") does; the paper-literal learner does not (docs/results.md: `results/paper/`,
 `results/quick-both/`), which the second test records as an expected failure with its measured numbers.
+
+Measured on these seeds on the 2-core AMD EPYC, 2026-12-18 (last half, mean over 6 trials; ≈ 170 s each on one core):
+
+| learner | emotion, emotional (random) | energy, emotional (random) | deaths per 10,000 steps |
+|---|---|---|---|
+| linear-replay | +0.010 (−0.076) | 0.524 (0.487) | 1.08 (1.48) |
+| paper-literal | −0.035 (−0.048) | 0.491 (0.499) | 1.50 (1.53) |
 """
 
 from __future__ import annotations
@@ -34,14 +41,16 @@ def test_the_default_learner_is_happier_and_keeps_more_energy_than_random():
     assert emotional["energy"] > random["energy"], means
 
 
+# Bits differ between kinds of processor (tests/data/README.md), so on another kind the literal learner may pass by
+# chance: the expected failure is not strict.
 @pytest.mark.slow
 @pytest.mark.xfail(
-    strict=False,  # bits differ between kinds of processor (tests/data/README.md): on another kind it may pass by chance
-    reason="the paper-literal learner does not learn (its tanh output saturates at Q ≈ -1, so every choice looks "
-    "alike): results/paper/ ends at random's energy; on these seeds, measured on the AMD EPYC, see the module docstring",
+    strict=False,
+    reason="the paper-literal learner does not learn (its tanh output saturates at Q ≈ -1): on these seeds its energy "
+    "is 0.491 against random's 0.499 (the module docstring); results/paper/ ends at random's energy",
 )
 def test_the_paper_literal_learner_is_happier_and_keeps_more_energy_than_random():
     means = _last_half(LITERAL_LEARNER)
     emotional, random = means.loc["emotional"], means.loc["random"]
-    assert emotional["emotion"] > random["emotion"] + 0.02, means
-    assert emotional["energy"] > random["energy"] + 0.02, means
+    assert emotional["emotion"] > random["emotion"], means
+    assert emotional["energy"] > random["energy"], means
