@@ -80,6 +80,9 @@ class Inspection:
             robots' networks, or None for a scripted coordinator.
         discount, step_discount: the γ per trigger and γ_s per step of the returns.
         ith_s: the dominant emotion's selection threshold (Table 1), for the flicker count.
+        emotion_sources: where the emotion statistic (mean R_e, Eq. 13) comes from: one row per dominant emotion
+            (neutral last): its share of the steps, its mean intensity there, and its contribution to the mean,
+            share × valence × intensity; the contributions add up to the statistic.
     """
 
     source: str
@@ -96,6 +99,7 @@ class Inspection:
     discount: float
     step_discount: float
     ith_s: float
+    emotion_sources: pd.DataFrame | None = None
 
 
 def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -204,6 +208,7 @@ def inspect_run(
     death_rows: list[dict[str, int]] = []
     energy_sum = 0.0
     starving_steps = 0
+    sources = np.zeros((len(DOMINANT_NAMES), 2))  # per dominant emotion (−1, neutral, last): steps, Σ R_e
     observation = world.reset()
     for step in range(steps):
         last = observation
@@ -249,6 +254,8 @@ def inspect_run(
         opened = scripted.opened_windows(windows_left, world.core.state.windows_left) > 0
         traces.record(step, opened, observation, decision)
         energy_sum += float(observation.energy.sum())
+        np.add.at(sources, (decision.dominant, 0), 1.0)  # index −1 is the last row, neutral
+        np.add.at(sources, (decision.dominant, 1), decision.emotion_reward)
         starving_steps += int(np.count_nonzero(observation.energy <= 0.0))
         dead = observation.dead.copy()
         died[step] = dead
@@ -278,6 +285,22 @@ def inspect_run(
         discount=discount,
         step_discount=step_discount,
         ith_s=configs["emotion"].ith_s,
+        emotion_sources=_emotion_sources(sources, n_steps),
+    )
+
+
+def _emotion_sources(sources: np.ndarray, n_steps: int) -> pd.DataFrame:
+    """`Inspection.emotion_sources` from the steps and the summed R_e per dominant emotion."""
+    steps, total = sources[:, 0], sources[:, 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        signed = np.where(steps > 0, total / steps, np.nan)  # valence × the mean intensity while dominant
+    return pd.DataFrame(
+        {
+            "dominant": list(DOMINANT_NAMES),
+            "share": steps / n_steps,
+            "intensity": np.abs(signed),
+            "contribution": total / n_steps,
+        }
     )
 
 
@@ -426,6 +449,8 @@ def write_inspection(inspection: Inspection, out: str | pathlib.Path, command: s
     situations, returns = situation_table(inspection), return_table(inspection)
     frames = {"inspect.csv": situations, "returns.csv": returns, "window.csv": inspection.window}
     frames["deaths.csv"] = inspection.death_runs
+    if inspection.emotion_sources is not None:
+        frames["emotion_sources.csv"] = inspection.emotion_sources
     for name, frame in frames.items():
         results.write_atomic(out / name, frame.to_csv(index=False, float_format="%.6g").encode())
     if inspection.q_grid is not None:
@@ -433,6 +458,23 @@ def write_inspection(inspection: Inspection, out: str | pathlib.Path, command: s
     _figures(inspection, out)
     results.write_atomic(out / "inspect.md", markdown(inspection, situations, returns, command).encode())
     return out
+
+
+def _sources_lines(inspection: Inspection) -> list[str]:
+    """The emotion statistic's breakdown by dominant emotion, as Markdown lines (none without it)."""
+    sources = inspection.emotion_sources
+    if sources is None:
+        return []
+    lines = [
+        f"The emotion statistic (mean R_e, Eq. 13) is {sources.contribution.sum():+.3f}: share of steps × valence × "
+        "mean intensity, by dominant emotion:",
+        "",
+        "| dominant | share of steps | mean intensity | contribution |",
+        "|---|---|---|---|",
+    ]
+    for row in sources.itertuples():
+        lines.append(f"| {row.dominant} | {row.share:.3f} | {_num(row.intensity)} | {row.contribution:+.3f} |")
+    return [*lines, ""]
 
 
 def markdown(inspection: Inspection, situations: pd.DataFrame, returns: pd.DataFrame, command: str = "") -> str:
@@ -448,6 +490,7 @@ def markdown(inspection: Inspection, situations: pd.DataFrame, returns: pd.DataF
         f"{len(inspection.triggers) / total * 1000:.1f} triggers per 1,000 steps, {inspection.windows} windows "
         f"opened ({inspection.windows / total * 100_000:.1f} per 100,000 steps).",
         "",
+        *_sources_lines(inspection),
         "Situations are privileged world state (analysis only): smell = a window open within the odour radius; "
         "hungry = E ≤ 0.9, with a lamp's light seen (light) or not (dark); fed = E > 0.9.",
         "",

@@ -117,3 +117,21 @@ def test_the_command_on_bad_input_exits_2(tmp_path):
             [sys.executable, "-m", "khepera_emo.cli", "inspect", *arguments], capture_output=True, text=True
         )
         assert done.returncode == 2 and message in done.stderr, (arguments, done.stderr)
+
+
+def test_the_emotion_statistic_breaks_down_by_dominant_emotion_and_adds_up():
+    result = inspection.inspect_run("random", **SMALL)
+    sources = result.emotion_sources
+    assert list(sources.dominant) == ["happiness", "sadness", "fear", "anger", "neutral"]
+    assert sources.share.sum() == pytest.approx(1.0)
+    valence = np.array([1.0, -1.0, -1.0, -1.0])
+    np.testing.assert_allclose(sources.contribution[:4], sources.share[:4] * valence * sources.intensity[:4])
+    assert sources.contribution.iloc[4] == 0.0  # neutral: R_e = 0
+    # The same robots through the runner: the statistic the report's Table 4 gives, to rounding.
+    from khepera_emo.trial import run_batch
+
+    periods = run_batch(["random"] * SMALL["robots"], SMALL["steps"], SMALL["steps"], SMALL["seed"]).periods
+    assert sources.contribution.sum() == pytest.approx(periods.emotion.mean(), abs=1e-12)
+    assert "share of steps × valence × mean intensity" in inspection.markdown(
+        result, inspection.situation_table(result), inspection.return_table(result)
+    )
