@@ -14,7 +14,7 @@ import typer  # noqa: E402
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
 from khepera_emo.usage import fail  # noqa: E402
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__, rich_markup_mode=None)
 
 
 @app.callback()
@@ -23,8 +23,8 @@ def main() -> None:
 
 
 LEARNER_HELP = (
-    f"the learner: {' | '.join(LEARNERS)} (linear-replay: the learning study's, the default; paper-literal: the "
-    "paper's as printed); --set controller.<field> changes single fields on top"
+    f"the learner: {' | '.join(LEARNERS)} (linear-replay: the learning study's; paper-literal: the paper's as "
+    "printed); --set controller.<field> changes single fields on top"
 )
 
 
@@ -109,22 +109,31 @@ def trial(
 @app.command()
 def experiment(
     preset: str = typer.Option("quick", help="paper | quick | smoke | tiny"),
-    controllers: list[str] = typer.Option(None, "--controllers", help="controllers to compare (default: the five)"),  # noqa: B008
+    controllers: list[str] = typer.Option(  # noqa: B008
+        None, "--controllers", help="controllers to compare, repeat for several (default: the preset's)"
+    ),
     trials: int = typer.Option(None, help="trials per controller (default: the preset's)"),
     steps: int = typer.Option(None, help="control steps per trial (default: the preset's)"),
     period: int = typer.Option(None, help="steps per statistics period (default: the preset's)"),
-    seed: int = typer.Option(None, help="the seed every robot's streams are spawned from"),
+    seed: int = typer.Option(None, help="the seed every robot's streams are spawned from (default: the preset's, 1)"),
     out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
     workers: int = typer.Option(None, help="worker processes (default: one per core)"),
     max_batch: int = typer.Option(None, help="the most robots stepped together in one batch (default: 75)"),
     learner: str = typer.Option(None, help=LEARNER_HELP + f" (default: {DEFAULT_LEARNER})"),
-    set_: list[str] = typer.Option(None, "--set", help="override a config field: section.field=value (JSON)"),  # noqa: B008
+    set_: list[str] = typer.Option(  # noqa: B008
+        None,
+        "--set",
+        help="override a config field: section.field=value, the value JSON (a field name unique among the sections "
+        "may stand alone: c_idle=2e-4); repeat for several",
+    ),
     resume: str = typer.Option(None, help="continue the interrupted run in this directory"),
-    force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+    force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
     allow_code_change: bool = typer.Option(
-        False, help="--resume even though the code or the resolved configs changed since the run started"
+        False,
+        "--allow-code-change",
+        help="--resume even though the code or the resolved configs changed since the run started",
     ),
 ) -> None:
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
@@ -187,9 +196,11 @@ def baseline(
     reinforcement: str = typer.Option("emotion", help="Coordinate-v0's reward: emotion (R_e) | sensation (R_s)"),
     workers: int = typer.Option(0, help="worker processes (0: one per core)"),
     resume: str = typer.Option(None, help="continue the interrupted baseline run in this directory"),
-    force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+    force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
     allow_code_change: bool = typer.Option(
-        False, help="--resume even though the code or the resolved configs changed since the run started"
+        False,
+        "--allow-code-change",
+        help="--resume even though the code or the resolved configs changed since the run started",
     ),
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
@@ -272,9 +283,11 @@ def sweep(
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
     workers: int = typer.Option(None, help="worker processes for all settings together (default: one per core)"),
     resume: str = typer.Option(None, help="continue the interrupted sweep in this directory"),
-    force: bool = typer.Option(False, help="replace an existing --out (or rerun a finished --resume)"),
+    force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
     allow_code_change: bool = typer.Option(
-        False, help="with --resume: go on although the code or the configs changed since the sweep started"
+        False,
+        "--allow-code-change",
+        help="with --resume: go on although the code or the configs changed since the sweep started",
     ),
 ) -> None:
     """Runs every setting of a sweep file as an experiment, all in one worker pool; `report DIR` tabulates it."""
@@ -316,7 +329,9 @@ def budget(
     steps: int = typer.Option(150_000, help="control steps per robot (condition (4): at least 150,000)"),
     period: int = typer.Option(25_000, help="steps per period of the deaths and energy by period"),
     seed: int = typer.Option(5, help="the seed of every robot's streams"),
-    every_step: bool = typer.Option(False, help="the oracle chooses at every step, not only at the triggers"),
+    every_step: bool = typer.Option(
+        False, "--every-step", help="the oracle chooses at every step, not only at the triggers"
+    ),
     eat_below: float = typer.Option(0.9, help="the oracle seeks a lamp it sees at or below this energy"),
     search_below: float = typer.Option(None, help="... and searches in the dark at or below this (default: eat-below)"),
     out: str = typer.Option(..., help="directory for budget.json and budget.md"),
@@ -372,7 +387,9 @@ def inspect(
     seed: int = typer.Option(77, help="the seed of every robot's streams"),
     controller: str = typer.Option("emotional", help="whose networks a run directory gives"),
     epsilon: float = typer.Option(0.25, help="eps-oracle: the share of its choices made uniformly at random"),
-    frozen: bool = typer.Option(False, help="the run's networks stop learning (default: they learn, as in the run)"),
+    frozen: bool = typer.Option(
+        False, "--frozen", help="the run's networks stop learning (default: they learn, as in the run)"
+    ),
     learner: str = typer.Option(
         None,
         help=f"a scripted coordinator's triggering and behaviour memory: {' | '.join(LEARNERS)} (default: "

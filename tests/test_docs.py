@@ -1,0 +1,139 @@
+"""The docs are tested: every fenced Python block of the README and docs/ runs, every relative link and every path
+they name exists, and every `khepera-emo` command line in them parses (its options are the command's).
+
+Python blocks are written at a tiny scale (a few hundred steps), so they run as they are; a block whose first line is
+`# not run: <reason>` is skipped, saying why. Each block runs in a fresh namespace, in the repository's root, with
+MUJOCO_GL=disable, in a temporary working copy of `runs/`.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import re
+import shlex
+
+import click
+import pytest
+import typer.main
+
+from khepera_emo.cli import app
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DOCS = sorted([ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").glob("*.md")])
+FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.MULTILINE | re.DOTALL)
+LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
+# Paths named in the text: `results/...`, `khepera_emo/...`, `docs/...` and the like, in backticks.
+NAMED_PATH = re.compile(r"`((?:results|khepera_emo|docs|models|tests|benchmarks|notebooks)/[^`\s*<>{}]*)`")
+
+
+def _blocks(language: str) -> list[tuple[str, int, str]]:
+    found = []
+    for doc in DOCS:
+        if not doc.exists():
+            continue
+        text = doc.read_text()
+        for match in FENCE.finditer(text):
+            if match.group(1) == language:
+                line = text[: match.start()].count("\n") + 1
+                found.append((doc.relative_to(ROOT).as_posix(), line, match.group(2)))
+    return found
+
+
+def _id(block: tuple[str, int, str]) -> str:
+    return f"{block[0]}:{block[1]}"
+
+
+def test_the_docs_exist():
+    assert (ROOT / "README.md").is_file() and (ROOT / "docs").is_dir()
+    assert len(_blocks("python")) >= 4, "the README's four snippets at least"
+
+
+@pytest.mark.parametrize("block", _blocks("python"), ids=_id)
+def test_each_python_block_runs(block, tmp_path, monkeypatch):
+    where, line, code = block
+    first = code.splitlines()[0] if code.strip() else ""
+    if first.startswith("# not run:"):
+        pytest.skip(f"{where}:{line}: {first[2:]}")
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setenv("MUJOCO_GL", "disable")
+    monkeypatch.setenv("KHEPERA_DOCS_TMP", str(tmp_path))
+    exec(compile(code.replace("runs/", f"{tmp_path}/runs/"), f"{where}:{line}", "exec"), {"__name__": "__docs__"})
+
+
+def _links() -> list[tuple[str, str]]:
+    links = []
+    for doc in DOCS:
+        if doc.exists():
+            text = FENCE.sub("", doc.read_text())  # links inside code blocks are code, not links
+            links += [(doc.relative_to(ROOT).as_posix(), target) for target in LINK.findall(text)]
+    return links
+
+
+@pytest.mark.parametrize(("doc", "target"), _links(), ids=lambda value: str(value))
+def test_each_relative_link_resolves(doc, target):
+    if re.match(r"^[a-z]+:", target) or target.startswith("#"):
+        return  # a web address or an anchor in the same page
+    path = (ROOT / doc).parent / target.split("#")[0]
+    assert path.exists(), f"{doc}: the link {target!r} points to nothing ({path})"
+
+
+def _named_paths() -> list[tuple[str, str]]:
+    named = []
+    for doc in DOCS:
+        if doc.exists():
+            named += [(doc.relative_to(ROOT).as_posix(), p.rstrip(".,:;")) for p in NAMED_PATH.findall(doc.read_text())]
+    return sorted(set(named))
+
+
+@pytest.mark.parametrize(("doc", "path"), _named_paths(), ids=lambda value: str(value))
+def test_each_named_path_exists(doc, path):
+    assert (ROOT / path.split("::")[0]).exists(), f"{doc} names {path!r}, which is not in the repository"
+
+
+def _commands() -> list[tuple[str, str]]:
+    lines = []
+    for where, line, code in _blocks("") + _blocks("bash") + _blocks("console") + _blocks("sh"):
+        for text in code.splitlines():
+            text = text.strip().removeprefix("$ ")
+            if text.startswith(("khepera-emo ", ".venv/bin/khepera-emo ")):
+                lines.append((f"{where}:{line}", text.split("  #")[0].split(" # ")[0].strip()))
+    return lines
+
+
+@pytest.mark.parametrize(("where", "line"), _commands(), ids=lambda value: str(value))
+def test_each_command_line_parses(where, line):
+    args = shlex.split(line)[1:]
+    group = typer.main.get_command(app)
+    assert isinstance(group, click.Group)
+    name, command, rest = group.resolve_command(click.Context(group), args)
+    assert command is not None, f"{where}: {line!r}: no command {args[0]!r}"
+    try:
+        command.make_context(name, [a for a in rest if a != "--help"], resilient_parsing=False)
+    except click.UsageError as error:
+        pytest.fail(f"{where}: {line!r} does not parse: {error.format_message()}")
+
+
+def test_no_file_of_the_repository_points_outside_it():
+    pattern = re.compile(r"\.\./shared")
+    offenders = []
+    for path in ROOT.rglob("*"):
+        if any(part in (".git", ".venv", "runs", "__pycache__", ".ruff_cache", ".pytest_cache") for part in path.parts):
+            continue
+        if path.is_file() and path.suffix in {".md", ".py", ".toml", ".txt", ".cfg", ""} and path.stat().st_size < 2e6:
+            try:
+                if pattern.search(path.read_text()):
+                    offenders.append(path.relative_to(ROOT).as_posix())
+            except UnicodeDecodeError:
+                continue
+    assert not offenders, f"files that point to ../shared, which a clone does not have: {offenders}"
+
+
+def test_every_spec_citation_resolves_in_docs_model():
+    model = (ROOT / "docs" / "model.md").read_text()
+    sections = set(re.findall(r"^## (\d+)\.", model, re.MULTILINE))
+    cited = set()
+    for folder in ("khepera_emo", "tests", "benchmarks", "notebooks"):
+        for path in (ROOT / folder).rglob("*.py"):
+            cited |= set(re.findall(r"SPEC §(\d+)", path.read_text()))
+    missing = sorted(cited - sections, key=int)
+    assert not missing, f"'SPEC §N' cited in the code with no section N in docs/model.md: {missing}"
