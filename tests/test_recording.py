@@ -306,6 +306,11 @@ def test_cli_record_from_a_trained_run(trained_run, tmp_path):
     assert "200 steps of 'emotional'" in result.output and str(out) in result.output
     log = log_reader.read_recording(out)
     assert len(log) == 200 and log.metadata["settings"]["source"]["trial"] == 1
+    # It names the run it read, and runs with that run's configs, not today's defaults.
+    assert f"from {trained_run} (learner linear-replay, the run's configs)" in result.output
+    resolved = json.loads((trained_run / "manifest.json").read_text())["resolved"]
+    assert log.metadata["controller_config"] == resolved["controller"]
+    assert log.metadata["settings"]["source"]["learner"] == "linear-replay"
 
 
 @pytest.mark.parametrize(
