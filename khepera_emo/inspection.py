@@ -103,20 +103,35 @@ class Inspection:
 
 
 def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The run's configs (its manifest's, never today's defaults) and its controller's final networks, one row per
-    trial: from networks.npz, or, in a run not yet finished (a sweep's setting before the whole sweep ends), from the
-    parts of its finished batches (the same layout)."""
+    """The run's configs (its manifest's, never today's defaults) and its controller's networks, one row per trial:
+    the final ones from networks.npz, or, in a run not yet finished, those of its finished batches' parts (the same
+    layout) and of its other batches' latest checkpoints (the networks as they were there)."""
     manifest_path = run / "manifest.json"
-    sources = [run / "networks.npz"] if (run / "networks.npz").is_file() else sorted((run / "parts").glob("*.npz"))
-    if not manifest_path.is_file() or not sources:
+    finished = (run / "networks.npz").is_file()
+    sources = [run / "networks.npz"] if finished else sorted((run / "parts").glob("*.npz"))
+    saved = (
+        []
+        if finished
+        else [c for c in sorted((run / "checkpoints").glob("*.npz")) if c.stem not in {p.stem for p in sources}]
+    )
+    if not manifest_path.is_file() or not (sources or saved):
         raise ValueError(
-            f"{str(run)!r}: expected a run directory with manifest.json and networks.npz (or finished batches' parts)"
+            f"{str(run)!r}: expected a run directory with manifest.json and networks.npz (or finished batches' parts, "
+            "or checkpoints)"
         )
-    configs = recorded_configs(json.loads(manifest_path.read_text()))
+    manifest = json.loads(manifest_path.read_text())
+    configs = recorded_configs(manifest)
     tables = []
     for path in sources:
         with np.load(path, allow_pickle=False) as networks:
             tables.append({key: networks[key] for key in ("hidden", "output", "controller", "trial")})
+    if saved:
+        from khepera_emo.experiment import load_batch  # here: only an unfinished run needs the runner
+
+        for path in saved:
+            batch = load_batch(run, manifest, int(path.stem))
+            weights = batch.coordinator.networks.get_weights()
+            tables.append({**weights, "controller": np.array(batch.controllers), "trial": np.array(batch.trials)})
     joined = {key: np.concatenate([t[key] for t in tables]) for key in tables[0]}
     rows = np.flatnonzero(joined["controller"] == controller)
     if not len(rows):

@@ -135,3 +135,15 @@ def test_the_emotion_statistic_breaks_down_by_dominant_emotion_and_adds_up():
     assert "share of steps × valence × mean intensity" in inspection.markdown(
         result, inspection.situation_table(result), inspection.return_table(result)
     )
+
+
+def test_an_unfinished_run_is_inspected_from_its_checkpoints(tmp_path):
+    from processes import kill_when_written
+
+    killed = tmp_path / "killed"
+    arguments = ["--preset", "tiny", "--controllers", "emotional", "--steps", "3000", "--period", "100"]
+    kill_when_written(["experiment", *arguments, "--workers", "1", "--out", str(killed)], killed, "checkpoints/000.npz")
+    assert not (killed / "networks.npz").exists() and not list((killed / "parts").glob("*.npz"))
+    result = inspection.inspect_run(killed, robots=1, steps=300, seed=3)
+    assert "(emotional, 1 trials)" in result.source
+    assert np.isfinite(result.triggers[[f"q_{b}" for b in BEHAVIOURS]].to_numpy()).all()
