@@ -12,9 +12,8 @@ import pathlib
 import re
 import shlex
 
-import click
 import pytest
-import typer.main
+from typer.testing import CliRunner
 
 from khepera_emo.cli import app
 
@@ -64,7 +63,7 @@ def _links() -> list[tuple[str, str]]:
     links = []
     for doc in DOCS:
         if doc.exists():
-            text = FENCE.sub("", doc.read_text())  # links inside code blocks are code, not links
+            text = re.sub(r"`[^`\n]*`", "", FENCE.sub("", doc.read_text()))  # code is not links
             links += [(doc.relative_to(ROOT).as_posix(), target) for target in LINK.findall(text)]
     return links
 
@@ -102,15 +101,11 @@ def _commands() -> list[tuple[str, str]]:
 
 @pytest.mark.parametrize(("where", "line"), _commands(), ids=lambda value: str(value))
 def test_each_command_line_parses(where, line):
-    args = shlex.split(line)[1:]
-    group = typer.main.get_command(app)
-    assert isinstance(group, click.Group)
-    name, command, rest = group.resolve_command(click.Context(group), args)
-    assert command is not None, f"{where}: {line!r}: no command {args[0]!r}"
-    try:
-        command.make_context(name, [a for a in rest if a != "--help"], resilient_parsing=False)
-    except click.UsageError as error:
-        pytest.fail(f"{where}: {line!r} does not parse: {error.format_message()}")
+    # `--help` after the line's own options: click parses every option name first (an unknown one is an error)
+    # and then prints the help instead of running.
+    args = [a for a in shlex.split(line)[1:] if a != "--help"]
+    result = CliRunner().invoke(app, [*args, "--help"])
+    assert result.exit_code == 0 and "Usage:" in result.output, f"{where}: {line!r} does not parse:\n{result.output}"
 
 
 def test_no_file_of_the_repository_points_outside_it():
