@@ -1,7 +1,7 @@
 """Physics settings against the fidelity suite (issue 10): which of them passes, and how fast its physics runs.
 
 For each candidate setting (timestep × substeps per 50 ms control step, and solver or contact options), the
-measures of `khepera_emo.fidelity.evaluate` against the 1 ms reference, whether each passes the suite's frozen
+measures of `khepera_emo.arena.fidelity.evaluate` against the 1 ms reference, whether each passes the suite's frozen
 tolerances, and the raw physics throughput of `mujoco.batch.Batch(N = 75)` stepping the runner's model with the
 setting, as robot-steps/s and as a ratio to the runner's current setting — all timed interleaved in one process
 (`common.interleaved_rates`), so the ratios hold on a shared machine. Run::
@@ -17,8 +17,8 @@ import mujoco.batch
 import numpy as np
 from common import interleaved_rates, print_tables, set_thread_env
 
-from khepera_emo import fidelity
-from khepera_emo.world import BatchedWorld
+from khepera_emo.arena import fidelity
+from khepera_emo.arena.world import BatchedWorld
 
 SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))
 N = 75

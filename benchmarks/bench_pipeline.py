@@ -47,8 +47,8 @@ from common import (
     top_functions,
 )
 
-from khepera_emo.experiment_config import PRESETS
-from khepera_emo.trial import TrialBatch
+from khepera_emo.runs.experiment_config import PRESETS
+from khepera_emo.runs.trial import TrialBatch
 
 SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))
 WARMUP = 0.5  # seconds of untimed calls per configuration, after the warm-up steps

@@ -26,7 +26,8 @@ import time
 
 from common import format_table
 
-from khepera_emo import log_reader, recording, replay, trial
+from khepera_emo.media import log_reader, recording, replay
+from khepera_emo.runs import trial
 
 STEPS = int(os.environ.get("BENCH_RECORD_STEPS", "5000"))
 REPEATS = 2

@@ -46,8 +46,13 @@ def _worker(root: str, with_raw: bool, connection) -> None:
     import torch
 
     torch.set_num_threads(1)
-    from khepera_emo import model as model_lib
-    from khepera_emo.trial import TrialBatch
+    try:
+        from khepera_emo.arena import model as model_lib
+        from khepera_emo.runs.trial import TrialBatch
+    except ImportError:  # the baseline commit's package, before its layers became folders (issue 31)
+        from khepera_emo.trial import TrialBatch
+
+        from khepera_emo import model as model_lib
 
     batch = TrialBatch(["emotional"] * N, 10_000_000, 50_000, 1)
     batch.run(until=WARMUP_STEPS)

@@ -38,8 +38,8 @@ from common import (
     top_functions,
 )
 
-from khepera_emo import model as model_lib
-from khepera_emo import world as world_lib
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import world as world_lib
 from khepera_emo.config import WorldConfig
 
 SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))

@@ -260,7 +260,7 @@ def _version(package: str) -> str:
 
 def machine_info() -> dict[str, str]:
     """Facts about the machine and software that the numbers depend on."""
-    from khepera_emo import results  # here, not at the top: this module is imported before numpy
+    from khepera_emo.runs import results  # here, not at the top: this module is imported before numpy
 
     try:
         usable = len(os.sched_getaffinity(0))

@@ -24,7 +24,7 @@ import functools
 import numba
 import numpy as np
 
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
 from khepera_emo.config import BEHAVIOURS, N_SENSORS, BehaviourConfig
 
 AVOID_OBSTACLES, SEEK_LIGHT, WALL_FOLLOWING = range(len(BEHAVIOURS))

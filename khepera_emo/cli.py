@@ -91,8 +91,8 @@ def trial(
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from tqdm import tqdm
 
-    from khepera_emo.report import last_half_means
-    from khepera_emo.trial import run_trials
+    from khepera_emo.analysis.report import last_half_means
+    from khepera_emo.runs.trial import run_trials
 
     check_learner_option(learner)
     with tqdm(total=steps, unit="step", disable=None) as bar:
@@ -130,9 +130,9 @@ def experiment(
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
     import dataclasses
 
-    from khepera_emo import experiment as experiment_lib
-    from khepera_emo import experiment_config as experiment_config_lib
-    from khepera_emo import overrides as overrides_lib
+    from khepera_emo.runs import experiment as experiment_lib
+    from khepera_emo.runs import experiment_config as experiment_config_lib
+    from khepera_emo.runs import overrides as overrides_lib
 
     if backend not in ("local", "ray"):
         fail(f"--backend={backend!r}: expected local or ray")
@@ -195,14 +195,14 @@ def baseline(
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
     import shlex
 
-    from khepera_emo import baseline as baseline_lib
-
-    if algo not in baseline_lib.ALGORITHMS:
-        fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
-    try:
+    try:  # the baseline is a door of gym/, which needs the extra (gymnasium, shimmy, stable-baselines3)
         import stable_baselines3  # noqa: F401
+
+        from khepera_emo.gym import baseline as baseline_lib
     except ImportError:
         fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
+    if algo not in baseline_lib.ALGORITHMS:
+        fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
     if period is None:
         period = max(100, steps // 20 // 100 * 100)
     if workers < 0:
@@ -241,11 +241,11 @@ def report(
     ),
 ) -> None:
     """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory (and any --beside runs)."""
-    from khepera_emo.report import write_report
-    from khepera_emo.sweep import is_sweep
+    from khepera_emo.analysis.report import write_report
+    from khepera_emo.runs.sweep import is_sweep
 
     if is_sweep(run_dir):
-        from khepera_emo.sweep_report import write_sweep_report
+        from khepera_emo.analysis.sweep_report import write_sweep_report
 
         if beside:
             fail("--beside joins runs to an experiment's table, not to a sweep's")
@@ -266,7 +266,7 @@ def report(
 
 @app.command()
 def sweep(
-    sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/sweep.py)"),
+    sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/runs/sweep.py)"),
     out: str = typer.Option(None, help="the sweep directory (default: runs/sweep)"),
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
@@ -280,7 +280,7 @@ def sweep(
     """Runs every setting of a sweep file as an experiment, all in one worker pool; `report DIR` tabulates it."""
     import shlex
 
-    from khepera_emo import sweep as sweep_lib
+    from khepera_emo.runs import sweep as sweep_lib
 
     if (sweep_file is None) == (resume is None):
         fail("expected a sweep file, or --resume DIR (not both)")
@@ -329,8 +329,9 @@ def budget(
 
     from tqdm import tqdm
 
-    from khepera_emo import overrides as overrides_lib
     from khepera_emo import scripted
+    from khepera_emo.runs import budget as budget_lib
+    from khepera_emo.runs import overrides as overrides_lib
 
     if oracle_robots < 0 or random_robots < 0 or steps < 1 or period < 1 or steps % period or seed < 0:
         fail(
@@ -343,7 +344,7 @@ def budget(
             raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
         world = overrides_lib.section_configs(overrides)["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
-            budgets = scripted.run_at_triggers(
+            budgets = budget_lib.run_at_triggers(
                 oracle_robots,
                 random_robots,
                 steps,
@@ -359,7 +360,7 @@ def budget(
     command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
     directory = pathlib.Path(out)
     oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
-    scripted.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed)
+    budget_lib.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed)
     typer.echo((directory / "budget.md").read_text())
 
 
@@ -385,8 +386,8 @@ def inspect(
     import shlex
     import sys
 
-    from khepera_emo import inspection
-    from khepera_emo import overrides as overrides_lib
+    from khepera_emo.analysis import inspection
+    from khepera_emo.runs import overrides as overrides_lib
 
     if robots < 1 or steps < 1 or seed < 0:
         fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")

@@ -31,8 +31,9 @@ def record(
     ),
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
-    from khepera_emo import overrides, recording, results
     from khepera_emo.controllers import CONTROLLERS
+    from khepera_emo.media import recording
+    from khepera_emo.runs import overrides, results
 
     if controller not in CONTROLLERS:
         fail(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
@@ -92,8 +93,8 @@ def replay(
     speed: float = typer.Option(10.0, help="playback speed, × simulated time"),
 ) -> None:
     """Replays a log in meshcat: served live (prints the URL), or as a standalone HTML file with --html."""
-    from khepera_emo import log_reader
-    from khepera_emo import replay as replay_lib
+    from khepera_emo.media import log_reader
+    from khepera_emo.media import replay as replay_lib
 
     if max_frames < 2:
         fail(f"--max-frames={max_frames}: expected at least 2")

@@ -23,9 +23,9 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from khepera_emo import model as model_lib
 from khepera_emo import seeding
-from khepera_emo import world as world_lib
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import world as world_lib
 from khepera_emo.config import WorldConfig, replace_checked
 from khepera_emo.emotion import sensation_reinforcement
 

@@ -37,9 +37,9 @@ from IPython.display import display
 
 import khepera_emo
 from khepera_emo import config as config_lib
-from khepera_emo import log_reader, scene
 from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES
 from khepera_emo.emotion import EmotionModel
+from khepera_emo.media import log_reader, scene
 
 ROOT = pathlib.Path(khepera_emo.__file__).resolve().parent.parent
 LOG = pathlib.Path(os.environ.get("KHEPERA_LOG", ROOT / "runs" / "run.mcap"))

@@ -14,9 +14,9 @@
 # %% [markdown]
 # # What the robot learned, and why
 #
-# `khepera_emo.inspection` (the `khepera-emo inspect` command) runs robots with a run's trained networks — learning
-# on, as in the run — and, beside them, the scripted oracle of SPEC §2 at the same triggers. At every trigger it
-# notes the situation the robot was in (privileged world state, for analysis only: a window it can smell, hungry
+# `khepera_emo.analysis.inspection` (the `khepera-emo inspect` command) runs robots with a run's trained networks —
+# learning on, as in the run — and, beside them, the scripted oracle of SPEC §2 at the same triggers. At every trigger
+# it notes the situation the robot was in (privileged world state, for analysis only: a window it can smell, hungry
 # with a lamp in sight, hungry in the dark, fed), what it chose, how far apart its Q-values were and why it was
 # triggered. Here: the two situation tables side by side, the Monte Carlo returns by (situation, behaviour), the
 # trace of the steps after a window opens, and the networks' Q over hunger × warmth.
@@ -32,7 +32,7 @@ import pathlib
 from IPython.display import Image, Markdown, display
 
 import khepera_emo
-from khepera_emo import inspection
+from khepera_emo.analysis import inspection
 
 ROOT = pathlib.Path(khepera_emo.__file__).resolve().parent.parent
 RUN = pathlib.Path(os.environ.get("KHEPERA_RUN", ROOT / "results" / "paper"))

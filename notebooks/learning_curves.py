@@ -14,7 +14,7 @@
 # %% [markdown]
 # # Learning curves: Table 4 and Fig. 11
 #
-# From a run directory's per-period statistics (SPEC §10), through `khepera_emo.report`:
+# From a run directory's per-period statistics (SPEC §10), through `khepera_emo.analysis.report`:
 #
 # - **Table 4**: per controller, the mean over trials of each trial's mean over the last half of its periods,
 #   with a 95 % confidence interval over trials (Student's t), beside the paper's numbers;
@@ -32,7 +32,8 @@ import pathlib
 from IPython.display import Image, Markdown, display
 
 import khepera_emo
-from khepera_emo import experiment, report
+from khepera_emo.analysis import report
+from khepera_emo.runs import experiment
 
 ROOT = pathlib.Path(khepera_emo.__file__).resolve().parent.parent
 RUN = pathlib.Path(os.environ.get("KHEPERA_RUN", ROOT / "runs" / "quick"))

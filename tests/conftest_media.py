@@ -16,9 +16,10 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from khepera_emo import recording, results  # noqa: E402
-from khepera_emo.experiment import run_experiment  # noqa: E402
-from khepera_emo.experiment_config import ExperimentConfig  # noqa: E402
+from khepera_emo.media import recording
+from khepera_emo.runs import results  # noqa: E402
+from khepera_emo.runs.experiment import run_experiment  # noqa: E402
+from khepera_emo.runs.experiment_config import ExperimentConfig  # noqa: E402
 
 TRAINED_CONTROLLERS = ("emotional", "nonemotional")
 TRAINED_TRIALS = 2

@@ -11,9 +11,9 @@ from typer.testing import CliRunner
 
 pytest.importorskip("stable_baselines3", reason="the gym extra is not installed")
 
-from khepera_emo import baseline  # noqa: E402
 from khepera_emo.cli import app  # noqa: E402
-from khepera_emo.trial import run_batch  # noqa: E402
+from khepera_emo.gym import baseline  # noqa: E402
+from khepera_emo.runs.trial import run_batch  # noqa: E402
 
 runner = CliRunner()
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from khepera_emo import behaviors
+from khepera_emo.arena.sensors import LIGHT_DARK, LIGHT_DROP
+from khepera_emo.arena.world import BatchedWorld, Observation, obstacle_distance
 from khepera_emo.behaviors import BEHAVIOURS, act, avoid_obstacles, seek_light, wall_following
 from khepera_emo.config import WorldConfig
-from khepera_emo.sensors import LIGHT_DARK, LIGHT_DROP
-from khepera_emo.world import BatchedWorld, Observation, obstacle_distance
 
 FUNCTIONS = (avoid_obstacles, seek_light, wall_following)
 WALL = 0.5  # the inner faces of the outer walls are at x, y = ±0.5 m

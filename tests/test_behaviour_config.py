@@ -11,11 +11,12 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from khepera_emo import behaviors, checkpoint
+from khepera_emo import behaviors
 from khepera_emo.cli import app
 from khepera_emo.config import BehaviourConfig
-from khepera_emo.overrides import ADDED_LATER, parse_override, recorded_configs, resolved_configs, section_configs
-from khepera_emo.trial import TrialBatch
+from khepera_emo.runs import checkpoint
+from khepera_emo.runs.overrides import ADDED_LATER, parse_override, recorded_configs, resolved_configs, section_configs
+from khepera_emo.runs.trial import TrialBatch
 
 
 def test_the_section_is_set_by_full_or_short_key():

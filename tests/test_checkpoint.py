@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from khepera_emo import checkpoint
-from khepera_emo.trial import TrialBatch
+from khepera_emo.runs import checkpoint
+from khepera_emo.runs.trial import TrialBatch
 
 BATCH = dict(controllers=["emotional", "random", "nonemotional"], steps=1200, period=100, seed=3)
 

@@ -1,4 +1,4 @@
-"""The paper's three claims as verdicts (`khepera_emo.claims`), on synthetic periods whose answer is known."""
+"""The paper's three claims as verdicts (`khepera_emo.analysis.claims`), on synthetic periods whose answer is known."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from khepera_emo import claims, report
-from khepera_emo.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
+from khepera_emo.analysis import claims, report
+from khepera_emo.analysis.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
 from khepera_emo.controllers import CONTROLLERS
-from khepera_emo.sweep import Margins
+from khepera_emo.runs.sweep import Margins
 
 
 def _periods_where(collisions_learnt: bool, energy_learnt: bool, event_fewer: bool = False) -> pd.DataFrame:

@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from khepera_emo.cli import app
+from khepera_emo.runs.trial import run_trials
 from khepera_emo.scripted import demo_rollout
-from khepera_emo.trial import run_trials
 
 
 def test_the_demo_rollout_is_a_forager_through_the_composer_door():

@@ -17,15 +17,15 @@ from processes import kill_when_written, running
 from scipy import stats
 from typer.testing import CliRunner
 
-from khepera_emo import experiment as experiment_lib
-from khepera_emo import results
+from khepera_emo.analysis.report import confidence_interval, table4, write_report
 from khepera_emo.cli import app
 from khepera_emo.controllers import PAPER_CONTROLLERS
-from khepera_emo.experiment import plan_batches, run_experiment
-from khepera_emo.experiment_config import PRESETS, ExperimentConfig
-from khepera_emo.overrides import parse_override
-from khepera_emo.report import confidence_interval, table4, write_report
-from khepera_emo.statistics import PeriodStatistics
+from khepera_emo.runs import experiment as experiment_lib
+from khepera_emo.runs import results
+from khepera_emo.runs.experiment import plan_batches, run_experiment
+from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
+from khepera_emo.runs.overrides import parse_override
+from khepera_emo.runs.statistics import PeriodStatistics
 
 TINY = dataclasses.replace(PRESETS["tiny"], workers=1)
 
@@ -320,8 +320,8 @@ def sixth_controller():
 def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controller):
     """Adding a controller (first in the dict, run in the same batches) leaves every other trial as it was, and
     the report still finds the paper's event and interval controllers from their specs."""
+    from khepera_emo.analysis.report import verdicts
     from khepera_emo.controllers import CONTROLLERS, ControllerSpec
-    from khepera_emo.report import verdicts
 
     base = dataclasses.replace(TINY, controllers=("emotional", "nonemotional"), steps=600)
     before = _periods(run_experiment(base, tmp_path / "before"))
@@ -393,7 +393,7 @@ def test_a_worker_whose_pool_owner_is_gone_before_its_job_starts_writes_nothing(
     gone = 2**22 + 1  # above the default pid_max (2**22): no process has this id, so it is not this job's parent
     script = (
         "import sys; sys.path.insert(0, sys.argv[3]); from test_experiment import _Sink; "
-        "from khepera_emo.experiment import run_batch_job; "
+        "from khepera_emo.runs.experiment import run_batch_job; "
         "run_batch_job(sys.argv[1], 0, _Sink(), pool_owner=int(sys.argv[2]))"
     )
     command = [sys.executable, "-c", script, str(run), str(gone), str(pathlib.Path(__file__).parent)]
@@ -430,7 +430,7 @@ def test_a_resume_on_another_kind_of_processor_is_recorded(tmp_path):
 
 
 def test_figure11_is_the_papers_pair_and_every_controller_beside(tmp_path):
-    from khepera_emo.report import figure11
+    from khepera_emo.analysis.report import figure11
 
     rows = [
         {"controller": c, "trial": t, "period": p, "emotion": -0.1, "events_pct": 1.0, "energy": 0.5 + 0.01 * t,

@@ -15,10 +15,10 @@ gymnasium = pytest.importorskip("gymnasium", reason="the gym extra is not instal
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from khepera_emo import gym as kgym  # noqa: E402
+from khepera_emo.arena.world import BatchedWorld  # noqa: E402
 from khepera_emo.behaviors import BEHAVIOURS  # noqa: E402
 from khepera_emo.config import WorldConfig  # noqa: E402
-from khepera_emo.trial import TrialBatch  # noqa: E402
-from khepera_emo.world import BatchedWorld  # noqa: E402
+from khepera_emo.runs.trial import TrialBatch  # noqa: E402
 
 
 def test_importing_without_gymnasium_names_the_extra(monkeypatch):

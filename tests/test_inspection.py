@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 from conftest_media import trained_run  # noqa: F401  (a fixture)
 
-from khepera_emo import inspection, scripted
+from khepera_emo import scripted
+from khepera_emo.analysis import inspection
 from khepera_emo.behaviors import BEHAVIOURS
 
 SMALL = dict(robots=4, steps=4000, seed=8)

@@ -1,4 +1,20 @@
-"""The package's shape (DESIGN.md): imports run one way, the world knows no minds, replay needs no recorder."""
+"""The package's shape as folders (docs/architecture-layout.md): every import runs down the layers, none runs in a
+circle, the world knows no minds, replay needs no recorder, and the layout's page has a line for every module.
+
+The layers, from the ground up (a module may import its own layer and the ones listed for it, nothing else):
+
+    ground     config, seeding, usage                   nothing of the package
+    arena/     the world core and its parts             ground
+    the agent  the other top-level modules but cli*     ground, arena/ (task.py, the composer door, is one of them)
+    runs/      trials, experiments, sweeps, run files   ground, arena/, the agent
+    analysis/  claims, reports, inspection              ground, arena/, the agent, runs/
+    media/     logs, recording, replay                  ground, arena/, the agent, runs/
+    gym/       gymnasium and the SB3 baseline           ground, arena/, the agent, runs/
+    cli        cli, cli_media                           everything
+
+Imports inside functions count: a lazy import is an arrow too. Imports are read with `ast`, so the rules judge the
+source, not what happens to be imported when the test runs.
+"""
 
 from __future__ import annotations
 
@@ -7,72 +23,229 @@ import pathlib
 
 import pytest
 
-PACKAGE = pathlib.Path(__file__).resolve().parent.parent / "khepera_emo"
-MODULES = sorted(path.stem for path in PACKAGE.glob("*.py") if path.stem != "__init__")
-WORLD_SIDE = ("config", "seeding", "model", "raycast", "world")
-AGENT_SIDE = ("emotion", "triggering", "behaviors", "qnetworks", "controller")
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "khepera_emo"
+LAYOUT_DOC = ROOT / "docs" / "architecture-layout.md"
+FACE = ""  # the package itself, `khepera_emo/__init__.py`: the public face, for users only
+
+GROUND = ("config", "seeding", "usage")
+CLI = ("cli", "cli_media")
+SUBPACKAGES = ("arena", "runs", "analysis", "media", "gym")
+BELOW = {  # the layers each layer may import, besides its own
+    "ground": (),
+    "arena": ("ground",),
+    "agent": ("ground", "arena"),
+    "runs": ("ground", "arena", "agent"),
+    "analysis": ("ground", "arena", "agent", "runs"),
+    "media": ("ground", "arena", "agent", "runs"),
+    "gym": ("ground", "arena", "agent", "runs"),
+    "cli": ("ground", "arena", "agent", "runs", "analysis", "media", "gym"),
+}
 
 
-def _imports(module: str, top_level_only: bool) -> set[str]:
-    """The package modules `module` imports (at module level, or anywhere)."""
-    tree = ast.parse((PACKAGE / f"{module}.py").read_text())
+def _module_name(path: pathlib.Path) -> str:
+    """ "arena.world" for khepera_emo/arena/world.py, "gym" for khepera_emo/gym/__init__.py, "" for the face."""
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+SOURCES = {_module_name(path): path for path in sorted(PACKAGE.rglob("*.py"))}
+MODULES = sorted(name for name in SOURCES if name != FACE)
+
+
+def layer(module: str) -> str:
+    """The layer a module (dotted, relative to the package) belongs to."""
+    head = module.split(".")[0]
+    if head in SUBPACKAGES:
+        return head
+    if module in GROUND:
+        return "ground"
+    return "cli" if module in CLI else "agent"
+
+
+def unit(module: str) -> str:
+    """What the package-level circle check joins: a subpackage as a whole, a top-level module by itself."""
+    head = module.split(".")[0]
+    return head if head in SUBPACKAGES else module
+
+
+def imports(source: str, modules: set[str] | list[str], top_level_only: bool = False) -> set[str]:
+    """The package modules a module's source imports (relative to the package: "runs.trial"; FACE for a name taken
+    from the package itself, e.g. `from khepera_emo import make_env`; "?relative" for a relative import).
+
+    Args:
+        source: the module's Python source.
+        modules: every module of the package (dotted, relative), to tell `from a.b import c` (module c) from
+            `from a.b import name`.
+        top_level_only: only the imports the module runs when it is imported (its body, not its functions).
+    """
+    tree = ast.parse(source)
     nodes = tree.body if top_level_only else list(ast.walk(tree))
+    known = set(modules)
     found = set()
     for node in nodes:
-        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("khepera_emo"):
-            if node.module == "khepera_emo":
-                found |= {alias.name for alias in node.names}
-            else:
-                found.add(node.module.split(".")[1])
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                found.add("?relative")
+                continue
+            if node.module != "khepera_emo" and not (node.module or "").startswith("khepera_emo."):
+                continue
+            base = node.module.removeprefix("khepera_emo").removeprefix(".")
+            for alias in node.names:
+                whole = f"{base}.{alias.name}" if base else alias.name
+                found.add(whole if whole in known else base)
         elif isinstance(node, ast.Import):
-            found |= {a.name.split(".")[1] for a in node.names if a.name.startswith("khepera_emo.")}
-    return found & set(MODULES)
+            for alias in node.names:
+                if alias.name == "khepera_emo" or alias.name.startswith("khepera_emo."):
+                    found.add(alias.name.removeprefix("khepera_emo").removeprefix("."))
+    return found
 
 
-def _closure(module: str, top_level_only: bool = True) -> set[str]:
-    seen, todo = set(), [module]
-    while todo:
-        for imported in _imports(todo.pop(), top_level_only) - seen:
-            seen.add(imported)
-            todo.append(imported)
-    return seen
+def _imports(module: str, top_level_only: bool = False) -> set[str]:
+    return imports(SOURCES[module].read_text(), MODULES, top_level_only)
+
+
+def violations(module: str, imported: set[str]) -> list[str]:
+    """The imports of `module` that run up or across the layers (or are not the package's modules)."""
+    allowed = {layer(module), *BELOW[layer(module)]}
+    bad = []
+    for target in sorted(imported):
+        if target == FACE:
+            bad.append(f"{module} imports from the public face (khepera_emo/__init__.py): import the owning module")
+        elif target not in MODULES:
+            bad.append(f"{module} imports {target!r}, not a module of the package (absolute imports only)")
+        elif layer(target) not in allowed:
+            bad.append(f"{module} ({layer(module)}) imports {target} ({layer(target)})")
+    return bad
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """A circle in a directed graph (node -> nodes it imports), as [a, b, …, a], or None; self-loops ignored."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        path.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if nxt == node:
+                continue
+            if state.get(nxt) == 1:
+                return path[path.index(nxt) :] + [nxt]
+            if nxt not in state and (cycle := visit(nxt)):
+                return cycle
+        path.pop()
+        state[node] = 2
+        return None
+
+    for start in sorted(graph):
+        if start not in state and (cycle := visit(start)):
+            return cycle
+    return None
+
+
+# --- the rule checker can fail ------------------------------------------------------------------------------------
+
+
+def test_the_checker_flags_a_bad_import_and_a_circle():
+    """The rules are only as good as their checker: a synthetic upward import, lazy or not, is flagged, and so is a
+    synthetic circle; a good import is not."""
+    lazy_mind = "import numpy\n\ndef step():\n    from khepera_emo.controller import Coordinator\n"
+    assert imports(lazy_mind, MODULES, top_level_only=True) == set()
+    assert imports(lazy_mind, MODULES) == {"controller"}
+    assert violations("arena.world", imports(lazy_mind, MODULES)) == ["arena.world (arena) imports controller (agent)"]
+    runner = "from khepera_emo.runs import results\nfrom khepera_emo.runs.trial import control_step\n"
+    assert violations("controller", imports(runner, MODULES)) == [
+        "controller (agent) imports runs.results (runs)",
+        "controller (agent) imports runs.trial (runs)",
+    ]
+    assert violations("analysis.report", imports("from khepera_emo import cli_media\n", MODULES)) == [
+        "analysis.report (analysis) imports cli_media (cli)"
+    ]
+    assert violations("runs.trial", imports("from khepera_emo import make_env\n", MODULES))[0].startswith(
+        "runs.trial imports from the public face"
+    )
+    assert violations("runs.trial", imports("from . import periods\n", MODULES))
+    assert violations("runs.trial", imports("from khepera_emo.arena.world import BatchedWorld\n", MODULES)) == []
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"d"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b", "a"}, "b": set()}) is None
+
+
+# --- the rules ----------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(BELOW))
+def test_every_import_runs_down_the_layers(name):
+    """Each layer imports only itself and the layers below it (table in the module docstring), lazily or not: the
+    arena knows no minds; the agent imports nothing of runs/, analysis/, media/, gym/ or the cli; analysis/ never
+    imports the cli."""
+    bad = [v for module in MODULES if layer(module) == name for v in violations(module, _imports(module))]
+    assert not bad, "\n".join(bad)
+
+
+def test_every_layer_has_its_modules():
+    """The table is not vacuous: every layer holds modules, and the fixed ones are where the design card puts them."""
+    assert {layer(module) for module in MODULES} == set(BELOW)
+    for module in ("task", "emotion", "controller"):
+        assert (PACKAGE / f"{module}.py").is_file() and layer(module) == "agent", module
 
 
 @pytest.mark.parametrize("top_level_only", [True, False], ids=["module level", "any level"])
-def test_imports_have_no_cycle(top_level_only):
+def test_no_module_imports_itself_through_a_circle(top_level_only):
     """No module reaches itself through the package's imports — neither at module level nor through imports inside
     functions (a circle hidden in a function is still a circle)."""
+    graph = {module: _imports(module, top_level_only) for module in MODULES}
+    assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
+
+
+@pytest.mark.parametrize("of", [unit, layer], ids=["package level", "layer level"])
+def test_no_package_imports_itself_through_a_circle(of):
+    """Nor at the level of folders: a subpackage taken whole (or a layer) never imports something that imports it."""
+    graph: dict[str, set[str]] = {}
     for module in MODULES:
-        closure = _closure(module, top_level_only)
-        assert module not in closure, f"{module} imports itself through {sorted(closure)}"
-
-
-@pytest.mark.parametrize("module", WORLD_SIDE)
-def test_the_world_side_never_imports_the_agent(module):
-    assert not (_closure(module) | _imports(module, top_level_only=False)) & set(AGENT_SIDE)
+        graph.setdefault(of(module), set()).update(of(t) for t in _imports(module) if t in MODULES)
+    assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
 
 
 def test_the_ground_floor_imports_nothing_of_the_package():
-    assert _imports("config", top_level_only=False) == set()
-    assert _imports("seeding", top_level_only=False) == set()
+    for module in GROUND:
+        assert _imports(module) == set(), module
+
+
+def test_the_public_face_imports_nothing_when_imported():
+    """`import khepera_emo` runs no import of the package (its names are looked up on first use)."""
+    assert imports(SOURCES[FACE].read_text(), MODULES) == set()
 
 
 def test_replay_draws_the_scene_without_the_recorder():
-    assert "scene" in _imports("replay", top_level_only=False)
-    assert "recording" not in _imports("replay", top_level_only=False)
+    assert "media.scene" in _imports("media.replay")
+    assert "media.recording" not in _imports("media.replay")
 
 
 def test_the_experiment_side_never_steps_through_composer():
-    for module in ("world", "trial", "experiment", "controller", "checkpoint", "recording"):
-        source = " ".join((PACKAGE / f"{name}.py").read_text() for name in {module, *_closure(module)})
-        assert "dm_control import composer" not in source, module
+    """Only task.py (the composer door, and the gym doors over it) imports dm_control.composer; the experiment side
+    never reaches it, lazily or not."""
+    for module in ("arena.world", "runs.trial", "runs.experiment", "controller", "runs.checkpoint", "media.recording"):
+        reached, todo = {module}, [module]
+        while todo:
+            for imported in _imports(todo.pop()) & set(MODULES) - reached:
+                reached.add(imported)
+                todo.append(imported)
+        assert not [m for m in reached if "dm_control import composer" in SOURCES[m].read_text()], module
 
 
-def test_the_readmes_layout_table_matches_the_tree():
-    """Every module, subpackage and package folder has its line in the README's layout, and every line names one."""
-    readme = (PACKAGE.parent / "README.md").read_text()
-    layout = readme[readme.index("## Layout") : readme.index("## Dependencies")]
-    listed = {line.split()[0] for line in layout.splitlines() if line.startswith("khepera_emo/")}
-    present = {f"khepera_emo/{path.name}" for path in PACKAGE.glob("*.py") if path.stem != "__init__"}
-    present |= {f"khepera_emo/{path.name}/" for path in PACKAGE.iterdir() if path.is_dir() and path.name[0] not in "._"}
-    assert listed == present, f"README only: {sorted(listed - present)}; tree only: {sorted(present - listed)}"
+def test_the_layout_page_has_a_line_for_every_module_and_folder():
+    """docs/architecture-layout.md's tree names every module, the public face and every folder, and nothing else."""
+    text = LAYOUT_DOC.read_text()
+    tree = text[text.index("## The tree") : text.index("## The layers")]
+    listed = {line.split()[0] for line in tree.splitlines() if line.startswith("khepera_emo/")}
+    present = {"khepera_emo/__init__.py"}
+    for path in PACKAGE.rglob("*"):
+        relative = path.relative_to(PACKAGE.parent).as_posix()
+        if "__pycache__" in path.parts:
+            continue
+        if path.is_dir():
+            present.add(relative + "/")
+        elif path.suffix == ".py" and path.name != "__init__.py":
+            present.add(relative)
+    assert listed == present, f"page only: {sorted(listed - present)}; tree only: {sorted(present - listed)}"

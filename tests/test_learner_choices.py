@@ -10,17 +10,18 @@ import numpy as np
 import pytest
 import torch
 
-from khepera_emo import behaviors, checkpoint
+from khepera_emo import behaviors
 from khepera_emo import gym as kgym
 from khepera_emo.agent import ControllerAgent
+from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.config import LITERAL_LEARNER, ControllerConfig, WorldConfig, learner_config
 from khepera_emo.controller import Coordinator
-from khepera_emo.overrides import parse_override, section_configs
 from khepera_emo.qnetworks import N_INPUTS, QNetworks
+from khepera_emo.runs import checkpoint
+from khepera_emo.runs.overrides import parse_override, section_configs
+from khepera_emo.runs.trial import TrialBatch, control_step, run_batch
 from khepera_emo.task import make_env
-from khepera_emo.trial import TrialBatch, control_step, run_batch
 from khepera_emo.triggering import EventDetector, TriggerCause
-from khepera_emo.world import BatchedWorld
 
 EVERY_CHOICE = ControllerConfig(
     output_unit="linear",

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from khepera_emo import claims, sweep
+from khepera_emo.analysis import claims
 from khepera_emo.cli import app
 from khepera_emo.config import (
     DEFAULT_LEARNER,
@@ -24,8 +24,9 @@ from khepera_emo.config import (
     learner_config,
 )
 from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, random_baseline
-from khepera_emo.experiment_config import PRESETS, ExperimentConfig, config_from_manifest
-from khepera_emo.overrides import recorded_configs, resolved_configs, run_configs, section_configs
+from khepera_emo.runs import sweep
+from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig, config_from_manifest
+from khepera_emo.runs.overrides import recorded_configs, resolved_configs, run_configs, section_configs
 
 DATA = pathlib.Path(__file__).parent / "data"
 

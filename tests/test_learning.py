@@ -13,8 +13,8 @@ from __future__ import annotations
 import pytest
 
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, learner_config
-from khepera_emo.periods import last_half
-from khepera_emo.trial import run_batch
+from khepera_emo.runs.periods import last_half
+from khepera_emo.runs.trial import run_batch
 
 TRIALS, STEPS, PERIOD, SEED = 6, 200_000, 10_000, 21
 
@@ -34,11 +34,14 @@ def test_the_default_learner_is_happier_and_keeps_more_energy_than_random():
     assert emotional["energy"] > random["energy"], means
 
 
+# Bits differ between kinds of processor (tests/data/README.md), so on another kind the literal learner may pass by
+# chance: the expected failure is not strict.
 @pytest.mark.slow
 @pytest.mark.xfail(
-    strict=False,  # bits differ between kinds of processor (tests/data/README.md): on another kind it may pass by chance
+    strict=False,
     reason="the paper-literal learner does not learn (its tanh output saturates at Q ≈ -1, so every choice looks "
-    "alike): results/paper/ ends at random's energy; on these seeds, measured on the AMD EPYC, see the module docstring",
+    "alike): results/paper/ ends at random's energy; on these seeds, measured on the AMD EPYC, see the module "
+    "docstring",
 )
 def test_the_paper_literal_learner_is_happier_and_keeps_more_energy_than_random():
     means = _last_half(LITERAL_LEARNER)

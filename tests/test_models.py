@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from dm_control import mjcf
 
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
 from khepera_emo.config import WorldConfig
 
 

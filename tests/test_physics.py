@@ -1,6 +1,6 @@
 """Physics fidelity (issue 10): the runner's physics setting against a 1 ms reference of the same model.
 
-The tolerances (`khepera_emo.fidelity`, with what the 5 × 10 ms setting measured) were calibrated once on the
+The tolerances (`khepera_emo.arena.fidelity`, with what the 5 × 10 ms setting measured) were calibrated once on the
 5 × 10 ms setting and are frozen: never relax them to let a faster setting pass.
 `benchmarks/physics_settings.py` tabulates candidate settings against the same numbers (`fidelity.evaluate`).
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from khepera_emo import fidelity
-from khepera_emo.fidelity import (
+from khepera_emo.arena import fidelity
+from khepera_emo.arena.fidelity import (
     CURVE_TOLERANCE,
     DEPTH,
     NOMINAL_STEP,
@@ -97,7 +97,7 @@ def test_a_million_robot_steps_of_random_control_stay_clean_and_inside():
     """100 robots × 10,000 steps, commands held for 1–50 steps: no MuJoCo warning or error (the autouse fixture
     fails a test that warns), no NaN, no robot leaves the arena or sinks into an obstacle (the
     robot is planar: it cannot tip over)."""
-    from khepera_emo.world import BatchedWorld, obstacle_distance
+    from khepera_emo.arena.world import BatchedWorld, obstacle_distance
 
     n, steps = 100, 10_000
     world = BatchedWorld(n, seed=3)

@@ -1,4 +1,4 @@
-"""The plane ray caster (`khepera_emo.raycast`) against MuJoCo's own rays on the runner's model."""
+"""The plane ray caster (`khepera_emo.arena.raycast`) against MuJoCo's own rays on the runner's model."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import mujoco.batch
 import numpy as np
 import pytest
 
-from khepera_emo import model as model_lib
-from khepera_emo import raycast
-from khepera_emo.raycast import obstacle_distance
-from khepera_emo.world import BatchedWorld
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import raycast
+from khepera_emo.arena.raycast import obstacle_distance
+from khepera_emo.arena.world import BatchedWorld
 
 MODEL = model_lib.compile_mjcf(model_lib.build_world_mjcf(0.05))
 LAYOUT = model_lib.read_layout(MODEL, 5)

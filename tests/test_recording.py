@@ -13,9 +13,11 @@ from conftest_media import LOG_STEPS, LOG_TRIAL, TRAINED_TRIALS, truncated_copy
 from mcap.reader import make_reader
 from typer.testing import CliRunner
 
-from khepera_emo import behaviors, cli_media, log_reader, log_schemas, recording, results
+from khepera_emo import behaviors, cli_media
 from khepera_emo import config as config_lib
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
+from khepera_emo.media import log_reader, log_schemas, recording
+from khepera_emo.runs import results
 
 DT_NS = 50_000_000
 small_log = conftest_media.small_log  # shared fixtures (tests/conftest_media.py)

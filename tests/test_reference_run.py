@@ -13,9 +13,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from khepera_emo import results
-from khepera_emo.experiment import run_experiment
-from khepera_emo.experiment_config import PRESETS, config_from_manifest
+from khepera_emo.runs import results
+from khepera_emo.runs.experiment import run_experiment
+from khepera_emo.runs.experiment_config import PRESETS, config_from_manifest
 
 REFERENCES = sorted((pathlib.Path(__file__).parent / "data").glob("smoke-run*"))
 

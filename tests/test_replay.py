@@ -19,9 +19,10 @@ import typer
 from conftest_media import truncated_copy
 from typer.testing import CliRunner
 
-from khepera_emo import cli_media, log_reader, replay, scene
+from khepera_emo import cli_media
 from khepera_emo import config as config_lib
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
+from khepera_emo.media import log_reader, replay, scene
 
 small_log = conftest_media.small_log  # shared fixtures (tests/conftest_media.py)
 trained_run = conftest_media.trained_run

@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from khepera_emo import model as model_lib
-from khepera_emo import raycast, sensors
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import raycast, sensors
+from khepera_emo.arena.sensors import IR_PROBE_VALUES, LIGHT_BRIGHTEST, LIGHT_DARK, LIGHT_DROP, PROXIMITY_MAX
+from khepera_emo.arena.world import BatchedWorld, obstacle_distance
 from khepera_emo.config import N_SENSORS, WorldConfig
-from khepera_emo.sensors import IR_PROBE_VALUES, LIGHT_BRIGHTEST, LIGHT_DARK, LIGHT_DROP, PROXIMITY_MAX
-from khepera_emo.world import BatchedWorld, obstacle_distance
 
 
 def reference_read(world: BatchedWorld, xy, heading, lit, window_open, noise):

@@ -11,9 +11,9 @@ import pytest
 from processes import kill_when_written
 from typer.testing import CliRunner
 
-from khepera_emo import sweep as sweep_lib
 from khepera_emo.cli import app
 from khepera_emo.config import TABLE2_DEPENDENCIES
+from khepera_emo.runs import sweep as sweep_lib
 
 TINY_SWEEP = pathlib.Path(__file__).parent / "data" / "tiny-sweep.toml"
 
@@ -182,7 +182,7 @@ def _abort(out):
 
 
 def test_a_sweep_killed_while_setting_up_resumes_and_reports_partially(tiny_sweep, tmp_path):
-    from khepera_emo.sweep_report import write_sweep_report
+    from khepera_emo.analysis.sweep_report import write_sweep_report
 
     out = tmp_path / "sweep"
     with pytest.raises(_AbortError):

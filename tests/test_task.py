@@ -7,11 +7,11 @@ import pytest
 from absl.testing import absltest
 from dm_env import test_utils
 
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.config import WorldConfig
 from khepera_emo.emotion import sensation_reinforcement
 from khepera_emo.task import episode_generator, make_env
-from khepera_emo.world import BatchedWorld
 
 
 class SurvivalEnvConformanceTest(test_utils.EnvironmentTestMixin, absltest.TestCase):

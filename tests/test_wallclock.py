@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from khepera_emo.wallclock import WallClock
+from khepera_emo.runs.wallclock import WallClock
 
 
 def _run(tmp_path: pathlib.Path, name: str) -> pathlib.Path:

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from khepera_emo import scripted
+from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.config import WorldConfig
+from khepera_emo.runs import budget as budget_lib
 from khepera_emo.scripted import Forager
-from khepera_emo.world import BatchedWorld
 
 
 @pytest.mark.slow
@@ -51,11 +52,11 @@ def test_one_lamp_cannot_keep_a_robot_alive_but_three_can():
 
 
 @pytest.fixture(scope="module")
-def budgets() -> dict[str, scripted.Budget]:
+def budgets() -> dict[str, budget_lib.Budget]:
     """20 robots driven by the oracle and 10 by the random coordinator, 30,000 steps, seed 8 (one batch): the
     measurement in the README's food budget (SPEC §2 asks for ≥ 30 robots × 100,000 steps for condition (4); that
     run, 4 × 10⁶ robot-steps, is issue 9's open follow-up)."""
-    return scripted.run_at_triggers(20, 10, 30_000, seed=8)
+    return budget_lib.run_at_triggers(20, 10, 30_000, seed=8)
 
 
 @pytest.mark.slow

@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from khepera_emo.arena.sensors import IR_PROBE_POINTS_MM, IR_PROBE_VALUES
+from khepera_emo.arena.world import BatchedWorld, obstacle_distance
 from khepera_emo.config import WorldConfig
-from khepera_emo.sensors import IR_PROBE_POINTS_MM, IR_PROBE_VALUES
-from khepera_emo.world import BatchedWorld, obstacle_distance
 
 LAMP2 = np.array([0.15, -0.46])  # lamp_2, its nest open to the north (+y), its back on the south wall
 _LAYOUT = BatchedWorld(1).layout

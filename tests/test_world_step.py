@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from khepera_emo import world_step
+from khepera_emo.arena import world_step
+from khepera_emo.arena.sensors import REAR_SENSORS
 from khepera_emo.config import WorldConfig
-from khepera_emo.sensors import REAR_SENSORS
 
 N, LAMPS, SUBSTEPS, HISTORY = 4000, 3, 5, 64
 CONFIG = WorldConfig()

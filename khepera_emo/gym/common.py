@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from khepera_emo import model as model_lib
 from khepera_emo import task as task_lib
+from khepera_emo.arena import model as model_lib
 
 
 def arena_extent(layout: model_lib.Layout) -> float:

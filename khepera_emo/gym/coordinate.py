@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from khepera_emo import behaviors, seeding
-from khepera_emo import world as world_lib
+from khepera_emo.arena import world as world_lib
 from khepera_emo.config import (
     DOMINANT_NAMES,
     FEELING_NAMES,
@@ -24,8 +24,8 @@ from khepera_emo.config import (
 from khepera_emo.controller import perceive
 from khepera_emo.emotion import EmotionModel
 from khepera_emo.gym.common import check_option
-from khepera_emo.periods import DISTANCE_INTERVAL
-from khepera_emo.statistics import PeriodStatistics
+from khepera_emo.runs.periods import DISTANCE_INTERVAL
+from khepera_emo.runs.statistics import PeriodStatistics
 from khepera_emo.triggering import EventDetector, TriggerCause
 
 

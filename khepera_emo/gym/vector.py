@@ -12,7 +12,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from khepera_emo import task as task_lib
-from khepera_emo import world as world_lib
+from khepera_emo.arena import world as world_lib
 from khepera_emo.config import WorldConfig, replace_checked
 from khepera_emo.emotion import sensation_reinforcement
 from khepera_emo.gym.common import survival_observation_space

@@ -14,7 +14,7 @@ import pathlib
 
 import pandas as pd
 
-from khepera_emo.periods import last_half
+from khepera_emo.runs.periods import last_half
 
 RESULTS = pathlib.Path(__file__).resolve().parents[1]
 ROUNDS = (

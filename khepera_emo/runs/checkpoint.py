@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from khepera_emo.results import write_atomic
+from khepera_emo.runs.results import write_atomic
 
 FORMAT = "khepera-emo-checkpoint/1"
 _PHYSICS_SIGNATURE = int(mujoco.mjtState.mjSTATE_INTEGRATION)

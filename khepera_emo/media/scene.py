@@ -11,7 +11,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
 from khepera_emo.config import DOMINANT_NAMES
 
 # Display colours (r, g, b in [0, 1]) of the dominant emotion, shared by Foxglove, the replay and the notebooks.

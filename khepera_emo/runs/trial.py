@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pandas as pd
 
+from khepera_emo.arena.world import BatchedWorld, Observation
 from khepera_emo.config import (
     DEFAULT_LEARNER,
     BehaviourConfig,
@@ -23,8 +24,7 @@ from khepera_emo.config import (
     learner_config,
 )
 from khepera_emo.controller import Coordinator, Decision
-from khepera_emo.statistics import PeriodStatistics
-from khepera_emo.world import BatchedWorld, Observation
+from khepera_emo.runs.statistics import PeriodStatistics
 
 
 def control_step(
@@ -265,9 +265,9 @@ def run_trials(
         ValueError: an unknown controller or learner or a bad count, naming the option (--steps=0: ...).
         OSError: `out` is not writable (named).
     """
-    from khepera_emo import results
     from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS
-    from khepera_emo.periods import check_period
+    from khepera_emo.runs import results
+    from khepera_emo.runs.periods import check_period
 
     names = list(PAPER_CONTROLLERS) if list(controllers) == ["all"] else list(controllers)
     unknown = [name for name in names if name not in CONTROLLERS]

@@ -9,8 +9,8 @@ from typing import Any
 
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
 from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
-from khepera_emo.overrides import as_field_value, section_configs
-from khepera_emo.periods import check_period
+from khepera_emo.runs.overrides import as_field_value, section_configs
+from khepera_emo.runs.periods import check_period
 
 
 @dataclasses.dataclass(frozen=True)

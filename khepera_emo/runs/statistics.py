@@ -16,7 +16,7 @@ import numpy as np
 
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import DOMINANT_NAMES
-from khepera_emo.periods import DISTANCE_INTERVAL
+from khepera_emo.runs.periods import DISTANCE_INTERVAL
 from khepera_emo.triggering import TriggerCause
 
 MM_PER_M = 1000.0

@@ -61,7 +61,7 @@ def write_atomic(path: pathlib.Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
+PACKAGE_DIR = pathlib.Path(__file__).resolve().parents[1]  # khepera_emo/ (this file is khepera_emo/runs/results.py)
 MODELS_DIR = PACKAGE_DIR.parent / "models"
 
 

@@ -21,9 +21,9 @@ import pandas as pd
 from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
 from scipy import stats
 
-from khepera_emo import claims
-from khepera_emo.periods import EXTRA, LABELS, STATISTICS, last_half
-from khepera_emo.sweep import Margins
+from khepera_emo.analysis import claims
+from khepera_emo.runs.periods import EXTRA, LABELS, STATISTICS, last_half
+from khepera_emo.runs.sweep import Margins
 
 # The paper's Table 4: mean ± 95 % CI (SPEC §10).
 _PAPER_ROWS = (  # controller: emotion, events %, energy, collisions %, distance — each (mean, 95 % CI)
@@ -237,7 +237,7 @@ def learner_line(run: pathlib.Path) -> str:
     manifest_path = run / "manifest.json"
     if not manifest_path.exists():
         return ""
-    from khepera_emo.overrides import run_configs
+    from khepera_emo.runs.overrides import run_configs
 
     manifest = json.loads(manifest_path.read_text())
     if "algo" in manifest.get("settings", {}):
@@ -258,7 +258,7 @@ def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.
         ValueError: a beside run with another number of periods or another period length, or a controller
             that is in both.
     """
-    from khepera_emo.experiment import load_periods
+    from khepera_emo.runs.experiment import load_periods
 
     def period_steps(directory: pathlib.Path) -> int | None:
         path = directory / "manifest.json"
@@ -296,7 +296,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
         FileNotFoundError: no run there.
         ValueError: a beside run that does not match (see `_joined`).
     """
-    from khepera_emo.experiment import load_periods  # here: the experiment imports torch and MuJoCo
+    from khepera_emo.runs.experiment import load_periods  # here: the experiment imports torch and MuJoCo
 
     run = pathlib.Path(run_dir)
     periods, partial = _closed_by_all(run, load_periods(run))

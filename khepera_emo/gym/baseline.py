@@ -33,10 +33,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo import results
 from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
-from khepera_emo.periods import check_period
-from khepera_emo.wallclock import WallClock
+from khepera_emo.runs import results
+from khepera_emo.runs.periods import check_period
+from khepera_emo.runs.wallclock import WallClock
 
 ALGORITHMS = ("dqn", "ppo")
 DECISIONS_PER_STEP = 0.01  # expected decisions per simulator step (emotional controller: 0.8–1.3 % of steps)
@@ -179,7 +179,7 @@ def train_trial(
 
 def _trial_job(run_dir: str, trial: int) -> int:
     """One trial of a run directory (a worker's job): trains it and writes its part and model."""
-    from khepera_emo.overrides import recorded_configs
+    from khepera_emo.runs.overrides import recorded_configs
 
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
@@ -240,7 +240,7 @@ def run_baseline(
         RuntimeError: a resume whose code or configs changed (named), without allow_code_change.
     """
     from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER
-    from khepera_emo.overrides import resolved_configs
+    from khepera_emo.runs.overrides import resolved_configs
 
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"

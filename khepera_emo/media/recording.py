@@ -44,8 +44,8 @@ import numpy as np
 import pandas as pd
 from mcap.writer import CompressionType, Writer
 
-from khepera_emo import behaviors, results, trial
-from khepera_emo import model as model_lib
+from khepera_emo import behaviors
+from khepera_emo.arena import model as model_lib
 from khepera_emo.config import (
     EMOTION_NAMES,
     FEELING_NAMES,
@@ -55,7 +55,7 @@ from khepera_emo.config import (
     WorldConfig,
 )
 from khepera_emo.controllers import controller_spec
-from khepera_emo.log_schemas import (
+from khepera_emo.media.log_schemas import (
     FORMAT_VERSION,
     METADATA_NAME,
     NS_PER_S,
@@ -64,7 +64,7 @@ from khepera_emo.log_schemas import (
     TOPICS,
     WORLD_FRAME,
 )
-from khepera_emo.scene import (
+from khepera_emo.media.scene import (
     DOMINANT_COLOURS,
     LAMP_STATES,
     SceneGeom,
@@ -73,6 +73,7 @@ from khepera_emo.scene import (
     lamp_states,
     scene_geoms,
 )
+from khepera_emo.runs import results, trial
 from khepera_emo.triggering import TriggerCause
 
 PAPER_PERIOD = 50_000  # steps per statistics period of the paper (§3.5): the longest period a recording uses

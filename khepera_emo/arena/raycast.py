@@ -17,7 +17,7 @@ import math
 import numba
 import numpy as np
 
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

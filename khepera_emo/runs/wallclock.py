@@ -12,7 +12,7 @@ import json
 import pathlib
 import time
 
-from khepera_emo import results
+from khepera_emo.runs import results
 
 FLUSH_SECONDS = 60.0  # how often the time counted so far is written into the manifests
 

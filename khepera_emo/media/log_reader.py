@@ -19,8 +19,8 @@ from mcap.stream_reader import StreamReader
 
 from khepera_emo import behaviors
 from khepera_emo.config import DOMINANT_NAMES, EMOTION_NAMES, FEELING_NAMES
-from khepera_emo.log_schemas import METADATA_NAME, STATISTICS_NAME, STEP_TOPICS, TOPICS
-from khepera_emo.scene import dominant_name
+from khepera_emo.media.log_schemas import METADATA_NAME, STATISTICS_NAME, STEP_TOPICS, TOPICS
+from khepera_emo.media.scene import dominant_name
 
 
 class RecordingError(ValueError):

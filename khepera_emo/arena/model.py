@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-MODELS_DIR = pathlib.Path(__file__).resolve().parent.parent / "models"
+MODELS_DIR = pathlib.Path(__file__).resolve().parents[2] / "models"  # beside the package: khepera_emo/arena/ -> models/
 ARENA_XML = MODELS_DIR / "arena.xml"
 ROBOT_XML = MODELS_DIR / "khepera.xml"
 

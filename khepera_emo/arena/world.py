@@ -31,13 +31,13 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from khepera_emo import model as model_lib
-from khepera_emo import sensors as sensors_lib
-from khepera_emo import world_step
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import sensors as sensors_lib
+from khepera_emo.arena import world_step
+from khepera_emo.arena.raycast import obstacle_distance
+from khepera_emo.arena.sensors import REAR_SENSORS
 from khepera_emo.config import N_SENSORS, WorldConfig
-from khepera_emo.raycast import obstacle_distance
 from khepera_emo.seeding import fill_uniform, world_generators
-from khepera_emo.sensors import REAR_SENSORS
 
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
 _N_NOISE = 2 + 2 * N_SENSORS

@@ -45,9 +45,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from khepera_emo import sweep as sweep_lib
 from khepera_emo.controllers import CONTROLLERS, random_baseline
-from khepera_emo.periods import STATISTICS, last_half
+from khepera_emo.runs import sweep as sweep_lib
+from khepera_emo.runs.periods import STATISTICS, last_half
 
 LEVEL = 0.95
 # Each claim is one-sided; at 0.025 a test passes exactly when the two-sided 95 % CI of its difference excludes
@@ -327,9 +327,11 @@ def claim_lines(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[str]:
     else:
         parts = ", ".join(f"{label} {p_text(row[f'learn_{part}_p'])}" for part, label in LEARN_PARTS.items())
         interval = any(of[c].triggering == "interval" for c in paper)
-        unmatched = " (the interval-triggered against `random`: no `random-interval` ran)" if interval and (
-            "random-interval" not in of
-        ) else ""
+        unmatched = (
+            " (the interval-triggered against `random`: no `random-interval` ran)"
+            if interval and ("random-interval" not in of)
+            else ""
+        )
         lines.append(
             "All learn (every paper controller's last-half energy higher and collisions lower than at its start, "
             f"the first tenth of its periods, and than random's): {row['learn']} ({p_text(row['learn_p'])}; "

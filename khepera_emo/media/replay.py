@@ -16,7 +16,7 @@ dominant emotion as a coloured band, energy, and the chosen behaviour. A cursor 
 on a panel pauses the replay at that step (the play/pause button resumes it). The page's script exposes
 `window.khepera.jump(step)`, `xOfStep(step)` and `stepAtX(x)` for tests and for the console.
 
-    from khepera_emo import replay
+    from khepera_emo.media import replay
     replay.write_html("run.mcap", "run.html")
     vis = replay.serve("run.mcap"); print(vis.url())
 """
@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 
 from khepera_emo import config as config_lib
-from khepera_emo import log_reader, scene
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
+from khepera_emo.media import log_reader, scene
 
 DEFAULT_MAX_FRAMES = 10_000
 DEFAULT_SPEED = 10.0  # playback speed, × simulated time (a 50 ms step lasts 5 ms)
@@ -277,8 +277,8 @@ def _panels(data: dict[str, Any]) -> str:
 
 
 def _asset(name: str) -> string.Template:
-    """One of the page's package files (`khepera_emo/replay_assets/`): HTML and JavaScript with $-placeholders."""
-    return string.Template(importlib.resources.files("khepera_emo").joinpath("replay_assets", name).read_text("utf-8"))
+    """One of the page's package files (`khepera_emo/media/replay_assets/`): HTML and JavaScript with $-placeholders."""
+    return string.Template(importlib.resources.files(__package__).joinpath("replay_assets", name).read_text("utf-8"))
 
 
 def _bundle() -> str:

@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo import results, scripted
+from khepera_emo import scripted
+from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import (
     DOMINANT_NAMES,
@@ -43,10 +44,10 @@ from khepera_emo.config import (
     WorldConfig,
 )
 from khepera_emo.controller import Coordinator
-from khepera_emo.overrides import recorded_configs
-from khepera_emo.trial import control_step
+from khepera_emo.runs import results
+from khepera_emo.runs.overrides import recorded_configs
+from khepera_emo.runs.trial import control_step
 from khepera_emo.triggering import TriggerCause
-from khepera_emo.world import BatchedWorld
 
 __all__ = ["Inspection", "inspect_run", "write_inspection", "COORDINATORS"]
 

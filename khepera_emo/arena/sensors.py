@@ -19,8 +19,8 @@ import math
 import numba
 import numpy as np
 
-from khepera_emo import model as model_lib
-from khepera_emo import raycast
+from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import raycast
 from khepera_emo.config import N_SENSORS, WorldConfig
 
 # Readings of Michel's Khepera simulator (SPEC §1).

@@ -25,7 +25,7 @@ A sweep file (TOML) states the scale every setting runs at, the overrides they s
     [margins]                      # the verdicts' margins (sweep_report)
     energy = 0.05
 
-    [budget]                       # the food budget of each world (scripted.run_at_triggers); omit to skip
+    [budget]                       # the food budget of each world (budget.run_at_triggers); omit to skip
     robots = 20
     steps = 30000
 
@@ -48,10 +48,10 @@ import tomllib
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from khepera_emo import results
 from khepera_emo.config import LITERAL_LEARNER, check_learner
-from khepera_emo.experiment_config import PRESETS, ExperimentConfig
-from khepera_emo.overrides import parse_override, section_configs
+from khepera_emo.runs import results
+from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
+from khepera_emo.runs.overrides import parse_override, section_configs
 
 FORMAT = "khepera-emo-sweep/1"
 _TABLES = {"experiment", "base", "vary", "setting", "margins", "budget"}
@@ -359,7 +359,7 @@ def run_sweep(
         FileNotFoundError: resume without a sweep in `out`.
         RuntimeError, ValueError: as `experiment.run_experiment`.
     """
-    from khepera_emo import experiment as experiment_lib
+    from khepera_emo.runs import experiment as experiment_lib
 
     experiment_lib.check_backend(backend)
     out = pathlib.Path(out)
@@ -438,7 +438,7 @@ def run_sweep(
 
 
 def _batch_size(job: tuple[pathlib.Path, int]) -> int:
-    from khepera_emo.experiment import recorded_batches
+    from khepera_emo.runs.experiment import recorded_batches
 
     run, index = job
     return len(recorded_batches(json.loads((run / "manifest.json").read_text()))[index])
@@ -454,9 +454,9 @@ def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
         sweep: the sweep; its `budget` scale says how many robots and steps measure each world.
 
     Returns:
-        budgets.json's contents: setting name → its world (as JSON) and `budget_margins`' numbers.
+        budgets.json's contents: setting name → its world (as JSON) and `budget.budget_margins`' numbers.
     """
-    from khepera_emo import scripted
+    from khepera_emo.runs import budget as budget_lib  # the scripted runs: not needed to read a sweep file
 
     path = out / "budgets.json"
     budgets = json.loads(path.read_text()) if path.exists() else {}
@@ -468,34 +468,8 @@ def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
             continue
         same = next((b for b in budgets.values() if b["world"] == key), None)
         if same is None:
-            measured = scripted.run_at_triggers(scale.robots, scale.robots, scale.steps, scale.seed, world)
-            same = {"world": key, **budget_margins(measured, world)}
+            measured = budget_lib.run_at_triggers(scale.robots, scale.robots, scale.steps, scale.seed, world)
+            same = {"world": key, **budget_lib.budget_margins(measured, world)}
         budgets[setting.name] = same
         results.write_atomic(path, json.dumps(budgets, indent=2).encode())
     return budgets
-
-
-def budget_margins(measured: dict, world: Any) -> dict[str, float]:
-    """SPEC §2's two margins from a measured budget: one lamp must not feed a robot standing by it
-    (K · ȳ < c_idle · R) and three must feed one that moves (3 K ȳ > (c_idle + c_motor ū) R).
-
-    Returns:
-        ȳ, ū (the oracle's), the oracle's and random's mean energy and deaths per 100,000 steps, and the two
-        margins as fractions: one_lamp_short = 1 − K ȳ / (c_idle R) (> 0: one lamp cannot feed), three_lamps_over
-        = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three lamps feed a moving robot).
-    """
-    from khepera_emo import world_step  # compiled kernels: not needed to read a sweep file
-
-    oracle, random = measured["oracle"], measured["random"]
-    y, u = oracle.yield_per_window, oracle.motor_usage
-    k, r = world.windows_per_lamp, world.recovery_steps
-    return {
-        "y_bar": y,
-        "u_bar": u,
-        "oracle_energy": oracle.mean_energy,
-        "oracle_deaths_per_100k": oracle.deaths_per_100k,
-        "random_energy": random.mean_energy,
-        "random_deaths_per_100k": random.deaths_per_100k,
-        "one_lamp_short": 1 - k * y / (world.c_idle * r),
-        "three_lamps_over": 3 * k * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1,
-    }

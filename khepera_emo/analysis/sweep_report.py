@@ -2,7 +2,7 @@
 difference against a stated margin with its p-value, the setting's food budget, and a figure of each statistic
 against each swept value.
 
-The verdicts are `claims.claim_verdicts` (their definitions are in `khepera_emo/claims.py`); an unfinished
+The verdicts are `claims.claim_verdicts` (their definitions are in `khepera_emo/analysis/claims.py`); an unfinished
 setting is judged on the periods every one of its trials has closed.
 """
 
@@ -17,15 +17,15 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from khepera_emo import sweep as sweep_lib
-from khepera_emo.claims import LEARN_PARTS, claim_verdicts, p_text
-from khepera_emo.overrides import section_configs
-from khepera_emo.periods import STATISTICS
+from khepera_emo.analysis.claims import LEARN_PARTS, claim_verdicts, p_text
+from khepera_emo.runs import sweep as sweep_lib
+from khepera_emo.runs.overrides import section_configs
+from khepera_emo.runs.periods import STATISTICS
 
 
 def sweep_table(directory: str | pathlib.Path) -> pd.DataFrame:
     """One row per setting of a (finished or unfinished) sweep: name, overrides, verdicts, budget, means."""
-    from khepera_emo.experiment import load_periods
+    from khepera_emo.runs.experiment import load_periods
 
     directory = pathlib.Path(directory)
     sweep, manifest = sweep_lib.read_sweep_dir(directory)
@@ -70,7 +70,7 @@ def sweep_markdown(table: pd.DataFrame, sweep: sweep_lib.Sweep, command: str) ->
         f"Reproduce: `{command}`",
         "",
         "Verdicts from each trial's last-half means; each holds when every one-sided test has p < 0.025, i.e. the",
-        "95 % CI of each difference is on the claimed side (see `khepera_emo/claims.py`): **event** —",
+        "95 % CI of each difference is on the claimed side (see `khepera_emo/analysis/claims.py`): **event** —",
         f"event triggering fewer triggers and energy not lower by more than {sweep.margins.energy} (ratio of the",
         "triggering rates [its 95 % CI; the paper's ≈ 6], Δ = event − interval, 95 % CI); **collisions** — the",
         "emotional controller fewer than each other paper controller (Δ = emotional − the closest, CI); **learn** —",

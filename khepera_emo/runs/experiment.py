@@ -34,12 +34,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo import checkpoint, results
 from khepera_emo.controllers import controller_spec
-from khepera_emo.experiment_config import ExperimentConfig, config_from_manifest
-from khepera_emo.overrides import recorded_configs, resolved_configs
-from khepera_emo.trial import TrialBatch
-from khepera_emo.wallclock import WallClock
+from khepera_emo.runs import checkpoint, results
+from khepera_emo.runs.experiment_config import ExperimentConfig, config_from_manifest
+from khepera_emo.runs.overrides import recorded_configs, resolved_configs
+from khepera_emo.runs.trial import TrialBatch
+from khepera_emo.runs.wallclock import WallClock
 
 ROBOTS_PER_CONTROLLER = 100_000  # robot id = the controller's stream id × this + trial
 

@@ -23,7 +23,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from khepera_emo import model as model_lib
+from khepera_emo.arena import model as model_lib
 from khepera_emo.config import WorldConfig
 
 CONTROL_DT = WorldConfig().control_dt  # s

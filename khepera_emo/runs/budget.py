@@ -1,0 +1,246 @@
+"""The food budget of a world (SPEC §2, conditions (4) and (5)), measured with scripted coordinators.
+
+`run_at_triggers` runs the privileged oracle (`scripted.Oracle`) and the `random` controller at the emotional
+controller's triggers through the runner's own loop (`trial.control_step`) and counts what they eat, spend and die
+of (`Budget`); `write_budget` writes `khepera-emo budget`'s files; `budget_margins` turns a measured budget into
+SPEC §2's two margins (a sweep's per-setting budget, `sweep.write_budgets`). It lives with the runs, not beside
+`scripted`: it drives the runner's loop and writes run files, and the scripted coordinators are agent-level tools
+that import nothing of `runs/`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+from typing import Any
+
+import numpy as np
+
+from khepera_emo import behaviors
+from khepera_emo.arena import world as world_lib
+from khepera_emo.arena import world_step
+from khepera_emo.controller import Coordinator
+from khepera_emo.runs.results import write_atomic
+from khepera_emo.runs.trial import control_step
+from khepera_emo.scripted import Oracle, opened_windows
+
+
+@dataclasses.dataclass
+class Budget:
+    """The food budget measured over a run of coordinators (SPEC §2), per coordinator.
+
+    Attributes:
+        robots: robots run with it; steps: control steps each.
+        mean_energy: mean E over all steps and robots.
+        deaths_per_100k: deaths per robot per 100,000 steps.
+        windows: release windows opened, all robots.
+        yield_per_window: ȳ, energy gained per window opened (all gain / windows).
+        motor_usage: ū, mean motor usage.
+        contact_pct: % of steps in contact with an obstacle.
+        behaviour_share: {behaviour: share of steps it drove the robot}.
+        spend_per_10k: {behaviour: energy spent per 10,000 steps driven by it}.
+        period: steps per period of `deaths_by_period`.
+        deaths_by_period: deaths per robot per 100,000 steps in each period, in order.
+        energy_by_period: mean E in each period.
+    """
+
+    robots: int
+    steps: int
+    mean_energy: float
+    deaths_per_100k: float
+    windows: int
+    yield_per_window: float
+    motor_usage: float
+    contact_pct: float
+    behaviour_share: dict[str, float]
+    spend_per_10k: dict[str, float]
+    period: int = 0
+    deaths_by_period: tuple[float, ...] = ()
+    energy_by_period: tuple[float, ...] = ()
+
+
+def run_at_triggers(
+    oracle_robots: int,
+    random_robots: int,
+    steps: int,
+    seed: int,
+    world_config=None,
+    oracle: Oracle | None = None,
+    every_step: bool = False,
+    period: int | None = None,
+    progress=None,
+) -> dict[str, Budget]:
+    """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
+
+    The random coordinator is the `random` controller (`controllers.CONTROLLERS`): the same triggers, uniform choices.
+    A robot that dies is recharged and respawned as in a learning trial (SPEC §2), and the death counted.
+
+    Args:
+        oracle_robots, random_robots: how many robots each coordinator drives (robots 0 … are the oracle's).
+        steps: control steps.
+        seed: the seed of every robot's streams.
+        world_config: the task's parameters (default `WorldConfig()`).
+        oracle: the oracle's rules (default `Oracle()`).
+        every_step: the oracle also chooses on every step between triggers (its robots select whenever its choice
+            differs from the running behaviour, so a run is never reset by a selection of itself), instead of only
+            at the emotional controller's triggers; the random coordinator still chooses at triggers only.
+        period: steps per period of the budgets' per-period deaths and energy (default: the whole run).
+        progress: called with 1,000 after every 1,000 steps (a progress bar's update), or None.
+
+    Returns:
+        {"oracle": Budget, "random": Budget} (a coordinator with no robots is left out).
+    """
+    n = oracle_robots + random_robots
+    if oracle_robots < 0 or random_robots < 0 or n == 0:
+        raise ValueError(
+            f"oracle_robots={oracle_robots}, random_robots={random_robots}: expected counts >= 0, not both 0"
+        )
+    oracle = oracle or Oracle()
+    period = steps if period is None else int(period)
+    if period < 1 or steps % period:
+        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+    n_periods = steps // period
+    deaths_in = np.zeros((n, n_periods))
+    energy_in = np.zeros((n, n_periods))
+    oracle_rows = np.flatnonzero(np.arange(n) < oracle_robots)
+    world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
+    coordinator = Coordinator(["random"] * n, seed=seed)
+    is_oracle = np.arange(n) < oracle_robots
+    cfg = world.config
+    energy = np.zeros(n)
+    deaths = np.zeros(n)
+    gained = np.zeros(n)
+    windows = np.zeros(n)
+    usage = np.zeros(n)
+    contact = np.zeros(n)
+    by_behaviour = np.zeros((n, len(behaviors.BEHAVIOURS)))
+    spent = np.zeros((n, len(behaviors.BEHAVIOURS)))
+    observation = world.reset()
+    rows = np.arange(n)
+    for step in range(steps):
+        last = observation
+        force = None
+        if every_step:
+            force = np.zeros(n, dtype=bool)
+            force[oracle_rows] = oracle.choose(last, oracle_rows) != coordinator.behaviour[oracle_rows]
+
+        def choose(robots: np.ndarray, chosen: np.ndarray, last=last) -> np.ndarray:
+            return np.where(is_oracle[robots], oracle.choose(last, robots), chosen)
+
+        windows_left = world.core.state.windows_left.copy()
+        observation, decision, _ = control_step(coordinator, world, observation, choose, force)
+        energy += observation.energy
+        gained += observation.gained
+        windows += opened_windows(windows_left, world.core.state.windows_left)
+        usage += observation.motor_usage
+        contact += observation.collision
+        by_behaviour[rows, decision.behaviour] += 1
+        spent[rows, decision.behaviour] += world_step.energy_spent(cfg.c_idle, cfg.c_motor, observation.motor_usage)
+        dead = observation.dead.copy()
+        deaths += dead
+        deaths_in[:, step // period] += dead
+        energy_in[:, step // period] += observation.energy
+        if progress is not None and (step + 1) % 1000 == 0:
+            progress(1000)
+        if dead.any() and cfg.empty_battery == "recharge":
+            observation = world.respawn(dead)
+            coordinator.restart(dead)
+    budgets = {}
+    for name, mask in (("oracle", is_oracle), ("random", ~is_oracle)):
+        if not mask.any():
+            continue
+        total = steps * mask.sum()
+        driven = by_behaviour[mask].sum(axis=0)
+        budgets[name] = Budget(
+            robots=int(mask.sum()),
+            steps=steps,
+            mean_energy=float(energy[mask].sum() / total),
+            deaths_per_100k=float(deaths[mask].sum() / total * 100_000),
+            windows=int(windows[mask].sum()),
+            yield_per_window=float(gained[mask].sum() / max(windows[mask].sum(), 1)),
+            motor_usage=float(usage[mask].sum() / total),
+            contact_pct=float(100 * contact[mask].sum() / total),
+            behaviour_share={b: float(driven[i] / total) for i, b in enumerate(behaviors.BEHAVIOURS)},
+            spend_per_10k={
+                b: float(spent[mask, i].sum() / max(driven[i], 1) * 10_000) for i, b in enumerate(behaviors.BEHAVIOURS)
+            },
+            period=period,
+            deaths_by_period=tuple(float(v) for v in deaths_in[mask].sum(axis=0) / (period * mask.sum()) * 100_000),
+            energy_by_period=tuple(float(v) for v in energy_in[mask].sum(axis=0) / (period * mask.sum())),
+        )
+    return budgets
+
+
+def write_budget(directory, budgets: dict[str, Budget], command: str, world, oracle: dict, seed: int) -> None:
+    """Writes `budget.json` (every number, the world config, the oracle's rules {"eat_below", "search_below",
+    "every_step"} and the command) and `budget.md` (the tables) into
+    `directory`, atomically; SPEC §2's condition (4) is judged on the oracle's numbers."""
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    data = {
+        "command": command,
+        "seed": seed,
+        "oracle_chooses": "every step" if oracle["every_step"] else "at the emotional controller's triggers",
+        "oracle": oracle,
+        "world": dataclasses.asdict(world),
+        "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
+    }
+    write_atomic(directory / "budget.json", json.dumps(data, indent=2).encode())
+    lines = [
+        f"# SPEC §2 conditions (4) and (5): the oracle choosing {data['oracle_chooses']}",
+        "",
+        f"    {command}",
+        "",
+        f"The oracle seeks a lamp it sees at E ≤ {oracle['eat_below']} and searches in the dark (wall following) at "
+        f"E ≤ {oracle['eat_below'] if oracle['search_below'] is None else oracle['search_below']}.",
+        "",
+        "| coordinator | robots × steps | mean E | deaths per 100,000 steps | windows | ȳ | ū | contact % |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, b in budgets.items():
+        lines.append(
+            f"| {name} | {b.robots} × {b.steps:,} | {b.mean_energy:.3f} | {b.deaths_per_100k:.2f} | {b.windows:,} "
+            f"| {b.yield_per_window:.3f} | {b.motor_usage:.3f} | {b.contact_pct:.2f} |"
+        )
+    if budgets:
+        first = next(iter(budgets.values()))
+        n = len(first.deaths_by_period)
+        lines += ["", f"By period of {first.period:,} steps: deaths per 100,000 steps (mean E)", ""]
+        lines.append("| coordinator | " + " | ".join(str(k + 1) for k in range(n)) + " |")
+        lines.append("|---|" + "---|" * n)
+        for name, b in budgets.items():
+            cells = [f"{d:.2f} ({e:.2f})" for d, e in zip(b.deaths_by_period, b.energy_by_period, strict=True)]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "oracle" in budgets:
+        b = budgets["oracle"]
+        holds = b.mean_energy >= 0.6 and b.deaths_per_100k < 1.0
+        lines += [
+            "",
+            f"Condition (4) (mean E ≥ 0.6, fewer than 1 death per 100,000 steps): {'HOLDS' if holds else 'FAILS'}.",
+        ]
+    write_atomic(directory / "budget.md", ("\n".join(lines) + "\n").encode())
+
+
+def budget_margins(measured: dict, world: Any) -> dict[str, float]:
+    """SPEC §2's two margins from a measured budget: one lamp must not feed a robot standing by it
+    (K · ȳ < c_idle · R) and three must feed one that moves (3 K ȳ > (c_idle + c_motor ū) R).
+
+    Returns:
+        ȳ, ū (the oracle's), the oracle's and random's mean energy and deaths per 100,000 steps, and the two
+        margins as fractions: one_lamp_short = 1 − K ȳ / (c_idle R) (> 0: one lamp cannot feed), three_lamps_over
+        = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three lamps feed a moving robot).
+    """
+    oracle, random = measured["oracle"], measured["random"]
+    y, u = oracle.yield_per_window, oracle.motor_usage
+    k, r = world.windows_per_lamp, world.recovery_steps
+    return {
+        "y_bar": y,
+        "u_bar": u,
+        "oracle_energy": oracle.mean_energy,
+        "oracle_deaths_per_100k": oracle.deaths_per_100k,
+        "random_energy": random.mean_energy,
+        "random_deaths_per_100k": random.deaths_per_100k,
+        "one_lamp_short": 1 - k * y / (world.c_idle * r),
+        "three_lamps_over": 3 * k * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1,
+    }
