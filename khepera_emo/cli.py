@@ -367,7 +367,9 @@ def budget(
 @app.command()
 def inspect(
     source: str = typer.Argument(..., help="a run directory, or a scripted coordinator: oracle | random | eps-oracle"),
-    out: str = typer.Option(None, help="directory for inspect.md and the rest (default: SOURCE/inspect)"),
+    out: str = typer.Option(
+        None, help="directory for inspect.md and the rest (default: runs/inspect-NAME, NAME the run's or coordinator's)"
+    ),
     robots: int = typer.Option(20, help="robots run side by side"),
     steps: int = typer.Option(30_000, help="control steps each"),
     seed: int = typer.Option(77, help="the seed of every robot's streams"),
@@ -380,6 +382,7 @@ def inspect(
         f"{DEFAULT_LEARNER}; a run directory's own is always used)",
     ),
     set_: list[str] = typer.Option(None, "--set", help="a scripted coordinator's configs: section.field=value"),  # noqa: B008
+    force: bool = typer.Option(False, help="replace an existing --out"),
 ) -> None:
     """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
     import pathlib
@@ -388,17 +391,24 @@ def inspect(
 
     from khepera_emo.analysis import inspection
     from khepera_emo.runs import overrides as overrides_lib
+    from khepera_emo.runs import results
 
     if robots < 1 or steps < 1 or seed < 0:
         fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
     scripted_source = source in inspection.COORDINATORS
-    if out is None and scripted_source:
-        fail(f"{source}: a scripted coordinator needs --out DIR")
     if set_ and not scripted_source:
         fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
     if learner is not None and not scripted_source:
         fail("--learner: a run directory's own learner is used; --learner is for a scripted coordinator")
     learner = check_learner_option(learner or DEFAULT_LEARNER)
+    # Never into the source (a committed run directory): runs/inspect-NAME unless told, and never over what is there.
+    name = source if scripted_source else pathlib.Path(source).resolve().name
+    directory = pathlib.Path(out) if out is not None else pathlib.Path("runs") / f"inspect-{name}"
+    if directory.exists():  # refused, or with --force cleared, before the robots run
+        try:
+            results.fresh_out(directory, force, resumable=False)
+        except FileExistsError as error:
+            fail(str(error))
     try:
         configs = overrides_lib.section_configs(tuple(overrides_lib.parse_override(t) for t in set_ or ()), learner)
         result = inspection.inspect_run(
@@ -417,7 +427,7 @@ def inspect(
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     command = shlex.join(["khepera-emo", "inspect", *sys.argv[2:]])
-    directory = inspection.write_inspection(result, out or pathlib.Path(source) / "inspect", command)
+    directory = inspection.write_inspection(result, directory, command)
     typer.echo((directory / "inspect.md").read_text())
 
 

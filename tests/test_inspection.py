@@ -108,13 +108,42 @@ def test_a_trained_run_gives_q_values_and_a_grid(trained_run, tmp_path):  # noqa
 
 
 def test_the_command_on_bad_input_exits_2(tmp_path):
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    (taken / "inspect.md").write_text("an earlier inspection")
     for arguments, message in (
-        (["oracle"], "needs --out"),
+        (["oracle", "--out", str(taken)], f"--out {str(taken)!r} exists: use --force to replace it"),
         ([str(tmp_path)], "expected a run directory with manifest.json"),
-        (["oracle", "--out", str(tmp_path), "--robots", "0"], "--robots=0"),
-        (["oracle", "--out", str(tmp_path), "--epsilon", "2"], "epsilon=2.0"),
+        (["oracle", "--out", str(tmp_path / "out"), "--robots", "0"], "--robots=0"),
+        (["oracle", "--out", str(tmp_path / "out"), "--epsilon", "2"], "epsilon=2.0"),
     ):
         done = subprocess.run(
             [sys.executable, "-m", "khepera_emo.cli", "inspect", *arguments], capture_output=True, text=True
         )
         assert done.returncode == 2 and message in done.stderr, (arguments, done.stderr)
+
+
+def test_the_default_out_is_under_runs_and_an_existing_one_needs_force(trained_run, tmp_path, monkeypatch):  # noqa: F811
+    """`inspect SOURCE` writes runs/inspect-NAME (NAME: the run directory's or the coordinator's name), never into
+    SOURCE (a committed run directory), and refuses to write over an earlier inspection without --force."""
+    from typer.testing import CliRunner
+
+    from khepera_emo.cli import app
+
+    runner = CliRunner()
+    monkeypatch.chdir(tmp_path)
+    small = ["--robots", "1", "--steps", "300", "--seed", "2"]
+    before = sorted(p.name for p in trained_run.iterdir())
+    done = runner.invoke(app, ["inspect", str(trained_run), *small])
+    assert done.exit_code == 0, done.output
+    assert (tmp_path / "runs" / f"inspect-{trained_run.name}" / "inspect.md").is_file()
+    assert sorted(p.name for p in trained_run.iterdir()) == before  # nothing written into the source
+    first = runner.invoke(app, ["inspect", "oracle", *small])
+    written = tmp_path / "runs" / "inspect-oracle" / "inspect.md"
+    assert first.exit_code == 0 and written.is_file(), first.output
+    written.write_text("kept")
+    again = runner.invoke(app, ["inspect", "oracle", *small])
+    assert again.exit_code == 2 and "runs/inspect-oracle' exists: use --force to replace it" in again.output
+    assert written.read_text() == "kept"
+    forced = runner.invoke(app, ["inspect", "oracle", *small, "--force"])
+    assert forced.exit_code == 0 and written.read_text().startswith("#"), forced.output

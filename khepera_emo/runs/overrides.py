@@ -42,8 +42,11 @@ def as_field_value(value: Any) -> Any:
 def parse_override(text: str) -> tuple[str, Any]:
     """Parses `--set key=value`: key "section.field" or a field name unique among the sections; value JSON.
 
+    A value that is not JSON is taken as a string (`world.empty_battery=recharge`), except one that opens a JSON
+    list or object (`[` or `{`): that is a malformed value, not a string.
+
     Raises:
-        ValueError: no "=", an unknown or ambiguous key.
+        ValueError: no "=", an unknown or ambiguous key, a list or object that is not valid JSON.
     """
     if "=" not in text:
         raise ValueError(f"--set {text!r}: expected key=value, e.g. world.c_idle=2e-4")
@@ -51,7 +54,9 @@ def parse_override(text: str) -> tuple[str, Any]:
     key = key.strip()
     try:
         value = json.loads(raw)
-    except json.JSONDecodeError:
+    except json.JSONDecodeError as error:
+        if raw.lstrip().startswith(("[", "{")):
+            raise ValueError(f"--set {key}={raw}: the value is not valid JSON ({error})") from error
         value = raw
     if "." not in key:
         owners = [s for s, cls in _SECTIONS.items() if key in {f.name for f in dataclasses.fields(cls)}]

@@ -38,15 +38,21 @@ def publish(staging: pathlib.Path, out: str | os.PathLike) -> None:
     os.replace(staging, out)
 
 
-def fresh_out(out: pathlib.Path, force: bool) -> None:
+def fresh_out(out: pathlib.Path, force: bool, resumable: bool = True) -> None:
     """Makes `out` an empty directory for a new run: an existing, non-empty one is replaced only with `force`.
 
+    Args:
+        out: the directory.
+        force: replace what is there.
+        resumable: the command has a --resume (the message names it), or not (`khepera-emo inspect`).
+
     Raises:
-        FileExistsError: `out` holds something and `force` is False (the message names --resume and --force).
+        FileExistsError: `out` holds something and `force` is False (the message names --force, and --resume).
     """
     if out.exists() and any(out.iterdir()):
         if not force:
-            raise FileExistsError(f"--out {str(out)!r} exists: use --resume to continue it or --force to replace it")
+            instead = "use --resume to continue it or --force" if resumable else "use --force"
+            raise FileExistsError(f"--out {str(out)!r} exists: {instead} to replace it")
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
 
