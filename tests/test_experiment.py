@@ -6,6 +6,7 @@ import dataclasses
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import time
@@ -17,7 +18,9 @@ from processes import kill_when_written, running
 from scipy import stats
 from typer.testing import CliRunner
 
+import khepera_emo
 from khepera_emo.analysis.report import confidence_interval, table4, write_report
+from khepera_emo.arena import model as model_lib
 from khepera_emo.cli import app
 from khepera_emo.controllers import PAPER_CONTROLLERS
 from khepera_emo.runs import experiment as experiment_lib
@@ -252,6 +255,25 @@ def test_corrupt_checkpoint_is_named_and_other_batches_are_kept(tiny_run, tmp_pa
     (run / "checkpoints" / "001.npz").unlink()
     run_experiment(config, run, resume=True)
     pd.testing.assert_frame_equal(_periods(run), _periods(tiny_run))
+
+
+def test_the_code_hash_covers_the_whole_package_and_the_models(tmp_path, monkeypatch):
+    """The hash is of khepera_emo/ (every subpackage, at any depth) and models/, wherever results.py itself lives."""
+    assert pathlib.Path(khepera_emo.__file__).resolve().parent == results.PACKAGE_DIR
+    assert results.MODELS_DIR == model_lib.MODELS_DIR
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(results.PACKAGE_DIR, tmp_path / "khepera_emo", ignore=ignore)
+    shutil.copytree(results.MODELS_DIR, tmp_path / "models")
+    monkeypatch.setattr(results, "PACKAGE_DIR", tmp_path / "khepera_emo")
+    monkeypatch.setattr(results, "MODELS_DIR", tmp_path / "models")
+    hashes = {results.code_hash()}
+    for changed in ("arena/world.py", "runs/trial.py", "media/replay.py", "gym/coordinate.py", "controller.py"):
+        with open(tmp_path / "khepera_emo" / changed, "a") as handle:
+            handle.write("# changed\n")
+        hashes.add(results.code_hash())
+    (tmp_path / "models" / "arena.xml").write_text((tmp_path / "models" / "arena.xml").read_text() + "\n")
+    hashes.add(results.code_hash())
+    assert len(hashes) == 7
 
 
 def test_resume_refuses_changed_code_or_configs_unless_allowed(tiny_run, tmp_path):
