@@ -20,8 +20,8 @@ from collections.abc import Callable
 from common import interleaved_rates, print_tables, profile_step, set_thread_env
 
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, learner_config
-from khepera_emo.experiment_config import PRESETS
-from khepera_emo.trial import TrialBatch
+from khepera_emo.runs.experiment_config import PRESETS
+from khepera_emo.runs.trial import TrialBatch
 
 SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))
 WARMUP = 0.5

@@ -91,8 +91,8 @@ def trial(
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from tqdm import tqdm
 
-    from khepera_emo.report import last_half_means
-    from khepera_emo.trial import run_trials
+    from khepera_emo.analysis.report import last_half_means
+    from khepera_emo.runs.trial import run_trials
 
     check_learner_option(learner)
     with tqdm(total=steps, unit="step", disable=None) as bar:
@@ -139,9 +139,9 @@ def experiment(
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
     import dataclasses
 
-    from khepera_emo import experiment as experiment_lib
-    from khepera_emo import experiment_config as experiment_config_lib
-    from khepera_emo import overrides as overrides_lib
+    from khepera_emo.runs import experiment as experiment_lib
+    from khepera_emo.runs import experiment_config as experiment_config_lib
+    from khepera_emo.runs import overrides as overrides_lib
 
     if backend not in ("local", "ray"):
         fail(f"--backend={backend!r}: expected local or ray")
@@ -206,14 +206,14 @@ def baseline(
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
     import shlex
 
-    from khepera_emo import baseline as baseline_lib
-
-    if algo not in baseline_lib.ALGORITHMS:
-        fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
-    try:
+    try:  # the baseline is a door of gym/, which needs the extra (gymnasium, shimmy, stable-baselines3)
         import stable_baselines3  # noqa: F401
+
+        from khepera_emo.gym import baseline as baseline_lib
     except ImportError:
         fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
+    if algo not in baseline_lib.ALGORITHMS:
+        fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
     if period is None:
         period = max(100, steps // 20 // 100 * 100)
     if workers < 0:
@@ -252,11 +252,11 @@ def report(
     ),
 ) -> None:
     """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory (and any --beside runs)."""
-    from khepera_emo.report import write_report
-    from khepera_emo.sweep import is_sweep
+    from khepera_emo.analysis.report import write_report
+    from khepera_emo.runs.sweep import is_sweep
 
     if is_sweep(run_dir):
-        from khepera_emo.sweep_report import write_sweep_report
+        from khepera_emo.analysis.sweep_report import write_sweep_report
 
         if beside:
             fail("--beside joins runs to an experiment's table, not to a sweep's")
@@ -277,7 +277,7 @@ def report(
 
 @app.command()
 def sweep(
-    sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/sweep.py)"),
+    sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/runs/sweep.py)"),
     out: str = typer.Option(None, help="the sweep directory (default: runs/sweep)"),
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
@@ -293,7 +293,7 @@ def sweep(
     """Runs every setting of a sweep file as an experiment, all in one worker pool; `report DIR` tabulates it."""
     import shlex
 
-    from khepera_emo import sweep as sweep_lib
+    from khepera_emo.runs import sweep as sweep_lib
 
     if (sweep_file is None) == (resume is None):
         fail("expected a sweep file, or --resume DIR (not both)")
@@ -344,8 +344,9 @@ def budget(
 
     from tqdm import tqdm
 
-    from khepera_emo import overrides as overrides_lib
     from khepera_emo import scripted
+    from khepera_emo.runs import budget as budget_lib
+    from khepera_emo.runs import overrides as overrides_lib
 
     if oracle_robots < 0 or random_robots < 0 or steps < 1 or period < 1 or steps % period or seed < 0:
         fail(
@@ -358,7 +359,7 @@ def budget(
             raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
         world = overrides_lib.section_configs(overrides)["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
-            budgets = scripted.run_at_triggers(
+            budgets = budget_lib.run_at_triggers(
                 oracle_robots,
                 random_robots,
                 steps,
@@ -374,14 +375,16 @@ def budget(
     command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
     directory = pathlib.Path(out)
     oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
-    scripted.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed)
+    budget_lib.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed)
     typer.echo((directory / "budget.md").read_text())
 
 
 @app.command()
 def inspect(
     source: str = typer.Argument(..., help="a run directory, or a scripted coordinator: oracle | random | eps-oracle"),
-    out: str = typer.Option(None, help="directory for inspect.md and the rest (default: SOURCE/inspect)"),
+    out: str = typer.Option(
+        None, help="directory for inspect.md and the rest (default: runs/inspect-NAME, NAME the run's or coordinator's)"
+    ),
     robots: int = typer.Option(20, help="robots run side by side"),
     steps: int = typer.Option(30_000, help="control steps each"),
     seed: int = typer.Option(77, help="the seed of every robot's streams"),
@@ -396,25 +399,33 @@ def inspect(
         f"{DEFAULT_LEARNER}; a run directory's own is always used)",
     ),
     set_: list[str] = typer.Option(None, "--set", help="a scripted coordinator's configs: section.field=value"),  # noqa: B008
+    force: bool = typer.Option(False, help="replace an existing --out"),
 ) -> None:
     """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
     import pathlib
     import shlex
     import sys
 
-    from khepera_emo import inspection
-    from khepera_emo import overrides as overrides_lib
+    from khepera_emo.analysis import inspection
+    from khepera_emo.runs import overrides as overrides_lib
+    from khepera_emo.runs import results
 
     if robots < 1 or steps < 1 or seed < 0:
         fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
     scripted_source = source in inspection.COORDINATORS
-    if out is None and scripted_source:
-        fail(f"{source}: a scripted coordinator needs --out DIR")
     if set_ and not scripted_source:
         fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
     if learner is not None and not scripted_source:
         fail("--learner: a run directory's own learner is used; --learner is for a scripted coordinator")
     learner = check_learner_option(learner or DEFAULT_LEARNER)
+    # Never into the source (a committed run directory): runs/inspect-NAME unless told, and never over what is there.
+    name = source if scripted_source else pathlib.Path(source).resolve().name
+    directory = pathlib.Path(out) if out is not None else pathlib.Path("runs") / f"inspect-{name}"
+    if directory.exists():  # refused, or with --force cleared, before the robots run
+        try:
+            results.fresh_out(directory, force, resumable=False)
+        except FileExistsError as error:
+            fail(str(error))
     try:
         configs = overrides_lib.section_configs(tuple(overrides_lib.parse_override(t) for t in set_ or ()), learner)
         result = inspection.inspect_run(
@@ -433,7 +444,7 @@ def inspect(
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     command = shlex.join(["khepera-emo", "inspect", *sys.argv[2:]])
-    directory = inspection.write_inspection(result, out or pathlib.Path(source) / "inspect", command)
+    directory = inspection.write_inspection(result, directory, command)
     typer.echo((directory / "inspect.md").read_text())
 
 

@@ -10,11 +10,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from khepera_emo import checkpoint
 from khepera_emo.config import EmotionConfig, learner_config
 from khepera_emo.controller import Coordinator
 from khepera_emo.emotion import FEELINGS, EmotionModel
-from khepera_emo.overrides import section_configs
+from khepera_emo.runs import checkpoint
+from khepera_emo.runs.overrides import section_configs
 from khepera_emo.triggering import EventDetector, TriggerCause
 
 HUNGER, SMELL = FEELINGS.index("hunger"), FEELINGS.index("smell")

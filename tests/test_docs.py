@@ -109,18 +109,24 @@ def test_each_command_line_parses(where, line):
 
 
 def test_no_file_of_the_repository_points_outside_it():
+    import subprocess
+
+    listed = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT, capture_output=True, text=True
+    )
+    if listed.returncode != 0:
+        pytest.skip("not a git checkout: the files of the repository are not known")
     pattern = re.compile(r"\.\./shared")
     offenders = []
-    for path in ROOT.rglob("*"):
-        if any(part in (".git", ".venv", "runs", "__pycache__", ".ruff_cache", ".pytest_cache") for part in path.parts):
-            continue
-        if path.is_file() and path.suffix in {".md", ".py", ".toml", ".txt", ".cfg", ""} and path.stat().st_size < 2e6:
+    for name in listed.stdout.splitlines():
+        path = ROOT / name
+        if path.suffix in {".md", ".py", ".toml", ".txt", ".cfg", ""} and path.is_file() and path.stat().st_size < 2e6:
             try:
                 if pattern.search(path.read_text()):
-                    offenders.append(path.relative_to(ROOT).as_posix())
+                    offenders.append(name)
             except UnicodeDecodeError:
                 continue
-    assert not offenders, f"files that point to ../shared, which a clone does not have: {offenders}"
+    assert not offenders, f"files that point outside the repository (a clone has no shared folder): {offenders}"
 
 
 def test_every_spec_citation_resolves_in_docs_model():

@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 from conftest_media import trained_run  # noqa: F401  (a fixture)
 
-from khepera_emo import inspection, scripted
+from khepera_emo import scripted
+from khepera_emo.analysis import inspection
 from khepera_emo.behaviors import BEHAVIOURS
 
 SMALL = dict(robots=4, steps=4000, seed=8)
@@ -107,11 +108,14 @@ def test_a_trained_run_gives_q_values_and_a_grid(trained_run, tmp_path):  # noqa
 
 
 def test_the_command_on_bad_input_exits_2(tmp_path):
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    (taken / "inspect.md").write_text("an earlier inspection")
     for arguments, message in (
-        (["oracle"], "needs --out"),
+        (["oracle", "--out", str(taken)], f"--out {str(taken)!r} exists: use --force to replace it"),
         ([str(tmp_path)], "expected a run directory with manifest.json"),
-        (["oracle", "--out", str(tmp_path), "--robots", "0"], "--robots=0"),
-        (["oracle", "--out", str(tmp_path), "--epsilon", "2"], "epsilon=2.0"),
+        (["oracle", "--out", str(tmp_path / "out"), "--robots", "0"], "--robots=0"),
+        (["oracle", "--out", str(tmp_path / "out"), "--epsilon", "2"], "epsilon=2.0"),
     ):
         done = subprocess.run(
             [sys.executable, "-m", "khepera_emo.cli", "inspect", *arguments], capture_output=True, text=True
@@ -128,7 +132,7 @@ def test_the_emotion_statistic_breaks_down_by_dominant_emotion_and_adds_up():
     np.testing.assert_allclose(sources.contribution[:4], sources.share[:4] * valence * sources.intensity[:4])
     assert sources.contribution.iloc[4] == 0.0  # neutral: R_e = 0
     # The same robots through the runner: the statistic the report's Table 4 gives, to rounding.
-    from khepera_emo.trial import run_batch
+    from khepera_emo.runs.trial import run_batch
 
     periods = run_batch(["random"] * SMALL["robots"], SMALL["steps"], SMALL["steps"], SMALL["seed"]).periods
     assert sources.contribution.sum() == pytest.approx(periods.emotion.mean(), abs=1e-12)
@@ -147,3 +151,29 @@ def test_an_unfinished_run_is_inspected_from_its_checkpoints(tmp_path):
     result = inspection.inspect_run(killed, robots=1, steps=300, seed=3)
     assert "(emotional, 1 trials)" in result.source
     assert np.isfinite(result.triggers[[f"q_{b}" for b in BEHAVIOURS]].to_numpy()).all()
+
+
+def test_the_default_out_is_under_runs_and_an_existing_one_needs_force(trained_run, tmp_path, monkeypatch):  # noqa: F811
+    """`inspect SOURCE` writes runs/inspect-NAME (NAME: the run directory's or the coordinator's name), never into
+    SOURCE (a committed run directory), and refuses to write over an earlier inspection without --force."""
+    from typer.testing import CliRunner
+
+    from khepera_emo.cli import app
+
+    runner = CliRunner()
+    monkeypatch.chdir(tmp_path)
+    small = ["--robots", "1", "--steps", "300", "--seed", "2"]
+    before = sorted(p.name for p in trained_run.iterdir())
+    done = runner.invoke(app, ["inspect", str(trained_run), *small])
+    assert done.exit_code == 0, done.output
+    assert (tmp_path / "runs" / f"inspect-{trained_run.name}" / "inspect.md").is_file()
+    assert sorted(p.name for p in trained_run.iterdir()) == before  # nothing written into the source
+    first = runner.invoke(app, ["inspect", "oracle", *small])
+    written = tmp_path / "runs" / "inspect-oracle" / "inspect.md"
+    assert first.exit_code == 0 and written.is_file(), first.output
+    written.write_text("kept")
+    again = runner.invoke(app, ["inspect", "oracle", *small])
+    assert again.exit_code == 2 and "runs/inspect-oracle' exists: use --force to replace it" in again.output
+    assert written.read_text() == "kept"
+    forced = runner.invoke(app, ["inspect", "oracle", *small, "--force"])
+    assert forced.exit_code == 0 and written.read_text().startswith("#"), forced.output

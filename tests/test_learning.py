@@ -20,8 +20,8 @@ from __future__ import annotations
 import pytest
 
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, learner_config
-from khepera_emo.periods import last_half
-from khepera_emo.trial import run_batch
+from khepera_emo.runs.periods import last_half
+from khepera_emo.runs.trial import run_batch
 
 TRIALS, STEPS, PERIOD, SEED = 6, 200_000, 10_000, 21
 

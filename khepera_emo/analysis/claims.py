@@ -45,9 +45,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from khepera_emo import sweep as sweep_lib
 from khepera_emo.controllers import CONTROLLERS, random_baseline
-from khepera_emo.periods import STATISTICS, last_half
+from khepera_emo.runs import sweep as sweep_lib
+from khepera_emo.runs.periods import STATISTICS, last_half
 
 LEVEL = 0.95
 # Each claim is one-sided; at 0.025 a test passes exactly when the two-sided 95 % CI of its difference excludes

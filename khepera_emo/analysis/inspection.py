@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo import results, scripted
+from khepera_emo import scripted
+from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import (
     DOMINANT_NAMES,
@@ -43,10 +44,10 @@ from khepera_emo.config import (
     WorldConfig,
 )
 from khepera_emo.controller import Coordinator
-from khepera_emo.overrides import recorded_configs
-from khepera_emo.trial import control_step
+from khepera_emo.runs import results
+from khepera_emo.runs.overrides import recorded_configs
+from khepera_emo.runs.trial import control_step
 from khepera_emo.triggering import TriggerCause
-from khepera_emo.world import BatchedWorld
 
 __all__ = ["Inspection", "inspect_run", "write_inspection", "COORDINATORS"]
 
@@ -126,7 +127,7 @@ def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[
         with np.load(path, allow_pickle=False) as networks:
             tables.append({key: networks[key] for key in ("hidden", "output", "controller", "trial")})
     if saved:
-        from khepera_emo.experiment import load_batch  # here: only an unfinished run needs the runner
+        from khepera_emo.runs.experiment import load_batch  # here: only an unfinished run needs the runner
 
         for path in saved:
             batch = load_batch(run, manifest, int(path.stem))
