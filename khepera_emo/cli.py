@@ -195,6 +195,9 @@ def baseline(
     perception: str = typer.Option("feelings", help="Coordinate-v0's state: feelings | sensations"),
     reinforcement: str = typer.Option("emotion", help="Coordinate-v0's reward: emotion (R_e) | sensation (R_s)"),
     workers: int = typer.Option(0, help="worker processes (0: one per core)"),
+    learner: str = typer.Option(
+        DEFAULT_LEARNER, help=f"Coordinate-v0's triggering and behaviour memory: {' | '.join(LEARNERS)}"
+    ),
     resume: str = typer.Option(None, help="continue the interrupted baseline run in this directory"),
     force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
     allow_code_change: bool = typer.Option(
@@ -222,6 +225,7 @@ def baseline(
     # The command that reproduces the run, every value resolved (for the manifest).
     options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
     options |= {"perception": perception, "reinforcement": reinforcement, "workers": workers, "out": directory}
+    options |= {"learner": check_learner_option(learner)}
     command = shlex.join(["khepera-emo", "baseline", *(f"--{k}={v}" for k, v in options.items())])
     _run_then_point_to_report(
         lambda: baseline_lib.run_baseline(
@@ -238,6 +242,7 @@ def baseline(
             force=force,
             command=command,
             allow_code_change=allow_code_change,
+            learner=learner,
         ),
         "/periods.csv",
         " --beside <an experiment run>",
@@ -336,6 +341,7 @@ def budget(
     search_below: float = typer.Option(None, help="... and searches in the dark at or below this (default: eat-below)"),
     out: str = typer.Option(..., help="directory for budget.json and budget.md"),
     set_: list[str] = typer.Option(None, "--set", help="world.field=value overrides (JSON value)"),  # noqa: B008
+    learner: str = typer.Option(DEFAULT_LEARNER, help=f"whose triggering and behaviour memory: {' | '.join(LEARNERS)}"),
 ) -> None:
     """SPEC §2's conditions (4) and (5): the privileged oracle and the random coordinator, deaths by period."""
     import pathlib
@@ -357,7 +363,8 @@ def budget(
         overrides = tuple(overrides_lib.parse_override(text) for text in set_ or ())
         if any(not key.startswith("world.") for key, _ in overrides):
             raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
-        world = overrides_lib.section_configs(overrides)["world"]
+        configs = overrides_lib.section_configs(overrides, check_learner_option(learner))
+        world = configs["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
             budgets = budget_lib.run_at_triggers(
                 oracle_robots,
@@ -369,13 +376,14 @@ def budget(
                 every_step=every_step,
                 period=period,
                 progress=bar.update,
+                controller_config=configs["controller"],
             )
     except ValueError as error:
         fail(str(error))
     command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
     directory = pathlib.Path(out)
     oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
-    budget_lib.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed)
+    budget_lib.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed, learner=learner)
     typer.echo((directory / "budget.md").read_text())
 
 

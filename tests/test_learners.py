@@ -181,3 +181,13 @@ def test_without_any_random_the_hint_gives_a_command_that_decides():
     lines = claims.claim_lines(periods, sweep.Margins())
     learn = next(line for line in lines if line.startswith("All learn"))
     assert "--controllers random --controllers random-interval" in learn and "--preset quick" in learn
+
+
+def test_the_food_budget_records_whose_triggering_it_used(tmp_path):
+    runner = CliRunner()
+    args = ["budget", "--oracle-robots", "1", "--random-robots", "1", "--steps", "1000", "--period", "1000"]
+    bad = runner.invoke(app, [*args, "--learner", "bogus", "--out", str(tmp_path / "bad")])
+    assert bad.exit_code == 2 and "--learner='bogus'" in bad.output
+    done = runner.invoke(app, [*args, "--learner", LITERAL_LEARNER, "--out", str(tmp_path / "literal")])
+    assert done.exit_code == 0, done.output
+    assert json.loads((tmp_path / "literal" / "budget.json").read_text())["learner"] == LITERAL_LEARNER

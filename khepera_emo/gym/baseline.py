@@ -215,6 +215,7 @@ def run_baseline(
     force: bool = False,
     command: str | None = None,
     allow_code_change: bool = False,
+    learner: str | None = None,
 ) -> pathlib.Path:
     """Trains `trials` agents (in worker processes) into a run directory; returns its path.
 
@@ -232,6 +233,8 @@ def run_baseline(
         command: the command line that made the run, for the manifest.
         allow_code_change: resume although the code or today's configs differ from the manifest's (as
             `experiment.run_experiment`); the trials still use the manifest's configs.
+        learner: whose triggering and behaviour memory Coordinate-v0 uses (`config.LEARNERS`; default the default
+            learner's), recorded in the manifest's settings; a run that recorded none used the paper-literal's.
 
     Raises:
         ValueError: a bad value (named, with what was expected).
@@ -239,7 +242,7 @@ def run_baseline(
         FileNotFoundError: resume without a run in `out`.
         RuntimeError: a resume whose code or configs changed (named), without allow_code_change.
     """
-    from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER
+    from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
     from khepera_emo.runs.overrides import resolved_configs
 
     run = pathlib.Path(out)
@@ -251,6 +254,7 @@ def run_baseline(
         learner = manifest["settings"].get("learner", LITERAL_LEARNER)
         results.check_resumable(run, manifest, resolved_configs(learner=learner), allow_code_change)
     else:
+        learner = check_learner(learner or DEFAULT_LEARNER)
         _check_choice("algo", algo, ALGORITHMS)
         _check_choice("perception", perception, PERCEPTIONS)
         _check_choice("reinforcement", reinforcement, REINFORCEMENTS)
@@ -269,7 +273,7 @@ def run_baseline(
             "period": period,
             "perception": perception,
             "reinforcement": reinforcement,
-            "learner": DEFAULT_LEARNER,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
+            "learner": learner,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
         }
         manifest = {
             "kind": "baseline",
@@ -277,7 +281,7 @@ def run_baseline(
             "settings": settings,
             "hyperparameters": scaled_hyperparameters(algo, steps),
             "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
-            "resolved": resolved_configs(learner=DEFAULT_LEARNER),
+            "resolved": resolved_configs(learner=learner),
             "state": "running",
             "wall_seconds": 0.0,
             **results.provenance(),

@@ -70,6 +70,7 @@ def run_at_triggers(
     every_step: bool = False,
     period: int | None = None,
     progress=None,
+    controller_config=None,
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
@@ -87,6 +88,8 @@ def run_at_triggers(
             at the emotional controller's triggers; the random coordinator still chooses at triggers only.
         period: steps per period of the budgets' per-period deaths and energy (default: the whole run).
         progress: called with 1,000 after every 1,000 steps (a progress bar's update), or None.
+        controller_config: the triggering (test (b)'s record) and the behaviours' memory, a learner's
+            (`config.learner_config`); default the default learner's.
 
     Returns:
         {"oracle": Budget, "random": Budget} (a coordinator with no robots is left out).
@@ -105,7 +108,7 @@ def run_at_triggers(
     energy_in = np.zeros((n, n_periods))
     oracle_rows = np.flatnonzero(np.arange(n) < oracle_robots)
     world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
-    coordinator = Coordinator(["random"] * n, seed=seed)
+    coordinator = Coordinator(["random"] * n, seed=seed, controller_config=controller_config)
     is_oracle = np.arange(n) < oracle_robots
     cfg = world.config
     energy = np.zeros(n)
@@ -172,10 +175,13 @@ def run_at_triggers(
     return budgets
 
 
-def write_budget(directory, budgets: dict[str, Budget], command: str, world, oracle: dict, seed: int) -> None:
+def write_budget(
+    directory, budgets: dict[str, Budget], command: str, world, oracle: dict, seed: int, learner: str
+) -> None:
     """Writes `budget.json` (every number, the world config, the oracle's rules {"eat_below", "search_below",
-    "every_step"} and the command) and `budget.md` (the tables) into
-    `directory`, atomically; SPEC §2's condition (4) is judged on the oracle's numbers."""
+    "every_step"}, the learner whose triggering it used and the command) and `budget.md` (the tables) into
+    `directory`, atomically; SPEC §2's condition (4) is judged on the oracle's numbers. A budget.json without a
+    learner was measured at the paper-literal learner's triggers."""
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     data = {
@@ -183,6 +189,7 @@ def write_budget(directory, budgets: dict[str, Budget], command: str, world, ora
         "seed": seed,
         "oracle_chooses": "every step" if oracle["every_step"] else "at the emotional controller's triggers",
         "oracle": oracle,
+        "learner": learner,
         "world": dataclasses.asdict(world),
         "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
     }

@@ -462,13 +462,16 @@ def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
     budgets = json.loads(path.read_text()) if path.exists() else {}
     scale = sweep.budget
     for setting in sweep.settings:
-        world = section_configs(setting.overrides)["world"]
+        configs = section_configs(setting.overrides, setting_config(sweep, setting).learner)
+        world = configs["world"]
         key = json.dumps(dataclasses.asdict(world), sort_keys=True)
         if setting.name in budgets and budgets[setting.name]["world"] == key:
             continue
         same = next((b for b in budgets.values() if b["world"] == key), None)
         if same is None:
-            measured = budget_lib.run_at_triggers(scale.robots, scale.robots, scale.steps, scale.seed, world)
+            measured = budget_lib.run_at_triggers(
+                scale.robots, scale.robots, scale.steps, scale.seed, world, controller_config=configs["controller"]
+            )
             same = {"world": key, **budget_lib.budget_margins(measured, world)}
         budgets[setting.name] = same
         results.write_atomic(path, json.dumps(budgets, indent=2).encode())
