@@ -13,6 +13,7 @@ import pathlib
 import numpy as np
 import pytest
 
+from khepera_emo.config import LITERAL_LEARNER
 from khepera_emo.runs import results
 from khepera_emo.runs.experiment import run_experiment
 from khepera_emo.runs.experiment_config import PRESETS, config_from_manifest
@@ -55,8 +56,10 @@ def test_smoke_run_recomputes_byte_for_byte(tmp_path):
     if not matching:
         pytest.skip(f"no reference run was made on this kind of processor ({cpu}); tests/data/README.md says how")
     reference = matching[0]
-    config = config_from_manifest(_manifest(reference))
-    run = run_experiment(dataclasses.replace(config, workers=2), tmp_path / "smoke")
+    # `--preset smoke --learner paper-literal`: the references predate named learners and ran the paper's.
+    config = dataclasses.replace(PRESETS["smoke"], learner=LITERAL_LEARNER, workers=2)
+    assert config == dataclasses.replace(config_from_manifest(_manifest(reference)), workers=2)
+    run = run_experiment(config, tmp_path / "smoke")
     assert (run / "periods.csv").read_bytes() == (reference / "periods.csv").read_bytes()
     old, new = _networks(reference), _networks(run)  # rows follow the batches, which follow the worker count
     assert old.keys() == new.keys()
