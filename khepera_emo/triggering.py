@@ -234,27 +234,6 @@ class EventDetector:
 
         cause = np.empty(n, dtype=np.int8)
         forced = self._check_mask("force", force) if force is not None else np.zeros(n, dtype=bool)
-        if self._sum_tx is not None:
-            _update_trend(
-                d,
-                x,
-                forced,
-                self._event,
-                self._tol,
-                self._alpha,
-                self._max,
-                self._every,
-                self._min_record,
-                self._started,
-                self._prev_dominant,
-                self._since,
-                self._count,
-                self._mean,
-                self._m2,
-                self._sum_tx,
-                cause,
-            )
-            return cause != 0, cause
         _update(
             d,
             x,
@@ -271,6 +250,8 @@ class EventDetector:
             self._count,
             self._mean,
             self._m2,
+            self._sum_tx is not None,
+            _NO_TREND if self._sum_tx is None else self._sum_tx,
             cause,
         )
         triggered = cause != 0
@@ -294,19 +275,32 @@ def _update(  # pragma: no cover - compiled
     count,
     mean,
     m2,
+    trend,
+    sum_tx,
     cause,
 ):
     """`EventDetector.update` robot by robot: writes each robot's cause and advances its record in place (the
-    arithmetic of the numpy code it replaced, in its order: tests/test_detector_kernel.py)."""
+    arithmetic of the numpy code it replaced, in its order: tests/test_detector_kernel.py). With `trend` (event_test
+    "trend", beyond the paper) test (b) measures against the record's line, and `sum_tx` holds each Σ t · x."""
     for r in range(dominant.shape[0]):
         neutral = dominant[r] < 0
         x = intensity[r]  # 0 where neutral (`update` sets it)
         k = since[r] + 1
         changed = dominant[r] != prev_dominant[r]  # (a)
-        deviation = abs(x - mean[r])
-        sigma = math.sqrt(m2[r] / count[r])  # ddof = 0
+        n = count[r]
+        if trend:
+            # The least-squares line x ≈ mean + slope · (t − t̄) over t = 0 … n − 1: Σ (t − t̄)² = n (n² − 1) / 12,
+            # Σ (t − t̄)(x − mean) = Σ t x − n t̄ mean; σ is the residuals' (ddof = 0).
+            t_bar = 0.5 * (n - 1.0)
+            s_tx = sum_tx[r] - n * t_bar * mean[r]
+            slope = s_tx / (n * (n * n - 1.0) / 12.0) if n > 1.0 else 0.0
+            sigma = math.sqrt(max(m2[r] - slope * s_tx, 0.0) / n)
+            deviation = abs(x - (mean[r] + slope * (n - t_bar)))  # against the line at step n
+        else:
+            deviation = abs(x - mean[r])
+            sigma = math.sqrt(m2[r] / count[r])  # ddof = 0
         jump = deviation > tol and deviation > alpha * sigma and not neutral and not changed  # (b)
-        jump = jump and count[r] >= min_record  # a record too short to tell a jump from its noise: no (b)
+        jump = jump and n >= min_record  # a record too short to tell a jump from its noise: no (b)
         if event[r]:
             c = DOMINANT if changed else (INTENSITY if jump else (LIMIT if k >= max_interval else 0))  # (c)
         else:
@@ -318,74 +312,19 @@ def _update(  # pragma: no cover - compiled
         cause[r] = c
         # The record: restart at a trigger with this step's value, else add the value (Welford).
         triggered = c != 0
-        n = 1.0 if triggered else count[r] + 1.0
-        delta = x - mean[r]
-        new_mean = x if triggered else mean[r] + delta / n
-        m2[r] = 0.0 if triggered else m2[r] + delta * (x - new_mean)
-        count[r], mean[r] = n, new_mean
-        since[r] = 0 if triggered else k
-        prev_dominant[r] = dominant[r]
-        started[r] = True
-
-
-@numba.njit(cache=True, nogil=True)
-def _update_trend(  # pragma: no cover - compiled
-    dominant,
-    intensity,
-    forced,
-    event,
-    tol,
-    alpha,
-    max_interval,
-    every,
-    min_record,
-    started,
-    prev_dominant,
-    since,
-    count,
-    mean,
-    m2,
-    sum_tx,
-    cause,
-):
-    """`_update` with test (b) against the record's linear trend (event_test "trend"; see `EventDetector`)."""
-    for r in range(dominant.shape[0]):
-        neutral = dominant[r] < 0
-        x = intensity[r]
-        k = since[r] + 1
-        changed = dominant[r] != prev_dominant[r]  # (a)
-        n = count[r]
-        # The least-squares line x ≈ mean + slope · (t − t̄) over t = 0 … n − 1: Σ (t − t̄)² = n (n² − 1) / 12,
-        # Σ (t − t̄)(x − mean) = Σ t x − n t̄ mean.
-        t_bar = 0.5 * (n - 1.0)
-        s_tt = n * (n * n - 1.0) / 12.0
-        s_tx = sum_tx[r] - n * t_bar * mean[r]
-        slope = s_tx / s_tt if n > 1.0 else 0.0
-        residuals = m2[r] - slope * s_tx  # Σ of the squared residuals
-        sigma = math.sqrt(max(residuals, 0.0) / n)  # ddof = 0
-        deviation = abs(x - (mean[r] + slope * (n - t_bar)))  # against the line at step n
-        jump = deviation > tol and deviation > alpha * sigma and not neutral and not changed  # (b)
-        jump = jump and n >= min_record
-        if event[r]:
-            c = DOMINANT if changed else (INTENSITY if jump else (LIMIT if k >= max_interval else 0))  # (c)
-        else:
-            c = INTERVAL if k >= every else 0
-        if forced[r]:
-            c = FORCED
-        if not started[r]:
-            c = START
-        cause[r] = c
-        triggered = c != 0
-        new_n = 1.0 if triggered else n + 1.0
+        new_n = 1.0 if triggered else count[r] + 1.0
         delta = x - mean[r]
         new_mean = x if triggered else mean[r] + delta / new_n
         m2[r] = 0.0 if triggered else m2[r] + delta * (x - new_mean)
-        sum_tx[r] = 0.0 if triggered else sum_tx[r] + n * x  # x is the record's value at t = n
+        if trend:
+            sum_tx[r] = 0.0 if triggered else sum_tx[r] + n * x  # x is the record's value at t = n
         count[r], mean[r] = new_n, new_mean
         since[r] = 0 if triggered else k
         prev_dominant[r] = dominant[r]
         started[r] = True
 
+
+_NO_TREND = np.zeros(0)  # the kernel's Σ t · x when test (b) is the paper's (never read)
 
 DOMINANT, INTENSITY, LIMIT, INTERVAL, START, FORCED = (
     int(TriggerCause.DOMINANT),
