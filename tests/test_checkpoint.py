@@ -23,9 +23,14 @@ def saved(tmp_path_factory):
 
 
 def test_a_restored_batch_continues_bit_for_bit(saved):
-    _, path = saved
+    batch, path = saved
     restored = checkpoint.restore(path, TrialBatch(**BATCH))
     assert restored.step == 500
+    # The default learner's replay memories are part of the state, restored to the last bit.
+    memory, kept = restored.coordinator.networks.replay, batch.coordinator.networks.replay
+    assert kept is not None and kept.count.max() > 0
+    for name in ("states", "rewards", "count"):
+        np.testing.assert_array_equal(getattr(memory, name), getattr(kept, name), err_msg=name)
     restored.run()
     whole = TrialBatch(**BATCH)
     whole.run()
