@@ -1,0 +1,94 @@
+"""The table4-gap sweep in one table: each mechanism beyond the paper against the paper's model, random and Table 4.
+
+    .venv/bin/python results/table4-gap/summarise.py > results/table4-gap/summary.md
+
+Per setting, the last half's mean over trials (`periods.last_half`) of the emotional controller (and of `random` at
+the same triggers): the emotion statistic, energy, deaths per 100,000 steps, collisions % and the dominant-emotion
+shares; the change of each from the baseline setting (the paper's model with the default learner). Where an
+`inspect` of the setting's networks exists (`inspect/<setting directory name>/`): the fed robot's choices, the deaths
+by the behaviour running and the share of deaths more than 1,000 steps after the last selection.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import pandas as pd
+
+from khepera_emo.analysis.report import PAPER_TABLE4
+from khepera_emo.runs.periods import last_half
+
+HERE = pathlib.Path(__file__).resolve().parent
+SHARES = ("happiness", "sadness", "anger", "neutral")
+
+
+def setting_means(run: pathlib.Path) -> pd.DataFrame:
+    periods = pd.read_csv(run / "periods.csv")
+    period = json.loads((run / "manifest.json").read_text())["config"]["period"]
+    late = last_half(periods).groupby("controller").mean(numeric_only=True)
+    late["deaths_per_100k"] = late["deaths"] * 100_000 / period
+    return late
+
+
+def inspected(directory: pathlib.Path) -> dict[str, str]:
+    """The fed choice and the deaths of an inspect directory, as cells (empty when it has not been inspected)."""
+    if not (directory / "inspect.csv").exists():
+        return {"fed: avoid / seek / wall": "", "deaths by behaviour (avoid / seek / wall)": "", "> 1,000 steps": ""}
+    situations = pd.read_csv(directory / "inspect.csv").set_index("situation")
+    fed = situations.loc["fed"]
+    deaths = pd.read_csv(directory / "deaths.csv")
+    by = deaths.behaviour.value_counts()
+    late = (deaths.run > 1_000).mean() if len(deaths) else float("nan")
+    return {
+        "fed: avoid / seek / wall": " / ".join(
+            f"{fed[f'p_{b}']:.2f}" for b in ("avoid_obstacles", "seek_light", "wall_following")
+        ),
+        "deaths by behaviour (avoid / seek / wall)": " / ".join(
+            str(int(by.get(b, 0))) for b in ("avoid_obstacles", "seek_light", "wall_following")
+        ),
+        "> 1,000 steps": f"{100 * late:.0f} %",
+    }
+
+
+def main() -> None:
+    sweep = json.loads((HERE / "sweep.json").read_text())
+    rows, base = [], None
+    for entry in sweep["settings"]:
+        run = HERE / entry["dir"]
+        if not (run / "periods.csv").exists():
+            continue
+        late = setting_means(run)
+        emotional, random = late.loc["emotional"], late.loc["random"]
+        if base is None:
+            base = emotional
+        rows.append(
+            {
+                "setting": entry["name"],
+                "emotion (random)": f"{emotional.emotion:+.3f} ({random.emotion:+.3f})",
+                "Δ emotion": f"{emotional.emotion - base.emotion:+.3f}",
+                "energy (random)": f"{emotional.energy:.3f} ({random.energy:.3f})",
+                "Δ energy": f"{emotional.energy - base.energy:+.3f}",
+                "deaths per 100,000 (random)": f"{emotional.deaths_per_100k:.1f} ({random.deaths_per_100k:.1f})",
+                "collisions % (random)": f"{emotional.collisions_pct:.2f} ({random.collisions_pct:.2f})",
+                "happy / sad / angry / neutral %": " / ".join(
+                    f"{emotional[f'dominant_{name}_pct']:.0f}" for name in SHARES
+                ),
+                **inspected(HERE / "inspect" / pathlib.Path(entry["dir"]).name),
+            }
+        )
+    paper = PAPER_TABLE4["emotional"]
+    columns = list(rows[0]) if rows else []
+    print("Last half, mean over 8 trials; the emotional controller (random at the same triggers in brackets); Δ: the")
+    print(
+        f"change from the baseline. The paper's Table 4 row: emotion {paper['emotion'][0]}, energy "
+        f"{paper['energy'][0]}, collisions {paper['collisions_pct'][0]} %.\n"
+    )
+    print("| " + " | ".join(columns) + " |")
+    print("|" + "---|" * len(columns))
+    for row in rows:
+        print("| " + " | ".join(row[c] for c in columns) + " |")
+
+
+if __name__ == "__main__":
+    main()
