@@ -17,6 +17,7 @@ import pathlib
 import pandas as pd
 
 from khepera_emo.analysis.report import PAPER_TABLE4
+from khepera_emo.runs.experiment import load_periods
 from khepera_emo.runs.periods import last_half
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -24,11 +25,15 @@ SHARES = ("happiness", "sadness", "anger", "neutral")
 
 
 def setting_means(run: pathlib.Path) -> pd.DataFrame:
-    periods = pd.read_csv(run / "periods.csv")
+    periods = load_periods(run)  # a finished setting's parts before the whole sweep ends
     period = json.loads((run / "manifest.json").read_text())["config"]["period"]
     late = last_half(periods).groupby("controller").mean(numeric_only=True)
     late["deaths_per_100k"] = late["deaths"] * 100_000 / period
-    return late
+    # The dominant-emotion shares over the same periods (every trial has as many, so the mean over rows is the mean
+    # over trials of each trial's mean).
+    half = periods[periods.period > periods.period.max() // 2]
+    shares = [f"dominant_{name}_pct" for name in SHARES]
+    return late.join(half.groupby("controller")[shares].mean())
 
 
 def inspected(directory: pathlib.Path) -> dict[str, str]:
@@ -56,7 +61,7 @@ def main() -> None:
     rows, base = [], None
     for entry in sweep["settings"]:
         run = HERE / entry["dir"]
-        if not (run / "periods.csv").exists():
+        if not (run / "periods.csv").exists() and not list((run / "parts").glob("*.csv")):
             continue
         late = setting_means(run)
         emotional, random = late.loc["emotional"], late.loc["random"]
