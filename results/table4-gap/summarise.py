@@ -15,6 +15,7 @@ import json
 import pathlib
 
 import pandas as pd
+from scipy import stats
 
 from khepera_emo.analysis.report import PAPER_TABLE4
 from khepera_emo.runs.experiment import load_periods
@@ -56,6 +57,31 @@ def inspected(directory: pathlib.Path) -> dict[str, str]:
     }
 
 
+def against_baseline(sweep: dict) -> list[str]:
+    """Each setting's emotional controller against the baseline's, Welch over the trials' last-half means."""
+    trials = {}
+    for entry in sweep["settings"]:
+        run = HERE / entry["dir"]
+        period = json.loads((run / "manifest.json").read_text())["config"]["period"]
+        late = last_half(load_periods(run))
+        late = late[late.controller == "emotional"].copy()
+        late["deaths"] *= 100_000 / period  # per 100,000 steps
+        trials[entry["name"]] = late
+    base = trials[sweep["settings"][0]["name"]]
+    lines = [
+        "| setting | emotion | energy | collisions % | deaths per 100,000 steps |",
+        "|---|---|---|---|---|",
+    ]
+    for name, late in list(trials.items())[1:]:
+        cells = []
+        for column, digits in (("emotion", 3), ("energy", 3), ("collisions_pct", 2), ("deaths", 1)):
+            p = stats.ttest_ind(late[column], base[column], equal_var=False).pvalue
+            shown = "p < 0.001" if p < 0.001 else f"p = {p:.3f}"
+            cells.append(f"{late[column].mean() - base[column].mean():+.{digits}f} ({shown})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def main() -> None:
     sweep = json.loads((HERE / "sweep.json").read_text())
     rows, base = [], None
@@ -93,6 +119,8 @@ def main() -> None:
     print("|" + "---|" * len(columns))
     for row in rows:
         print("| " + " | ".join(row[c] for c in columns) + " |")
+    print("\nThe emotional controller of each setting minus the baseline's, Welch over the 8 trials of each:\n")
+    print("\n".join(against_baseline(sweep)))
 
 
 if __name__ == "__main__":
