@@ -111,9 +111,13 @@ def main() -> None:
     paper = PAPER_TABLE4["emotional"]
     columns = list(rows[0]) if rows else []
     print("Last half, mean over 8 trials; the emotional controller (random at the same triggers in brackets); Δ: the")
+    pacing = json.loads((HERE.parent / "oracle-150k" / "at-triggers-pacing" / "budget.json").read_text())
+    oracle = pacing["budgets"]["oracle"]
     print(
         f"change from the baseline. The paper's Table 4 row: emotion {paper['emotion'][0]}, energy "
-        f"{paper['energy'][0]}, collisions {paper['collisions_pct'][0]} %.\n"
+        f"{paper['energy'][0]}, collisions {paper['collisions_pct'][0]} %. The pacing oracle (results/oracle-150k/"
+        f"at-triggers-pacing/): energy {oracle['mean_energy']:.3f}, {oracle['deaths_per_100k']:.2f} deaths per "
+        f"100,000 steps, contact {oracle['contact_pct']:.2f} %.\n"
     )
     print("| " + " | ".join(columns) + " |")
     print("|" + "---|" * len(columns))
