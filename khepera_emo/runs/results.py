@@ -16,6 +16,8 @@ from importlib import metadata
 
 import numpy as np
 
+from khepera_emo.arena import model as model_lib
+
 PACKAGES = ("khepera-emo", "mujoco", "dm_control", "numpy", "torch", "pandas")
 
 
@@ -68,7 +70,7 @@ def write_atomic(path: pathlib.Path, data: bytes) -> None:
 
 
 PACKAGE_DIR = pathlib.Path(__file__).resolve().parents[1]  # khepera_emo/ (this file is khepera_emo/runs/results.py)
-MODELS_DIR = PACKAGE_DIR.parent / "models"
+MODELS_DIR = model_lib.MODELS_DIR  # models/ beside the package (a clone) or inside it (a wheel): the arena decides
 
 
 def code_hash() -> str:
@@ -79,9 +81,12 @@ def code_hash() -> str:
     git commit: committing a run in progress moves the commit without changing what runs.
     """
     digest = hashlib.sha256()
-    files = sorted(PACKAGE_DIR.rglob("*.py")) + sorted(MODELS_DIR.glob("*.xml"))
-    for path in files:
-        digest.update(str(path.relative_to(PACKAGE_DIR.parent)).encode() + b"\0")
+    # Named as in a clone ("khepera_emo/arena/model.py", "models/arena.xml") wherever the models lie, so that a wheel
+    # and a clone of the same code hash the same.
+    files = [(str(path.relative_to(PACKAGE_DIR.parent)), path) for path in sorted(PACKAGE_DIR.rglob("*.py"))]
+    files += [(f"models/{path.name}", path) for path in sorted(MODELS_DIR.glob("*.xml"))]
+    for name, path in files:
+        digest.update(name.encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
     return digest.hexdigest()
 
