@@ -2,9 +2,11 @@
 
 The full pipeline is `trial.TrialBatch.run`: per control step, the coordinator's decision (emotion model, event
 detector, the Q-networks of the robots that trigger), the behaviours, the batched world's step, the period
-statistics and the respawn of dead robots. Timed on a batch of N = 75 emotional robots, the `paper` preset's
-batch with two workers (150 trials / 2), and on N = 30 for reference (one process). The trials are long
-(10,000,000 steps, periods of 50,000) so that no period closes while timing; each batch first runs 200 steps.
+statistics and the respawn of dead robots. Timed on a batch of N = N_PAPER emotional robots, the largest batch
+the `paper` preset plans with two workers (`experiment.plan_batches`, as the experiment plans it; at the time of
+writing its 210 robots in 4 batches of 53 or 52, under the default max_batch of 75), and on N = 30 for reference
+(one process). The trials are long (10,000,000 steps, periods of 50,000) so that no period closes while timing;
+each batch first runs 200 steps.
 
 Every configuration of one process count is set up in the same process and timed interleaved, in turns of
 0.25 s, for ``BENCH_SECONDS`` (default 3 s) each, so that a load coming and going on a shared machine slows all
@@ -16,11 +18,12 @@ throughputs add. "CPU % of wall" is how much of a core each process got (well un
 "robot-steps/CPU-s" is each process's throughput per CPU-second it got, added over the processes: what idle
 cores would give (an estimate: it ignores the caches and memory bandwidth a busy machine shares). Then:
 
-- the projected wall time of the `paper` preset: its robot-steps (5 controllers × 30 trials × 3,000,000 steps)
-  over the two-process throughput (the preset runs two batches of 75 on two cores), and on idle cores;
+- the projected wall time of the `paper` preset: its robot-steps (every planned batch's robots × 3,000,000 steps,
+  the randoms' costed as the emotional controller's) over the two-process throughput at that N (the preset's
+  batches on two cores), and on idle cores;
 - the issue's aims: the pipeline at >= 70 % of raw physics, >= 15,000 robot-steps/s on two cores, `paper` in
   under 9 hours;
-- a profile of the pipeline (N = 75, one process) with pyinstrument, a sampling profiler (1 ms samples, so
+- a profile of the pipeline (the paper's N, one process) with pyinstrument, a sampling profiler (1 ms samples, so
   no per-call overhead leans the shares towards small Python calls): the top functions by own time, and the
   stages of a control step, `BatchedWorld.step`, `WorldCore.observe` and `Coordinator.decide` by the time under
   them. The compiled kernels' time counts as their Python caller's own time. Its clock is wall time, so a busy
@@ -31,6 +34,7 @@ cores would give (an estimate: it ignores the caches and memory bandwidth a busy
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import os
 from collections.abc import Callable
@@ -47,6 +51,7 @@ from common import (
     top_functions,
 )
 
+from khepera_emo.runs.experiment import plan_batches
 from khepera_emo.runs.experiment_config import PRESETS
 from khepera_emo.runs.trial import TrialBatch
 
@@ -60,13 +65,20 @@ TRIAL_STEPS = 10_000_000
 PERIOD = 50_000
 SEED = 1
 CONTROLLER = "emotional"
-N_PAPER = 75  # the paper preset's batch with two workers
 N_REFERENCE = 30
 PROCESSES = (1, 2)
 ROBOTS_PER_PROCESS = 1_000  # process p's robots are p × this + 0 … N − 1
 AIM_PCT_OF_RAW = 70.0
 AIM_STEPS_PER_S = 15_000.0
 AIM_PAPER_HOURS = 9.0
+
+
+def paper_batches(workers: int = max(PROCESSES)) -> list[list[tuple[str, int]]]:
+    """The `paper` preset's batches on `workers` workers, planned as the experiment plans them."""
+    return plan_batches(dataclasses.replace(PRESETS["paper"], workers=workers))
+
+
+N_PAPER = max(len(batch) for batch in paper_batches())  # the paper preset's largest batch with two workers
 
 
 def _setup_pipeline(n: int, process: int = 0) -> Callable[[], None]:
@@ -158,12 +170,12 @@ def _pick(rows: list[dict], benchmark: str, n: int, processes: int) -> dict:
 
 
 def paper_robot_steps() -> int:
-    paper = PRESETS["paper"]
-    return len(paper.controllers) * paper.trials * paper.steps
+    """The robot-steps of the `paper` preset: every robot of its planned batches, for its steps."""
+    return sum(len(batch) for batch in paper_batches()) * PRESETS["paper"].steps
 
 
 def projection(rows: list[dict]) -> list[dict]:
-    """The `paper` preset's projected wall time from the two-process throughputs (N = 75 per process)."""
+    """The `paper` preset's projected wall time from the two-process throughputs (N = N_PAPER per process)."""
     robot_steps = paper_robot_steps()
     processes = max(PROCESSES)
     out = []
@@ -185,7 +197,7 @@ def projection(rows: list[dict]) -> list[dict]:
 
 
 def aims(rows: list[dict]) -> list[dict]:
-    """The issue's aims, on the paper's batch (N = 75): the share of raw physics against both references (a
+    """The issue's aims, on the paper's batch (N = N_PAPER): the share of raw physics against both references (a
     loop of `mj_step`, the aim's, and the raw batch of the same N, the stricter), the two-core throughput and
     the `paper` preset's projected wall time."""
     out = []

@@ -106,6 +106,7 @@ def test_kill_and_resume_gives_the_same_statistics(tmp_path):
     assert not (killed / "periods.csv").exists()
     partial = write_report(killed)  # an unfinished run reports the periods every trial has closed
     assert "**Partial: 10 % done.** This run is unfinished: every trial has closed 3 of its 30 periods" in partial
+    assert "partial: 3 of 30 periods" in _png_title(killed / "figure11.png")
     assert "| emotional |" in partial
     result = CliRunner().invoke(app, ["experiment", "--resume", str(killed)])
     assert result.exit_code == 0, result.output
@@ -464,3 +465,35 @@ def test_figure11_is_the_papers_pair_and_every_controller_beside(tmp_path):
     assert (tmp_path / "pair.png").stat().st_size > 10_000 and (tmp_path / "all.png").stat().st_size > 10_000
     figure11(periods[periods.controller != "nonemotional"], tmp_path / "some.png", tmp_path / "none.png")
     assert (tmp_path / "some.png").exists() and not (tmp_path / "none.png").exists()
+
+
+def _png_title(path: pathlib.Path) -> str:
+    from PIL import Image
+
+    with Image.open(path) as image:
+        return image.text["Title"]
+
+
+@pytest.mark.parametrize("state", ["running", "finished"])
+def test_figure11_of_an_unfinished_run_says_it_is_partial(tmp_path, state):
+    """The report of an unfinished run says how far it got in Table 4 and in both figures' titles; a finished
+    run's says nothing of it (a baseline-like manifest: its settings name the algorithm, so no learner line)."""
+    run = tmp_path / state
+    (run / "parts").mkdir(parents=True)
+    settings = {"algo": "dqn", "steps": 3000, "period": 100}
+    (run / "manifest.json").write_text(json.dumps({"state": state, "settings": settings}))
+    rows = [
+        {"controller": c, "trial": t, "period": p, "emotion": -0.1, "events_pct": 1.0, "energy": 0.5 + 0.01 * t * p,
+         "collisions_pct": 0.0, "distance": 1.0, "deaths": 0.0}
+        for c in ("emotional", "nonemotional", "random") for t in range(3) for p in range(1, 6 if t else 5)
+    ]  # fmt: skip
+    pd.DataFrame(rows).to_csv(run / "parts" / "000.csv", index=False)
+    text = write_report(run)
+    titles = [_png_title(run / name) for name in ("figure11.png", "figure11_all.png")]
+    if state == "running":  # trial 0 has closed 4 periods, the others 5: the report stops at 4
+        assert "**Partial: 13 % done.** This run is unfinished: every trial has closed 4 of its 30 periods" in text
+        assert all("partial: 4 of 30 periods" in title for title in titles), titles
+    else:
+        assert "Partial" not in text and not any("partial" in title for title in titles), titles
+    assert titles[0].startswith("Figure 11: emotional vs non-emotional")
+    assert titles[1].startswith("Figure 11, every controller")

@@ -3,6 +3,7 @@ hand."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -151,6 +152,20 @@ def test_an_unfinished_run_is_inspected_from_its_checkpoints(tmp_path):
     result = inspection.inspect_run(killed, robots=1, steps=300, seed=3)
     assert "(emotional, 1 trials)" in result.source
     assert np.isfinite(result.triggers[[f"q_{b}" for b in BEHAVIOURS]].to_numpy()).all()
+    # The networks' step is the checkpoint's own (its saved TrialBatch.step), said in inspect.md.
+    from khepera_emo.runs import checkpoint
+
+    tree, _ = checkpoint.read(killed / "checkpoints" / "000.npz")
+    saved_at = tree["items"]["step"]
+    assert 0 < saved_at < 3000 and result.checkpoint_steps == (saved_at,) and result.planned_steps == 3000
+    written = (inspection.write_inspection(result, tmp_path / "inspect") / "inspect.md").read_text()
+    said = f"Networks from the checkpoints at step {saved_at:,} of 3,000 (unfinished run)."
+    assert result.networks_from == said and said in written
+    mixed = dataclasses.replace(result, checkpoint_steps=(300, 1_200, 2_500), finished_trials=2)
+    assert mixed.networks_from == (
+        "Networks from the checkpoints at steps 300, 1,200 and 2,500 of 3,000 (unfinished run; 2 trials' from "
+        "finished batches)."
+    )
 
 
 def test_the_default_out_is_under_runs_and_an_existing_one_needs_force(trained_run, tmp_path, monkeypatch):  # noqa: F811
@@ -166,7 +181,8 @@ def test_the_default_out_is_under_runs_and_an_existing_one_needs_force(trained_r
     before = sorted(p.name for p in trained_run.iterdir())
     done = runner.invoke(app, ["inspect", str(trained_run), *small])
     assert done.exit_code == 0, done.output
-    assert (tmp_path / "runs" / f"inspect-{trained_run.name}" / "inspect.md").is_file()
+    written = (tmp_path / "runs" / f"inspect-{trained_run.name}" / "inspect.md").read_text()
+    assert "Networks from the checkpoints" not in written  # a finished run's networks are its final ones
     assert sorted(p.name for p in trained_run.iterdir()) == before  # nothing written into the source
     first = runner.invoke(app, ["inspect", "oracle", *small])
     written = tmp_path / "runs" / "inspect-oracle" / "inspect.md"

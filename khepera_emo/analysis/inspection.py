@@ -84,6 +84,11 @@ class Inspection:
         emotion_sources: where the emotion statistic (mean R_e, Eq. 13) comes from: one row per dominant emotion
             (neutral last): its share of the steps, its mean intensity there, and its contribution to the mean,
             share × valence × intensity; the contributions add up to the statistic.
+        checkpoint_steps: for an unfinished run, the steps of the batches' checkpoints its networks came from (as
+            the checkpoints' own data give them, in order); empty for a finished run's or a scripted coordinator.
+        planned_steps: the steps each robot of that run is to run (0 where `checkpoint_steps` is empty).
+        finished_trials: of those networks, the trials' that came from finished batches instead (0 where
+            `checkpoint_steps` is empty).
     """
 
     source: str
@@ -101,12 +106,30 @@ class Inspection:
     step_discount: float
     ith_s: float
     emotion_sources: pd.DataFrame | None = None
+    checkpoint_steps: tuple[int, ...] = ()
+    planned_steps: int = 0
+    finished_trials: int = 0
+
+    @property
+    def networks_from(self) -> str:
+        """Where an unfinished run's networks came from, as a sentence; empty when not from checkpoints."""
+        if not self.checkpoint_steps:
+            return ""
+        steps = [f"{step:,}" for step in self.checkpoint_steps]
+        at = f"step {steps[0]}" if len(steps) == 1 else f"steps {', '.join(steps[:-1])} and {steps[-1]}"
+        rest = f"; {self.finished_trials} trials' from finished batches" if self.finished_trials else ""
+        return f"Networks from the checkpoints at {at} of {self.planned_steps:,} (unfinished run{rest})."
 
 
-def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray], np.ndarray, int]:
     """The run's configs (its manifest's, never today's defaults) and its controller's networks, one row per trial:
     the final ones from networks.npz, or, in a run not yet finished, those of its finished batches' parts (the same
-    layout) and of its other batches' latest checkpoints (the networks as they were there)."""
+    layout) and of its other batches' latest checkpoints (the networks as they were there).
+
+    Also returns, per trial, the step its networks were at when they came from a checkpoint (the restored batch's
+    step, from the checkpoint's data; −1 for a finished batch's), and the steps the run plans per robot (0 when no
+    checkpoint was read).
+    """
     manifest_path = run / "manifest.json"
     finished = (run / "networks.npz").is_file()
     sources = [run / "networks.npz"] if finished else sorted((run / "parts").glob("*.npz"))
@@ -123,23 +146,34 @@ def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[
     manifest = json.loads(manifest_path.read_text())
     configs = recorded_configs(manifest)
     tables = []
+    planned = 0
     for path in sources:
         with np.load(path, allow_pickle=False) as networks:
-            tables.append({key: networks[key] for key in ("hidden", "output", "controller", "trial")})
+            table = {key: networks[key] for key in ("hidden", "output", "controller", "trial")}
+        tables.append({**table, "step": np.full(len(table["trial"]), -1)})  # -1: a finished batch's
     if saved:
         from khepera_emo.runs.experiment import load_batch  # here: only an unfinished run needs the runner
 
         for path in saved:
             batch = load_batch(run, manifest, int(path.stem))
             weights = batch.coordinator.networks.get_weights()
-            tables.append({**weights, "controller": np.array(batch.controllers), "trial": np.array(batch.trials)})
+            step = np.full(len(batch.trials), batch.step)  # where the checkpoint left the batch
+            tables.append(
+                {**weights, "controller": np.array(batch.controllers), "trial": np.array(batch.trials), "step": step}
+            )
+            planned = batch.steps
     joined = {key: np.concatenate([t[key] for t in tables]) for key in tables[0]}
     rows = np.flatnonzero(joined["controller"] == controller)
     if not len(rows):
         found = sorted(set(joined["controller"].tolist()))
         raise ValueError(f"controller={controller!r}: {str(run)!r} holds networks of {found}")
     order = rows[np.argsort(joined["trial"][rows])]
-    return configs, {"hidden": joined["hidden"][order], "output": joined["output"][order]}
+    return (
+        configs,
+        {"hidden": joined["hidden"][order], "output": joined["output"][order]},
+        joined["step"][order],
+        planned,
+    )
 
 
 def inspect_run(
@@ -184,6 +218,7 @@ def inspect_run(
     name = str(source)
     scripted_source = name in COORDINATORS
     weights = None
+    checkpoint_steps, planned_steps, finished_trials = (), 0, 0
     if scripted_source:
         configs = {
             "world": world_config or WorldConfig(),
@@ -197,7 +232,10 @@ def inspect_run(
         run = pathlib.Path(source)
         if not run.is_dir():
             raise ValueError(f"source={name!r}: expected a run directory or one of {', '.join(COORDINATORS)}")
-        configs, trained = _load_run(run, controller)
+        configs, trained, trial_steps, planned_steps = _load_run(run, controller)
+        checkpoint_steps = tuple(int(step) for step in np.unique(trial_steps[trial_steps >= 0]))
+        finished_trials = int(np.count_nonzero(trial_steps < 0)) if checkpoint_steps else 0
+        planned_steps = planned_steps if checkpoint_steps else 0
         picks = np.arange(robots) % len(trained["output"])
         weights = {key: value[picks] for key, value in trained.items()}
         label = f"{run} ({controller}, {len(trained['output'])} trials)"
@@ -302,6 +340,9 @@ def inspect_run(
         step_discount=step_discount,
         ith_s=configs["emotion"].ith_s,
         emotion_sources=_emotion_sources(sources, n_steps),
+        checkpoint_steps=checkpoint_steps,
+        planned_steps=planned_steps,
+        finished_trials=finished_trials,
     )
 
 
@@ -499,6 +540,8 @@ def markdown(inspection: Inspection, situations: pd.DataFrame, returns: pd.DataF
     lines = [f"# What the robot learned: {inspection.source}", ""]
     if command:
         lines += [f"    {command}", ""]
+    if inspection.networks_from:
+        lines += [inspection.networks_from, ""]
     lines += [
         f"{inspection.robots} robots × {inspection.steps:,} steps: mean E {inspection.energy:.3f}, "
         f"{inspection.starving * 100:.1f} % of steps at E = 0, "

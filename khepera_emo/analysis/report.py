@@ -9,6 +9,7 @@ learn — each from the 95 % CI of a difference against the default margins, wit
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -165,7 +166,12 @@ RANGES = {
 FIGURE11_PAIR = ("emotional", "nonemotional")
 
 
-def figure11(periods: pd.DataFrame, path: str | os.PathLike, all_path: str | os.PathLike | None = None) -> None:
+def figure11(
+    periods: pd.DataFrame,
+    path: str | os.PathLike,
+    all_path: str | os.PathLike | None = None,
+    subtitle: str = "",
+) -> dict[pathlib.Path, str]:
     """Figure 11 as the paper draws it: each statistic per period, the emotional controller against the
     non-emotional one, the mean over trials with its 95 % CI as a band clipped to the statistic's range.
 
@@ -174,15 +180,26 @@ def figure11(periods: pd.DataFrame, path: str | os.PathLike, all_path: str | os.
         path: the PNG of the paper's pair; a run without both of them draws every controller it has here.
         all_path: where to draw every controller of the run as well (skipped when None, or when `path` already
             holds them all).
+        subtitle: added to each figure's title (e.g. `Progress.title`'s "partial: 11 of 60 periods"); none when
+            empty.
+
+    Returns:
+        Each PNG written and its title (also in the PNG's "Title" metadata).
     """
     present = list(dict.fromkeys(periods.controller))
     pair = [c for c in FIGURE11_PAIR if c in present]
     if len(pair) == len(FIGURE11_PAIR):
-        _draw_periods(periods[periods.controller.isin(pair)], path, "Figure 11: emotional vs non-emotional")
+        figures = [(path, periods[periods.controller.isin(pair)], "Figure 11: emotional vs non-emotional")]
         if all_path is not None and len(present) > len(pair):
-            _draw_periods(periods, all_path, "Figure 11, every controller")
+            figures.append((all_path, periods, "Figure 11, every controller"))
     else:
-        _draw_periods(periods, path, "Figure 11, every controller of this run")
+        figures = [(path, periods, "Figure 11, every controller of this run")]
+    titles = {}
+    for where, shown, title in figures:
+        full = f"{title}{f' — {subtitle}' if subtitle else ''} (mean over trials, shaded: 95 % CI)"
+        _draw_periods(shown, where, full)
+        titles[pathlib.Path(where)] = full
+    return titles
 
 
 def _draw_periods(periods: pd.DataFrame, path: str | os.PathLike, title: str) -> None:
@@ -203,32 +220,50 @@ def _draw_periods(periods: pd.DataFrame, path: str | os.PathLike, title: str) ->
             ax.set_ylim(bottom=0.0)
     axes[-1].set_xlabel("period")
     axes[0].legend(fontsize=7, ncol=3)
-    fig.suptitle(f"{title} (mean over trials, shaded: 95 % CI)")
+    fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, metadata={"Title": title})
 
 
-def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFrame, str]:
-    """For an unfinished run: the periods every trial has closed, and a line saying how far it got.
+@dataclasses.dataclass(frozen=True)
+class Progress:
+    """How far an unfinished run got: the periods every trial has closed, of those planned, of `period` steps."""
 
-    A finished run (or a trial directory) comes back whole, with an empty line.
+    closed: int
+    planned: int
+    period: int
+
+    @property
+    def note(self) -> str:
+        """Table 4's line on it."""
+        return (
+            f"**Partial: {100 * self.closed / self.planned:.0f} % done.** This run is unfinished: every trial has "
+            f"closed {self.closed} of its {self.planned} periods of {self.period:,} steps; this table is over the last "
+            "half of those, not over the last half of the planned run."
+        )
+
+    @property
+    def title(self) -> str:
+        """Figure 11's subtitle."""
+        return f"partial: {self.closed} of {self.planned} periods"
+
+
+def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFrame, Progress | None]:
+    """For an unfinished run: the periods every trial has closed, and how far it got.
+
+    A finished run (or a trial directory) comes back whole, with None.
     """
     manifest_path = run / "manifest.json"
     if not manifest_path.exists():
-        return periods, ""
+        return periods, None
     manifest = json.loads(manifest_path.read_text())
     # A trial directory is written whole (older ones recorded no state).
     if manifest.get("state", "finished") == "finished" or manifest.get("kind") == "trial":
-        return periods, ""
+        return periods, None
     config = manifest.get("config") or manifest["settings"]  # an experiment's, or a baseline's
     planned = config["steps"] // config["period"]
     common = int(periods.groupby(["controller", "trial"]).period.max().min())
-    note = (
-        f"**Partial: {100 * common / planned:.0f} % done.** This run is unfinished: every trial has closed {common} "
-        f"of its {planned} periods of {config['period']:,} steps; this table is over the last half of those, not "
-        "over the last half of the planned run."
-    )
-    return periods[periods.period <= common], note
+    return periods[periods.period <= common], Progress(common, planned, config["period"])
 
 
 def learner_line(run: pathlib.Path) -> str:
@@ -299,7 +334,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
     from khepera_emo.runs.experiment import load_periods  # here: the experiment imports torch and MuJoCo
 
     run = pathlib.Path(run_dir)
-    periods, partial = _closed_by_all(run, load_periods(run))
+    periods, progress = _closed_by_all(run, load_periods(run))
     if beside:
         periods = _joined(run, periods, beside)
     table = table4(periods)
@@ -310,7 +345,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             f"# Table 4 ({run.name}{sources}): last half of {int(periods.period.max())} periods, "
             "mean ± 95 % CI over trials",
             "",
-            *([partial, ""] if partial else []),
+            *([progress.note, ""] if progress else []),
             *([learned, ""] if (learned := learner_line(run)) else []),
             table4_markdown(table),
             "",
@@ -323,5 +358,5 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
         ]
     )
     (run / "table4.md").write_text(text + "\n")
-    figure11(periods, run / "figure11.png", run / "figure11_all.png")
+    figure11(periods, run / "figure11.png", run / "figure11_all.png", progress.title if progress else "")
     return text
