@@ -15,18 +15,9 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from khepera_emo.arena import paths
 
-def _models_dir() -> pathlib.Path:
-    """Where the MJCF files are: the repository's models/ beside the package (a clone, or the editable install), else
-    khepera_emo/models/ inside it (a wheel carries them there as package data: pyproject maps khepera_emo.models to
-    models/). The one place that decides it; the code hash (`runs.results`) reads it from here."""
-    package = pathlib.Path(__file__).resolve().parents[1]  # khepera_emo/ (this file is khepera_emo/arena/model.py)
-    beside, inside = package.parent / "models", package / "models"
-    found = [d for d in (beside, inside) if (d / "arena.xml").is_file() and (d / "khepera.xml").is_file()]
-    return found[0] if found else beside  # neither: the loaders' error names the repository's path
-
-
-MODELS_DIR = _models_dir()
+MODELS_DIR = paths.MODELS_DIR
 ARENA_XML = MODELS_DIR / "arena.xml"
 ROBOT_XML = MODELS_DIR / "khepera.xml"
 

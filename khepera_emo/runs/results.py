@@ -16,7 +16,7 @@ from importlib import metadata
 
 import numpy as np
 
-from khepera_emo.arena import model as model_lib
+from khepera_emo.arena import paths as arena_paths
 
 PACKAGES = ("khepera-emo", "mujoco", "dm_control", "numpy", "torch", "pandas")
 
@@ -70,7 +70,7 @@ def write_atomic(path: pathlib.Path, data: bytes) -> None:
 
 
 PACKAGE_DIR = pathlib.Path(__file__).resolve().parents[1]  # khepera_emo/ (this file is khepera_emo/runs/results.py)
-MODELS_DIR = model_lib.MODELS_DIR  # models/ beside the package (a clone) or inside it (a wheel): the arena decides
+MODELS_DIR = arena_paths.MODELS_DIR  # models/ beside the package (a clone) or inside it (a wheel): the arena decides
 
 
 def code_hash() -> str:
