@@ -196,7 +196,8 @@ def figure11(
         figures = [(path, periods, "Figure 11, every controller of this run")]
     titles = {}
     for where, shown, title in figures:
-        full = f"{title}{f' — {subtitle}' if subtitle else ''} (mean over trials, shaded: 95 % CI)"
+        # Two lines: at 8 inches wide one line cuts off a title that carries the subtitle.
+        full = f"{title}{f' — {subtitle}' if subtitle else ''}\n(mean over trials, shaded: 95 % CI)"
         _draw_periods(shown, where, full)
         titles[pathlib.Path(where)] = full
     return titles
