@@ -114,7 +114,9 @@ def experiment(
     ),
     trials: int = typer.Option(None, help="trials per controller (default: the preset's)"),
     steps: int = typer.Option(None, help="control steps per trial (default: the preset's)"),
-    period: int = typer.Option(None, help="steps per statistics period (default: the preset's)"),
+    period: int = typer.Option(
+        None, help="steps per statistics period (default: the preset's; with --steps, steps / 60, a multiple of 100)"
+    ),
     seed: int = typer.Option(None, help="the seed every robot's streams are spawned from (default: the preset's, 1)"),
     out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
