@@ -6,9 +6,9 @@ The baseline is `results/paper-v2/` itself: its non-emotional reinforcement tria
 learner's step size 0.3, on the same robots (robot id = controller stream id × 100,000 + trial, so the same start
 poses, noise and initial weights) as the runs here, which change only `controller.learning_rate`. A run here with
 step size 0.3 would repeat paper-v2's rows bit for bit (checked on 2 trials × 50,000 steps, README). Every
-comparison is therefore paired by trial. Reads each run's `periods.csv` and manifest; the runs here closed a period
-every 25,000 steps (the CLI's default for `--steps 1500000`: 60 periods), so each pair of their periods is merged
-into one of paper-v2's 50,000 steps (means of equal-length periods; counts summed).
+comparison is therefore paired by trial. Reads each run's `periods.csv` and manifest; the two 1,500,000-step runs
+closed a period every 25,000 steps (the CLI's default for `--steps` without `--period`: steps / 60), so each pair of
+their periods is merged into one of 50,000 (means of equal-length periods; counts summed).
 """
 
 from __future__ import annotations
@@ -23,16 +23,19 @@ from scipy import stats
 HERE = pathlib.Path(__file__).resolve().parent
 CONTROLLER = "nonemotional-reinforcement"
 TRIALS = 20
-RUNS = {  # step size → periods.csv
-    0.3: HERE.parent / "paper-v2" / "periods.csv",
-    0.1: HERE / "lr-0.1" / "periods.csv",
-    0.03: HERE / "lr-0.03" / "periods.csv",
+RUNS = {  # label → (step size, periods.csv)
+    "0.3 (paper-v2)": (0.3, HERE.parent / "paper-v2" / "periods.csv"),
+    "0.1": (0.1, HERE / "lr-0.1-3m" / "periods.csv"),
+    "0.03": (0.03, HERE / "lr-0.03" / "periods.csv"),
 }
+REPEAT = ("0.1", HERE / "lr-0.1" / "periods.csv")  # the same trials to 1,500,000 steps, periods of 25,000
 PERIOD = 50_000  # steps per period of every table here, paper-v2's
 COUNTS = ("triggers_dominant",)  # columns that are counts per period (summed when periods merge); the rest are means
 BLOCK = 6  # periods per block of the table (300,000 steps)
 PEAK = range(7, 13)  # paper-v2's peak block for this controller (periods 7–12)
-LATE = range(25, 31)  # the last block both reach (periods 25–30)
+LATE = range(25, 31)  # the last block every run reaches (periods 25–30)
+START = range(1, 7)  # the first tenth of a 60-period run, as the verdicts' "start"
+LAST_HALF = range(31, 61)
 ROWS = (  # (periods.csv column, label, decimals)
     ("emotion", "emotion", 3),
     ("energy", "energy", 3),
@@ -62,47 +65,72 @@ def _per_trial(periods: pd.DataFrame, column: str, span: range) -> pd.Series:
     return periods[periods.period.isin(span)].groupby("trial")[column].mean()
 
 
+def _cells(values: list[float], decimals: int, signed: bool) -> str:
+    return " | ".join("—" if np.isnan(v) else f"{v:+.{decimals}f}" if signed else f"{v:.{decimals}f}" for v in values)
+
+
 def main() -> None:
     """Prints the comparison as Markdown."""
-    runs = {lr: _load(path) for lr, path in RUNS.items()}
-    reached = min(int(periods.period.max()) for periods in runs.values())
-    runs = {lr: periods[periods.period <= reached] for lr, periods in runs.items()}
-    blocks = [range(start, min(start + BLOCK, reached + 1)) for start in range(1, reached + 1, BLOCK)]
-    print(f"# Drift study: the non-emotional reinforcement controller, {TRIALS} trials, periods 1–{reached}\n")
-    print("Means over trials of each block of periods (50,000 steps each); step size 0.3 is paper-v2's.\n")
+    runs = {label: _load(path) for label, (_, path) in RUNS.items()}
+    longest = max(int(periods.period.max()) for periods in runs.values())
+    blocks = [range(start, start + BLOCK) for start in range(1, longest + 1, BLOCK)]
+    print(f"# Drift study: the non-emotional reinforcement controller, {TRIALS} trials, by step size\n")
+    print(
+        "Means over trials of each block of six periods of 50,000 steps (— where a run did not reach it); "
+        "0.3 is the default learner's step size, and its rows are paper-v2's same trials.\n"
+    )
     header = " | ".join(f"{b.start}–{b.stop - 1}" for b in blocks)
     for column, label, decimals in ROWS:
         print(f"**{label}**\n\n| step size | {header} |\n|---|{'---|' * len(blocks)}")
-        for lr, periods in runs.items():
-            cells = [periods[periods.period.isin(b)][column].mean() for b in blocks]
-            print(
-                f"| {lr} | "
-                + " | ".join(f"{c:+.{decimals}f}" if column == "emotion" else f"{c:.{decimals}f}" for c in cells)
-                + " |"
-            )
+        for name, periods in runs.items():
+            means = [periods[periods.period.isin(b)][column].mean() for b in blocks]
+            print(f"| {name} | {_cells(means, decimals, column == 'emotion')} |")
         print()
+    base = runs["0.3 (paper-v2)"]
     print(
-        "**Does the emotion come undone?** Per trial, periods 25–30 minus periods 7–12 (paired t-test over trials), "
-        "and periods 25–30 against paper-v2's same trials (paired):\n"
+        "**Does the emotion come undone?** Per trial, periods 25–30 minus periods 7–12 (paper-v2's peak; paired "
+        "t-test over trials), and periods 25–30 against paper-v2's same trials (paired):\n"
     )
-    print("| step size | peak 7–12 | late 25–30 | late − peak | p (late = peak) | late − paper-v2's late | p |")
+    print("| step size | 7–12 | 25–30 | 25–30 − 7–12 | p | 25–30 − paper-v2's | p |")
     print("|---|---|---|---|---|---|---|")
-    base_late = _per_trial(runs[0.3], "emotion", LATE)
-    for lr, periods in runs.items():
+    for name, periods in runs.items():
         peak, late = _per_trial(periods, "emotion", PEAK), _per_trial(periods, "emotion", LATE)
-        drop = stats.ttest_rel(late, peak)
-        versus = stats.ttest_rel(late, base_late) if lr != 0.3 else None
-        versus_cells = "— | —" if versus is None else f"{(late - base_late).mean():+.3f} | {versus.pvalue:.3g}"
+        versus = "— | —"
+        if periods is not base:
+            other = _per_trial(base, "emotion", LATE)
+            versus = f"{(late - other).mean():+.3f} | {stats.ttest_rel(late, other).pvalue:.2g}"
         print(
-            f"| {lr} | {peak.mean():+.3f} | {late.mean():+.3f} | {(late - peak).mean():+.3f} | "
-            f"{drop.pvalue:.3g} | {versus_cells} |"
+            f"| {name} | {peak.mean():+.3f} | {late.mean():+.3f} | {(late - peak).mean():+.3f} | "
+            f"{stats.ttest_rel(late, peak).pvalue:.2g} | {versus} |"
         )
-    print()
-    spread = {lr: np.std(_per_trial(p, "emotion", LATE), ddof=1) for lr, p in runs.items()}
     print(
-        "Standard deviation over trials of the late block's emotion: "
-        + ", ".join(f"{lr}: {s:.3f}" for lr, s in spread.items())
-        + "."
+        "\n**The verdict's test at 3,000,000 steps** (runs that reached period 60): the last half (periods 31–60) "
+        "against the first tenth (1–6), Welch one-sided as in `learns its objective`, and against paper-v2's "
+        "same trials (paired, two-sided):\n"
+    )
+    print("| step size | first tenth | last half | last half − first tenth | p | last half − paper-v2's | p |")
+    print("|---|---|---|---|---|---|---|")
+    for name, periods in runs.items():
+        if periods.period.max() < LAST_HALF.stop - 1:
+            continue
+        start, half = _per_trial(periods, "emotion", START), _per_trial(periods, "emotion", LAST_HALF)
+        welch = stats.ttest_ind(half, start, equal_var=False, alternative="greater")
+        versus = "— | —"
+        if periods is not base:
+            other = _per_trial(base, "emotion", LAST_HALF)
+            versus = f"{(half - other).mean():+.3f} | {stats.ttest_rel(half, other).pvalue:.2g}"
+        print(
+            f"| {name} | {start.mean():+.3f} | {half.mean():+.3f} | {half.mean() - start.mean():+.3f} | "
+            f"{welch.pvalue:.2g} | {versus} |"
+        )
+    repeat = _load(REPEAT[1])
+    again = runs[REPEAT[0]]
+    joined = repeat.merge(again, on=["trial", "period"], suffixes=("", "_3m"))
+    gap = max(float((joined[c] - joined[c + "_3m"]).abs().max()) for c, _, _ in ROWS)
+    print(
+        f"\nThe 1,500,000-step run at 0.1 (`lr-0.1/`, periods of 25,000 merged in pairs) against the first "
+        f"{int(joined.period.max())} periods of the 3,000,000-step one, the same robots: the largest difference in "
+        f"any column above is {gap:.2g} (the same trajectories; a difference is rounding in the merge)."
     )
 
 
