@@ -2,7 +2,8 @@
 
 The networks run only on trigger steps (0.5–3 % of steps, SPEC §8), batched over the robots triggered on a step.
 This times one ``values()`` + one ``update()`` call, the separate calls, and the whole of SPEC §7's trigger
-(``QNetworks.trigger``: values, update, values, select), for M = 1, 10, 75 triggered robots out of N = 150,
+(``QNetworks.trigger``: values, update, values, select) with the default learner (whose trigger also replays four
+stored transitions) and with the paper-literal learner (none), for M = 1, 10, 75 triggered robots out of N = 150,
 with torch on one thread (one worker process per core). Run::
 
     .venv/bin/python benchmarks/bench_qnetworks.py
@@ -17,6 +18,7 @@ import numpy as np
 import torch
 from common import us_per_call
 
+from khepera_emo.config import LITERAL_LEARNER, learner_config
 from khepera_emo.qnetworks import QNetworks, select
 
 N = 150
@@ -39,7 +41,8 @@ def run() -> list[dict]:
         rng = np.random.default_rng(0)
         rows = []
         for m in SIZES:
-            q = QNetworks(N, seed=0)
+            q = QNetworks(N, seed=0)  # the default learner
+            literal = QNetworks(N, seed=0, config=learner_config(LITERAL_LEARNER))
             robots = np.sort(rng.choice(N, size=m, replace=False))
             states, prev_states = rng.random((m, 8)), rng.random((m, 8))
             behaviours = rng.integers(0, 3, m)
@@ -59,6 +62,9 @@ def run() -> list[dict]:
                 "select": lambda qv=q_values, u=uniforms: select(qv, u, 0.1),
                 "trigger (SPEC §7)": functools.partial(
                     q.trigger, robots, states, rewards, uniforms, prev_states, behaviours
+                ),
+                "trigger, paper-literal learner": functools.partial(
+                    literal.trigger, robots, states, rewards, uniforms, prev_states, behaviours
                 ),
             }
             for name, fn in cases.items():
