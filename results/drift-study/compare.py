@@ -1,4 +1,4 @@
-"""Does a smaller step size keep the non-emotional reinforcement controller's learning from coming undone?
+"""Does a smaller step size keep learning from coming undone in the two controllers of paper-v2 that drift?
 
     .venv/bin/python results/drift-study/compare.py > results/drift-study/compare.md
     .venv/bin/python results/drift-study/compare.py nonemotional-perception > results/drift-study/compare-perception.md
@@ -78,7 +78,7 @@ def _per_trial(periods: pd.DataFrame, column: str, span: range) -> pd.Series:
 
 
 def _versus(periods: pd.DataFrame, base: pd.DataFrame, span: range) -> str:
-    """ "Δ | p" of a run's per-trial emotion over `span` against paper-v2's same trials (paired t-test)."""
+    """The "Δ | p" cells of a run's per-trial emotion over `span` against paper-v2's same trials (paired t-test)."""
     if periods is base:
         return "— | —"
     mine, theirs = _per_trial(periods, "emotion", span), _per_trial(base, "emotion", span)
