@@ -4,13 +4,13 @@
     .venv/bin/python results/drift-study/compare.py nonemotional-perception > results/drift-study/compare-perception.md
 
 The baseline is `results/paper-v2/` itself: its trials 0–19 of the controller studied (non-emotional reinforcement,
-or perception when named) ran with the default
-learner's step size 0.3, on the same robots (robot id = controller stream id × 100,000 + trial, so the same start
-poses, noise and initial weights) as the runs here, which change only `controller.learning_rate`. A run here with
-step size 0.3 would repeat paper-v2's rows bit for bit (checked on 2 trials × 50,000 steps, README). Every
-comparison is therefore paired by trial. Reads each run's `periods.csv` and manifest; the two 1,500,000-step runs
-closed a period every 25,000 steps (the CLI's default for `--steps` without `--period`: steps / 60), so each pair of
-their periods is merged into one of 50,000 (means of equal-length periods; counts summed).
+or perception when named) ran with the default learner's step size 0.3, on the same robots (robot id = controller
+stream id × 100,000 + trial, so the same start poses, noise and initial weights) as the runs here, which change only
+`controller.learning_rate`. A run here with step size 0.3 would repeat paper-v2's rows bit for bit (checked on 2
+trials × 50,000 steps, README). Every comparison is therefore paired by trial. Reads each run's `periods.csv` and
+manifest; the two 1,500,000-step runs closed a period every 25,000 steps (the CLI's default for `--steps` without
+`--period`: steps / 60), so each pair of their periods is merged into one of 50,000 (means of equal-length periods;
+counts summed).
 """
 
 from __future__ import annotations
