@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= disable
 
-.PHONY: run test lint bench setup clean browser
+.PHONY: run test lint bench setup clean browser notebooks
 
 setup: $(STAMP)
 
@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,notebooks,cluster,gym]"
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,notebooks,cluster,gym,fit]"
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -34,6 +34,15 @@ browser:
 test: lint browser
 	$(PY) -m pytest -q -n 2 -m "not slow"
 	$(PY) -m pytest -q -n 2 --dist loadfile -m slow
+
+# Executes the three notebooks (jupytext source → an executed .ipynb beside it, ignored by git); their inputs default to
+# committed runs (results/paper-v2, results/paper) and a log that `make notebooks` records first (runs/run.mcap).
+notebooks: $(STAMP)
+	test -f runs/run.mcap || $(VENV)/bin/khepera-emo record --steps 3000 --out runs/run.mcap
+	KHEPERA_LOG=runs/run.mcap $(VENV)/bin/jupytext --to ipynb --execute notebooks/emotion_traces.py
+	KHEPERA_RUN=results/paper-v2 $(VENV)/bin/jupytext --to ipynb --execute notebooks/learning_curves.py
+	$(VENV)/bin/jupytext --to ipynb --execute notebooks/inspection.py
+	@echo "executed: notebooks/*.ipynb (open them with: .venv/bin/jupyter lab notebooks/)"
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py

@@ -78,6 +78,7 @@ _SCALARS = (
     "seek_avoid",
     "wall_side",
     "wall_target",
+    "wall_speed",
 )
 # Their indices (prefixed: the kernels' globals share one namespace with Phase's _LOOK … _DONE).
 (
@@ -92,6 +93,7 @@ _SCALARS = (
     _P_SEEK_AVOID,
     _P_WALL_SIDE,
     _P_WALL_TARGET,
+    _P_WALL_SPEED,
 ) = range(len(_SCALARS))
 
 
@@ -344,6 +346,7 @@ def _act(
             for j in range(N_READINGS):
                 total += weights[k, j] * units[j]
             terms[k] = total * _READING_QUANTUM
+        speed = 1.0  # the share of its commands a behaviour drives at (wall following along a wall: wall_speed)
         if behaviour[r] == SEEK_LIGHT:
             # Each term of the steering law over the total of its readings.
             per_total = 1.0 / max(terms[_SEEK_TOTAL], _TINY)
@@ -369,11 +372,18 @@ def _act(
                 p[_P_WALL_SIDE] * p[_P_WALL_TARGET] - (terms[_WALL_MEAN] + side * terms[_WALL_DIFFERENCE])
             )  # u_left/right
             forward = max(1.0 - terms[_WALL_SLOWING], 0.0)
+            if side != 0.0:
+                speed = p[_P_WALL_SPEED]
         # Both wheels divided by max(1, |fwd| + |turn|), which keeps them in [−1, 1] and their ratio (the curve).
         # The sum and difference come first, then one division each: rounding cannot then take a wheel past ±1.
         size = max(abs(forward) + abs(turn), 1.0)
         wheels[r, 0] = (forward - turn) / size
         wheels[r, 1] = (forward + turn) / size
+        # Along a wall (one seen by the six front sensors) wall following goes at wall_speed of its commands; with no
+        # wall in sight at full speed (SPEC §6). The default 1 multiplies by 1: the commands of before, bit for bit.
+        if speed != 1.0:
+            wheels[r, 0] = wheels[r, 0] * speed
+            wheels[r, 1] = wheels[r, 1] * speed
 
 
 def _behaviour(

@@ -12,7 +12,9 @@ import numpy as np  # noqa: E402
 import typer  # noqa: E402
 
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
-from khepera_emo.usage import fail  # noqa: E402
+from khepera_emo.controllers import CONTROLLERS  # noqa: E402
+from khepera_emo.usage import as_typed, fail  # noqa: E402
+from khepera_emo.worlds import DEFAULT_WORLD, WORLDS  # noqa: E402
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__, rich_markup_mode=None)
 
@@ -22,10 +24,22 @@ def main() -> None:
     """Gadanho & Hallam (2001), Robot Learning Driven by Emotions, in MuJoCo and dm_control."""
 
 
+CONTROLLER_NAMES = " | ".join(CONTROLLERS)
+WORLD_HELP = (
+    f"the world: {' | '.join(WORLDS)} (default: SPEC's rule for the values the paper does not give, "
+    "docs/departures.md; a fitted world: item 22 there)"
+)
 LEARNER_HELP = (
     f"the learner: {' | '.join(LEARNERS)} (linear-replay: the learning study's; paper-literal: the paper's as "
     "printed); --set controller.<field> changes single fields on top"
 )
+
+
+def check_world_option(world: str) -> str:
+    """`--world`'s value, or one line naming it and the valid names (exit 2)."""
+    if world not in WORLDS:
+        fail(f"--world={world!r}: expected one of {', '.join(WORLDS)}")
+    return world
 
 
 def check_learner_option(learner: str) -> str:
@@ -54,7 +68,7 @@ def _run_then_point_to_report(start: Callable[[], Any], written: str = "", besid
     typer.echo(f"finished: {run}{written}; next: khepera-emo report {run}{beside}")
 
 
-@app.command()
+@app.command(short_help="A few seconds' look: a scripted forager through make_env().")
 def demo(
     steps: int = typer.Option(6000, help="control steps of 50 ms"),
     seed: int = typer.Option(0, help="seed of the robot's random streams"),
@@ -76,17 +90,22 @@ def demo(
     typer.echo(f"  alive: {rollout.alive}; final position {np.round(rollout.xy, 3).tolist()} m")
 
 
-@app.command()
+@app.command(short_help="Learning trials in one batch: periods.csv and the networks.")
 def trial(
     controller: list[str] = typer.Option(  # noqa: B008
-        ["emotional"], help="controller name(s), or 'all' for the five of Table 3; repeat for several"
+        ["emotional"], help=f"the controller: {CONTROLLER_NAMES}, or all (the five of Table 3); repeat for several"
     ),
-    steps: int = typer.Option(200_000, help="control steps per trial"),
+    steps: int = typer.Option(200_000, help="control steps per trial (a multiple of 100)"),
     trials: int = typer.Option(1, help="trials per controller"),
-    period: int = typer.Option(50_000, help="steps per statistics period (a multiple of 100 dividing --steps)"),
+    period: int = typer.Option(
+        None,
+        help="steps per statistics period, a multiple of 100 dividing --steps (default: the one closest to "
+        "steps / 60, 4,000 for 200,000 steps)",
+    ),
     seed: int = typer.Option(1, help="the seed every robot's streams are spawned from"),
     out: str = typer.Option("runs/trial", help="directory to write periods.csv, networks.npz, manifest.json"),
     learner: str = typer.Option(DEFAULT_LEARNER, help=LEARNER_HELP),
+    world: str = typer.Option(DEFAULT_WORLD, help=WORLD_HELP),
 ) -> None:
     """Runs learning trials through the batched runner and writes per-period statistics and the networks."""
     from tqdm import tqdm
@@ -95,35 +114,76 @@ def trial(
     from khepera_emo.runs.trial import run_trials
 
     check_learner_option(learner)
+    check_world_option(world)
     with tqdm(total=steps, unit="step", disable=None) as bar:
         try:
-            result = run_trials(controller, steps, trials, period, seed, out, progress=bar.update, learner=learner)
+            result = run_trials(
+                controller, steps, trials, period, seed, out, progress=bar.update, learner=learner, world=world
+            )
         except (OSError, ValueError) as error:
             fail(str(error))
     table = last_half_means(result.periods)
-    typer.echo(f"last-half means over {trials} trial(s) of {steps} steps (periods of {min(period, steps)}):")
+    period = int(result.periods["period"].max())
+    typer.echo(f"last-half means over {trials} trial(s) of {steps} steps ({period} periods of {steps // period}):")
     typer.echo(table.to_string(float_format=lambda v: f"{v:.3f}"))
     typer.echo(f"written to {out}/")
 
 
-@app.command()
+def _presets_have(field: str) -> str:
+    """Each preset's value of an ExperimentConfig field, for a help: "paper 30, quick 6, smoke 2, tiny 1", or the one
+    value they share."""
+    from khepera_emo.controllers import PAPER_CONTROLLERS
+    from khepera_emo.runs.experiment_config import PRESETS, WITH_RANDOMS
+
+    def shown(value: Any) -> str:
+        if isinstance(value, int):
+            return f"{value:,}"
+        named = {PAPER_CONTROLLERS: "Table 3's five", WITH_RANDOMS: "Table 3's five and both randoms"}
+        return named.get(tuple(value), ", ".join(value))
+
+    values = {name: shown(getattr(config, field)) for name, config in PRESETS.items()}
+    if len(set(values.values())) == 1:
+        return next(iter(values.values()))
+    return "; ".join(f"{name} {value}" for name, value in values.items())
+
+
+PRESETS_HAVE = {
+    field: _presets_have(field) for field in ("controllers", "trials", "steps", "period", "seed", "max_batch")
+}
+# The fields of ExperimentConfig that experiment's options set: an error about one names the option (`--steps=-5`).
+EXPERIMENT_OPTIONS = ("controllers", "trials", "steps", "period", "seed", "workers", "max_batch", "learner", "world")
+
+
+@app.command(short_help="The paper's experiment, or a preset of it; resumable.")
 def experiment(
-    preset: str = typer.Option("quick", help="paper | quick | smoke | tiny"),
+    preset: str = typer.Option("quick", help="paper | quick | quick-all | smoke | tiny"),
     controllers: list[str] = typer.Option(  # noqa: B008
-        None, "--controllers", help="controllers to compare, repeat for several (default: the preset's)"
+        None,
+        "--controllers",
+        help=f"controllers to compare, repeat for several: {CONTROLLER_NAMES} (default: the preset's: "
+        f"{PRESETS_HAVE['controllers']})",
     ),
-    trials: int = typer.Option(None, help="trials per controller (default: the preset's)"),
-    steps: int = typer.Option(None, help="control steps per trial (default: the preset's)"),
+    trials: int = typer.Option(None, help=f"trials per controller (default: the preset's: {PRESETS_HAVE['trials']})"),
+    steps: int = typer.Option(
+        None, help=f"control steps per trial, a multiple of 100 (default: the preset's: {PRESETS_HAVE['steps']})"
+    ),
     period: int = typer.Option(
-        None, help="steps per statistics period (default: the preset's; with --steps, steps / 60, a multiple of 100)"
+        None,
+        help=f"steps per statistics period, a multiple of 100 dividing the steps (default: the preset's: "
+        f"{PRESETS_HAVE['period']}; with --steps, the one closest to steps / 60: 20,000 for 1,000,000)",
     ),
-    seed: int = typer.Option(None, help="the seed every robot's streams are spawned from (default: the preset's, 1)"),
+    seed: int = typer.Option(
+        None, help=f"the seed every robot's streams are spawned from (default: {PRESETS_HAVE['seed']})"
+    ),
     out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
     workers: int = typer.Option(None, help="worker processes (default: one per core)"),
-    max_batch: int = typer.Option(None, help="the most robots stepped together in one batch (default: 75)"),
+    max_batch: int = typer.Option(
+        None, help=f"the most robots stepped together in one batch (default: {PRESETS_HAVE['max_batch']})"
+    ),
     learner: str = typer.Option(None, help=LEARNER_HELP + f" (default: {DEFAULT_LEARNER})"),
+    world: str = typer.Option(None, help=WORLD_HELP + f" (default: {DEFAULT_WORLD})"),
     set_: list[str] = typer.Option(  # noqa: B008
         None,
         "--set",
@@ -144,6 +204,7 @@ def experiment(
     from khepera_emo.runs import experiment as experiment_lib
     from khepera_emo.runs import experiment_config as experiment_config_lib
     from khepera_emo.runs import overrides as overrides_lib
+    from khepera_emo.runs.periods import default_period
 
     if backend not in ("local", "ray"):
         fail(f"--backend={backend!r}: expected local or ray")
@@ -162,15 +223,16 @@ def experiment(
                 "max_batch": max_batch,
                 "controllers": tuple(controllers) if controllers else None,
                 "learner": check_learner_option(learner) if learner is not None else None,
+                "world": check_world_option(world) if world is not None else None,
                 "overrides": tuple(overrides_lib.parse_override(text) for text in set_) if set_ else None,
             }.items()
             if value is not None
         }
         if "steps" in changes and "period" not in changes:
-            changes["period"] = max(100, changes["steps"] // 60 // 100 * 100)
+            changes["period"] = default_period(changes["steps"])
         config = dataclasses.replace(config, **changes)
     except ValueError as error:
-        fail(str(error))
+        fail(as_typed(error, EXPERIMENT_OPTIONS))
     directory = resume or out or f"runs/{preset}"
     _run_then_point_to_report(
         lambda: experiment_lib.run_experiment(
@@ -186,7 +248,7 @@ def experiment(
     )
 
 
-@app.command()
+@app.command(short_help="A Stable-Baselines3 agent on Coordinate-v0.")
 def baseline(
     algo: str = typer.Option(..., help="the Stable-Baselines3 agent: dqn | ppo"),
     steps: int = typer.Option(500_000, help="simulator (control) steps per trial"),
@@ -251,7 +313,7 @@ def baseline(
     )
 
 
-@app.command()
+@app.command(short_help="Table 4 beside the paper's, the verdicts, Figure 11.")
 def report(
     run_dir: str = typer.Argument(..., help="a finished run directory"),
     beside: list[str] = typer.Option(  # noqa: B008
@@ -282,7 +344,7 @@ def report(
     typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png (and figure11_all.png)")
 
 
-@app.command()
+@app.command(short_help="Every setting of a sweep file, in one worker pool.")
 def sweep(
     sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/runs/sweep.py)"),
     out: str = typer.Option(None, help="the sweep directory (default: runs/sweep)"),
@@ -329,9 +391,11 @@ def sweep(
     )
 
 
-@app.command()
+@app.command(short_help="The food budget: the oracle and random at the triggers.")
 def budget(
-    oracle_robots: int = typer.Option(30, help="robots driven by the oracle (SPEC §2 condition (4): at least 30)"),
+    oracle_robots: int = typer.Option(
+        30, help="robots driven by the oracle (condition (4) of docs/model.md §2: at least 30)"
+    ),
     random_robots: int = typer.Option(10, help="robots driven by the random coordinator at the same triggers"),
     steps: int = typer.Option(150_000, help="control steps per robot (condition (4): at least 150,000)"),
     period: int = typer.Option(25_000, help="steps per period of the deaths and energy by period"),
@@ -344,8 +408,9 @@ def budget(
     out: str = typer.Option(..., help="directory for budget.json and budget.md"),
     set_: list[str] = typer.Option(None, "--set", help="world.field=value overrides (JSON value)"),  # noqa: B008
     learner: str = typer.Option(DEFAULT_LEARNER, help=f"whose triggering and behaviour memory: {' | '.join(LEARNERS)}"),
+    world: str = typer.Option(DEFAULT_WORLD, help=WORLD_HELP),
 ) -> None:
-    """SPEC §2's conditions (4) and (5): the privileged oracle and the random coordinator, deaths by period."""
+    """The food budget's conditions (4) and (5) (docs/model.md §2): the privileged oracle and the random coordinator."""
     import pathlib
     import shlex
     import sys
@@ -365,31 +430,35 @@ def budget(
         overrides = tuple(overrides_lib.parse_override(text) for text in set_ or ())
         if any(not key.startswith("world.") for key, _ in overrides):
             raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
-        configs = overrides_lib.section_configs(overrides, check_learner_option(learner))
-        world = configs["world"]
+        configs = overrides_lib.section_configs(overrides, check_learner_option(learner), check_world_option(world))
+        world_config = configs["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
             budgets = budget_lib.run_at_triggers(
                 oracle_robots,
                 random_robots,
                 steps,
                 seed,
-                world,
+                world_config,
                 oracle=scripted.Oracle(eat_below, search_below),
                 every_step=every_step,
                 period=period,
                 progress=bar.update,
                 controller_config=configs["controller"],
+                emotion_config=configs["emotion"],
+                behaviour_config=configs["behaviour"],
             )
     except ValueError as error:
         fail(str(error))
     command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
     directory = pathlib.Path(out)
     oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
-    budget_lib.write_budget(directory, budgets, command=command, world=world, oracle=oracle, seed=seed, learner=learner)
+    budget_lib.write_budget(
+        directory, budgets, command=command, world=world_config, oracle=oracle, seed=seed, learner=learner
+    )
     typer.echo((directory / "budget.md").read_text())
 
 
-@app.command()
+@app.command(short_help="What a robot learned: choices and values per situation.")
 def inspect(
     source: str = typer.Argument(..., help="a run directory, or a scripted coordinator: oracle | random | eps-oracle"),
     out: str = typer.Option(
@@ -409,6 +478,10 @@ def inspect(
         f"{DEFAULT_LEARNER}; a run directory's own is always used)",
     ),
     set_: list[str] = typer.Option(None, "--set", help="a scripted coordinator's configs: section.field=value"),  # noqa: B008
+    world: str = typer.Option(
+        None,
+        help=f"a scripted coordinator's world: {' | '.join(WORLDS)} (default: {DEFAULT_WORLD}; a run's is its own)",
+    ),
     force: bool = typer.Option(False, help="replace an existing --out"),
 ) -> None:
     """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
@@ -427,6 +500,9 @@ def inspect(
         fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
     if learner is not None and not scripted_source:
         fail("--learner: a run directory's own learner is used; --learner is for a scripted coordinator")
+    if world is not None and not scripted_source:
+        fail("--world: a run directory's own world is used; --world is for a scripted coordinator")
+    world = check_world_option(world or DEFAULT_WORLD)
     learner = check_learner_option(learner or DEFAULT_LEARNER)
     # Never into the source (a committed run directory): runs/inspect-NAME unless told, and never over what is there.
     name = source if scripted_source else pathlib.Path(source).resolve().name
@@ -436,8 +512,12 @@ def inspect(
             results.fresh_out(directory, force, resumable=False)
         except FileExistsError as error:
             fail(str(error))
+    from tqdm import tqdm
+
     try:
-        configs = overrides_lib.section_configs(tuple(overrides_lib.parse_override(t) for t in set_ or ()), learner)
+        overrides = tuple(overrides_lib.parse_override(t) for t in set_ or ())
+        configs = overrides_lib.section_configs(overrides, learner, world)
+        bar = tqdm(total=steps, unit="step", desc=f"inspect {name}", disable=None)
         result = inspection.inspect_run(
             source if scripted_source else pathlib.Path(source),
             robots=robots,
@@ -450,12 +530,15 @@ def inspect(
             controller_config=configs["controller"],
             emotion_config=configs["emotion"],
             behaviour_config=configs["behaviour"],
+            progress=bar.update,
         )
+        bar.close()
     except (FileNotFoundError, ValueError) as error:
-        fail(str(error))
+        fail(as_typed(error, ("robots", "steps", "seed", "controller", "epsilon")))
     command = shlex.join(["khepera-emo", "inspect", *sys.argv[2:]])
     directory = inspection.write_inspection(result, directory, command)
     typer.echo((directory / "inspect.md").read_text())
+    typer.echo(f"written: {directory}/inspect.md and the tables and figures beside it")
 
 
 def _register_media_commands() -> None:

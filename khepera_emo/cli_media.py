@@ -14,11 +14,13 @@ import warnings
 import typer
 
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS
+from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.usage import fail
+from khepera_emo.worlds import DEFAULT_WORLD, WORLDS
 
 
 def record(
-    controller: str = typer.Option("emotional", help="controller name (see `khepera-emo trial --help`)"),
+    controller: str = typer.Option("emotional", help=f"the controller: {' | '.join(CONTROLLERS)}"),
     from_run: str | None = typer.Option(
         None, "--from-run", help="start from a trained trial's networks: a run directory (`khepera-emo trial --out`)"
     ),
@@ -29,9 +31,11 @@ def record(
     learner: str = typer.Option(
         None, help=f"the learner: {' | '.join(LEARNERS)} (default: {DEFAULT_LEARNER}; with --from-run, the run's)"
     ),
+    world: str = typer.Option(
+        None, help=f"the world: {' | '.join(WORLDS)} (default: {DEFAULT_WORLD}; with --from-run, the run's)"
+    ),
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
-    from khepera_emo.controllers import CONTROLLERS
     from khepera_emo.media import recording
     from khepera_emo.runs import overrides, results
 
@@ -43,10 +47,12 @@ def record(
         fail(f"--seed={seed}: expected a non-negative integer")
     if learner is not None and learner not in LEARNERS:
         fail(f"--learner={learner!r}: expected one of {', '.join(LEARNERS)}")
+    if world is not None and world not in WORLDS:
+        fail(f"--world={world!r}: expected one of {', '.join(WORLDS)}")
     weights, source = None, None
     if from_run is not None:
-        if learner is not None:
-            fail("--learner: with --from-run the run's own learner and configs are used")
+        if learner is not None or world is not None:
+            fail("--learner, --world: with --from-run the run's own learner, world and configs are used")
         try:
             weights = results.trained_weights(from_run, controller, trial)
             configs, learner = overrides.run_configs(from_run)
@@ -58,7 +64,7 @@ def record(
         fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
     else:
         learner = learner or DEFAULT_LEARNER
-        configs = overrides.section_configs((), learner)
+        configs = overrides.section_configs((), learner, world or DEFAULT_WORLD)
     from tqdm import tqdm
 
     try:
@@ -136,5 +142,5 @@ def replay(
 
 def register(app: typer.Typer) -> None:
     """Adds the `record` and `replay` commands to the `khepera-emo` app."""
-    app.command()(record)
-    app.command()(replay)
+    app.command(short_help="One robot's run, every step, to an MCAP log for Foxglove.")(record)
+    app.command(short_help="A log replayed in meshcat: live, or one HTML page.")(replay)

@@ -41,7 +41,7 @@ TARGETS = ("trigger", "smdp")  # Q-learning targets per trigger (SPEC §7 as wri
 EMPTY_BATTERY = ("recharge", "stay")  # what an empty battery does (SPEC §2: ours; the paper has no deaths)
 # Beyond the paper (docs/departures.md): switches whose first value is the paper's model.
 SMELL_SATIETY = ("none", "hunger", "below")  # how a fed robot feels an open window's smell
-HUNGER_SHAPES = ("linear", "squared", "below")  # how the hunger feeling follows the battery
+HUNGER_SHAPES = ("linear", "squared", "below", "power")  # how the hunger feeling follows the battery
 EVENT_TESTS = ("mean", "trend")  # test (b) of event triggering: against the record's mean, or its linear trend
 TABLE2_DEPENDENCIES = (
     # hunger pain  restl. temp.  eating smell  warmth prox.
@@ -112,7 +112,10 @@ class WorldConfig:
         still_threshold: the centre moved less than this in a step counts as standing still, m [chosen: 0.5 mm].
         restlessness_up: restlessness gained per still step [chosen: 0.005].
         restlessness_down: restlessness lost per moving step [chosen: 0.01].
-        temperature_rate: T ← T + rate · (u − T) per step [chosen: 0.01].
+        temperature_rate: T ← T + rate · (min(1, temperature_gain · u) − T) per step [chosen: 0.01].
+        temperature_gain: the motor usage at which temperature saturates is 1 / this: the temperature sensation
+            tends to min(1, gain · u) [chosen: 1, temperature follows u itself; a free constant of the fitted world,
+            docs/departures.md item 22].
         start_clearance: a start pose keeps the robot's centre this far from every obstacle, m [chosen: 0.06].
         empty_battery: what a learning trial does when E reaches 0 (a death, counted either way): "recharge" (E = 1
             at a random free pose, emotions and triggering restart; SPEC §2) or "stay" (E stays at 0 and the robot
@@ -137,6 +140,7 @@ class WorldConfig:
     restlessness_up: float = 0.005
     restlessness_down: float = 0.01
     temperature_rate: float = 0.01
+    temperature_gain: float = 1.0
     start_clearance: float = 0.06
     empty_battery: str = "recharge"
 
@@ -158,6 +162,12 @@ class WorldConfig:
         for name in non_negative:
             value = getattr(self, name)
             _check(_is_number(value) and value >= 0, name, value, "a finite number >= 0")
+        _check(
+            _is_number(self.temperature_gain) and self.temperature_gain >= 1,
+            "temperature_gain",
+            self.temperature_gain,
+            "a number >= 1 (1: temperature follows the motor usage; more: it saturates below full usage)",
+        )
         for name in ("motor_noise", "proximity_noise", "light_noise", "temperature_rate"):
             value = getattr(self, name)
             _check(_is_number(value) and 0 <= value <= 1, name, value, "a number in [0, 1]")
@@ -197,8 +207,11 @@ class EmotionConfig:
         satiety_hunger: with smell_satiety "below", the hunger sensation above which smell is felt [0.2].
         hunger_shape: beyond the paper: the hunger feeling's shape, how Eq. 5 takes the hunger sensation
             S = 1 − E. "linear": as it comes (the paper); "squared": S² (a robot at E 0.6 feels 0.16, not 0.4);
-            "below": felt only below a battery level b = `hunger_battery`, max(0, (b − E) / b), 1 at E = 0.
+            "below": felt only below a battery level b = `hunger_battery`, max(0, (b − E) / b), 1 at E = 0;
+            "power": S^p, p = `hunger_exponent` (1 is "linear", 2 "squared"; a free constant of the fitted world,
+            docs/departures.md item 22).
         hunger_battery: with hunger_shape "below", the battery level below which hunger is felt [0.7].
+        hunger_exponent: with hunger_shape "power", the exponent p of S^p [1].
     """
 
     ith_a: float = 0.2
@@ -213,6 +226,7 @@ class EmotionConfig:
     satiety_hunger: float = 0.2
     hunger_shape: str = "linear"
     hunger_battery: float = 0.7
+    hunger_exponent: float = 1.0
 
     def __post_init__(self) -> None:
         for name, valid in (("smell_satiety", SMELL_SATIETY), ("hunger_shape", HUNGER_SHAPES)):
@@ -220,6 +234,12 @@ class EmotionConfig:
         for name in ("satiety_hunger", "hunger_battery"):
             value = getattr(self, name)
             _check(_is_number(value) and 0 < value < 1, name, value, "a number in (0, 1)")
+        _check(
+            _is_number(self.hunger_exponent) and self.hunger_exponent > 0,
+            "hunger_exponent",
+            self.hunger_exponent,
+            "a number > 0 (the exponent p of the hunger feeling S^p)",
+        )
         for name in ("ith_a", "ith_s", "c_h"):
             value = getattr(self, name)
             _check(_is_number(value), name, value, "a finite number")
@@ -438,6 +458,9 @@ class BehaviourConfig:
         wall_front: … away from a wall ahead per unit of front reading [3].
         wall_slow: wall following slows by this per unit of front reading (stops at 0.67) [1.5].
         wall_tie: a wall seen by the front sensors only is kept on the left by this weight [1e-3].
+        wall_speed: along a wall (one seen by the six front sensors), wall following's commands times this; with no
+            wall in sight it goes at full speed, as §3.3 says [1: full speed along a wall too; the paper does not say,
+            a free constant of the fitted world, docs/departures.md item 22].
     """
 
     light_threshold: float = 0.08
@@ -459,6 +482,7 @@ class BehaviourConfig:
     wall_front: float = 3.0
     wall_slow: float = 1.5
     wall_tie: float = 1e-3
+    wall_speed: float = 1.0
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
@@ -466,7 +490,7 @@ class BehaviourConfig:
             _check(_is_number(value) and value >= 0, field.name, value, "a finite number >= 0")
         for name in ("light_threshold", "proximity_threshold"):
             _check(getattr(self, name) < 1, name, getattr(self, name), "a reading in [0, 1)")
-        for name in ("flee_stop", "nearest_share", "wall_target"):
+        for name in ("flee_stop", "nearest_share", "wall_target", "wall_speed"):
             _check(0 < getattr(self, name) <= 1, name, getattr(self, name), "a reading in (0, 1]")
         for name in ("spin_rate", "seek_lit"):
             _check(getattr(self, name) > 0, name, getattr(self, name), "a finite number > 0")

@@ -55,6 +55,8 @@ def felt_hunger(hunger: np.ndarray, config: EmotionConfig) -> np.ndarray:
     """
     if config.hunger_shape == "squared":
         return hunger * hunger
+    if config.hunger_shape == "power":
+        return hunger**config.hunger_exponent
     if config.hunger_shape == "below":  # felt only below the battery level b: (b − E) / b, with E = 1 − hunger
         battery = config.hunger_battery
         return np.maximum(0.0, (battery - (1.0 - hunger)) / battery)

@@ -28,6 +28,7 @@ from khepera_emo.arena import model as model_lib
 from khepera_emo.arena import world as world_lib
 from khepera_emo.config import WorldConfig, replace_checked
 from khepera_emo.emotion import sensation_reinforcement
+from khepera_emo.worlds import DEFAULT_WORLD, world_overrides
 
 
 class Khepera(composer.Entity):
@@ -249,17 +250,21 @@ def episode_generator(random_state: np.random.RandomState | np.random.Generator)
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(e) for e in entropy])))
 
 
-def make_env(seed: int | None = None, time_limit: float | None = None, **overrides: Any) -> composer.Environment:
+def make_env(
+    seed: int | None = None, time_limit: float | None = None, world: str = DEFAULT_WORLD, **overrides: Any
+) -> composer.Environment:
     """The Khepera survival task as a dm_env environment (composer).
 
     Args:
         seed: an int ≥ 0 or None. With seed s the first episode's robot is robot 0 of `BatchedWorld(n, seed=s)`;
             later episodes draw their streams from the environment's `random_state`, `RandomState(s)` (SPEC §2).
         time_limit: seconds of simulated time per episode (composer's convention), None for none.
+        world: a named world (`worlds.WORLDS`): its `world.` values, before the overrides (its emotion, behaviour
+            and controller values belong to the agent, which this door leaves to its user).
         **overrides: any `WorldConfig` field by name, e.g. `window_steps=60`.
 
     Raises:
-        ValueError: an unknown override, a value out of range, a bad seed or time limit.
+        ValueError: an unknown world or override, a value out of range, a bad seed or time limit.
     """
     if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
         raise ValueError(f"seed={seed!r}: expected a non-negative integer or None")
@@ -267,7 +272,8 @@ def make_env(seed: int | None = None, time_limit: float | None = None, **overrid
         not isinstance(time_limit, (int, float)) or not math.isfinite(time_limit) or time_limit <= 0
     ):
         raise ValueError(f"time_limit={time_limit!r}: expected seconds > 0, or None for no limit")
-    config = replace_checked(WorldConfig(), overrides)
+    named = {key.partition(".")[2]: value for key, value in world_overrides(world) if key.startswith("world.")}
+    config = replace_checked(WorldConfig(), {**named, **overrides})
     task = SurvivalTask(config=config, seed=seed)
     return composer.Environment(
         task,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import NoReturn
 
 import typer
@@ -15,3 +16,21 @@ def fail(message: str) -> NoReturn:
     """
     typer.echo(f"Error: {message}", err=True)
     raise typer.Exit(code=2)
+
+
+def as_typed(error: Exception, fields: Iterable[str]) -> str:
+    """A library error's message with the value it names written as the command line's option: the library names
+    a field as its callers write it in Python (`steps=-5: expected …`), the command line's user typed `--steps`.
+
+    Args:
+        error: the library's exception, whose message starts with `field=value` when it is about a field.
+        fields: the fields that the command's options set (`max_batch` is `--max-batch`).
+
+    Returns:
+        The message, its leading `field=` written `--field=` when the field is one of `fields`.
+    """
+    text = str(error)
+    for field in fields:
+        if text.startswith(f"{field}="):
+            return f"--{field.replace('_', '-')}{text[len(field) :]}"
+    return text

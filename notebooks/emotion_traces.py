@@ -33,10 +33,10 @@ import pathlib
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import display
 
 import khepera_emo
 from khepera_emo import config as config_lib
+from khepera_emo.analysis.show import show
 from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES
 from khepera_emo.emotion import EmotionModel
 from khepera_emo.media import log_reader, scene
@@ -90,7 +90,7 @@ print(
     f"{LOG.name}: {settings['controller']}, seed {settings['seed']}, {len(run)} steps "
     f"({run.time[-1]:.0f} s simulated), {len(run.triggers)} triggers, git {run.metadata.get('git_commit')}"
 )
-display(run.frame().describe().T.round(3))
+show(run.frame().describe().T.round(3))
 
 
 # %%

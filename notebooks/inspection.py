@@ -29,10 +29,9 @@
 import os
 import pathlib
 
-from IPython.display import Image, Markdown, display
-
 import khepera_emo
 from khepera_emo.analysis import inspection
+from khepera_emo.analysis.show import show
 
 ROOT = pathlib.Path(khepera_emo.__file__).resolve().parent.parent
 RUN = pathlib.Path(os.environ.get("KHEPERA_RUN", ROOT / "results" / "paper"))
@@ -51,8 +50,8 @@ learner = inspection.inspect_run(RUN, robots=ROBOTS, steps=STEPS, seed=77)
 oracle = inspection.inspect_run("oracle", robots=ROBOTS, steps=STEPS, seed=77)
 columns = ["situation", "triggers", "p_avoid_obstacles", "p_seek_light", "p_wall_following", "q_spread", "run_length"]
 for result in (learner, oracle):
-    display(Markdown(f"**{result.source}**: mean E {result.energy:.3f}, {result.deaths} deaths"))
-    display(inspection.situation_table(result)[[*columns, "oracle_pick", "agrees_with_oracle"]].round(3))
+    show(f"**{result.source}**: mean E {result.energy:.3f}, {result.deaths} deaths")
+    show(inspection.situation_table(result)[[*columns, "oracle_pick", "agrees_with_oracle"]].round(3))
 
 # %% [markdown]
 # ## Returns by (situation, behaviour) under each policy
@@ -61,8 +60,8 @@ for result in (learner, oracle):
 
 # %%
 for result in (learner, oracle):
-    display(Markdown(f"**{result.source}**"))
-    display(inspection.return_table(result).round(3))
+    show(f"**{result.source}**")
+    show(inspection.return_table(result).round(3))
 
 # %% [markdown]
 # ## After a window opens, and the learner's Q over hunger × warmth
@@ -70,5 +69,5 @@ for result in (learner, oracle):
 # %%
 for name, result in (("learner", learner), ("oracle", oracle)):
     inspection.write_inspection(result, FIGURES / f"inspect-{name}")
-display(Image(filename=str(FIGURES / "inspect-oracle" / "inspect_window.png")))
-display(Image(filename=str(FIGURES / "inspect-learner" / "inspect_q.png")))
+show(FIGURES / "inspect-oracle" / "inspect_window.png")
+show(FIGURES / "inspect-learner" / "inspect_q.png")

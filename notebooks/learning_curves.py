@@ -29,10 +29,9 @@
 import os
 import pathlib
 
-from IPython.display import Image, Markdown, display
-
 import khepera_emo
 from khepera_emo.analysis import report
+from khepera_emo.analysis.show import show
 from khepera_emo.runs import experiment
 
 ROOT = pathlib.Path(khepera_emo.__file__).resolve().parent.parent
@@ -52,13 +51,13 @@ print(
 
 # %%
 table = report.table4(periods)
-display(Markdown(report.table4_markdown(table)))
+show(report.table4_markdown(table))
 
 # %% [markdown]
 # ## The paper's claims, from our numbers
 
 # %%
-display(Markdown("\n".join(f"- {line}" for line in report.verdicts(periods))))
+show("\n".join(f"- {line}" for line in report.verdicts(periods)))
 
 # %% [markdown]
 # ## Fig. 11: each statistic per period, 95 % error bars over trials
@@ -66,4 +65,4 @@ display(Markdown("\n".join(f"- {line}" for line in report.verdicts(periods))))
 # %%
 figure = FIGURES / "fig11_learning_curves.png"
 report.figure11(periods, figure)
-display(Image(filename=str(figure)))
+show(figure)

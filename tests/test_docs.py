@@ -138,3 +138,54 @@ def test_every_spec_citation_resolves_in_docs_model():
             cited |= set(re.findall(r"SPEC §(\d+)", path.read_text()))
     missing = sorted(cited - sections, key=int)
     assert not missing, f"'SPEC §N' cited in the code with no section N in docs/model.md: {missing}"
+
+
+def _help_texts() -> list[tuple[str, str]]:
+    """Every command's --help, at 80 columns: (the command, its text)."""
+    import typer.main
+
+    group = typer.main.get_command(app)
+    texts = [("khepera-emo", CliRunner().invoke(app, ["--help"], terminal_width=80).output)]
+    for name in group.commands:
+        texts.append((name, CliRunner().invoke(app, [name, "--help"], terminal_width=80).output))
+    return texts
+
+
+def _tracked_names() -> set[str]:
+    import subprocess
+
+    listed = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if listed.returncode != 0:
+        pytest.skip("not a git checkout: the files of the repository are not known")
+    names = listed.stdout.splitlines()
+    return set(names) | {pathlib.Path(name).name for name in names}
+
+
+# A file named in prose: a Markdown page or a Python module by its name, e.g. "SPEC.md §1" or "see trial.py".
+NAMED_FILE = re.compile(r"(?<![\w/.-])([\w/-]+\.(?:md|py|toml))(?![\w])")
+# Names of files that runs write (each run has its own): documents name them, the repository need not hold one.
+WRITTEN = {"latest.md", "sweep.md", "compare.md", "summary.md", "budget.md", "inspect.md", "table4.md"}
+
+
+def test_no_document_or_help_names_a_file_the_repository_lacks():
+    tracked = _tracked_names()
+    texts = [(doc.relative_to(ROOT).as_posix(), doc.read_text()) for doc in [*DOCS, ROOT / "models" / "README.md"]]
+    texts += [(f"khepera-emo {name} --help", text) for name, text in _help_texts()]
+    missing = sorted(
+        {
+            (where, name)
+            for where, text in texts
+            for name in NAMED_FILE.findall(text)
+            if name not in tracked and pathlib.Path(name).name not in tracked | WRITTEN
+        }
+    )
+    assert not missing, f"files named that the repository does not hold: {missing}"
+
+
+def test_every_help_fits_80_columns_and_shows_its_defaults():
+    for name, text in _help_texts():
+        assert not re.search(r"[\w,]\.\.\.$", text, re.MULTILINE), f"{name}: a description cut at 80 columns:\n{text}"
+        assert "the preset's)" not in text, f"{name}: a default without its value:\n{text}"
+        assert "SPEC §" not in text, f"{name}: cites SPEC, which a user's clone does not have (docs/model.md is it)"
+        if name == "record":
+            assert "random-interval" in text, "record --controller names the controllers"

@@ -46,7 +46,7 @@ def test_paper_preset_is_spec_section_10():
     paper = PRESETS["paper"]
     assert (paper.trials, paper.steps, paper.period) == (30, 3_000_000, 50_000)
     assert paper.controllers == (*PAPER_CONTROLLERS, "random", "random-interval")  # the five and both randoms
-    for name in ("quick", "smoke", "tiny"):
+    for name in ("quick", "quick-all", "smoke", "tiny"):
         assert PRESETS[name].steps // PRESETS[name].period in (12, 60)
 
 

@@ -78,8 +78,13 @@ def test_the_random_coordinators_have_their_own_streams_and_triggers():
     assert random_baseline("emotional") == "random"
     assert random_baseline("nonemotional") == "random-interval"
     assert random_baseline("nonemotional", ["random"]) is None
-    for preset in ("paper", "quick"):
+    for preset in ("paper", "quick-all"):
         assert PRESETS[preset].controllers == (*PAPER_CONTROLLERS, "random", "random-interval")
+    for preset in PRESETS.values():  # a preset with randoms has one at each of its learners' own triggers
+        learners = [c for c in preset.controllers if CONTROLLERS[c].learning]
+        if len(learners) < len(preset.controllers):
+            assert all(random_baseline(c, preset.controllers) for c in learners), preset
+    for preset in ("paper", "quick", "quick-all"):
         assert PRESETS[preset].learner == DEFAULT_LEARNER
 
 

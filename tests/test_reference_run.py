@@ -11,6 +11,7 @@ import json
 import pathlib
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from khepera_emo.config import LITERAL_LEARNER
@@ -60,7 +61,12 @@ def test_smoke_run_recomputes_byte_for_byte(tmp_path):
     config = dataclasses.replace(PRESETS["smoke"], learner=LITERAL_LEARNER, workers=2)
     assert config == dataclasses.replace(config_from_manifest(_manifest(reference)), workers=2)
     run = run_experiment(config, tmp_path / "smoke")
-    assert (run / "periods.csv").read_bytes() == (reference / "periods.csv").read_bytes()
+    # Every column the reference has, as the same text: periods.csv has gained columns since (the triggers by the
+    # dominant emotion at them and their cause, issue 37), which the reference cannot hold.
+    old_periods = pd.read_csv(reference / "periods.csv", dtype=str, keep_default_na=False)
+    new_periods = pd.read_csv(run / "periods.csv", dtype=str, keep_default_na=False)
+    assert set(old_periods.columns) <= set(new_periods.columns)
+    pd.testing.assert_frame_equal(new_periods[list(old_periods.columns)], old_periods)
     old, new = _networks(reference), _networks(run)  # rows follow the batches, which follow the worker count
     assert old.keys() == new.keys()
     for trial, (hidden, output) in old.items():

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import pathlib
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -111,6 +112,26 @@ class Inspection:
     finished_trials: int = 0
 
     @property
+    def named_triggers(self) -> pd.DataFrame:
+        """`triggers` with names where it holds codes: situation (`scripted.SITUATIONS`), behaviour and the
+        oracle's pick (`BEHAVIOURS`), cause (`TriggerCause`), the dominant emotion before and at the trigger
+        (`DOMINANT_NAMES`, "neutral" for none)."""
+        table = self.triggers.copy()
+        if not len(table):
+            return table
+        names = {
+            "situation": scripted.SITUATIONS,
+            "behaviour": BEHAVIOURS,
+            "oracle": BEHAVIOURS,
+            "cause": tuple(cause.name.lower() for cause in sorted(TriggerCause)),
+            "dominant": DOMINANT_NAMES,
+            "previous_dominant": DOMINANT_NAMES,
+        }
+        for column, labels in names.items():
+            table[column] = [labels[code] for code in table[column].to_numpy()]  # −1 (none) is the last: neutral
+        return table
+
+    @property
     def networks_from(self) -> str:
         """Where an unfinished run's networks came from, as a sentence; empty when not from checkpoints."""
         if not self.checkpoint_steps:
@@ -188,6 +209,7 @@ def inspect_run(
     controller_config: ControllerConfig | None = None,
     emotion_config: EmotionConfig | None = None,
     behaviour_config: BehaviourConfig | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> Inspection:
     """Runs robots and measures every trigger (see the module docstring).
 
@@ -204,6 +226,7 @@ def inspect_run(
         learn: a run directory's networks go on learning (as in the run); False freezes them.
         world_config, controller_config, emotion_config, behaviour_config: the configs of a scripted coordinator's
             run (a run directory's own are always used for it).
+        progress: called with the steps done since its last call, every 1,000 steps (a progress bar's update).
 
     Returns:
         The Inspection.
@@ -264,6 +287,7 @@ def inspect_run(
     starving_steps = 0
     sources = np.zeros((len(DOMINANT_NAMES), 2))  # per dominant emotion (−1, neutral, last): steps, Σ R_e
     observation = world.reset()
+    reported = 0  # steps passed to `progress` so far
     for step in range(steps):
         last = observation
         choose = None
@@ -319,6 +343,9 @@ def inspect_run(
         if dead.any() and world.config.empty_battery == "recharge":
             observation = world.respawn(dead)
             coordinator.restart(dead, death=True)
+        if progress is not None and ((step + 1) % 1000 == 0 or step + 1 == steps):
+            progress(step + 1 - reported)
+            reported = step + 1
     discount, step_discount = configs["controller"].discount, configs["controller"].step_discount
     table = pd.DataFrame(rows)
     if len(table):

@@ -287,6 +287,32 @@ def learner_line(run: pathlib.Path) -> str:
     )
 
 
+def scale_line(run: pathlib.Path) -> str:
+    """For an experiment smaller than the paper's (SPEC §10: 30 trials × 3,000,000 steps of each controller), what its
+    scale can and cannot show and where the full-scale runs are, as one paragraph; empty at the paper's scale or
+    for a run that is not an experiment's."""
+    manifest_path = run / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    if "config" not in manifest:
+        return ""
+    from khepera_emo.runs.experiment_config import PRESETS, config_from_manifest
+
+    config, paper = config_from_manifest(manifest), PRESETS["paper"]
+    if config.trials >= paper.trials and config.steps >= paper.steps:
+        return ""
+    share = (
+        len(config.controllers) * config.trials * config.steps / (len(paper.controllers) * paper.trials * paper.steps)
+    )
+    return (
+        f"Scale: {len(config.controllers)} controllers × {config.trials} trials × {config.steps:,} steps, "
+        f"{100 * share:.1f} % of the paper's robot-steps. A run this short can show whether a learner beats the random "
+        "coordinator at its own triggers and whether event triggering costs energy; it cannot show the paper's "
+        "magnitudes, the ranking of its five controllers or convergence. The paper's scale is "
+        "`khepera-emo experiment --preset paper` (5–8 h on 2 cores); its runs with both learners are committed in "
+        "the repository's results/paper-v2/ and results/paper/ (README, Results)."
+    )
+
+
 def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.PathLike]) -> pd.DataFrame:
     """The run's periods with those of the `beside` runs, which must have as many periods of the same length.
 
@@ -356,6 +382,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "",
             "Figure 11: figure11.png (emotional vs non-emotional, as the paper's; every controller in "
             "figure11_all.png when the run has more)",
+            *(["", scaled] if (scaled := scale_line(run)) else []),
         ]
     )
     (run / "table4.md").write_text(text + "\n")

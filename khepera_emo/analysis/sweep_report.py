@@ -124,7 +124,7 @@ def _base_value(sweep: sweep_lib.Sweep, key: str):
     field_key = key.split("[")[0]
     section, field = field_key.split(".")
     baseline = sweep_lib.setting_config(sweep, sweep.settings[0])
-    value = getattr(section_configs(baseline.overrides, baseline.learner)[section], field)
+    value = getattr(section_configs(baseline.overrides, baseline.learner, baseline.world)[section], field)
     for index in [int(i) for i in key[len(field_key) :].strip("[]").split("][") if i]:
         value = value[index]
     return value

@@ -25,6 +25,7 @@ class AdvanceParams(NamedTuple):
     restlessness_up: float
     restlessness_down: float
     temperature_rate: float
+    temperature_gain: float
 
     @classmethod
     def of(cls, config) -> AdvanceParams:
@@ -146,7 +147,9 @@ def advance(  # pragma: no cover - compiled
             selected[r] = False
         still = math.hypot(xy[r, 0] - prev_xy[r, 0], xy[r, 1] - prev_xy[r, 1]) < still_threshold
         restlessness[r] = min(max(restlessness[r] + (up if still else -down), 0.0), 1.0)
-        temperature[r] = temperature[r] + temperature_rate * (usage[r] - temperature[r])
+        # Temperature (SPEC §3) towards min(1, gain · u): with the default gain 1 that is u itself, bit for bit.
+        heat = min(1.0, params.temperature_gain * usage[r])
+        temperature[r] = temperature[r] + temperature_rate * (heat - temperature[r])
 
 
 @numba.njit(cache=True, nogil=True)

@@ -24,9 +24,11 @@ from khepera_emo.config import (
 from khepera_emo.controller import perceive
 from khepera_emo.emotion import EmotionModel
 from khepera_emo.gym.common import check_option
+from khepera_emo.runs.overrides import section_configs
 from khepera_emo.runs.periods import DISTANCE_INTERVAL
 from khepera_emo.runs.statistics import PeriodStatistics
 from khepera_emo.triggering import EventDetector, TriggerCause
+from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
 
 class CoordinateEnv(gymnasium.Env):
@@ -73,6 +75,7 @@ class CoordinateEnv(gymnasium.Env):
             reset with a seed starts a new trial and empties it. `trial_steps` counts the trial's control steps.
         world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
             ours); the detector's thresholds come from controller_config.
+        world: a named world (`worlds.WORLDS`): the configs not given outright are that world's.
         **overrides: `WorldConfig` fields by name, e.g. `c_idle=1e-3`.
 
     Raises:
@@ -92,9 +95,15 @@ class CoordinateEnv(gymnasium.Env):
         emotion_config: EmotionConfig | None = None,
         behaviour_config: BehaviourConfig | None = None,
         period: int | None = None,
+        world: str = DEFAULT_WORLD,
         **overrides: Any,
     ):
         self.perception = check_option("perception", perception, PERCEPTIONS)
+        named = section_configs((), world=check_world(world))  # a config given outright is used as given
+        world_config = world_config or named["world"]
+        emotion_config = emotion_config or named["emotion"]
+        behaviour_config = behaviour_config or named["behaviour"]
+        controller_config = controller_config or named["controller"]
         self.reinforcement = check_option("reinforcement", reinforcement, REINFORCEMENTS)
         if max_steps is not None and (
             not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1

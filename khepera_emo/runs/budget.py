@@ -71,6 +71,8 @@ def run_at_triggers(
     period: int | None = None,
     progress=None,
     controller_config=None,
+    emotion_config=None,
+    behaviour_config=None,
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
@@ -90,6 +92,8 @@ def run_at_triggers(
         progress: called with 1,000 after every 1,000 steps (a progress bar's update), or None.
         controller_config: the triggering (test (b)'s record) and the behaviours' memory, a learner's
             (`config.learner_config`); default the default learner's.
+        emotion_config, behaviour_config: the emotion model (its events are the triggers) and the behaviours'
+            tuning (a world may set them: `worlds.WORLDS`); default the configs' defaults.
 
     Returns:
         {"oracle": Budget, "random": Budget} (a coordinator with no robots is left out).
@@ -108,7 +112,13 @@ def run_at_triggers(
     energy_in = np.zeros((n, n_periods))
     oracle_rows = np.flatnonzero(np.arange(n) < oracle_robots)
     world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
-    coordinator = Coordinator(["random"] * n, seed=seed, controller_config=controller_config)
+    coordinator = Coordinator(
+        ["random"] * n,
+        seed=seed,
+        controller_config=controller_config,
+        emotion_config=emotion_config,
+        behaviour_config=behaviour_config,
+    )
     is_oracle = np.arange(n) < oracle_robots
     cfg = world.config
     energy = np.zeros(n)

@@ -53,8 +53,13 @@ def robot_id(controller: str, trial: int) -> int:
 def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:
     """Deals every (controller, trial) round-robin into batches: at least one per worker, each mixing
     controllers, none larger than max_batch, and a whole number of batches per worker where there are more batches
-    than workers (180 robots, 2 workers: 4 × 45, not 3 × 60, whose third would run with one core idle)."""
-    jobs = [(name, trial) for trial in range(config.trials) for name in config.controllers]
+    than workers (180 robots, 2 workers: 4 × 45, not 3 × 60, whose third would run with one core idle).
+
+    The deal runs controller by controller, so each batch gets a like share of every controller's trials, whatever
+    the number of controllers: dealt trial by trial, 4 controllers into 2 batches would put both learners in one
+    batch and both random coordinators (which cost less a step) in the other, and the run would wait on the first.
+    """
+    jobs = [(name, trial) for name in config.controllers for trial in range(config.trials)]
     workers = min(config.n_workers, len(jobs))
     n_batches = max(workers, math.ceil(len(jobs) / config.max_batch))
     n_batches = min(len(jobs), math.ceil(n_batches / workers) * workers)
@@ -174,7 +179,7 @@ def _manifest(config: ExperimentConfig, backend: str) -> dict:
     batches = plan_batches(config)
     return {
         "config": dataclasses.asdict(config),
-        "resolved": resolved_configs(config.overrides, config.learner),
+        "resolved": resolved_configs(config.overrides, config.learner, config.world),
         "batches": [[[name, trial] for name, trial in batch] for batch in batches],
         "robots": {f"{name}/{trial}": robot_id(name, trial) for name, trial in sum(batches, [])},
         "backend": backend,
@@ -191,18 +196,24 @@ class _Progress:
     def __init__(self, total: int, done: int = 0):
         from tqdm import tqdm
 
-        self.total, self.done, self.start, self._last_line = total, done, time.time(), 0.0
-        self.resumed_at = done  # robot-steps done before this process started: not part of its rate
+        self.total, self.done, self._last_line = total, done, 0.0
+        # The rate is measured from the first report of work, not from this process's start: the workers' start-up
+        # (importing torch and MuJoCo, compiling the model) made a first estimate of time left several times too long.
+        self._first: tuple[float, int] | None = None  # (when, robot-steps done then)
         self.interactive = sys.stderr.isatty() and not os.environ.get("CI")
         self.bar = tqdm(total=total, initial=done, unit="robot-step", unit_scale=True) if self.interactive else None
 
     def add(self, steps: int) -> None:
+        now = time.time()
+        if self._first is None:
+            self._first = (now, self.done)
         self.done += steps
+        since, before = self._first
         if self.bar is not None:
             self.bar.update(steps)
-        elif time.time() - self._last_line > 30 or self.done >= self.total:
-            self._last_line = time.time()
-            rate = (self.done - self.resumed_at) / max(time.time() - self.start, 1e-9)
+        elif (now - self._last_line > 30 and now - since > 10) or self.done >= self.total:
+            self._last_line = now
+            rate = (self.done - before) / max(now - since, 1e-9)
             left = (self.total - self.done) / rate if rate > 0 else float("inf")
             print(
                 f"[experiment] {self.done:,}/{self.total:,} robot-steps, {rate:,.0f} robot-steps/s, {left:,.0f} s left",
@@ -348,7 +359,9 @@ def open_run(
     if resume:
         manifest = results.resume_manifest(run, force)
         config = config_from_manifest(manifest)
-        results.check_resumable(run, manifest, resolved_configs(config.overrides, config.learner), allow_code_change)
+        results.check_resumable(
+            run, manifest, resolved_configs(config.overrides, config.learner, config.world), allow_code_change
+        )
         # A run directory committed to git and cloned has lost its empty directories.
         (run / "checkpoints").mkdir(exist_ok=True)
         (run / "parts").mkdir(exist_ok=True)

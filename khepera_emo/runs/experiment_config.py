@@ -11,6 +11,7 @@ from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
 from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
 from khepera_emo.runs.overrides import as_field_value, section_configs
 from khepera_emo.runs.periods import check_period
+from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,6 +31,7 @@ class ExperimentConfig:
             applied on top of the learner's fields.
         learner: the named learner every controller's choices come from (`config.LEARNERS`): "linear-replay",
             the learning study's, by default; "paper-literal", the paper's as printed.
+        world: the named world (`worlds.WORLDS`): "default", SPEC §2's rule; its values come before `overrides`.
     """
 
     controllers: tuple[str, ...] = PAPER_CONTROLLERS
@@ -42,6 +44,7 @@ class ExperimentConfig:
     checkpoint_periods: int = 1
     overrides: tuple[tuple[str, Any], ...] = ()
     learner: str = DEFAULT_LEARNER
+    world: str = DEFAULT_WORLD
 
     def __post_init__(self) -> None:
         unknown = [name for name in self.controllers if name not in CONTROLLERS]
@@ -58,7 +61,8 @@ class ExperimentConfig:
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
         check_learner(self.learner)
-        section_configs(self.overrides, self.learner)  # validates the overrides
+        check_world(self.world)
+        section_configs(self.overrides, self.learner, self.world)  # validates the overrides
 
     @property
     def n_workers(self) -> int:
@@ -69,12 +73,24 @@ class ExperimentConfig:
 # The paper's five controllers and a random coordinator at each of their two triggerings: every paper controller is
 # compared with a random chooser at its own triggers ("all learn", "learns its objective").
 WITH_RANDOMS = (*PAPER_CONTROLLERS, *RANDOM_CONTROLLERS)
+# The quick preset's: the pair that differs only in triggering (event or every 35 steps), each with its random chooser.
+QUICK_CONTROLLERS = ("emotional", "nonemotional-triggering", "random", "random-interval")
 
 PRESETS: dict[str, ExperimentConfig] = {
     # SPEC §10's scale: 30 trials × 3,000,000 steps, 60 periods of 50,000 steps; the five controllers and both randoms.
     "paper": ExperimentConfig(controllers=WITH_RANDOMS),
-    # A few minutes on 2 cores: the same 60-period structure, scaled.
-    "quick": ExperimentConfig(controllers=WITH_RANDOMS, trials=4, steps=150_000, period=2_500, checkpoint_periods=6),
+    # `make run`, about 5 minutes on 2 cores: the smallest run that shows the learning the project stands on — the
+    # emotional controller learns its objective and event triggering loses nothing, p < 0.01 on seeds 1, 2 and 3.
+    # Of the paper's five it runs the two that differ only in triggering, each beside the random coordinator at its
+    # own triggers; 60 periods of 5,000 steps (results/quick-seeds/README.md).
+    "quick": ExperimentConfig(
+        controllers=QUICK_CONTROLLERS, trials=6, steps=300_000, period=5_000, checkpoint_periods=6
+    ),
+    # Every controller at the scale the quick preset had until 2026-12-22 (results/quick-both/): too short for the
+    # default learner to have learned (the emotional controller +0.035 over random, p = 0.13).
+    "quick-all": ExperimentConfig(
+        controllers=WITH_RANDOMS, trials=4, steps=150_000, period=2_500, checkpoint_periods=6
+    ),
     # About 30 s.
     "smoke": ExperimentConfig(trials=2, steps=6_000, period=100, checkpoint_periods=10),
     # A few seconds, for tests.
@@ -96,4 +112,5 @@ def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
     data["controllers"] = tuple(data["controllers"])
     data["overrides"] = tuple((key, as_field_value(value)) for key, value in data["overrides"])
     data.setdefault("learner", LITERAL_LEARNER)  # a run made before learners had names ran the paper's
+    data.setdefault("world", DEFAULT_WORLD)  # … and one made before worlds had names, the default world
     return ExperimentConfig(**data)

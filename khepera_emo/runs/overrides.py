@@ -22,6 +22,7 @@ from khepera_emo.config import (
     check_robot_emotions,
     replace_checked,
 )
+from khepera_emo.worlds import DEFAULT_WORLD, world_overrides
 
 _SECTIONS = {
     "world": WorldConfig,
@@ -67,22 +68,37 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, as_field_value(value)
 
 
-def section_configs(overrides: Sequence[tuple[str, Any]], learner: str = DEFAULT_LEARNER) -> dict[str, Any]:
+def section_configs(
+    overrides: Sequence[tuple[str, Any]], learner: str = DEFAULT_LEARNER, world: str = DEFAULT_WORLD
+) -> dict[str, Any]:
     """The world, emotion, controller and behaviour configs with the overrides applied (validated).
 
     Args:
         overrides: ("section.field", value) pairs, applied in order.
         learner: the named learner (`config.LEARNERS`) the controller config starts from; the overrides change
             single fields on top of it.
+        world: the named world (`worlds.WORLDS`) whose values come next, before the overrides ("default": none).
     """
     grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
     grouped["controller"].update(LEARNERS[check_learner(learner)])
+    for key, value in world_overrides(world):
+        section, _, field = key.partition(".")
+        grouped[section][field] = value
     for key, value in overrides:
         section, _, field = key.partition(".")
         if section not in _SECTIONS:
             raise ValueError(f"--set {key!r}: expected a key starting with one of {', '.join(_SECTIONS)}")
         grouped[section][field] = value
-    configs = {name: replace_checked(cls(), grouped[name]) for name, cls in _SECTIONS.items()}
+    given = {key.partition(".")[2]: key for key, _ in overrides}
+    configs = {}
+    for name, cls in _SECTIONS.items():
+        try:
+            configs[name] = replace_checked(cls(), grouped[name])
+        except ValueError as error:  # a value the user set is named as they typed it: --set world.c_idle=-1
+            field = str(error).partition("=")[0]
+            if field in given and given[field].startswith(f"{name}."):
+                raise ValueError(f"--set {name}.{error}") from None
+            raise
     check_robot_emotions(configs["emotion"])
     return configs
 
@@ -104,8 +120,14 @@ ADDED_LATER = {
         "event_test": "mean",
         "death_penalty": 0.0,
     },
-    "emotion": {"smell_satiety": "none", "satiety_hunger": 0.2, "hunger_shape": "linear", "hunger_battery": 0.7},
-    "world": {"empty_battery": "recharge"},
+    "emotion": {
+        "smell_satiety": "none",
+        "satiety_hunger": 0.2,
+        "hunger_shape": "linear",
+        "hunger_battery": 0.7,
+        "hunger_exponent": 1.0,
+    },
+    "world": {"empty_battery": "recharge", "temperature_gain": 1.0},
     "behaviour": {
         "light_threshold": 0.08,
         "proximity_threshold": 6.0 / 1023.0,
@@ -126,6 +148,7 @@ ADDED_LATER = {
         "wall_front": 3.0,
         "wall_slow": 1.5,
         "wall_tie": 1e-3,
+        "wall_speed": 1.0,
     },
 }
 
@@ -143,18 +166,19 @@ def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def resolved_configs(
-    overrides: Sequence[tuple[str, Any]] = (), learner: str = DEFAULT_LEARNER
+    overrides: Sequence[tuple[str, Any]] = (), learner: str = DEFAULT_LEARNER, world: str = DEFAULT_WORLD
 ) -> dict[str, dict[str, Any]]:
-    """The configs a learner and the overrides resolve to with today's code, as a manifest records them
+    """The configs a learner, a world and the overrides resolve to with today's code, as a manifest records them
     ("resolved")."""
-    resolved = {name: dataclasses.asdict(value) for name, value in section_configs(overrides, learner).items()}
+    configs = section_configs(overrides, learner, world)
+    resolved = {name: dataclasses.asdict(value) for name, value in configs.items()}
     return json.loads(json.dumps(resolved))  # tuples as JSON lists, as in a manifest
 
 
 def run_configs(directory: str | os.PathLike) -> tuple[dict[str, Any], str]:
     """The configs a run directory ran with and the name of its learner: an experiment's or a baseline's from its
-    manifest's "resolved" (`recorded_configs`), a `khepera-emo trial` directory's from the learner it recorded (a
-    run that recorded none ran the paper-literal learner).
+    manifest's "resolved" (`recorded_configs`), a `khepera-emo trial` directory's from the learner and the world it
+    recorded (a run that recorded none ran the paper-literal learner, in the default world).
 
     Raises:
         FileNotFoundError: no manifest.json in `directory`.
@@ -165,5 +189,6 @@ def run_configs(directory: str | os.PathLike) -> tuple[dict[str, Any], str]:
     manifest = json.loads(path.read_text())
     if "resolved" in manifest:
         return recorded_configs(manifest), (manifest.get("config") or {}).get("learner", LITERAL_LEARNER)
-    learner = manifest.get("settings", {}).get("learner", LITERAL_LEARNER)
-    return section_configs((), learner), learner
+    settings = manifest.get("settings", {})
+    learner = settings.get("learner", LITERAL_LEARNER)
+    return section_configs((), learner, settings.get("world", DEFAULT_WORLD)), learner

@@ -7,11 +7,17 @@ Per period of `period` steps and per robot:
     collisions_pct: % of steps in contact; collision_onsets: steps in contact after a step without;
     events_pct: % of steps on which the controller was triggered;
 and the diagnostics the paper discusses: per behaviour the selections and the steps it drove; per dominant
-emotion (neutral included) the steps; triggers by cause.
+emotion (neutral included) the steps; triggers by cause, and by the dominant emotion at the trigger and its cause
+(§3.7: "triggered more often in adverse situations").
+
+Every step's accounting is one compiled kernel (`_record`), robot by robot: it does the operations the numpy code
+before it did, in the same order, so the statistics are the same bits; at a batch of one robot it took a tenth of a
+step's time as numpy.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from khepera_emo.behaviors import BEHAVIOURS
@@ -21,6 +27,59 @@ from khepera_emo.triggering import TriggerCause
 
 MM_PER_M = 1000.0
 CAUSE_NAMES = tuple(cause.name.lower() for cause in TriggerCause if cause != TriggerCause.NONE)
+# The running sums, one row each, in this order (the rows of PeriodStatistics._sums).
+SUMS = ("emotion", "energy", "collisions", "onsets", "events", "deaths")
+_EMOTION, _ENERGY, _COLLISIONS, _ONSETS, _EVENTS, _DEATHS = range(len(SUMS))
+_NEUTRAL = len(DOMINANT_NAMES) - 1  # the column of "no dominant emotion"
+
+
+def trigger_kind_column(dominant: str, cause: str) -> str:
+    """The periods column counting triggers with this dominant emotion at the trigger and this cause."""
+    return f"triggers_by_{cause}_in_{dominant}"
+
+
+@numba.njit(cache=True, nogil=True)
+def _record(  # pragma: no cover - compiled
+    energy,
+    collision,
+    emotion_reward,
+    triggered,
+    cause,
+    behaviour,
+    dominant,
+    dead,
+    xy,
+    sums,
+    was_colliding,
+    behaviour_steps,
+    selections,
+    dominant_steps,
+    causes,
+    trigger_kinds,
+    box_min,
+    box_max,
+    teleported,
+):
+    """One step's accounting of every robot (see `PeriodStatistics.record`), into the arrays given."""
+    for r in range(energy.shape[0]):
+        sums[_EMOTION, r] += emotion_reward[r]
+        sums[_ENERGY, r] += energy[r]
+        sums[_COLLISIONS, r] += 1.0 if collision[r] else 0.0
+        sums[_ONSETS, r] += 1.0 if collision[r] and not was_colliding[r] else 0.0
+        was_colliding[r] = collision[r]
+        sums[_EVENTS, r] += 1.0 if triggered[r] else 0.0
+        sums[_DEATHS, r] += 1.0 if dead[r] else 0.0
+        behaviour_steps[r, behaviour[r]] += 1.0
+        state = dominant[r] if dominant[r] >= 0 else _NEUTRAL
+        dominant_steps[r, state] += 1.0
+        if triggered[r]:
+            selections[r, behaviour[r]] += 1.0
+            causes[r, cause[r] - 1] += 1.0
+            trigger_kinds[r, state, cause[r] - 1] += 1.0
+        for axis in range(2):
+            box_min[r, axis] = min(box_min[r, axis], xy[r, axis])
+            box_max[r, axis] = max(box_max[r, axis], xy[r, axis])
+        teleported[r] = teleported[r] or dead[r]
 
 
 class PeriodStatistics:
@@ -46,13 +105,14 @@ class PeriodStatistics:
     def _clear(self) -> None:
         n = self.n_robots
         self.steps = 0
-        self._sums = {name: np.zeros(n) for name in ("emotion", "energy", "collisions", "onsets", "events", "deaths")}
+        self._sums = np.zeros((len(SUMS), n))
         self._distance_sum = np.zeros(n)
         self._distance_count = np.zeros(n)
         self._selections = np.zeros((n, len(BEHAVIOURS)))
         self._behaviour_steps = np.zeros((n, len(BEHAVIOURS)))
         self._dominant_steps = np.zeros((n, len(DOMINANT_NAMES)))
         self._causes = np.zeros((n, len(CAUSE_NAMES)))
+        self._trigger_kinds = np.zeros((n, len(DOMINANT_NAMES), len(CAUSE_NAMES)))
 
     def record(
         self,
@@ -79,24 +139,27 @@ class PeriodStatistics:
             dominant: (N,) the dominant emotion, −1 for none.
             dead: (N,) energy ran out on this step (the robot is teleported before the next).
         """
-        rows = np.arange(self.n_robots)
-        sums = self._sums
-        sums["emotion"] += emotion_reward
-        sums["energy"] += energy
-        sums["collisions"] += collision
-        sums["onsets"] += collision & ~self._was_colliding
-        self._was_colliding = collision.copy()
-        sums["events"] += triggered
-        sums["deaths"] += dead
-        self._behaviour_steps[rows, behaviour] += 1
-        self._selections[rows[triggered], behaviour[triggered]] += 1
-        self._dominant_steps[rows, np.where(dominant >= 0, dominant, len(DOMINANT_NAMES) - 1)] += 1
-        fired = cause[triggered].astype(int) - 1
-        np.add.at(self._causes, (rows[triggered], fired), 1)
-
-        np.minimum(self._box_min, xy, out=self._box_min)
-        np.maximum(self._box_max, xy, out=self._box_max)
-        self._teleported |= dead
+        _record(
+            np.asarray(energy, dtype=float),
+            np.asarray(collision, dtype=bool),
+            np.asarray(emotion_reward, dtype=float),
+            np.asarray(triggered, dtype=bool),
+            np.asarray(cause, dtype=np.int64),
+            np.asarray(behaviour, dtype=np.int64),
+            np.asarray(dominant, dtype=np.int64),
+            np.asarray(dead, dtype=bool),
+            np.asarray(xy, dtype=float),
+            self._sums,
+            self._was_colliding,
+            self._behaviour_steps,
+            self._selections,
+            self._dominant_steps,
+            self._causes,
+            self._trigger_kinds,
+            self._box_min,
+            self._box_max,
+            self._teleported,
+        )
         self._step_in_interval += 1
         self.steps += 1
         if self._step_in_interval == DISTANCE_INTERVAL:
@@ -120,7 +183,7 @@ class PeriodStatistics:
         """
         if self.steps == 0:
             raise RuntimeError("close() on a period without steps")
-        steps, sums = self.steps, self._sums
+        steps, sums = self.steps, dict(zip(SUMS, self._sums, strict=True))
         columns = {
             "emotion": sums["emotion"] / steps,
             "events_pct": 100.0 * sums["events"] / steps,
@@ -145,5 +208,8 @@ class PeriodStatistics:
             columns[f"dominant_{name}_pct"] = 100.0 * self._dominant_steps[:, e] / steps
         for c, name in enumerate(CAUSE_NAMES):
             columns[f"triggers_{name}"] = self._causes[:, c].copy()
+        for e, emotion in enumerate(DOMINANT_NAMES):
+            for c, name in enumerate(CAUSE_NAMES):
+                columns[trigger_kind_column(emotion, name)] = self._trigger_kinds[:, e, c].copy()
         self._clear()
         return columns

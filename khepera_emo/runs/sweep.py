@@ -462,15 +462,29 @@ def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
     budgets = json.loads(path.read_text()) if path.exists() else {}
     scale = sweep.budget
     for setting in sweep.settings:
-        configs = section_configs(setting.overrides, setting_config(sweep, setting).learner)
+        experiment = setting_config(sweep, setting)
+        configs = section_configs(setting.overrides, experiment.learner, experiment.world)
         world = configs["world"]
-        key = json.dumps(dataclasses.asdict(world), sort_keys=True)
+        # The budget depends on the world and on what a world may set besides it: the triggers (the emotion
+        # model's events) and the behaviours. A budget measured before they were part of the key keeps its key.
+        measured_by = {"emotion": configs["emotion"], "behaviour": configs["behaviour"]}
+        beyond = {name: c for name, c in measured_by.items() if c != type(c)()}
+        key = json.dumps(
+            {**dataclasses.asdict(world), **{n: dataclasses.asdict(c) for n, c in beyond.items()}}, sort_keys=True
+        )
         if setting.name in budgets and budgets[setting.name]["world"] == key:
             continue
         same = next((b for b in budgets.values() if b["world"] == key), None)
         if same is None:
             measured = budget_lib.run_at_triggers(
-                scale.robots, scale.robots, scale.steps, scale.seed, world, controller_config=configs["controller"]
+                scale.robots,
+                scale.robots,
+                scale.steps,
+                scale.seed,
+                world,
+                controller_config=configs["controller"],
+                emotion_config=configs["emotion"],
+                behaviour_config=configs["behaviour"],
             )
             same = {"world": key, **budget_lib.budget_margins(measured, world)}
         budgets[setting.name] = same

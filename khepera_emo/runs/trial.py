@@ -21,10 +21,10 @@ from khepera_emo.config import (
     ControllerConfig,
     EmotionConfig,
     WorldConfig,
-    learner_config,
 )
 from khepera_emo.controller import Coordinator, Decision
 from khepera_emo.runs.statistics import PeriodStatistics
+from khepera_emo.worlds import DEFAULT_WORLD
 
 
 def control_step(
@@ -239,11 +239,12 @@ def run_trials(
     controllers: Sequence[str],
     steps: int,
     trials: int,
-    period: int,
+    period: int | None,
     seed: int,
     out: str | os.PathLike,
     progress: Callable[[int], None] | None = None,
     learner: str = DEFAULT_LEARNER,
+    world: str = DEFAULT_WORLD,
 ) -> BatchResult:
     """`khepera-emo trial`: runs `trials` trials of each controller in one batch and writes the trial directory
     (periods.csv, networks.npz, manifest.json), whole, at `out` (`results.write_trial`, published at once).
@@ -252,11 +253,13 @@ def run_trials(
         controllers: controller names (`controllers.CONTROLLERS`), or ["all"] for the paper's five.
         steps: control steps per trial.
         trials: trials per controller.
-        period: steps per statistics period (clipped to `steps`; `config.check_period`).
+        period: steps per statistics period (`periods.check_period`), or None for the one closest to 60 periods
+            (`periods.default_period`).
         seed: the seed every robot's streams are spawned from.
         out: the directory to write (replaced whole).
         progress: called with the steps done since its last call.
         learner: the named learner (`config.LEARNERS`), recorded in the manifest's settings.
+        world: the named world (`worlds.WORLDS`), recorded there too.
 
     Returns:
         The batch's result.
@@ -267,41 +270,49 @@ def run_trials(
     """
     from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS
     from khepera_emo.runs import results
-    from khepera_emo.runs.periods import check_period
+    from khepera_emo.runs.periods import check_period, default_period
 
     names = list(PAPER_CONTROLLERS) if list(controllers) == ["all"] else list(controllers)
     unknown = [name for name in names if name not in CONTROLLERS]
     if unknown:
         raise ValueError(f"unknown controller {unknown[0]!r}: expected one of {', '.join(CONTROLLERS)} (or 'all')")
-    if steps <= 0:
-        raise ValueError(f"--steps={steps}: expected a positive number of steps")
     if trials <= 0:
         raise ValueError(f"--trials={trials}: expected a positive number of trials")
     if seed < 0:
         raise ValueError(f"--seed={seed}: expected a non-negative integer")
-    period = min(period, steps)
-    try:
-        check_period(period, steps)
-    except ValueError as error:
-        raise ValueError(f"--{error}") from None
+    if period is None:
+        period = default_period(steps)  # names --steps if they are not a multiple of 100
+    else:
+        default_period(steps)
+        try:
+            check_period(period, steps)
+        except ValueError as error:
+            raise ValueError(f"--{error}") from None
     try:
         staging = results.staging_dir(out)
     except OSError as error:
         raise OSError(f"--out={str(out)!r} is not writable: {error}") from None
     robots_controllers = [name for name in names for _ in range(trials)]
     trial_numbers = [k for _ in names for k in range(trials)]
-    controller_config = learner_config(learner)
+    from khepera_emo.runs.overrides import section_configs
+
+    configs = section_configs((), learner, world)
     result = run_batch(
         robots_controllers,
         steps,
         period,
         seed,
         trials=trial_numbers,
-        controller_config=controller_config,
+        world_config=configs["world"],
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
         progress=progress,
     )
     settings = {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
-    settings |= {"learner": learner, "controller_config": dataclasses.asdict(controller_config)}
+    settings |= {"learner": learner, "controller_config": dataclasses.asdict(configs["controller"])}
+    if world != DEFAULT_WORLD:  # a trial directory of the default world reads as it did before worlds had names
+        settings["world"] = world
     results.write_trial(staging, result, settings, robots_controllers, trial_numbers)
     results.publish(staging, out)
     return result
