@@ -391,6 +391,47 @@ def sweep(
     )
 
 
+@app.command(short_help="Morris screening of the free constants (the fitted world).")
+def screen(
+    out: str = typer.Option(..., help="the study's directory: morris.json, screening.toml, the sweep in OUT/sweep"),
+    trajectories: int = typer.Option(5, help="Morris trajectories, each of (free constants + 1) points"),
+    levels: int = typer.Option(4, help="Morris grid levels per constant"),
+    trials: int = typer.Option(4, help="trials of the emotional controller per point"),
+    steps: int = typer.Option(500_000, help="control steps per trial (a multiple of 100)"),
+    seed: int = typer.Option(1, help="the seed of every point's robots"),
+    workers: int = typer.Option(0, help="worker processes for the points (0: one per core)"),
+    report_only: bool = typer.Option(
+        False, "--report", help="only analyse what OUT's sweep has finished (whole trajectories): screening.md"
+    ),
+) -> None:
+    """Screens every free constant's effect on the emotional controller's five statistics (docs/departures.md, item
+    22): a Morris sample run as a sweep (resume: `khepera-emo sweep --resume OUT/sweep`), then SALib's indices."""
+    import pathlib
+
+    try:
+        from khepera_emo.runs import screening
+        from khepera_emo.runs import sweep as sweep_lib
+    except ImportError:
+        fail('khepera-emo screen needs the optional extra "fit": pip install "khepera-emo[fit]"')
+    study = pathlib.Path(out)
+    if not report_only:
+        try:
+            path = screening.write_screening(study, trajectories, levels, trials, steps, seed)
+        except ValueError as error:
+            fail(as_typed(error, ("trajectories", "levels", "trials", "steps")))
+        command = f"khepera-emo screen --out {out} --trajectories {trajectories} --levels {levels} --trials {trials}"
+        command += f" --steps {steps} --seed {seed}"
+        _run_then_point_to_report(
+            lambda: sweep_lib.run_sweep(sweep_lib.load_sweep(path), study / "sweep", workers=workers, command=command),
+            beside=f"; khepera-emo screen --out {out} --report",
+        )
+    try:
+        typer.echo(screening.write_screening_report(study))
+    except (FileNotFoundError, ValueError) as error:
+        fail(str(error))
+    typer.echo(f"written: {study}/screening.md, screening.csv, points.csv")
+
+
 @app.command(short_help="The food budget: the oracle and random at the triggers.")
 def budget(
     oracle_robots: int = typer.Option(

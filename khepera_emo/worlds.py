@@ -84,8 +84,8 @@ FREE_CONSTANTS: tuple[FreeConstant, ...] = (
         0.008,
         0.03,
         log=True,
-        why="what a window yields sets the food budget; at 0.008 a window gives under 0.15, at 0.03 over 0.6 of a "
-        "battery",
+        why="what a window yields sets the food budget: at W = 40 a window yields 0.28 of a battery at 0.015 "
+        "(measured), so about 0.15 at 0.008 and 0.55 at 0.03",
     ),
     FreeConstant(
         "world.windows_per_lamp",
@@ -123,7 +123,8 @@ FREE_CONSTANTS: tuple[FreeConstant, ...] = (
         0.001,
         0.02,
         log=True,
-        why="a still robot gets restless within 50 to 1,000 steps (it reaches Ith_s after 10 to 200)",
+        why="a still robot's restlessness fills in 50 to 1,000 steps, and anger (0.7 of it) reaches Ith_s after 14 "
+        "to 290 still steps",
     ),
     FreeConstant(
         "world.odour_radius",

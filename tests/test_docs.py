@@ -189,3 +189,16 @@ def test_every_help_fits_80_columns_and_shows_its_defaults():
         assert "SPEC §" not in text, f"{name}: cites SPEC, which a user's clone does not have (docs/model.md is it)"
         if name == "record":
             assert "random-interval" in text, "record --controller names the controllers"
+
+
+def test_every_free_constant_is_listed_in_the_departures_with_its_range():
+    from khepera_emo.worlds import FREE_CONSTANTS
+
+    text = (ROOT / "docs" / "departures.md").read_text()
+    section = text.split("### 22.")[1].split("\n## ")[0]
+    rows = {row.split("|")[1].strip().split(" ")[0].strip("`"): row for row in section.splitlines() if "| `" in row}
+    assert sorted(rows) == sorted(c.key for c in FREE_CONSTANTS), "departures item 22 lists the free constants"
+    for constant in FREE_CONSTANTS:
+        cell = rows[constant.key].split("|")[3]  # "5e-5 – 2e-4", "5,000 – 60,000", "0.1 – 0.35 m"
+        low, high = (float(end.replace(",", "").replace("m", "").strip()) for end in cell.split("–"))
+        assert (low, high) == (constant.low, constant.high), constant.key

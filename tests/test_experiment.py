@@ -392,14 +392,17 @@ def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
     assert not list(run.glob("parts/*.csv"))
 
 
-def test_progress_rate_of_a_resumed_run_counts_only_the_steps_done_since(monkeypatch, capsys):
+def test_progress_rate_counts_from_the_first_report_of_work_and_not_what_a_resume_found(monkeypatch, capsys):
     now = [1000.0]  # s
     monkeypatch.setattr(experiment_lib, "time", type("Clock", (), {"time": staticmethod(lambda: now[0])}))
     monkeypatch.setenv("CI", "true")  # plain log lines, no bar
     progress = experiment_lib._Progress(total=1_000_000, done=400_000)  # 400,000 done before the resume
-    now[0] += 10.0
-    progress.add(50_000)  # 50,000 in the 10 s since
-    assert "450,000/1,000,000 robot-steps, 5,000 robot-steps/s, 110 s left" in capsys.readouterr().out
+    now[0] += 30.0  # the workers' start-up: importing, compiling, building the model
+    progress.add(10_000)  # the first report of work: no estimate from it (its rate would count the start-up)
+    assert capsys.readouterr().out == ""
+    now[0] += 20.0
+    progress.add(50_000)  # 50,000 in the 20 s since the first report
+    assert "460,000/1,000,000 robot-steps, 2,500 robot-steps/s, 216 s left" in capsys.readouterr().out
 
 
 class _Sink:

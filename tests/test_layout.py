@@ -3,7 +3,7 @@ circle, the world knows no minds, replay needs no recorder, and the layout's pag
 
 The layers, from the ground up (a module may import its own layer and the ones listed for it, nothing else):
 
-    ground     config, seeding, usage                   nothing of the package
+    ground     config, seeding, usage, worlds           nothing of the package
     arena/     the world core and its parts             ground
     the agent  the other top-level modules but cli*     ground, arena/ (task.py, the composer door, is one of them)
     runs/      trials, experiments, sweeps, run files   ground, arena/, the agent
@@ -28,7 +28,7 @@ PACKAGE = ROOT / "khepera_emo"
 LAYOUT_DOC = ROOT / "docs" / "architecture.md"
 FACE = ""  # the package itself, `khepera_emo/__init__.py`: the public face, for users only
 
-GROUND = ("config", "seeding", "usage")
+GROUND = ("config", "seeding", "usage", "worlds")
 CLI = ("cli", "cli_media")
 SUBPACKAGES = ("arena", "runs", "analysis", "media", "gym")
 BELOW = {  # the layers each layer may import, besides its own

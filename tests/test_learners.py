@@ -80,10 +80,10 @@ def test_the_random_coordinators_have_their_own_streams_and_triggers():
     assert random_baseline("nonemotional", ["random"]) is None
     for preset in ("paper", "quick-all"):
         assert PRESETS[preset].controllers == (*PAPER_CONTROLLERS, "random", "random-interval")
-    for preset in PRESETS.values():  # a preset with randoms has one at each of its learners' own triggers
+    for preset in PRESETS.values():  # a preset with a random coordinator has one to judge each learner against
         learners = [c for c in preset.controllers if CONTROLLERS[c].learning]
         if len(learners) < len(preset.controllers):
-            assert all(random_baseline(c, preset.controllers) for c in learners), preset
+            assert all(claims.baseline_of(c, list(preset.controllers)) for c in learners), preset
     for preset in ("paper", "quick", "quick-all"):
         assert PRESETS[preset].learner == DEFAULT_LEARNER
 

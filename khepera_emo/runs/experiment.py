@@ -205,9 +205,9 @@ class _Progress:
 
     def add(self, steps: int) -> None:
         now = time.time()
-        if self._first is None:
-            self._first = (now, self.done)
         self.done += steps
+        if self._first is None:  # the first report of work: the rate counts from here
+            self._first = (now, self.done)
         since, before = self._first
         if self.bar is not None:
             self.bar.update(steps)

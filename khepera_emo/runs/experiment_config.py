@@ -73,18 +73,19 @@ class ExperimentConfig:
 # The paper's five controllers and a random coordinator at each of their two triggerings: every paper controller is
 # compared with a random chooser at its own triggers ("all learn", "learns its objective").
 WITH_RANDOMS = (*PAPER_CONTROLLERS, *RANDOM_CONTROLLERS)
-# The quick preset's: the pair that differs only in triggering (event or every 35 steps), each with its random chooser.
-QUICK_CONTROLLERS = ("emotional", "nonemotional-triggering", "random", "random-interval")
+# The quick preset's: the pair that differs only in triggering (event, or every 35 steps), and the random chooser at
+# the emotional controller's triggers (the interval-triggered one is judged against it too: no random-interval ran).
+QUICK_CONTROLLERS = ("emotional", "nonemotional-triggering", "random")
 
 PRESETS: dict[str, ExperimentConfig] = {
     # SPEC §10's scale: 30 trials × 3,000,000 steps, 60 periods of 50,000 steps; the five controllers and both randoms.
     "paper": ExperimentConfig(controllers=WITH_RANDOMS),
     # `make run`, about 5 minutes on 2 cores: the smallest run that shows the learning the project stands on — the
-    # emotional controller learns its objective and event triggering loses nothing, p < 0.01 on seeds 1, 2 and 3.
-    # Of the paper's five it runs the two that differ only in triggering, each beside the random coordinator at its
-    # own triggers; 60 periods of 5,000 steps (results/quick-seeds/README.md).
+    # emotional controller learns its objective and event triggering loses nothing, each at p < 0.01 on seeds 1, 2
+    # and 3. Of the paper's five it runs the two that differ only in triggering, and the random coordinator at the
+    # emotional controller's triggers; 60 periods of 5,000 steps (results/quick-seeds/README.md).
     "quick": ExperimentConfig(
-        controllers=QUICK_CONTROLLERS, trials=6, steps=300_000, period=5_000, checkpoint_periods=6
+        controllers=QUICK_CONTROLLERS, trials=10, steps=300_000, period=5_000, checkpoint_periods=6
     ),
     # Every controller at the scale the quick preset had until 2026-12-22 (results/quick-both/): too short for the
     # default learner to have learned (the emotional controller +0.035 over random, p = 0.13).
