@@ -83,9 +83,9 @@ PRESETS: dict[str, ExperimentConfig] = {
     # `make run`, about 5 minutes on 2 cores: the smallest run that shows the learning the project stands on — the
     # emotional controller learns its objective and event triggering loses nothing, each at p < 0.01 on seeds 1, 2
     # and 3. Of the paper's five it runs the two that differ only in triggering, and the random coordinator at the
-    # emotional controller's triggers; 60 periods of 5,000 steps (results/quick-seeds/README.md).
+    # emotional controller's triggers; 60 periods of 5,000 steps, a checkpoint every 100,000 (results/quick-seeds/).
     "quick": ExperimentConfig(
-        controllers=QUICK_CONTROLLERS, trials=10, steps=300_000, period=5_000, checkpoint_periods=6
+        controllers=QUICK_CONTROLLERS, trials=9, steps=300_000, period=5_000, checkpoint_periods=20
     ),
     # Every controller at the scale the quick preset had until 2026-12-22 (results/quick-both/): too short for the
     # default learner to have learned (the emotional controller +0.035 over random, p = 0.13).
