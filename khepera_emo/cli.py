@@ -341,7 +341,9 @@ def report(
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     typer.echo(text)
-    typer.echo(f"\nwritten: {run_dir}/table4.md, {run_dir}/table4.csv, {run_dir}/figure11.png (and figure11_all.png)")
+    typer.echo(
+        f"\nwritten: {run_dir}/table4.md, table4.csv, claims.csv (the ledger), figure11.png (and figure11_all.png)"
+    )
 
 
 @app.command(short_help="Every setting of a sweep file, in one worker pool.")

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from khepera_emo.analysis import claims, report
+from khepera_emo.analysis import report, significance
 from khepera_emo.analysis.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
 from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.runs.sweep import Margins
@@ -155,13 +155,13 @@ def test_a_run_with_some_of_the_paper_controllers_says_so():
 def test_the_tests_match_scipy_and_skip_non_finite_values():
     rng = np.random.default_rng(2)
     a, b = rng.normal(1.0, 0.3, 7), rng.normal(0.8, 0.5, 9)
-    difference, half, p = claims._welch(a, b, shift=0.1)
+    difference, half, p = significance.welch(a, b, shift=0.1)
     assert p == pytest.approx(stats.ttest_ind(a + 0.1, b, equal_var=False, alternative="greater").pvalue, rel=1e-9)
     low, high = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
     assert (difference - half, difference + half) == pytest.approx((low, high), rel=1e-9)
-    assert claims._welch(np.append(a, np.nan), b, shift=0.1) == pytest.approx((difference, half, p))
+    assert significance.welch(np.append(a, np.nan), b, shift=0.1) == pytest.approx((difference, half, p))
     after, before = rng.normal(1.0, 0.2, 8), rng.normal(0.9, 0.2, 8)
-    assert claims._paired(after, before)[2] == pytest.approx(
+    assert significance.paired(after, before)[2] == pytest.approx(
         stats.ttest_rel(after, before, alternative="greater").pvalue, rel=1e-9
     )
 
@@ -169,9 +169,9 @@ def test_the_tests_match_scipy_and_skip_non_finite_values():
 def test_equal_values_have_no_variance():
     # numpy's variance of six copies of 0.1 is 2e-34, not 0: a t-test on it would give an arbitrary p.
     same = np.full(6, 0.1)
-    assert claims._welch(same, same + 0.0) == (0.0, 0.0, 1.0)
-    assert claims._welch(same + 1e-3, same)[1:] == (0.0, 0.0)
-    assert claims._paired(same, same)[1:] == (0.0, 1.0)
+    assert significance.welch(same, same + 0.0) == (0.0, 0.0, 1.0)
+    assert significance.welch(same + 1e-3, same)[1:] == (0.0, 0.0)
+    assert significance.paired(same, same)[1:] == (0.0, 1.0)
 
 
 def test_a_start_up_transient_is_not_learning():

@@ -366,6 +366,9 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
         periods = _joined(run, periods, beside)
     table = table4(periods)
     table.to_csv(run / "table4.csv", index=False)
+    ledger = claims.ledger(periods, Margins())
+    rows = [{k: v for k, v in dataclasses.asdict(c).items() if k not in ("paper", "test")} for c in ledger]
+    pd.DataFrame(rows).to_csv(run / "claims.csv", index=False)
     sources = f" beside {', '.join(pathlib.Path(b).name for b in beside)}" if beside else ""
     text = "\n".join(
         [
@@ -379,6 +382,10 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "## Verdicts",
             "",
             *[f"- {line}" for line in verdicts(periods)],
+            "",
+            "## Every claim of the paper (the ledger, docs/model.md §10)",
+            "",
+            *[f"- {claim.line}" for claim in ledger],
             "",
             "Figure 11: figure11.png (emotional vs non-emotional, as the paper's; every controller in "
             "figure11_all.png when the run has more)",

@@ -69,11 +69,19 @@ class Margins:
         feeds_energy: "feeds": the emotional controller's energy exceeds random's by more than this (the learning
             issue's criterion for a learner that learns: 0.10).
         feeds_deaths: "feeds": … and its deaths are below this share of random's (0.5).
+        same_emotion, same_energy, same_collisions: "no significant difference" (the ledger's equivalence claims,
+            TOST): two controllers' last-half means differ by less than this in the emotion statistic (0.05, a
+            fifth of the paper's 0.24), energy (0.05, as `energy`) and collisions (0.5 % of steps, the paper's CI of
+            the emotional controller's 0.6 % is ± 0.3); and, for convergence, a statistic changes by less than this
+            across the last half.
     """
 
     energy: float = 0.05
     feeds_energy: float = 0.10
     feeds_deaths: float = 0.5
+    same_emotion: float = 0.05
+    same_energy: float = 0.05
+    same_collisions: float = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
