@@ -156,7 +156,7 @@ EXPERIMENT_OPTIONS = ("controllers", "trials", "steps", "period", "seed", "worke
 
 @app.command(short_help="The paper's experiment, or a preset of it; resumable.")
 def experiment(
-    preset: str = typer.Option("quick", help="paper | quick | quick-all | smoke | tiny"),
+    preset: str = typer.Option("quick", help="paper | quick | quick-all | claims | smoke | tiny"),
     controllers: list[str] = typer.Option(  # noqa: B008
         None,
         "--controllers",

@@ -36,6 +36,8 @@ FEELING_NAMES = (
 BEHAVIOURS = ("avoid_obstacles", "seek_light", "wall_following")  # SPEC §6, in the learner's index order (§7)
 PERCEPTIONS = ("feelings", "sensations")  # SPEC §7: emotional or non-emotional perception of the controller
 REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s (Eq. 14)
+# … and a controller's, besides those two: every emotion's signed intensity summed (§3.7; docs/departures.md item 23).
+CONTROLLER_REINFORCEMENTS = (*REINFORCEMENTS, "all-emotions")
 OUTPUT_UNITS = ("tanh", "linear")  # the Q-networks' output activation (SPEC §7's open choices)
 TARGETS = ("trigger", "smdp")  # Q-learning targets per trigger (SPEC §7 as written) or over the behaviour's run
 EMPTY_BATTERY = ("recharge", "stay")  # what an empty battery does (SPEC §2: ours; the paper has no deaths)

@@ -21,7 +21,13 @@ import numpy as np
 from khepera_emo import behaviors
 from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, check_robot_emotions
 from khepera_emo.controllers import controller_spec
-from khepera_emo.emotion import EmotionModel, EmotionState, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.emotion import (
+    EmotionModel,
+    EmotionState,
+    all_emotions_reinforcement,
+    emotion_reinforcement,
+    sensation_reinforcement,
+)
 from khepera_emo.qnetworks import N_STATE, QNetworks
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
@@ -147,6 +153,7 @@ class Coordinator:
         behaviors.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
         self._feelings_in = np.array([s.perception == "feelings" for s in specs])
         self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
+        self._all_emotions = np.array([s.reinforcement == "all-emotions" for s in specs])
         self._learning = np.array([s.learning for s in specs])
         self.generators = agent_generators(seed, robots)
         check_robot_emotions(emotion_config or EmotionConfig())
@@ -256,6 +263,8 @@ class Coordinator:
         state, emotion_reward = perception.state, perception.emotion_reward
         triggered, cause = perception.triggered, perception.cause
         reward = np.where(self._emotion_reward, emotion_reward, perception.sensation_reward)
+        if self._all_emotions.any():  # §3.7's alternative: every emotion's signed intensity, summed
+            reward = np.where(self._all_emotions, all_emotions_reinforcement(state), reward)
         smdp = self.config.targets == "smdp"
         if smdp:  # the running behaviour earns this step's reinforcement
             self._run_return += self._run_discount * reward

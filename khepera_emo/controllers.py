@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
-from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+from khepera_emo.config import CONTROLLER_REINFORCEMENTS, PERCEPTIONS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -18,7 +18,8 @@ class ControllerSpec:
             reused: it, not the controller's place in CONTROLLERS, keeps a trial's trajectory when controllers
             are added or reordered.
         perception: "feelings" (emotional perception: the emotion model's feelings) or "sensations".
-        reinforcement: "emotion" (R_e, Eq. 12–13) or "sensation" (R_s, Eq. 14).
+        reinforcement: "emotion" (R_e, Eq. 12–13), "sensation" (R_s, Eq. 14), or "all-emotions" (every emotion's
+            signed intensity summed, §3.7's alternative to Eq. 13: `emotion.all_emotions_reinforcement`).
         triggering: "event" (§3.4.3's emotion events) or "interval" (every 35 steps).
         learning: False for a baseline that never learns: its networks stay at 0 and Boltzmann selection over
             equal values picks uniformly at random.
@@ -38,7 +39,7 @@ class ControllerSpec:
             raise ValueError(f"stream={self.stream!r}: expected a non-negative integer")
         for name, valid in (
             ("perception", PERCEPTIONS),
-            ("reinforcement", REINFORCEMENTS),
+            ("reinforcement", CONTROLLER_REINFORCEMENTS),
             ("triggering", ("event", "interval")),
         ):
             if getattr(self, name) not in valid:
@@ -57,6 +58,9 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "nonemotional": ControllerSpec(4, "sensations", "sensation", "interval"),
     "random": ControllerSpec(5, "feelings", "emotion", "event", learning=False, paper=False),
     "random-interval": ControllerSpec(6, "feelings", "emotion", "interval", learning=False, paper=False),
+    # §3.7's test of the dominant emotion's reinforcement (claim 10): the emotional controller reinforced by every
+    # emotion at once. Not the paper's five; judged against `random` (the same triggers).
+    "all-emotions": ControllerSpec(7, "feelings", "all-emotions", "event", paper=False),
 }
 PAPER_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if spec.paper)
 RANDOM_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if not spec.learning)

@@ -489,3 +489,19 @@ def emotion_reinforcement(state: EmotionState) -> np.ndarray:
     index = np.maximum(dominant, 0)
     signed = _signed_value(np.asarray(state.intensities), index, state.valence)  # Eq. 13
     return np.where(dominant >= 0, signed, 0.0)[()]  # Eq. 13: no dominant emotion → 0
+
+
+def all_emotions_reinforcement(state: EmotionState) -> np.ndarray:
+    """Reinforcement from every emotion at once (§3.7's test of Eq. 13's one-emotion choice; not the paper's
+    controllers' reinforcement): ``Σ_e sign(e) · I_e``, each emotion's intensity with its valence, summed.
+
+    Linear and unthresholded on purpose: §3.7 tests whether the nonlinearity of Eq. 13 (the dominant emotion
+    alone, and none below Ith_s) helps, so the alternative is the plain signed sum (docs/departures.md, item 23).
+
+    Args:
+        state: what ``EmotionModel.step`` returned.
+
+    Returns:
+        The reinforcement in [−(n_emotions − 1), 1] for Table 2's one positive emotion; shape of ``state.dominant``.
+    """
+    return (np.asarray(state.intensities) @ np.asarray(state.valence, dtype=float))[()]

@@ -9,6 +9,7 @@ import pytest
 
 from khepera_emo.analysis import claims
 from khepera_emo.behaviors import BEHAVIOURS
+from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.runs.statistics import CAUSE_NAMES, trigger_kind_column
 from khepera_emo.runs.sweep import Margins
 
@@ -157,7 +158,7 @@ def test_convergence_is_an_equivalence_of_the_last_half_to_no_change():
         (6, "nonemotional-perception", "--preset paper"),
         (7, "nonemotional-reinforcement", "--preset paper"),
         (10, "all-emotions", "--preset claims"),
-        (11, "action-emotion", "--preset claims"),
+        (11, "action-emotion", "--preset claims" if "action-emotion" in CONTROLLERS else "not built yet"),
     ],
 )
 def test_a_claim_without_its_controllers_is_undecided_and_names_the_run_that_decides_it(number, needs, command):

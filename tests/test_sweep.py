@@ -100,7 +100,10 @@ def test_an_element_of_a_tuple_field_flips_one_table2_sign():
         ("[grid]\n", "grid: unknown table: expected among base, budget, experiment, margins, setting, vary"),
         ("[experiment]\ntrails = 3\n", "experiment.trails: unknown field: expected among preset, checkpoint_periods"),
         ("[experiment]\ntrials = 'six'\n", "trials='six': expected an integer >= 1"),
-        ("[experiment]\npreset = 'huge'\n", "preset='huge'.*expected one of paper, quick, quick-all, smoke, tiny"),
+        (
+            "[experiment]\npreset = 'huge'\n",
+            "preset='huge'.*expected one of paper, quick, quick-all, claims, smoke, tiny",
+        ),
         ('[vary]\n"controller.temprature" = [0.1]\n', "controller.temprature.*expected one of"),
         ('[vary]\n"controller.temperature" = ["hot"]\n', "temperature='hot': expected"),
         ('[vary]\n"controller.temperature" = 0.1\n', "vary.controller.temperature: 0.1: expected a non-empty list"),

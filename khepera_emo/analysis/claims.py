@@ -576,7 +576,9 @@ def ledger(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[Claim]:
         "behaviour-level: the two equivalent in emotion (TOST, ±0.05)"
     )
     if missing := has("action-emotion", "action-sensation", "emotional", "nonemotional-reinforcement"):
-        claims.append(_needs(11, "emotions suit behaviour-level control", paper, test, missing, CLAIMS_SCALE))
+        built = all(name in CONTROLLERS for name in ("action-emotion", "action-sensation"))
+        command = CLAIMS_SCALE if built else "the action-level controllers are not built yet (issue 37 is open on them)"
+        claims.append(_needs(11, "emotions suit behaviour-level control", paper, test, missing, command))
     else:
         action = welch(of["action-sensation"].emotion, of["action-emotion"].emotion)
         behaviour = tost(of["emotional"].emotion, of["nonemotional-reinforcement"].emotion, margins.same_emotion)
