@@ -143,7 +143,7 @@ def test_trial_command_writes_its_files(tmp_path):
     "arguments, message",
     [
         (["--controller", "bogus"], "unknown controller 'bogus': expected one of emotional"),
-        (["--steps", "0"], "--steps=0: expected a positive number of steps"),
+        (["--steps", "0"], "--steps=0: expected a positive multiple of 100"),
         (["--trials", "0"], "--trials=0"),
         (["--steps", "1000", "--period", "150"], "--period=150"),
         (["--seed", "-1"], "--seed=-1: expected a non-negative integer"),
