@@ -434,6 +434,49 @@ def screen(
     typer.echo(f"written: {study}/screening.md, screening.csv, points.csv")
 
 
+@app.command(short_help="The fit of the free constants to the paper's emotional row.")
+def fit(
+    out: str = typer.Option(..., help="the fit's directory: fit.json, study.db (Optuna's storage), candidates/"),
+    constants: list[str] = typer.Option(  # noqa: B008
+        None, "--constants", help="a free constant to fit (section.field; repeat); a resume uses the fit's own"
+    ),
+    candidates: int = typer.Option(40, help="how many finished candidates the study should hold"),
+    trials: int = typer.Option(6, help="robots of the emotional controller per candidate"),
+    steps: int = typer.Option(1_000_000, help="control steps per candidate"),
+    prune_at: int = typer.Option(500_000, help="the step at which a candidate reports and may be pruned"),
+    seed: int = typer.Option(1, help="the seed of every candidate's robots"),
+    workers: int = typer.Option(1, help="worker processes (local) or Ray tasks, each running candidates"),
+    backend: str = typer.Option("local", help="local (worker processes) | ray"),
+    address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
+    report_only: bool = typer.Option(False, "--report", help="only write fit.md: the best feasible candidates"),
+) -> None:
+    """Fits the free constants (docs/departures.md, item 22) to the paper's emotional row of Table 4 with Optuna;
+    resumable: the study is kept in OUT/study.db, and a rerun goes on to --candidates."""
+    import pathlib
+
+    try:
+        from khepera_emo.runs import fit as fit_lib
+    except ImportError:
+        fail('khepera-emo fit needs the optional extra "fit": pip install "khepera-emo[fit]"')
+    if backend not in ("local", "ray"):
+        fail(f"--backend={backend!r}: expected local or ray")
+    directory = pathlib.Path(out)
+    fresh = not (directory / fit_lib.SETTINGS_FILE).exists()
+    try:
+        settings = None
+        if fresh and not report_only:
+            if not constants:
+                fail("--constants: a new fit needs the constants it fits (repeat the option)")
+            settings = fit_lib.FitSettings(tuple(constants), trials, steps, prune_at, seed)
+        if not report_only:
+            fit_lib.run_fit(directory, candidates, settings, workers=workers, backend=backend, address=address)
+        text = fit_lib.write_fit_report(directory)
+    except (FileNotFoundError, ValueError) as error:
+        fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed")))
+    typer.echo(text)
+    typer.echo(f"written: {directory}/fit.md, fit.csv")
+
+
 @app.command(short_help="The food budget: the oracle and random at the triggers.")
 def budget(
     oracle_robots: int = typer.Option(

@@ -356,6 +356,13 @@ def _needs(number: int, name: str, paper: str, test: str, missing: list[str], co
     return Claim(number, name, paper, test, "undecided", math.nan, "", f"needs {', '.join(missing)}: {command}")
 
 
+def _mean(values: np.ndarray) -> float:
+    """The mean of the finite values; NaN, quietly, when there are none (a short run's last half)."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    return float(values.mean()) if len(values) else math.nan
+
+
 def _slope(x: np.ndarray, y: np.ndarray) -> float:
     """The least-squares slope of y on x over the rows where y is finite (0 for a flat or too short series)."""
     finite = np.isfinite(y)
@@ -390,7 +397,12 @@ def _trigger_rates(periods: pd.DataFrame, controller: str) -> tuple[np.ndarray, 
     for _, trial in late.groupby("trial"):
         # A period's steps: its triggers over its share of steps with a trigger (every period has the same length).
         triggered = trial[causes].to_numpy().sum(axis=1)
-        period_steps = np.median(100.0 * triggered[trial.events_pct > 0] / trial.events_pct[trial.events_pct > 0])
+        some = (trial.events_pct > 0).to_numpy()
+        if not some.any():  # no trigger in the trial's last half (a short run): it says nothing here
+            adverse.append(math.nan)
+            other.append(math.nan)
+            continue
+        period_steps = float(np.median(100.0 * triggered[some] / trial.events_pct.to_numpy()[some]))
         steps = {e: trial[f"dominant_{e}_pct"].sum() / 100.0 * period_steps for e in DOMINANT_NAMES}
         fired = {e: trial[[c for c in columns if c.endswith(f"_in_{e}")]].to_numpy().sum() for e in DOMINANT_NAMES}
         bad = [e for e in DOMINANT_NAMES if e in NEGATIVE]
@@ -537,21 +549,22 @@ def ledger(periods: pd.DataFrame, margins: sweep_lib.Margins) -> list[Claim]:
         claims.append(_needs(8, "triggered more often when adverse", paper, test, missing, command))
     else:
         d, half, p = paired(*rates)
-        effect = f"{np.nanmean(rates[0]) * 100:.2f} against {np.nanmean(rates[1]) * 100:.2f} triggers per 100 steps"
+        effect = f"{_mean(rates[0]) * 100:.2f} against {_mean(rates[1]) * 100:.2f} triggers per 100 steps"
         claims.append(_claim(8, "triggered more often when adverse", paper, test, p, effect))
 
     # 9. Avoid obstacles and seek light run shorter than wall following (§3.7).
     paper = "avoid obstacles and seek light run shorter than wall following, ended by an event at their goal (§3.7)"
     test = "the emotional controller's mean run of avoid and of seek light below wall following's (paired, one-sided)"
-    if missing := has("emotional"):
+    recorded = all(f"{kind}_{b}" in periods for kind in ("selections", "run_length") for b in BEHAVIOURS)
+    if missing := has("emotional") or ([] if recorded else ["the behaviours' selections and run lengths"]):
         claims.append(_needs(9, "goal behaviours run shorter", paper, test, missing, PAPER_SCALE))
     else:
         runs = _run_lengths(periods, "emotional")
         wall = runs["wall_following"]
         tests = [paired(wall, runs[b]) for b in ("avoid_obstacles", "seek_light")]
         effect = (
-            f"runs of {np.nanmean(runs['avoid_obstacles']):.0f} (avoid), {np.nanmean(runs['seek_light']):.0f} (seek) "
-            f"and {np.nanmean(wall):.0f} steps (wall following), means over trials"
+            f"runs of {_mean(runs['avoid_obstacles']):.0f} (avoid), {_mean(runs['seek_light']):.0f} (seek) "
+            f"and {_mean(wall):.0f} steps (wall following), means over trials"
         )
         claims.append(_claim(9, "goal behaviours run shorter", paper, test, largest([t[2] for t in tests]), effect))
 

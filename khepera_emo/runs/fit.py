@@ -1,0 +1,384 @@
+"""The fit of the free constants to the paper's emotional row of Table 4 (issue 36, step 3), with Optuna.
+
+Each Optuna trial is a candidate world: values for the constants fitted (`worlds.FreeConstant`s the screening kept),
+every other value at the fit's base (`worlds.FIT_BASE` over the default world). A candidate is judged by running the
+emotional controller (the default learner) in it — `trials` robots × `steps` steps, one batch — and its objective is
+the distance of its five last-half statistics to the paper's emotional row:
+
+    distance = sqrt( Σ_s ((ours_s − paper_s) / scale_s)² / 5 ),  scale_s = the paper's 95 % CI of s, or FLOORS[s]
+
+where the paper prints a CI of 0 (events: 0.5 ± 0.0, a CI below the table's last digit). A candidate reports the
+same distance at `prune_at` steps (over the last half of the periods it has closed), and Optuna's median pruner
+stops it there when it is worse than the median of the candidates so far.
+
+Before it runs, a candidate's food budget is measured (`budget.run_at_triggers`, the oracle and random at the
+emotional triggers) and SPEC §2's two conditions are Optuna constraints: one lamp must not feed a robot standing by
+it, three must feed one that moves. A candidate that breaks one is infeasible: TPE samples away from it, and the best
+fits reported are feasible ones.
+
+The study lives in an SQLite file (`study.db`) in the fit's directory, so that a killed fit resumes where it stopped:
+a candidate cut off mid-run is marked failed by Optuna's heartbeat and run again (`RetryHeartbeatStaleTrialCallback`).
+Workers are processes on this machine (each its own `study.optimize` on the shared storage) or Ray tasks doing the
+same on a cluster; Optuna's sampler makes every choice — there is no search of our own.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import warnings
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from khepera_emo.config import DEFAULT_LEARNER
+from khepera_emo.runs import results
+from khepera_emo.runs.periods import STATISTICS, default_period, last_half
+from khepera_emo.worlds import FIT_BASE, FreeConstant, free_constant
+
+# The paper's emotional row of Table 4 (mean, 95 % CI), SPEC §10.
+PAPER_ROW = {
+    "emotion": (0.24, 0.01),
+    "events_pct": (0.5, 0.0),
+    "energy": (0.63, 0.01),
+    "collisions_pct": (0.6, 0.3),
+    "distance": (1.0, 0.2),
+}
+# Where the paper's CI is printed as 0: half its table's last digit (0.5 ± 0.0 is a CI below 0.05).
+FLOORS = {"emotion": 0.005, "events_pct": 0.05, "energy": 0.005, "collisions_pct": 0.05, "distance": 0.05}
+STUDY_NAME = "paper-fit"
+SETTINGS_FILE = "fit.json"
+HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
+
+
+def scales() -> dict[str, float]:
+    """Each statistic's scale in the distance: the paper's 95 % CI, or its floor where the CI is printed as 0."""
+    return {s: max(ci, FLOORS[s]) for s, (_, ci) in PAPER_ROW.items()}
+
+
+def distance(statistics: dict[str, float]) -> float:
+    """The distance of five statistics (last-half means over trials) to the paper's emotional row (module docstring):
+    the root mean square of each error over its scale; 1 is "one CI off" on average."""
+    scale = scales()
+    errors = [((statistics[s] - PAPER_ROW[s][0]) / scale[s]) ** 2 for s in STATISTICS]
+    return math.sqrt(sum(errors) / len(errors))
+
+
+def errors(statistics: dict[str, float]) -> dict[str, float]:
+    """Each statistic's error over its scale, signed (ours − paper's)."""
+    scale = scales()
+    return {s: (statistics[s] - PAPER_ROW[s][0]) / scale[s] for s in STATISTICS}
+
+
+@dataclasses.dataclass(frozen=True)
+class FitSettings:
+    """A fit's fixed choices, recorded in its directory's fit.json (a resume uses them, whatever it is given).
+
+    Attributes:
+        constants: the "section.field" keys fitted (free constants of `worlds.FREE_CONSTANTS`).
+        trials: robots per candidate (issue 36: at least 6).
+        steps: steps per candidate (at least 1,000,000).
+        prune_at: the step of the intermediate report the pruner judges (500,000).
+        seed: every candidate's robots' seed (their differences are the constants').
+        sampler_seed: TPE's seed.
+        budget_robots, budget_steps: the oracle's and random's robots and steps of each candidate's food budget.
+        learner: the named learner.
+    """
+
+    constants: tuple[str, ...]
+    trials: int = 6
+    steps: int = 1_000_000
+    prune_at: int = 500_000
+    seed: int = 1
+    sampler_seed: int = 36
+    budget_robots: int = 10
+    budget_steps: int = 30_000
+    learner: str = DEFAULT_LEARNER
+
+    def __post_init__(self) -> None:
+        for key in self.constants:
+            free_constant(key)  # a ValueError lists the free constants
+        if not self.constants:
+            raise ValueError("constants=(): expected at least one free constant to fit")
+        default_period(self.steps, option="steps")
+        if not 0 < self.prune_at < self.steps or self.prune_at % default_period(self.steps):
+            raise ValueError(
+                f"prune_at={self.prune_at!r}: expected a step inside the run, at the end of a period of "
+                f"{default_period(self.steps)}"
+            )
+        for name in ("trials", "budget_robots", "budget_steps"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
+                raise ValueError(f"{name}={getattr(self, name)!r}: expected an integer >= 1")
+
+
+def candidate_overrides(values: dict[str, float | int]) -> tuple[tuple[str, Any], ...]:
+    """A candidate's overrides: the fit's base, then the fitted constants' values."""
+    return (*FIT_BASE.items(), *values.items())
+
+
+def _suggest(trial: Any, constant: FreeConstant) -> float | int:
+    """Optuna's choice for one constant, in its range and on its scale."""
+    if constant.integer:
+        return trial.suggest_int(constant.key, int(constant.low), int(constant.high), log=constant.log)
+    return trial.suggest_float(constant.key, constant.low, constant.high, log=constant.log)
+
+
+def evaluate(
+    values: dict[str, float | int], settings: FitSettings, report: Any = None
+) -> tuple[dict[str, float], pd.DataFrame]:
+    """Runs the emotional controller in a candidate world; its last-half statistics and its periods.
+
+    Args:
+        values: the fitted constants' values.
+        settings: the fit's scale.
+        report: called as report(distance, step) at `settings.prune_at`; it may raise to stop the candidate
+            (Optuna's TrialPruned).
+    """
+    from khepera_emo.runs.overrides import section_configs
+    from khepera_emo.runs.trial import TrialBatch
+
+    configs = section_configs(candidate_overrides(values), settings.learner)
+    period = default_period(settings.steps)
+    batch = TrialBatch(
+        ["emotional"] * settings.trials,
+        settings.steps,
+        period,
+        settings.seed,
+        robots=list(range(settings.trials)),  # the emotional controller's robots 0 … (its stream is 0)
+        trials=list(range(settings.trials)),
+        world_config=configs["world"],
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
+    )
+    batch.run(until=settings.prune_at)
+    if report is not None:
+        report(distance(_means(batch.result().periods)), settings.prune_at)
+    batch.run()
+    periods = batch.result().periods
+    return _means(periods), periods
+
+
+def _means(periods: pd.DataFrame) -> dict[str, float]:
+    """The five statistics and deaths: each trial's last-half mean, then the mean over trials."""
+    late = last_half(periods)
+    return {name: float(late[name].mean()) for name in (*STATISTICS, "deaths")}
+
+
+def food_budget(values: dict[str, float | int], settings: FitSettings) -> dict[str, float]:
+    """SPEC §2's margins of a candidate world (`budget.budget_margins`): one_lamp_short > 0 and three_lamps_over > 0
+    are its two conditions."""
+    from khepera_emo.runs import budget
+    from khepera_emo.runs.overrides import section_configs
+
+    configs = section_configs(candidate_overrides(values), settings.learner)
+    measured = budget.run_at_triggers(
+        settings.budget_robots,
+        settings.budget_robots,
+        settings.budget_steps,
+        5,
+        configs["world"],
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
+    )
+    return budget.budget_margins(measured, configs["world"])
+
+
+def constraints(margins: dict[str, float]) -> dict[str, float]:
+    """Optuna's constraints of a candidate (feasible when each is ≤ 0): SPEC §2's two margins, which must be
+    positive — one lamp short of feeding a robot that stands by it, three lamps over what a moving robot spends."""
+    return {"one_lamp": -margins["one_lamp_short"], "three_lamps": -margins["three_lamps_over"]}
+
+
+def open_study(directory: str | os.PathLike, settings: FitSettings | None = None) -> tuple[Any, FitSettings]:
+    """The fit's study in `directory` (created with `settings`, or reopened with the settings it recorded).
+
+    Raises:
+        FileNotFoundError: no fit there and no settings to start one.
+        ValueError: settings that differ from those the fit there recorded.
+    """
+    import optuna
+
+    directory = pathlib.Path(directory)
+    recorded = directory / SETTINGS_FILE
+    if recorded.exists():
+        data = json.loads(recorded.read_text())  # the settings, and the provenance beside them
+        fields = {f.name for f in dataclasses.fields(FitSettings)}
+        found = FitSettings(**{**{k: v for k, v in data.items() if k in fields}, "constants": tuple(data["constants"])})
+        if settings is not None and settings != found:
+            raise ValueError(f"{directory}: a fit with other settings is there ({found}); resume it without settings")
+        settings = found
+    elif settings is None:
+        raise FileNotFoundError(f"{str(directory)!r}: no fit there (no {SETTINGS_FILE}): start one with its settings")
+    else:
+        directory.mkdir(parents=True, exist_ok=True)
+        record = {**dataclasses.asdict(settings), **results.provenance()}
+        results.write_atomic(recorded, json.dumps(record, indent=2).encode())
+    with warnings.catch_warnings():
+        # The retry of a stale candidate and multivariate TPE are marked experimental by Optuna; we chose them.
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        storage = optuna.storages.RDBStorage(
+            f"sqlite:///{directory / 'study.db'}",
+            heartbeat_interval=HEARTBEAT_S,
+            grace_period=4 * HEARTBEAT_S,
+            heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=2),
+        )
+        sampler = optuna.samplers.TPESampler(seed=settings.sampler_seed, multivariate=True)
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=5)
+    study = optuna.create_study(
+        study_name=STUDY_NAME, storage=storage, sampler=sampler, pruner=pruner, load_if_exists=True
+    )
+    return study, settings
+
+
+def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> float:
+    """One candidate: its food budget (constraints), its run, its distance; each candidate's periods are kept in
+    `candidates/NNNN.csv` beside the study."""
+    import optuna
+
+    values = {key: _suggest(trial, free_constant(key)) for key in settings.constants}
+    margins = food_budget(values, settings)
+    trial.set_user_attr("budget", margins)
+    for key, value in constraints(margins).items():  # TPE samples away from infeasible candidates
+        trial.set_constraint(key, value)
+
+    def report(value: float, step: int) -> None:
+        trial.report(value, step)
+        if trial.should_prune():
+            raise optuna.TrialPruned()
+
+    statistics, periods = evaluate(values, settings, report)
+    trial.set_user_attr("statistics", statistics)
+    trial.set_user_attr("errors", errors(statistics))
+    (directory / "candidates").mkdir(exist_ok=True)
+    results.write_atomic(directory / "candidates" / f"{trial.number:04d}.csv", periods.to_csv(index=False).encode())
+    return distance(statistics)
+
+
+def run_fit(
+    directory: str | os.PathLike,
+    candidates: int,
+    settings: FitSettings | None = None,
+    workers: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+) -> Any:
+    """Runs (or resumes) the fit until it holds `candidates` finished candidates (complete or pruned).
+
+    Args:
+        directory: the fit's directory (study.db, fit.json, candidates/).
+        candidates: how many candidates the study should hold, finished, when this returns.
+        settings: a new fit's settings (None: resume the one there).
+        workers: processes (local) or Ray tasks, each running candidates on the shared storage.
+        backend: "local" or "ray".
+        address: the Ray cluster's address (ray only).
+
+    Returns:
+        The study.
+    """
+    import optuna
+
+    directory = pathlib.Path(directory)
+    study, settings = open_study(directory, settings)
+    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+    left = max(0, candidates - len(study.get_trials(states=finished)))
+    if left == 0:
+        return study
+    shares = [left // workers + (k < left % workers) for k in range(workers)]
+    shares = [n for n in shares if n]
+    if backend == "ray":
+        import ray
+
+        ray.init(address=address, ignore_reinit_error=True)
+        task = ray.remote(_optimize)
+        ray.get([task.remote(str(directory), n) for n in shares])
+    elif len(shares) == 1:
+        _optimize(str(directory), shares[0])
+    else:
+        import multiprocessing
+
+        with multiprocessing.get_context("spawn").Pool(len(shares)) as pool:
+            pool.starmap(_optimize, [(str(directory), n) for n in shares])
+    return open_study(directory)[0]
+
+
+def _optimize(directory: str, n_trials: int) -> None:
+    """One worker: `n_trials` candidates on the shared study (a process of its own, or a Ray task)."""
+    import optuna
+
+    os.environ.setdefault("MUJOCO_GL", "disable")
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study, settings = open_study(directory)
+    study.optimize(lambda trial: objective(trial, settings, pathlib.Path(directory)), n_trials=n_trials)
+
+
+def best_fits(study: Any, count: int = 5) -> pd.DataFrame:
+    """The best feasible candidates, best first: their constants, five statistics, distance and food margins."""
+    import optuna
+
+    rows = []
+    for trial in study.get_trials(states=(optuna.trial.TrialState.COMPLETE,)):
+        margins = trial.user_attrs.get("budget", {})
+        feasible = margins.get("one_lamp_short", -1) > 0 and margins.get("three_lamps_over", -1) > 0
+        rows.append(
+            {
+                "candidate": trial.number,
+                "distance": trial.value,
+                "feasible": feasible,
+                **trial.params,
+                **{f"ours:{k}": v for k, v in trial.user_attrs.get("statistics", {}).items()},
+                "one_lamp_short": margins.get("one_lamp_short", np.nan),
+                "three_lamps_over": margins.get("three_lamps_over", np.nan),
+            }
+        )
+    table = pd.DataFrame(rows)
+    if not len(table):
+        return table
+    return table[table.feasible].sort_values("distance").head(count).reset_index(drop=True)
+
+
+def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
+    """Writes fit.md (the best feasible candidates: their constants and five statistics beside the paper's) and fit.csv
+    (every finished candidate) into the fit's directory; returns the Markdown."""
+    import optuna
+
+    directory = pathlib.Path(directory)
+    study, settings = open_study(directory)
+    trials = study.get_trials(states=(optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED))
+    rows = [
+        {
+            "candidate": t.number,
+            "state": t.state.name.lower(),
+            "distance": t.value,
+            **t.params,
+            **{f"ours:{k}": v for k, v in t.user_attrs.get("statistics", {}).items()},
+            **{f"margin:{k}": v for k, v in t.user_attrs.get("budget", {}).items() if k.startswith(("one", "three"))},
+        }
+        for t in trials
+    ]
+    results.write_atomic(directory / "fit.csv", pd.DataFrame(rows).to_csv(index=False, float_format="%.6g").encode())
+    best = best_fits(study, count)
+    paper = " | ".join(f"{PAPER_ROW[s][0]:g} ± {PAPER_ROW[s][1]:g}" for s in STATISTICS)
+    lines = [
+        f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned)",
+        "",
+        f"Fitted: {', '.join(settings.constants)}; each candidate {settings.trials} trials × {settings.steps:,} steps "
+        "of the emotional controller; distance: the root mean square of each statistic's error over the paper's 95 % CI "
+        "(or its floor), so 1 is one CI off on average. Feasible: SPEC §2's two food-budget conditions hold.",
+        "",
+        "| candidate | distance | " + " | ".join(settings.constants) + " | " + " | ".join(STATISTICS) + " |",
+        "|---" * (2 + len(settings.constants) + len(STATISTICS)) + "|",
+        "| the paper | 0 | " + " | ".join("" for _ in settings.constants) + " | " + paper + " |",
+    ]
+    for row in best.to_dict("records"):
+        values = " | ".join(f"{row[k]:.4g}" for k in settings.constants)
+        ours = " | ".join(f"{row[f'ours:{s}']:.3g}" for s in STATISTICS)
+        lines.append(f"| {row['candidate']} | {row['distance']:.2f} | {values} | {ours} |")
+    text = "\n".join(lines) + "\n"
+    results.write_atomic(directory / "fit.md", text.encode())
+    return text

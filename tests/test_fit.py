@@ -1,0 +1,60 @@
+"""The fit of the free constants to the paper's emotional row (`runs/fit.py`): its objective, its constraints, and a
+study that resumes from its SQLite storage."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from khepera_emo.runs import fit
+
+TINY = fit.FitSettings(
+    constants=("behaviour.wall_speed", "world.c_motor"),
+    trials=2,
+    steps=1_000,
+    prune_at=500,
+    budget_robots=1,
+    budget_steps=300,
+)
+
+
+def test_the_distance_is_zero_at_the_papers_row_and_counts_errors_in_cis():
+    paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
+    assert fit.distance(paper) == 0.0
+    one_off = {**paper, "energy": paper["energy"] + 0.01}  # one CI off in one of five statistics
+    assert fit.distance(one_off) == pytest.approx((1 / 5) ** 0.5)
+    assert fit.errors(one_off)["energy"] == pytest.approx(1.0)
+    assert fit.scales()["events_pct"] == fit.FLOORS["events_pct"]  # the paper prints 0.5 ± 0.0
+
+
+def test_bad_settings_are_named():
+    with pytest.raises(ValueError, match="expected a free constant"):
+        fit.FitSettings(constants=("world.c_idle",))
+    with pytest.raises(ValueError, match="prune_at=1000"):
+        fit.FitSettings(constants=("world.c_motor",), steps=1_000, prune_at=1_000)
+    with pytest.raises(ValueError, match="constants=()"):
+        fit.FitSettings(constants=())
+
+
+def test_a_fit_runs_its_candidates_keeps_them_and_resumes_from_its_storage(tmp_path):
+    study = fit.run_fit(tmp_path, candidates=2, settings=TINY)
+    finished = [t for t in study.trials if t.state.is_finished()]
+    assert len(finished) == 2 and (tmp_path / "study.db").is_file()
+    for trial in finished:
+        assert set(trial.params) == set(TINY.constants)
+        assert 0.2 <= trial.params["behaviour.wall_speed"] <= 1.0
+        assert {"one_lamp_short", "three_lamps_over"} <= set(trial.user_attrs["budget"])
+        assert set(trial.constraints) == {"one_lamp", "three_lamps"}
+    assert json.loads((tmp_path / fit.SETTINGS_FILE).read_text())["constants"] == list(TINY.constants)
+    # Resumed without settings: the recorded ones; one more candidate, the first two kept.
+    resumed = fit.run_fit(tmp_path, candidates=3)
+    assert [t.number for t in resumed.trials if t.state.is_finished()][:2] == [t.number for t in finished]
+    assert len([t for t in resumed.trials if t.state.is_finished()]) == 3
+    with pytest.raises(ValueError, match="a fit with other settings is there"):
+        fit.open_study(tmp_path, fit.FitSettings(constants=("world.c_motor",), steps=1_000, prune_at=500))
+
+
+def test_the_constraints_are_the_food_budgets_two_conditions():
+    # Feasible on the first (one lamp is 20 % short of feeding), not on the second (three are 10 % short).
+    assert fit.constraints({"one_lamp_short": 0.2, "three_lamps_over": -0.1}) == {"one_lamp": -0.2, "three_lamps": 0.1}
