@@ -368,8 +368,8 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned)",
         "",
         f"Fitted: {', '.join(settings.constants)}; each candidate {settings.trials} trials × {settings.steps:,} steps "
-        "of the emotional controller; distance: the root mean square of each statistic's error over the paper's 95 % CI "
-        "(or its floor), so 1 is one CI off on average. Feasible: SPEC §2's two food-budget conditions hold.",
+        "of the emotional controller; distance: the root mean square of each statistic's error over the paper's "
+        "95 % CI (or its floor), so 1 is one CI off on average. Feasible: SPEC §2's two food-budget conditions hold.",
         "",
         "| candidate | distance | " + " | ".join(settings.constants) + " | " + " | ".join(STATISTICS) + " |",
         "|---" * (2 + len(settings.constants) + len(STATISTICS)) + "|",
