@@ -1,0 +1,100 @@
+"""Named worlds (`--world`, `worlds.WORLDS`): chosen everywhere a world is, recorded in the manifest, changing nothing
+unless chosen, and a run in one reproducible and resumable bit for bit. A world made for the test stands in for a
+fitted one (`paper-fit` is added when the fit has found it)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from khepera_emo import worlds
+from khepera_emo.cli import app
+from khepera_emo.runs.experiment import run_experiment
+from khepera_emo.runs.experiment_config import PRESETS, config_from_manifest
+from khepera_emo.runs.overrides import run_configs, section_configs
+from khepera_emo.task import make_env
+
+TEST_WORLD = {"world.c_motor": 2e-4, "behaviour.wall_speed": 0.5, "emotion.hunger_shape": "power"}
+SMALL = dataclasses.replace(PRESETS["tiny"], controllers=("emotional", "random"), steps=1_200, workers=1)
+
+
+@pytest.fixture
+def test_world(monkeypatch):
+    monkeypatch.setitem(worlds.WORLDS, "test-world", TEST_WORLD)
+    return "test-world"
+
+
+def test_a_world_sets_its_values_and_overrides_come_after_it(test_world):
+    configs = section_configs((("world.c_motor", 3e-4),), world=test_world)
+    assert configs["world"].c_motor == 3e-4  # --set wins over the world
+    assert configs["behaviour"].wall_speed == 0.5 and configs["emotion"].hunger_shape == "power"
+    assert section_configs(()) == section_configs((), world="default")
+    with pytest.raises(ValueError, match="world='nope': expected one of default"):
+        section_configs((), world="nope")
+
+
+def test_the_default_world_changes_nothing(tmp_path):
+    plain = run_experiment(SMALL, tmp_path / "plain")
+    named = run_experiment(dataclasses.replace(SMALL, world="default"), tmp_path / "named")
+    assert (plain / "periods.csv").read_bytes() == (named / "periods.csv").read_bytes()
+    assert json.loads((plain / "manifest.json").read_text())["config"]["world"] == "default"
+
+
+def test_a_run_in_a_named_world_records_it_differs_and_resumes_bit_for_bit(test_world, tmp_path):
+    config = dataclasses.replace(SMALL, world=test_world, checkpoint_periods=3)
+    whole = run_experiment(config, tmp_path / "whole")
+    manifest = json.loads((whole / "manifest.json").read_text())
+    assert config_from_manifest(manifest).world == test_world
+    assert manifest["resolved"]["world"]["c_motor"] == 2e-4
+    assert run_configs(whole)[0]["behaviour"].wall_speed == 0.5
+    default = run_experiment(SMALL, tmp_path / "default")
+    assert (whole / "periods.csv").read_bytes() != (default / "periods.csv").read_bytes()
+    # Stopped after its first checkpoint, then resumed: the same bytes as the run that went through.
+    from khepera_emo.runs import experiment as experiment_lib
+
+    stopped = tmp_path / "stopped"
+    run, manifest = experiment_lib.open_run(config, stopped)
+    batch = experiment_lib.fresh_batch(manifest, 0)
+    batch.run(until=300)
+    from khepera_emo.runs import checkpoint
+
+    checkpoint.save(batch, experiment_lib.checkpoint_path(run, 0))
+    resumed = run_experiment(config, stopped, resume=True)
+    pd.testing.assert_frame_equal(
+        pd.read_csv(resumed / "periods.csv"), pd.read_csv(whole / "periods.csv"), check_exact=True
+    )
+
+
+def test_every_door_takes_a_world(test_world, tmp_path):
+    runner = CliRunner()
+    out = tmp_path / "trial"
+    args = ["trial", "--steps", "200", "--period", "100", "--world", test_world, "--out", str(out)]
+    assert runner.invoke(app, args).exit_code == 0
+    assert json.loads((out / "manifest.json").read_text())["settings"]["world"] == test_world
+    assert run_configs(out)[0]["world"].c_motor == 2e-4
+    for command in (["experiment"], ["trial"], ["budget", "--out", str(tmp_path / "b")], ["record"]):
+        bad = runner.invoke(app, [*command, "--world", "nope"])
+        assert bad.exit_code == 2 and "--world='nope': expected one of default" in bad.output, command
+    inspect = runner.invoke(app, ["inspect", "oracle", "--world", "nope", "--out", str(tmp_path / "i")])
+    assert inspect.exit_code == 2 and "--world='nope'" in inspect.output
+    env = make_env(seed=1, world=test_world)
+    assert env.task.core.config.c_motor == 2e-4
+    env.close()
+
+
+def test_a_sweep_runs_in_a_named_world(test_world, tmp_path):
+    from khepera_emo.runs import sweep
+
+    text = f"""
+[experiment]
+preset = "tiny"
+controllers = ["emotional"]
+steps = 300
+world = "{test_world}"
+"""
+    parsed = sweep.parse_sweep(text)
+    assert sweep.setting_config(parsed, parsed.settings[0]).world == test_world
