@@ -164,7 +164,17 @@ def _tracked_names() -> set[str]:
 # A file named in prose: a Markdown page or a Python module by its name, e.g. "SPEC.md §1" or "see trial.py".
 NAMED_FILE = re.compile(r"(?<![\w/.-])([\w/-]+\.(?:md|py|toml))(?![\w])")
 # Names of files that runs write (each run has its own): documents name them, the repository need not hold one.
-WRITTEN = {"latest.md", "sweep.md", "compare.md", "summary.md", "budget.md", "inspect.md", "table4.md", "screening.md"}
+WRITTEN = {
+    "latest.md",
+    "sweep.md",
+    "compare.md",
+    "summary.md",
+    "budget.md",
+    "inspect.md",
+    "table4.md",
+    "screening.md",
+    "fit.md",
+}
 
 
 def test_no_document_or_help_names_a_file_the_repository_lacks():
