@@ -104,13 +104,16 @@ def _same_length(**arrays: np.ndarray) -> None:
 # Eq. 10 and Eq. 11: small numpy functions, so the caller can use them without a QNetworks.
 
 
-def q_targets(rewards: Any, next_q: Any, discount: float = ControllerConfig.discount) -> np.ndarray:
+def q_targets(
+    rewards: Any, next_q: Any, discount: float = ControllerConfig.discount, n_choices: int = len(BEHAVIOURS)
+) -> np.ndarray:
     """The Q-learning targets ``T = R_n + γ · max_k Q(s_n, k)`` (Eq. 10; SPEC §7).
 
     Args:
         rewards: R_n, the reinforcement at the trigger step, shape (M,).
-        next_q: Q(s_n, ·), the current networks' values of the new state, shape (M, 3).
+        next_q: Q(s_n, ·), the current networks' values of the new state, shape (M, n_choices).
         discount: γ in [0, 1) (§3.3: 0.9).
+        n_choices: the choices each state has a value for (3: the behaviours).
 
     Returns:
         T, shape (M,), float64.
@@ -119,7 +122,7 @@ def q_targets(rewards: Any, next_q: Any, discount: float = ControllerConfig.disc
         ValueError: a shape, a non-finite value or the discount is wrong.
     """
     R = _float_array("rewards", rewards, (None,))
-    Qn = _float_array("next_q", next_q, (None, len(BEHAVIOURS)))
+    Qn = _float_array("next_q", next_q, (None, n_choices))
     _same_length(rewards=R, next_q=Qn)
     if not (isinstance(discount, (int, float, np.floating)) and 0 <= discount < 1):
         raise ValueError(f"discount={discount!r}: expected a number in [0, 1)")
@@ -203,6 +206,8 @@ class QNetworks:
         beta: float | None = None,
         lr: float | None = None,
         hidden_units: int | None = None,
+        n_state: int = N_STATE,
+        n_choices: int = len(BEHAVIOURS),
         **overrides: Any,
     ) -> None:
         """Creates fresh networks: W_h = 0, w_o ~ U[−init_output_scale, init_output_scale] (SPEC §7).
@@ -219,14 +224,17 @@ class QNetworks:
             beta: β of f(x) = tanh(β x) (ControllerConfig.beta, §3.3: 0.25).
             lr: the back-propagation step size (ControllerConfig.learning_rate, §3.3: 0.3).
             hidden_units: H (ControllerConfig.hidden_units, §3.3: 10).
+            n_state: inputs per network besides the bias (8: the feelings or sensations, §3.3).
+            n_choices: networks per robot, one per choice (3: the behaviours; an action-level controller's actions).
             **overrides: any other ControllerConfig field (e.g. ``init_output_scale=0.05``, ``discount=0.8``).
                 All overrides go through ``config.replace_checked``.
 
         Raises:
             ValueError: a bad n_robots, seed, generator list or parameter.
         """
-        if not isinstance(n_robots, (int, np.integer)) or isinstance(n_robots, bool) or n_robots < 1:
-            raise ValueError(f"n_robots={n_robots!r}: expected an integer >= 1")
+        for name, value in (("n_robots", n_robots), ("n_state", n_state), ("n_choices", n_choices)):
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
         cfg = config if config is not None else ControllerConfig()
         if not isinstance(cfg, ControllerConfig):
             raise ValueError(f"config={cfg!r}: expected a ControllerConfig or None")
@@ -249,18 +257,28 @@ class QNetworks:
         self._generators: list[np.random.Generator] = list(generators)
         self._linear = cfg.output_unit == "linear"
         # Lin's (1992) experience replay, when configured: each robot's newest transitions (SPEC §7's open choices).
-        self.replay = ReplayMemory(self.n_robots, cfg.replay_capacity, N_STATE) if cfg.replay else None
+        self.replay = ReplayMemory(self.n_robots, cfg.replay_capacity, n_state) if cfg.replay else None
         H = cfg.hidden_units
-        self.params = torch.zeros((self.n_robots, len(BEHAVIOURS), H, N_INPUTS + 1), dtype=_DTYPE)
+        self.params = torch.zeros((self.n_robots, n_choices, H, n_state + 2), dtype=_DTYPE)
         self._bind_views()
         # Spreads (gradient of hidden unit j, gradient of w_o[j]) over the 10 columns of its row (see _update).
-        self._spread = torch.tensor([0] * N_INPUTS + [1])
+        self._spread = torch.tensor([0] * (n_state + 1) + [1])
         self.reset(np.arange(self.n_robots))
+
+    @property
+    def n_state(self) -> int:
+        """Inputs per network besides the bias (read off the parameters' shape: no state of its own to keep)."""
+        return int(self.params.shape[-1]) - 2
+
+    @property
+    def n_choices(self) -> int:
+        """Networks per robot: one per behaviour (or per action, for an action-level controller)."""
+        return int(self.params.shape[1])
 
     def _bind_views(self) -> None:
         # hidden and output are views of params, so that one indexing call fetches or writes a whole network.
-        self.hidden = self.params[..., :N_INPUTS]
-        self.output = self.params[..., N_INPUTS]
+        self.hidden = self.params[..., :-1]
+        self.output = self.params[..., -1]
 
     # ------------------------------------------------------------------------------------------------------
 
@@ -302,7 +320,7 @@ class QNetworks:
                 self._generators[i] = g
         H, scale = self.config.hidden_units, self.config.init_output_scale
         # One robot at a time: each robot's draws come from its own generator (SPEC §2). Reset is rare.
-        draws = [self._generators[i].uniform(-scale, scale, size=(len(BEHAVIOURS), H)) for i in r.tolist()]
+        draws = [self._generators[i].uniform(-scale, scale, size=(self.n_choices, H)) for i in r.tolist()]
         if draws:
             idx = torch.from_numpy(r)
             self.hidden[idx] = 0.0  # SPEC §7: input→hidden weights start at 0, so every network starts neutral
@@ -319,21 +337,21 @@ class QNetworks:
         Folding β into the input computes tanh(W_h (β x)) for tanh(β (W_h x)); with β = 0.25, a power of two,
         the two are equal to the last bit.
         """
-        out = np.empty((len(states), N_INPUTS + 1))
-        np.multiply(states, self._beta, out=out[:, :N_STATE])
-        out[:, N_STATE] = self._beta  # the bias input 1, scaled
-        out[:, N_INPUTS] = 1.0
+        out = np.empty((len(states), self.n_state + 2))
+        np.multiply(states, self._beta, out=out[:, : self.n_state])
+        out[:, self.n_state] = self._beta  # the bias input 1, scaled
+        out[:, -1] = 1.0
         return out
 
     def _values(self, states: np.ndarray, robots: np.ndarray | None) -> np.ndarray:
         """Eq. 9's network for all 3 behaviours of each robot: (M, 8) states → (M, 3) Q-values."""
         m, H = len(states), self.config.hidden_units
         P = self.params if robots is None else self.params.index_select(0, torch.from_numpy(robots))
-        P = P.view(m, len(BEHAVIOURS) * H, N_INPUTS + 1)  # (M, 3H, 10): the three hidden layers side by side
-        x = torch.from_numpy(self._inputs(states)[:, None, :N_INPUTS])  # (M, 1, 9), β·[s, 1]
+        P = P.view(m, self.n_choices * H, self.n_state + 2)  # (M, 3H, 10): the three hidden layers side by side
+        x = torch.from_numpy(self._inputs(states)[:, None, :-1])  # (M, 1, 9), β·[s, 1]
         # Product and trailing-axis sum, not bmm: the order of additions is the same for every M (SPEC §2).
-        h = torch.tanh((P[..., :N_INPUTS] * x).sum(2, keepdim=True))  # (M, 3H, 1): h = tanh(β W_h [s, 1])
-        z = (P[..., N_INPUTS:] * h).view(m, len(BEHAVIOURS), H).sum(-1)  # (M, 3): w_o · h, no output bias
+        h = torch.tanh((P[..., :-1] * x).sum(2, keepdim=True))  # (M, 3H, 1): h = tanh(β W_h [s, 1])
+        z = (P[..., -1:] * h).view(m, self.n_choices, H).sum(-1)  # (M, 3): w_o · h, no output bias
         if self._linear:
             return z.mul_(self._beta).numpy()  # Q = β w_o · h (the linear output unit)
         return torch.tanh(z.mul_(self._beta)).numpy()  # Q = tanh(β w_o · h)
@@ -347,9 +365,9 @@ class QNetworks:
         P = self.params[index]  # (M, H, 10): a gathered copy of each chosen network
         inputs = self._inputs(states)  # (M, 10): [β s, β, 1]
         # Forward pass, as in _values.
-        x = torch.from_numpy(inputs[:, None, :N_INPUTS])  # (M, 1, 9), β·[s, 1]
-        h = torch.tanh((P[..., :N_INPUTS] * x).sum(2, keepdim=True))  # (M, H, 1)
-        wo = P[..., N_INPUTS:]  # (M, H, 1)
+        x = torch.from_numpy(inputs[:, None, :-1])  # (M, 1, 9), β·[s, 1]
+        h = torch.tanh((P[..., :-1] * x).sum(2, keepdim=True))  # (M, H, 1)
+        wo = P[..., -1:]  # (M, H, 1)
         y = (wo * h).sum(1).mul_(self._beta)  # (M, 1): the output's net input β w_o · h
         q = (y if self._linear else torch.tanh(y)).numpy().reshape(m)  # (M,): Q(s, b)
         # Chain rule, with y = β w_o · h the output's net input and Q = tanh(y):
@@ -371,9 +389,9 @@ class QNetworks:
 
     def _check_states(self, name: str, states: Any, robots: Any) -> tuple[np.ndarray, np.ndarray | None]:
         if robots is None:
-            return _float_array(name, states, (self.n_robots, N_STATE)), None
+            return _float_array(name, states, (self.n_robots, self.n_state)), None
         r = self._robots(robots)
-        s = _float_array(name, states, (None, N_STATE))
+        s = _float_array(name, states, (None, self.n_state))
         _same_length(robots=r, **{name: s})
         return s, r
 
@@ -413,8 +431,8 @@ class QNetworks:
                 lengths.
         """
         r = self._robots(robots, distinct=True)
-        b = _index_array("behaviours", behaviours, len(BEHAVIOURS), "behaviour")
-        s = _float_array("states", states, (None, N_STATE))
+        b = _index_array("behaviours", behaviours, self.n_choices, "behaviour")
+        s = _float_array("states", states, (None, self.n_state))
         T = _float_array("targets", targets, (None,))
         _same_length(robots=r, states=s, behaviours=b, targets=T)
         return self._update(r, s, b, T)
@@ -432,7 +450,7 @@ class QNetworks:
             T, shape (M,), float64.
         """
         gamma = self.config.discount if discount is None else discount
-        return q_targets(rewards, self.values(next_states, robots), gamma)
+        return q_targets(rewards, self.values(next_states, robots), gamma, self.n_choices)
 
     def select(self, q_values: Any, rng_uniforms: Any) -> np.ndarray:
         """Boltzmann selection (Eq. 11) at ``config.temperature``; see the module function ``select``."""
@@ -479,7 +497,7 @@ class QNetworks:
                 changes.
         """
         r = self._robots(robots, distinct=True)
-        s = _float_array("states", states, (None, N_STATE))
+        s = _float_array("states", states, (None, self.n_state))
         R = _float_array("rewards", rewards, (None,))
         _same_length(robots=r, states=s, rewards=R)
         u = _uniforms(rng_uniforms)
@@ -491,8 +509,8 @@ class QNetworks:
         if mask.any():
             if prev_states is None or prev_behaviours is None:
                 raise ValueError("prev_states/prev_behaviours=None: expected arrays when some robot learns")
-            ps = _float_array("prev_states", prev_states, (None, N_STATE))
-            pb = _index_array("prev_behaviours", prev_behaviours, len(BEHAVIOURS), "behaviour")
+            ps = _float_array("prev_states", prev_states, (None, self.n_state))
+            pb = _index_array("prev_behaviours", prev_behaviours, self.n_choices, "behaviour")
             _same_length(robots=r, prev_states=ps, prev_behaviours=pb)
             if discounts is None:
                 T = R[mask] + self.config.discount * q_next[mask].max(axis=1)  # step 1 (Eq. 10), before any update
@@ -568,8 +586,8 @@ class QNetworks:
         if not isinstance(weights, dict) or set(weights) != {"hidden", "output"}:
             keys = sorted(weights) if isinstance(weights, dict) else type(weights).__name__
             raise ValueError(f"weights keys {keys}: expected a dict with exactly 'hidden' and 'output'")
-        shape = (self.n_robots, len(BEHAVIOURS), self.config.hidden_units)
-        hidden = _float_array("weights['hidden']", weights["hidden"], (*shape, N_INPUTS))
+        shape = (self.n_robots, self.n_choices, self.config.hidden_units)
+        hidden = _float_array("weights['hidden']", weights["hidden"], (*shape, self.n_state + 1))
         output = _float_array("weights['output']", weights["output"], shape)
         self.hidden.copy_(torch.from_numpy(hidden))
         self.output.copy_(torch.from_numpy(output))
