@@ -130,6 +130,10 @@ class Coordinator:
             dependencies are not 4 × 8.
     """
 
+    CHOICES: tuple[str, ...] = behaviors.BEHAVIOURS  # what the networks choose among (one network each)
+    STATE_SIZE = N_STATE  # the networks' inputs besides the bias: the feelings or the sensations
+    LEVEL = "behaviour"  # the controllers' `ControllerSpec.level` this coordinator runs
+
     def __init__(
         self,
         controllers: Sequence[str],
@@ -140,6 +144,11 @@ class Coordinator:
         behaviour_config: BehaviourConfig | None = None,
     ):
         specs = [controller_spec(name) for name in controllers]
+        if any(s.level != self.LEVEL for s in specs):
+            raise ValueError(
+                f"controllers={list(controllers)!r}: expected {self.LEVEL}-level controllers only (a batch runs one "
+                "level: `runs.trial.coordinator_class`)"
+            )
         n = len(specs)
         if n == 0:
             raise ValueError("controllers=[]: expected one controller name per robot")
@@ -159,16 +168,26 @@ class Coordinator:
         check_robot_emotions(emotion_config or EmotionConfig())
         self.emotions = EmotionModel(emotion_config, n_robots=n)
         modes = ["event" if s.triggering == "event" else "interval" for s in specs]
-        self.detector = EventDetector(n, mode=modes, config=self.config)
-        self.networks = QNetworks(n, generators=self.generators, config=self.config)
+        self.detector = EventDetector(n, mode=modes, config=self._detector_config())
+        self.networks = QNetworks(
+            n, generators=self.generators, config=self.config, n_state=self.STATE_SIZE, n_choices=len(self.CHOICES)
+        )
         self.behaviour = np.zeros(n, dtype=int)
         self.memory = behaviors.BehaviourMemory.fresh(n)
-        self._prev_state = np.zeros((n, N_STATE))
+        self._prev_state = np.zeros((n, self.STATE_SIZE))
         self._has_prev = np.zeros(n, dtype=bool)
         # SMDP targets (config.targets == "smdp"): the reinforcement of the running behaviour's steps so far,
         # Σ_k γ_step^k R_{t+k}, and γ_step^τ for its τ steps so far.
         self._run_return = np.zeros(n)
         self._run_discount = np.ones(n)
+
+    def _detector_config(self) -> ControllerConfig:
+        """The triggering's parameters: the controller config (an action-level coordinator decides more often)."""
+        return self.config
+
+    def _perceived(self, robots: np.ndarray, state: EmotionState, sensations: np.ndarray) -> np.ndarray:
+        """(M, STATE_SIZE) what the listed robots' networks take as their state: feelings or sensations (§3.4.1)."""
+        return np.where(self._feelings_in[robots, None], state.feelings[robots], sensations[robots])
 
     @property
     def last_states(self) -> np.ndarray:
@@ -271,7 +290,7 @@ class Coordinator:
             self._run_discount *= self.config.step_discount
         robots = np.flatnonzero(triggered)
         if len(robots):
-            perceived = np.where(self._feelings_in[robots, None], state.feelings[robots], sensations[robots])
+            perceived = self._perceived(robots, state, sensations)
             learn = self._has_prev[robots] & self._learning[robots]
             uniforms = np.array([self.generators[r].random() for r in robots])
             if smdp:  # the run's reinforcement in per-step units, and γ_step^τ on the bootstrap

@@ -7,6 +7,8 @@ from collections.abc import Sequence
 
 from khepera_emo.config import CONTROLLER_REINFORCEMENTS, PERCEPTIONS
 
+LEVELS = ("behaviour", "action")  # what a controller chooses among: the behaviours (the paper's) or motor actions
+
 
 @dataclasses.dataclass(frozen=True)
 class ControllerSpec:
@@ -25,6 +27,8 @@ class ControllerSpec:
             equal values picks uniformly at random.
         paper: one of the paper's five controllers (Table 3): the default experiment runs these, and the report's
             verdicts compare them.
+        level: "behaviour" (the paper's: it chooses among the three behaviours at its triggers) or "action" (it
+            chooses among primitive motor actions every step, `action_control`; §3.7's comparison).
     """
 
     stream: int
@@ -33,6 +37,7 @@ class ControllerSpec:
     triggering: str
     learning: bool = True
     paper: bool = True
+    level: str = "behaviour"
 
     def __post_init__(self) -> None:
         if not isinstance(self.stream, int) or isinstance(self.stream, bool) or self.stream < 0:
@@ -41,6 +46,7 @@ class ControllerSpec:
             ("perception", PERCEPTIONS),
             ("reinforcement", CONTROLLER_REINFORCEMENTS),
             ("triggering", ("event", "interval")),
+            ("level", LEVELS),
         ):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}: expected one of {valid}")
@@ -61,15 +67,32 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     # §3.7's test of the dominant emotion's reinforcement (claim 10): the emotional controller reinforced by every
     # emotion at once. Not the paper's five; judged against `random` (the same triggers).
     "all-emotions": ControllerSpec(7, "feelings", "all-emotions", "event", paper=False),
+    # §3.7's action-level comparison (claim 11): the same Q-learner choosing a primitive motor action every step, its
+    # state the feelings and the IR and light readings, reinforced by R_e or by R_s; and a chooser of random actions.
+    "action-emotion": ControllerSpec(8, "feelings", "emotion", "interval", paper=False, level="action"),
+    "action-sensation": ControllerSpec(9, "feelings", "sensation", "interval", paper=False, level="action"),
+    "action-random": ControllerSpec(10, "feelings", "emotion", "interval", learning=False, paper=False, level="action"),
 }
 PAPER_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if spec.paper)
-RANDOM_CONTROLLERS = tuple(name for name, spec in CONTROLLERS.items() if not spec.learning)
+# The random coordinators beside the paper's five (behaviour-level); `random_baseline` also knows action-random.
+RANDOM_CONTROLLERS = tuple(
+    name for name, spec in CONTROLLERS.items() if not spec.learning and spec.level == "behaviour"
+)
+_CHOOSERS_AT_RANDOM = tuple(name for name, spec in CONTROLLERS.items() if not spec.learning)
 
 
 def random_baseline(name: str, present: Sequence[str] = tuple(CONTROLLERS)) -> str | None:
-    """The random coordinator at the same triggers as controller `name`, among `present` (None if absent)."""
-    triggering = controller_spec(name).triggering
-    return next((r for r in RANDOM_CONTROLLERS if r in present and CONTROLLERS[r].triggering == triggering), None)
+    """The random coordinator at the same triggers (and choosing at the same level) as controller `name`, among
+    `present` (None if absent)."""
+    spec = controller_spec(name)
+    return next(
+        (
+            r
+            for r in _CHOOSERS_AT_RANDOM
+            if r in present and (CONTROLLERS[r].triggering, CONTROLLERS[r].level) == (spec.triggering, spec.level)
+        ),
+        None,
+    )
 
 
 def check_streams(names: Sequence[str]) -> None:

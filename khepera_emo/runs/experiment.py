@@ -60,10 +60,16 @@ def plan_batches(config: ExperimentConfig) -> list[list[tuple[str, int]]]:
     batch and both random coordinators (which cost less a step) in the other, and the run would wait on the first.
     """
     jobs = [(name, trial) for name in config.controllers for trial in range(config.trials)]
-    workers = min(config.n_workers, len(jobs))
-    n_batches = max(workers, math.ceil(len(jobs) / config.max_batch))
-    n_batches = min(len(jobs), math.ceil(n_batches / workers) * workers)
-    return [jobs[i::n_batches] for i in range(n_batches)]
+    levels = dict.fromkeys(controller_spec(name).level for name in config.controllers)
+    # A batch runs one level (behaviours, or primitive actions: `trial.level_classes`): each level is dealt apart.
+    batches = []
+    for level in levels:
+        mine = [job for job in jobs if controller_spec(job[0]).level == level]
+        workers = min(config.n_workers, len(mine))
+        n_batches = max(workers, math.ceil(len(mine) / config.max_batch))
+        n_batches = min(len(mine), math.ceil(n_batches / workers) * workers)
+        batches += [mine[i::n_batches] for i in range(n_batches)]
+    return batches
 
 
 def checkpoint_path(run: pathlib.Path, index: int) -> pathlib.Path:
@@ -481,8 +487,14 @@ def finish_run(run: pathlib.Path) -> None:
     periods.to_csv(run / "periods.csv.tmp", index=False)
     os.replace(run / "periods.csv.tmp", run / "periods.csv")
     arrays = [np.load(run / "parts" / f"{i:03d}.npz", allow_pickle=False) for i in range(n_batches)]
-    joined = {key: np.concatenate([a[key] for a in arrays]) for key in ("hidden", "output", "controller", "trial")}
-    results.write_networks(run / "networks.npz", joined, joined["controller"], joined["trial"])
+    # Networks of one shape join as the run's networks; those of another level (action-level controllers' have
+    # more inputs and choices) are written beside them, `networks-<shape>.npz`, in the same layout.
+    shapes = dict.fromkeys(a["hidden"].shape[1:] for a in arrays)
+    for k, shape in enumerate(shapes):
+        group = [a for a in arrays if a["hidden"].shape[1:] == shape]
+        joined = {key: np.concatenate([a[key] for a in group]) for key in ("hidden", "output", "controller", "trial")}
+        name = "networks.npz" if k == 0 else f"networks-{shape[0]}x{shape[2]}.npz"
+        results.write_networks(run / name, joined, joined["controller"], joined["trial"])
     shutil.rmtree(run / "checkpoints", ignore_errors=True)
     manifest = json.loads((run / "manifest.json").read_text())
     manifest["state"] = "finished"

@@ -77,8 +77,16 @@ WITH_RANDOMS = (*PAPER_CONTROLLERS, *RANDOM_CONTROLLERS)
 # the emotional controller's triggers (the interval-triggered one is judged against it too: no random-interval ran).
 QUICK_CONTROLLERS = ("emotional", "nonemotional-triggering", "random")
 
-# The claims preset's: what claims 10 and 11 compare, and the random coordinator at their triggers.
-CLAIMS_CONTROLLERS = ("emotional", "nonemotional-reinforcement", "all-emotions", "random")
+# The claims preset's: what claims 10 and 11 compare, and the random coordinators at their triggers and level.
+CLAIMS_CONTROLLERS = (
+    "emotional",
+    "nonemotional-reinforcement",
+    "all-emotions",
+    "random",
+    "action-emotion",
+    "action-sensation",
+    "action-random",
+)
 
 PRESETS: dict[str, ExperimentConfig] = {
     # SPEC §10's scale: 30 trials × 3,000,000 steps, 60 periods of 50,000 steps; the five controllers and both randoms.
@@ -96,8 +104,9 @@ PRESETS: dict[str, ExperimentConfig] = {
         controllers=WITH_RANDOMS, trials=4, steps=150_000, period=2_500, checkpoint_periods=6
     ),
     # The controllers the paper's §3.7 needs beyond its five (the ledger's claims 10 and 11): the emotional controller
-    # and the non-emotional reinforcement one beside all-emotions and the random coordinator at their triggers;
-    # 10 trials × 1,000,000 steps in 50 periods of 20,000 (results/claims/).
+    # and the non-emotional reinforcement one beside all-emotions and random, and the action-level pair beside
+    # action-random; 10 trials × 1,000,000 steps in 50 periods of 20,000 (results/claims/). The action-level robots
+    # decide every step: ≈ 1,600 robot-steps/s a core at 15 robots, so their 3 × 10 trials take ≈ 3 h on 2 cores.
     "claims": ExperimentConfig(
         controllers=CLAIMS_CONTROLLERS, trials=10, steps=1_000_000, period=20_000, checkpoint_periods=5
     ),

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from khepera_emo.action_control import ACTIONS
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.config import DOMINANT_NAMES
 from khepera_emo.runs.periods import DISTANCE_INTERVAL
@@ -90,6 +91,8 @@ class PeriodStatistics:
         period: steps per period (a multiple of 100, the distance interval).
     """
 
+    CHOICES: tuple[str, ...] = BEHAVIOURS  # what a decision chooses among: its selections' and runs' columns
+
     def __init__(self, n_robots: int, period: int):
         if period < DISTANCE_INTERVAL or period % DISTANCE_INTERVAL:
             raise ValueError(f"period={period!r}: expected a positive multiple of {DISTANCE_INTERVAL} steps")
@@ -108,8 +111,8 @@ class PeriodStatistics:
         self._sums = np.zeros((len(SUMS), n))
         self._distance_sum = np.zeros(n)
         self._distance_count = np.zeros(n)
-        self._selections = np.zeros((n, len(BEHAVIOURS)))
-        self._behaviour_steps = np.zeros((n, len(BEHAVIOURS)))
+        self._selections = np.zeros((n, len(self.CHOICES)))
+        self._behaviour_steps = np.zeros((n, len(self.CHOICES)))
         self._dominant_steps = np.zeros((n, len(DOMINANT_NAMES)))
         self._causes = np.zeros((n, len(CAUSE_NAMES)))
         self._trigger_kinds = np.zeros((n, len(DOMINANT_NAMES), len(CAUSE_NAMES)))
@@ -198,7 +201,7 @@ class PeriodStatistics:
             ),
             "deaths": sums["deaths"].copy(),
         }
-        for b, name in enumerate(BEHAVIOURS):
+        for b, name in enumerate(self.CHOICES):
             selections = self._selections[:, b]
             columns[f"selections_{name}"] = selections.copy()
             columns[f"run_length_{name}"] = np.divide(
@@ -213,3 +216,9 @@ class PeriodStatistics:
                 columns[trigger_kind_column(emotion, name)] = self._trigger_kinds[:, e, c].copy()
         self._clear()
         return columns
+
+
+class ActionPeriodStatistics(PeriodStatistics):
+    """The same statistics for action-level controllers (`action_control`): selections and runs per action."""
+
+    CHOICES = ACTIONS

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pandas as pd
 
+from khepera_emo.action_control import ActionCoordinator
 from khepera_emo.arena.world import BatchedWorld, Observation
 from khepera_emo.config import (
     DEFAULT_LEARNER,
@@ -23,8 +24,24 @@ from khepera_emo.config import (
     WorldConfig,
 )
 from khepera_emo.controller import Coordinator, Decision
-from khepera_emo.runs.statistics import PeriodStatistics
+from khepera_emo.controllers import controller_spec
+from khepera_emo.runs.statistics import ActionPeriodStatistics, PeriodStatistics
 from khepera_emo.worlds import DEFAULT_WORLD
+
+
+def level_classes(controllers: Sequence[str]) -> tuple[type[Coordinator], type[PeriodStatistics]]:
+    """The coordinator and the statistics of a batch: behaviour-level controllers (the paper's) or action-level ones
+    (`action_control`); a batch runs one level (`experiment.plan_batches` deals the levels apart).
+
+    Raises:
+        ValueError: controllers of both levels, or an unknown one (named).
+    """
+    levels = {controller_spec(name).level for name in controllers}
+    if len(levels) > 1:
+        raise ValueError(f"controllers={list(controllers)!r}: expected one level per batch, not {sorted(levels)}")
+    if levels == {"action"}:
+        return ActionCoordinator, ActionPeriodStatistics
+    return Coordinator, PeriodStatistics
 
 
 def control_step(
@@ -113,13 +130,14 @@ class TrialBatch:
         self.robots = list(range(n)) if robots is None else [int(r) for r in robots]
         self.trials = self.robots if trials is None else [int(t) for t in trials]
         self.steps, self.period = int(steps), int(period)
-        self.coordinator = Coordinator(
+        coordinator_class, statistics_class = level_classes(controllers)
+        self.coordinator = coordinator_class(
             controllers, seed, self.robots, controller_config, emotion_config, behaviour_config
         )
         if initial_weights is not None:
             self.coordinator.networks.set_weights(initial_weights)
         self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=world_config)
-        self.statistics = PeriodStatistics(n, period)
+        self.statistics = statistics_class(n, period)
         self.observation = self.world.reset()
         self.step = 0
         self.tables: list[pd.DataFrame] = []
