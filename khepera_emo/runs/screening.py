@@ -153,11 +153,15 @@ def point_statistics(sweep_dir: str | pathlib.Path) -> pd.DataFrame:
             continue  # the sweep's baseline (the fit's base alone: today's world)
         run = sweep_dir / entry["dir"]
         row: dict[str, Any] = {"point": entry["name"]}
-        if (run / "periods.csv").is_file():
-            late = last_half(load_periods(run))
-            late = late[late.controller == CONTROLLER]
-            row |= {name: float(late[name].mean()) for name in (*STATISTICS, "deaths") if name in late}
-            row["trials"] = len(late)
+        finished = (run / "periods.csv").is_file() or any((run / "parts").glob("*.csv"))
+        if finished:  # a point is one batch: its part is written when it ends (periods.csv when the sweep does)
+            periods = load_periods(run)
+            config = json.loads((run / "manifest.json").read_text())["config"]
+            if int(periods["period"].max()) == config["steps"] // config["period"]:
+                late = last_half(periods)
+                late = late[late.controller == CONTROLLER]
+                row |= {name: float(late[name].mean()) for name in (*STATISTICS, "deaths") if name in late}
+                row["trials"] = len(late)
         rows.append(row)
     return pd.DataFrame(rows).sort_values("point", ignore_index=True)
 
