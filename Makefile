@@ -39,8 +39,8 @@ test: lint browser
 # committed runs (results/paper-v2, results/paper) and a log that `make notebooks` records first (runs/run.mcap).
 notebooks: $(STAMP)
 	test -f runs/run.mcap || $(VENV)/bin/khepera-emo record --steps 3000 --out runs/run.mcap
-	KHEPERA_LOG=runs/run.mcap $(VENV)/bin/jupytext --to ipynb --execute notebooks/emotion_traces.py
-	KHEPERA_RUN=results/paper-v2 $(VENV)/bin/jupytext --to ipynb --execute notebooks/learning_curves.py
+	KHEPERA_LOG=$(CURDIR)/runs/run.mcap $(VENV)/bin/jupytext --to ipynb --execute notebooks/emotion_traces.py
+	KHEPERA_RUN=$(CURDIR)/results/paper-v2 $(VENV)/bin/jupytext --to ipynb --execute notebooks/learning_curves.py
 	$(VENV)/bin/jupytext --to ipynb --execute notebooks/inspection.py
 	@echo "executed: notebooks/*.ipynb (open them with: .venv/bin/jupyter lab notebooks/)"
 
