@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import pathlib
+import warnings
 from typing import Any
 
 import numpy as np
@@ -197,9 +198,21 @@ def analyse_screening(study: str | pathlib.Path, sweep_dir: str | pathlib.Path |
     table = []
     for statistic in STATISTICS:
         y = points[statistic].to_numpy()[rows]
-        indices = morris_analyze.analyze(
-            problem, units[rows], y, num_levels=record["levels"], num_resamples=1000, seed=36, print_to_console=False
-        )
+        with warnings.catch_warnings():
+            # One trajectory has one effect per constant: no σ and no CI (SALib divides by zero); they read NaN.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            indices = morris_analyze.analyze(
+                problem,
+                units[rows],
+                y,
+                num_levels=record["levels"],
+                num_resamples=1000,
+                seed=36,
+                print_to_console=False,
+            )
+        if len(whole) < 2:
+            indices["mu_star_conf"] = np.full(len(indices["mu_star"]), math.nan)
+            indices["sigma"] = np.full(len(indices["mu_star"]), math.nan)
         largest = float(np.max(indices["mu_star"])) or math.nan
         for k, name in enumerate(problem["names"]):
             mu_star, conf = float(indices["mu_star"][k]), float(indices["mu_star_conf"][k])
@@ -212,7 +225,7 @@ def analyse_screening(study: str | pathlib.Path, sweep_dir: str | pathlib.Path |
                     "mu": float(indices["mu"][k]),
                     "sigma": float(indices["sigma"][k]),
                     "share": mu_star / largest,
-                    "moves": bool(mu_star - conf > 0 and mu_star >= RELEVANT_SHARE * largest),
+                    "moves": bool(mu_star - conf > 0 and mu_star >= RELEVANT_SHARE * largest),  # NaN CI: False
                     "trajectories": len(whole),
                 }
             )
@@ -242,6 +255,8 @@ def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
         f"bold: the constant moves the statistic (CI above 0 and μ* ≥ {RELEVANT_SHARE:g} of the statistic's largest). "
         f"{trajectories} Morris trajectories ({finished} of {len(points)} points finished).",
     ]
+    if trajectories < 2:
+        lines.append("One trajectory is one elementary effect per constant: no CI yet, and no verdict on what moves.")
     return "\n".join(lines)
 
 
