@@ -58,3 +58,21 @@ def test_a_fit_runs_its_candidates_keeps_them_and_resumes_from_its_storage(tmp_p
 def test_the_constraints_are_the_food_budgets_two_conditions():
     # Feasible on the first (one lamp is 20 % short of feeding), not on the second (three are 10 % short).
     assert fit.constraints({"one_lamp_short": 0.2, "three_lamps_over": -0.1}) == {"one_lamp": -0.2, "three_lamps": 0.1}
+
+
+def test_the_fitted_world_is_the_base_and_the_best_candidates_constants(tmp_path, monkeypatch):
+    study = fit.run_fit(tmp_path, candidates=2, settings=TINY)
+    feasible = {t.number for t in study.trials if t.state.is_finished()}
+    monkeypatch.setattr(fit, "best_fits", lambda s, count: _best(s, feasible))
+    world = fit.fitted_world(tmp_path)
+    assert world["emotion.hunger_shape"] == "power"
+    assert set(world) == {"emotion.hunger_shape", *TINY.constants}
+    with pytest.raises(ValueError, match="no feasible finished candidate 99"):
+        fit.fitted_world(tmp_path, candidate=99)
+
+
+def _best(study, numbers):
+    import pandas as pd
+
+    rows = [{"candidate": t.number, "distance": t.value} for t in study.trials if t.number in numbers]
+    return pd.DataFrame(rows).sort_values("distance").reset_index(drop=True)

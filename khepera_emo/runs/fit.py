@@ -382,3 +382,21 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     text = "\n".join(lines) + "\n"
     results.write_atomic(directory / "fit.md", text.encode())
     return text
+
+
+def fitted_world(directory: str | os.PathLike, candidate: int | None = None) -> dict[str, Any]:
+    """The world a fit found, as an entry of `worlds.WORLDS` ("section.field" → value): the fit's base and the best
+    feasible candidate's constants (or the numbered `candidate`'s), to be written into worlds.py by hand, with the
+    fit's directory and candidate named beside it.
+
+    Raises:
+        ValueError: no feasible candidate finished (or no candidate of that number).
+    """
+    study, _ = open_study(directory)
+    best = best_fits(study, count=len(study.trials))
+    if candidate is not None:
+        best = best[best.candidate == candidate]
+    if not len(best):
+        raise ValueError(f"{directory}: no feasible finished candidate{'' if candidate is None else f' {candidate}'}")
+    trial = study.trials[int(best.candidate.iloc[0])]
+    return dict(candidate_overrides(dict(trial.params)))
