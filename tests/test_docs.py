@@ -212,3 +212,20 @@ def test_every_free_constant_is_listed_in_the_departures_with_its_range():
         cell = rows[constant.key].split("|")[3]  # "5e-5 – 2e-4", "5,000 – 60,000", "0.1 – 0.35 m"
         low, high = (float(end.replace(",", "").replace("m", "").strip()) for end in cell.split("–"))
         assert (low, high) == (constant.low, constant.high), constant.key
+
+
+def test_the_readmes_ledger_says_what_the_runs_claims_say():
+    import pandas as pd
+
+    ledger = (ROOT / "README.md").read_text().split("**Every claim of the paper: the ledger.**")[1]
+    rows = [line for line in ledger.splitlines() if re.match(r"^\| \d+ \|", line)]
+    assert len(rows) == 12, "the ledger has a row per claim"
+    for column, run in ((3, "paper"), (4, "paper-v2")):
+        verdicts = pd.read_csv(ROOT / "results" / run / "claims.csv").set_index("number").verdict
+        for row in rows:
+            cells = [cell.strip() for cell in row.split("|")]
+            number, cell = int(cells[1]), cells[column].replace("*", "")
+            said = next(v for v in ("does not hold", "holds", "undecided") if cell.startswith(v))
+            assert said == verdicts[number], (
+                f"README ledger, claim {number}, {run}: {said!r}, claims.csv {verdicts[number]!r}"
+            )
