@@ -135,3 +135,15 @@ def test_the_screening_finds_the_constant_that_moves_a_statistic(tmp_path, monke
     assert energy.loc[constants[0].key, "mu_star"] == pytest.approx(0.2, rel=1e-6)
     assert energy.loc[constants[0].key, "moves"] and not energy.loc[constants[1].key, "moves"]
     assert not indices[indices.statistic == "emotion"].mu_star.gt(0.01).any()
+
+
+def test_a_points_statistics_come_from_its_part_before_the_sweep_has_finished(tmp_path):
+    path = screening.write_screening(
+        tmp_path, trajectories=2, levels=4, trials=2, steps=200, constants=FREE_CONSTANTS[:2]
+    )
+    sweep.run_sweep(sweep.load_sweep(path), tmp_path / "sweep", workers=1)
+    finished = screening.point_statistics(tmp_path / "sweep")
+    for periods in (tmp_path / "sweep").glob("settings/*/periods.csv"):
+        periods.unlink()  # as while the sweep runs: only each point's part is there
+    pd.testing.assert_frame_equal(screening.point_statistics(tmp_path / "sweep"), finished)
+    assert finished.emotion.notna().all() and len(finished) == 2 * 3
