@@ -319,6 +319,9 @@ def report(
     beside: list[str] = typer.Option(  # noqa: B008
         None, help="another run directory whose controllers join the table (e.g. a baseline beside an experiment)"
     ),
+    against: list[str] = typer.Option(  # noqa: B008
+        None, help="another run (another world's) set beside this one and the paper in worlds.md, with errors"
+    ),
 ) -> None:
     """Table 4 beside the paper's, Figure 11 and the verdicts, from a run directory (and any --beside runs)."""
     from khepera_emo.analysis.report import write_report
@@ -327,8 +330,8 @@ def report(
     if is_sweep(run_dir):
         from khepera_emo.analysis.sweep_report import write_sweep_report
 
-        if beside:
-            fail("--beside joins runs to an experiment's table, not to a sweep's")
+        if beside or against:
+            fail("--beside and --against join runs to an experiment's table, not to a sweep's")
         try:
             text = write_sweep_report(run_dir)
         except (FileNotFoundError, ValueError) as error:
@@ -337,7 +340,7 @@ def report(
         typer.echo(f"\nwritten: {run_dir}/sweep.md, {run_dir}/sweep.csv, {run_dir}/sweep.png")
         return
     try:
-        text = write_report(run_dir, beside=beside or ())
+        text = write_report(run_dir, beside=beside or (), against=against or ())
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     typer.echo(text)
@@ -448,6 +451,10 @@ def fit(
     workers: int = typer.Option(1, help="worker processes (local) or Ray tasks, each running candidates"),
     backend: str = typer.Option("local", help="local (worker processes) | ray"),
     address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
+    start_from: str = typer.Option(
+        None, help="a screening's directory: a new fit's first candidates are its points nearest the paper's row"
+    ),
+    starts: int = typer.Option(3, help="how many of the screening's points start a new fit (with --start-from)"),
     report_only: bool = typer.Option(False, "--report", help="only write fit.md: the best feasible candidates"),
 ) -> None:
     """Fits the free constants (docs/departures.md, item 22) to the paper's emotional row of Table 4 with Optuna;
@@ -468,8 +475,15 @@ def fit(
             if not constants:
                 fail("--constants: a new fit needs the constants it fits (repeat the option)")
             settings = fit_lib.FitSettings(tuple(constants), trials, steps, prune_at, seed)
+        first = []
+        if start_from is not None and fresh and not report_only:
+            if starts < 1:
+                fail(f"--starts={starts!r}: expected an integer >= 1")
+            first = fit_lib.screening_starts(start_from, settings.constants, starts)
         if not report_only:
-            fit_lib.run_fit(directory, candidates, settings, workers=workers, backend=backend, address=address)
+            fit_lib.run_fit(
+                directory, candidates, settings, workers=workers, backend=backend, address=address, starts=first
+            )
         text = fit_lib.write_fit_report(directory)
     except (FileNotFoundError, ValueError) as error:
         fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed")))

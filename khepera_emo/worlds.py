@@ -171,6 +171,9 @@ WORLDS: dict[str, dict[str, Any]] = {
     "default": {},
 }
 DEFAULT_WORLD = "default"
+# The rows of the paper's Table 4 each fitted world was fitted to (a world not listed was fitted to none): the report
+# that compares worlds (`analysis/worlds_compared.py`) judges a world on the other rows, the ones it did not see.
+FITTED_ROWS: dict[str, tuple[str, ...]] = {}
 
 
 def check_world(name: Any) -> str:

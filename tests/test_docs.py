@@ -174,6 +174,7 @@ WRITTEN = {
     "table4.md",
     "screening.md",
     "fit.md",
+    "worlds.md",
 }
 
 

@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from khepera_emo.analysis import paper as the_paper
 from khepera_emo.runs import fit
 
 TINY = fit.FitSettings(
@@ -25,7 +26,7 @@ def test_the_distance_is_zero_at_the_papers_row_and_counts_errors_in_cis():
     one_off = {**paper, "energy": paper["energy"] + 0.01}  # one CI off in one of five statistics
     assert fit.distance(one_off) == pytest.approx((1 / 5) ** 0.5)
     assert fit.errors(one_off)["energy"] == pytest.approx(1.0)
-    assert fit.scales()["events_pct"] == fit.FLOORS["events_pct"]  # the paper prints 0.5 ± 0.0
+    assert fit.scales()["events_pct"] == the_paper.FLOORS["events_pct"]  # the paper prints 0.5 ± 0.0
 
 
 def test_bad_settings_are_named():
@@ -76,3 +77,74 @@ def _best(study, numbers):
 
     rows = [{"candidate": t.number, "distance": t.value} for t in study.trials if t.number in numbers]
     return pd.DataFrame(rows).sort_values("distance").reset_index(drop=True)
+
+
+def test_a_candidate_cut_off_resumes_from_its_checkpoint_bit_for_bit(tmp_path, monkeypatch):
+    from khepera_emo.runs import checkpoint
+
+    values = {"behaviour.wall_speed": 0.5, "world.c_motor": 1e-4}
+    monkeypatch.setattr(fit, "CHECKPOINT_STEPS", 200)
+    whole, whole_periods = fit.evaluate(values, TINY)
+    saved, original = tmp_path / "candidate.npz", checkpoint.save
+
+    def save_then_die(batch, path):
+        original(batch, path)
+        if batch.step == 600:
+            raise KeyboardInterrupt  # a fit killed just after the candidate's third checkpoint
+
+    monkeypatch.setattr(checkpoint, "save", save_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        fit.evaluate(values, TINY, checkpoint_to=saved)
+    assert saved.exists()
+    monkeypatch.setattr(checkpoint, "save", original)
+    reported = []
+    resumed, resumed_periods = fit.evaluate(values, TINY, lambda d, step: reported.append(step), checkpoint_to=saved)
+    assert resumed == whole and resumed_periods.equals(whole_periods)
+    assert reported == [TINY.prune_at]  # resumed past prune_at, the retried candidate is still judged there
+    assert not saved.exists()  # removed once the candidate is finished
+
+
+def test_a_pruned_candidate_leaves_no_checkpoint(tmp_path):
+    class PrunedError(Exception):
+        pass
+
+    def prune(distance, step):
+        raise PrunedError
+
+    saved = tmp_path / "candidate.npz"
+    with pytest.raises(PrunedError):
+        fit.evaluate({"behaviour.wall_speed": 0.5, "world.c_motor": 1e-4}, TINY, prune, checkpoint_to=saved)
+    assert not saved.exists()
+
+
+def test_a_retried_candidate_shares_the_key_of_its_values():
+    values = {"behaviour.wall_speed": 0.5, "world.c_motor": 1e-4}
+    assert fit.candidate_key(values, TINY) == fit.candidate_key(dict(values), TINY)
+    assert fit.candidate_key({**values, "world.c_motor": 2e-4}, TINY) != fit.candidate_key(values, TINY)
+
+
+def test_a_fit_starts_from_the_screening_points_nearest_the_papers_row(tmp_path):
+    import pandas as pd
+
+    from khepera_emo.worlds import free_constant
+
+    paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
+    points = pd.DataFrame(
+        [
+            {"point": "p000", **paper, "energy": 0.40, "unit:behaviour.wall_speed": 0.0, "unit:world.c_motor": 0.0},
+            {"point": "p001", **paper, "energy": 0.62, "unit:behaviour.wall_speed": 0.5, "unit:world.c_motor": 1.0},
+        ]
+    )
+    points.to_csv(tmp_path / "points.csv", index=False)
+    starts = fit.screening_starts(tmp_path, TINY.constants, 1)
+    assert [s["point"] for s in starts] == ["p001"]
+    assert starts[0]["values"] == {
+        "behaviour.wall_speed": free_constant("behaviour.wall_speed").value(0.5),
+        "world.c_motor": free_constant("world.c_motor").high,
+    }
+    study = fit.run_fit(tmp_path / "fit", candidates=1, settings=TINY, starts=starts)
+    first = study.trials[0]
+    assert first.params == starts[0]["values"] and first.user_attrs["start"] == "p001"
+    assert json.loads((tmp_path / "fit" / fit.SETTINGS_FILE).read_text())["starts"][0]["point"] == "p001"
+    with pytest.raises(FileNotFoundError, match="screen --out"):
+        fit.screening_starts(tmp_path / "none", TINY.constants, 1)

@@ -23,18 +23,9 @@ from matplotlib.figure import Figure  # a bare Figure draws to files without tou
 from scipy import stats
 
 from khepera_emo.analysis import claims
+from khepera_emo.analysis.paper import PAPER_TABLE4
 from khepera_emo.runs.periods import EXTRA, LABELS, STATISTICS, last_half
 from khepera_emo.runs.sweep import Margins
-
-# The paper's Table 4: mean ± 95 % CI (SPEC §10).
-_PAPER_ROWS = (  # controller: emotion, events %, energy, collisions %, distance — each (mean, 95 % CI)
-    ("emotional", (0.24, 0.01), (0.5, 0.0), (0.63, 0.01), (0.6, 0.3), (1.0, 0.2)),
-    ("nonemotional-perception", (0.22, 0.03), (0.5, 0.0), (0.61, 0.03), (1.2, 0.7), (1.0, 0.2)),
-    ("nonemotional-reinforcement", (0.22, 0.02), (0.5, 0.0), (0.70, 0.02), (1.6, 1.1), (1.4, 0.1)),
-    ("nonemotional-triggering", (0.21, 0.02), (2.9, 0.0), (0.62, 0.04), (1.7, 0.1), (0.9, 0.0)),
-    ("nonemotional", (0.21, 0.02), (2.9, 0.0), (0.64, 0.04), (1.4, 0.1), (0.9, 0.0)),
-)
-PAPER_TABLE4 = {row[0]: dict(zip(STATISTICS, row[1:], strict=True)) for row in _PAPER_ROWS}
 
 
 def _quiet_pvalue(test, *samples) -> float:
@@ -346,13 +337,37 @@ def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.
     return pd.concat(tables, ignore_index=True)
 
 
-def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike] = ()) -> str:
+def _against(run: pathlib.Path, table: pd.DataFrame, against: Sequence[str | os.PathLike]) -> str:
+    """Writes worlds.md and worlds.csv (Table 4 three ways: the paper, the run, each `against` run; held-out
+    errors) into the run directory; returns the Markdown section."""
+    from khepera_emo.analysis import worlds_compared
+    from khepera_emo.runs.experiment import load_periods
+
+    runs = [run, *map(pathlib.Path, against)]
+    tables = [table, *(table4(_closed_by_all(other, load_periods(other))[0]) for other in runs[1:])]
+    worlds = [worlds_compared.run_world(r) for r in runs]
+    labels = [f"{r.name} ({world})" for r, world in zip(runs, worlds, strict=True)]
+    comparison = worlds_compared.compare(tables, labels, worlds_compared.fitted_rows(worlds))
+    comparison.to_csv(run / "worlds.csv", index=False)
+    text = worlds_compared.markdown(comparison, labels)
+    (run / "worlds.md").write_text(f"# Table 4 three ways: the paper, {', '.join(labels)}\n\n{text}\n")
+    return text
+
+
+def write_report(
+    run_dir: str | os.PathLike,
+    beside: Sequence[str | os.PathLike] = (),
+    against: Sequence[str | os.PathLike] = (),
+) -> str:
     """Writes table4.md, table4.csv, figure11.png and verdicts into the run directory; returns the text.
 
     Args:
         run_dir: a run directory (an experiment's, a trial's or a baseline's).
         beside: other finished run directories whose controllers join the table, the figure and the verdicts
             (the same number and length of periods).
+        against: other run directories (another world's, usually) whose Table 4 is set beside this run's and the
+            paper's, each cell with its error over the paper's CI: worlds.md and worlds.csv, and a section of
+            table4.md.
 
     Raises:
         FileNotFoundError: no run there.
@@ -387,6 +402,7 @@ def write_report(run_dir: str | os.PathLike, beside: Sequence[str | os.PathLike]
             "",
             *[f"- {claim.line}" for claim in ledger],
             "",
+            *(["## Table 4 three ways (worlds.md)", "", _against(run, table, against), ""] if against else []),
             "Figure 11: figure11.png (emotional vs non-emotional, as the paper's; every controller in "
             "figure11_all.png when the run has more)",
             *(["", scaled] if (scaled := scale_line(run)) else []),

@@ -25,8 +25,8 @@ same on a cluster; Optuna's sampler makes every choice — there is no search of
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
-import math
 import os
 import pathlib
 import warnings
@@ -35,43 +35,35 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from khepera_emo.analysis import paper
+from khepera_emo.analysis.paper import PAPER_TABLE4
 from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.runs import results
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
 from khepera_emo.worlds import FIT_BASE, FreeConstant, free_constant
 
-# The paper's emotional row of Table 4 (mean, 95 % CI), SPEC §10.
-PAPER_ROW = {
-    "emotion": (0.24, 0.01),
-    "events_pct": (0.5, 0.0),
-    "energy": (0.63, 0.01),
-    "collisions_pct": (0.6, 0.3),
-    "distance": (1.0, 0.2),
-}
-# Where the paper's CI is printed as 0: half its table's last digit (0.5 ± 0.0 is a CI below 0.05).
-FLOORS = {"emotion": 0.005, "events_pct": 0.05, "energy": 0.005, "collisions_pct": 0.05, "distance": 0.05}
+# The row fitted: the paper's emotional row of Table 4 (mean, 95 % CI), SPEC §10.
+PAPER_ROW = PAPER_TABLE4["emotional"]
 STUDY_NAME = "paper-fit"
 SETTINGS_FILE = "fit.json"
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
+CHECKPOINT_STEPS = 50_000  # a candidate's run is saved this often (about a minute of one core at 6 robots)
 
 
 def scales() -> dict[str, float]:
     """Each statistic's scale in the distance: the paper's 95 % CI, or its floor where the CI is printed as 0."""
-    return {s: max(ci, FLOORS[s]) for s, (_, ci) in PAPER_ROW.items()}
+    return paper.scales("emotional")
 
 
 def distance(statistics: dict[str, float]) -> float:
     """The distance of five statistics (last-half means over trials) to the paper's emotional row (module docstring):
     the root mean square of each error over its scale; 1 is "one CI off" on average."""
-    scale = scales()
-    errors = [((statistics[s] - PAPER_ROW[s][0]) / scale[s]) ** 2 for s in STATISTICS]
-    return math.sqrt(sum(errors) / len(errors))
+    return paper.distance(statistics, "emotional")
 
 
 def errors(statistics: dict[str, float]) -> dict[str, float]:
     """Each statistic's error over its scale, signed (ours − paper's)."""
-    scale = scales()
-    return {s: (statistics[s] - PAPER_ROW[s][0]) / scale[s] for s in STATISTICS}
+    return paper.errors(statistics, "emotional")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,17 +119,32 @@ def _suggest(trial: Any, constant: FreeConstant) -> float | int:
     return trial.suggest_float(constant.key, constant.low, constant.high, log=constant.log)
 
 
+def candidate_key(values: dict[str, float | int], settings: FitSettings) -> str:
+    """A name for a candidate's run that a retried candidate (the same values, the same fit) shares: the first 16 hex
+    digits of the SHA-256 of its overrides and its scale."""
+    scale = {k: getattr(settings, k) for k in ("trials", "steps", "seed", "learner")}
+    text = json.dumps([list(map(list, candidate_overrides(values))), scale], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def evaluate(
-    values: dict[str, float | int], settings: FitSettings, report: Any = None
+    values: dict[str, float | int],
+    settings: FitSettings,
+    report: Any = None,
+    checkpoint_to: str | os.PathLike | None = None,
 ) -> tuple[dict[str, float], pd.DataFrame]:
     """Runs the emotional controller in a candidate world; its last-half statistics and its periods.
 
     Args:
         values: the fitted constants' values.
         settings: the fit's scale.
-        report: called as report(distance, step) at `settings.prune_at`; it may raise to stop the candidate
-            (Optuna's TrialPruned).
+        report: called as report(distance, step) at `settings.prune_at`, with the distance over the last half of
+            the periods closed by then; it may raise to stop the candidate (Optuna's TrialPruned).
+        checkpoint_to: a file the run is saved to every `CHECKPOINT_STEPS` steps and resumed from when it is there
+            (a candidate cut off by a killed fit runs again from where it was); removed when the run ends, finished
+            or pruned. None: no checkpoints.
     """
+    from khepera_emo.runs import checkpoint
     from khepera_emo.runs.overrides import section_configs
     from khepera_emo.runs.trial import TrialBatch
 
@@ -155,11 +162,34 @@ def evaluate(
         emotion_config=configs["emotion"],
         behaviour_config=configs["behaviour"],
     )
-    batch.run(until=settings.prune_at)
-    if report is not None:
-        report(distance(_means(batch.result().periods)), settings.prune_at)
-    batch.run()
+    saved = None if checkpoint_to is None else pathlib.Path(checkpoint_to)
+    if saved is not None and saved.exists():
+        checkpoint.restore(saved, batch)
+
+    def judge() -> None:
+        # The distance over the last half of the periods closed at prune_at; a pruned candidate never runs again.
+        if report is None:
+            return
+        early = batch.result().periods
+        try:
+            report(distance(_means(early[early.period <= settings.prune_at // period])), settings.prune_at)
+        except BaseException:
+            if saved is not None:
+                saved.unlink(missing_ok=True)
+            raise
+
+    if batch.step >= settings.prune_at:  # resumed past it: the retried candidate is judged like the first
+        judge()
+    stops = sorted({settings.prune_at, *range(CHECKPOINT_STEPS, settings.steps, CHECKPOINT_STEPS), settings.steps})
+    for stop in (s for s in stops if s > batch.step):
+        batch.run(until=stop)
+        if saved is not None and stop < settings.steps:
+            checkpoint.save(batch, saved)
+        if stop == settings.prune_at:
+            judge()
     periods = batch.result().periods
+    if saved is not None:
+        saved.unlink(missing_ok=True)
     return _means(periods), periods
 
 
@@ -242,7 +272,8 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
     import optuna
 
     values = {key: _suggest(trial, free_constant(key)) for key in settings.constants}
-    margins = food_budget(values, settings)
+    # A retried candidate (a copy of one a killed fit cut off) carries its budget in its user attributes.
+    margins = trial.user_attrs.get("budget") or food_budget(values, settings)
     trial.set_user_attr("budget", margins)
     for key, value in constraints(margins).items():  # TPE samples away from infeasible candidates
         trial.set_constraint(key, value)
@@ -252,12 +283,40 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
         if trial.should_prune():
             raise optuna.TrialPruned()
 
-    statistics, periods = evaluate(values, settings, report)
+    (directory / "candidates").mkdir(exist_ok=True)
+    running = directory / "candidates" / f"{candidate_key(values, settings)}.npz"  # shared by a retry
+    statistics, periods = evaluate(values, settings, report, checkpoint_to=running)
     trial.set_user_attr("statistics", statistics)
     trial.set_user_attr("errors", errors(statistics))
-    (directory / "candidates").mkdir(exist_ok=True)
     results.write_atomic(directory / "candidates" / f"{trial.number:04d}.csv", periods.to_csv(index=False).encode())
     return distance(statistics)
+
+
+def screening_starts(screening: str | os.PathLike, constants: tuple[str, ...], count: int) -> list[dict[str, Any]]:
+    """The `count` points of a screening nearest the paper's emotional row (`distance`, at the screening's scale),
+    as starting candidates of a fit: each point's values of the fitted constants (the others stay at the fit's base).
+
+    Args:
+        screening: a screening's directory, with its points.csv (`khepera-emo screen --report`).
+        constants: the fit's constants.
+        count: how many points.
+
+    Returns:
+        [{"point": name, "distance": at the screening's scale, "values": {constant: value}}], nearest first.
+
+    Raises:
+        FileNotFoundError: no points.csv there.
+    """
+    path = pathlib.Path(screening) / "points.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{str(path)!r} does not exist: run khepera-emo screen --out {screening} --report")
+    points = pd.read_csv(path)
+    points["distance"] = [distance(row) for row in points[list(STATISTICS)].to_dict("records")]
+    starts = []
+    for row in points.sort_values("distance").head(count).to_dict("records"):
+        values = {key: free_constant(key).value(float(row[f"unit:{key}"])) for key in constants}
+        starts.append({"point": row["point"], "distance": float(row["distance"]), "values": values})
+    return starts
 
 
 def run_fit(
@@ -267,6 +326,7 @@ def run_fit(
     workers: int = 1,
     backend: str = "local",
     address: str | None = None,
+    starts: list[dict[str, Any]] = (),
 ) -> Any:
     """Runs (or resumes) the fit until it holds `candidates` finished candidates (complete or pruned).
 
@@ -277,6 +337,8 @@ def run_fit(
         workers: processes (local) or Ray tasks, each running candidates on the shared storage.
         backend: "local" or "ray".
         address: the Ray cluster's address (ray only).
+        starts: a new fit's first candidates (`screening_starts`), enqueued before TPE samples any and recorded in
+            fit.json; ignored by a fit that has candidates already.
 
     Returns:
         The study.
@@ -285,6 +347,12 @@ def run_fit(
 
     directory = pathlib.Path(directory)
     study, settings = open_study(directory, settings)
+    if starts and not study.trials:
+        for start in starts:
+            study.enqueue_trial(start["values"], user_attrs={"start": start["point"]})
+        record = json.loads((directory / SETTINGS_FILE).read_text())
+        record["starts"] = list(starts)
+        results.write_atomic(directory / SETTINGS_FILE, json.dumps(record, indent=2).encode())
     finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     left = max(0, candidates - len(study.get_trials(states=finished)))
     if left == 0:
@@ -363,7 +431,7 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     ]
     results.write_atomic(directory / "fit.csv", pd.DataFrame(rows).to_csv(index=False, float_format="%.6g").encode())
     best = best_fits(study, count)
-    paper = " | ".join(f"{PAPER_ROW[s][0]:g} ± {PAPER_ROW[s][1]:g}" for s in STATISTICS)
+    printed = " | ".join(f"{PAPER_ROW[s][0]:g} ± {PAPER_ROW[s][1]:g}" for s in STATISTICS)
     lines = [
         f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned)",
         "",
@@ -373,7 +441,7 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         "",
         "| candidate | distance | " + " | ".join(settings.constants) + " | " + " | ".join(STATISTICS) + " |",
         "|---" * (2 + len(settings.constants) + len(STATISTICS)) + "|",
-        "| the paper | 0 | " + " | ".join("" for _ in settings.constants) + " | " + paper + " |",
+        "| the paper | 0 | " + " | ".join("" for _ in settings.constants) + " | " + printed + " |",
     ]
     for row in best.to_dict("records"):
         values = " | ".join(f"{row[k]:.4g}" for k in settings.constants)

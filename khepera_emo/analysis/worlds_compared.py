@@ -1,0 +1,129 @@
+"""Table 4 three ways — the paper's, one run's and another's — with each cell's error over the paper's CI (issue 36).
+
+A fitted world is judged on what was not fitted: the rows of Table 4 its fit did not see (`worlds.FITTED_ROWS`
+names the rows each world was fitted to). For each controller of the paper's table and each of its five statistics,
+the comparison gives the paper's mean ± CI, each run's mean and its error (ours − the paper's) over the paper's scale
+(`paper.scales`: its 95 % CI, or a floor where it prints 0). Its summary is, per run, the root mean square of the
+held-out errors and how many of them lie within 1 and 2 of the paper's CIs: does matching one row predict the rest?
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from khepera_emo.analysis.paper import PAPER_TABLE4, scales
+from khepera_emo.runs.periods import LABELS, STATISTICS
+from khepera_emo.worlds import DEFAULT_WORLD, FITTED_ROWS
+
+
+def run_world(run: pathlib.Path) -> str:
+    """The named world a run ran in (its manifest's; a run from before worlds had names ran the default)."""
+    path = run / "manifest.json"
+    manifest = json.loads(path.read_text()) if path.exists() else {}
+    return str((manifest.get("config") or {}).get("world", DEFAULT_WORLD))
+
+
+def compare(tables: Sequence[pd.DataFrame], labels: Sequence[str], fitted: Sequence[str] = ()) -> pd.DataFrame:
+    """One row per controller of the paper's Table 4 and statistic: the paper's value and each run's, with errors.
+
+    Args:
+        tables: each run's Table 4 (`report.table4`), in the order of `labels`.
+        labels: a name for each run (its directory, its world).
+        fitted: the controllers whose rows a fit saw; every other row of the paper's table is held out.
+
+    Returns:
+        Columns controller, statistic, paper, paper_ci, scale, held_out, and per label `<label>` (its mean, NaN
+        where the run lacks the controller) and `<label>:error` (over the scale).
+
+    Raises:
+        ValueError: labels that are not one per table, or not distinct.
+    """
+    if len(tables) != len(labels) or len(set(labels)) != len(labels):
+        raise ValueError(f"labels={list(labels)!r}: expected one distinct label per table ({len(tables)})")
+    rows = []
+    for controller, row in PAPER_TABLE4.items():
+        scale = scales(controller)
+        for statistic in STATISTICS:
+            mean, ci = row[statistic]
+            entry = {
+                "controller": controller,
+                "statistic": statistic,
+                "paper": mean,
+                "paper_ci": ci,
+                "scale": scale[statistic],
+                "held_out": controller not in fitted,
+            }
+            for table, label in zip(tables, labels, strict=True):
+                ours = table.loc[table.controller == controller, statistic]
+                value = float(ours.iloc[0]) if len(ours) else float("nan")
+                entry[label], entry[f"{label}:error"] = value, (value - mean) / scale[statistic]
+            rows.append(entry)
+    return pd.DataFrame(rows)
+
+
+def summary(comparison: pd.DataFrame, labels: Sequence[str]) -> pd.DataFrame:
+    """Per run and per part (held out, fitted): the cells it has, the RMS of their errors over the paper's scales,
+    the largest |error|, and the cells within 1 and 2 scales."""
+    rows = []
+    for label in labels:
+        for held_out, part in ((True, "held out"), (False, "fitted")):
+            errors = comparison.loc[comparison.held_out == held_out, f"{label}:error"].to_numpy(dtype=float)
+            errors = np.abs(errors[np.isfinite(errors)])
+            if not len(errors):
+                continue
+            rows.append(
+                {
+                    "run": label,
+                    "part": part,
+                    "cells": len(errors),
+                    "rms_error": math.sqrt(float(np.mean(errors**2))),
+                    "largest": float(errors.max()),
+                    "within_1": int((errors <= 1).sum()),
+                    "within_2": int((errors <= 2).sum()),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def markdown(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
+    """The comparison as Markdown: the table (each run's mean with its error over the paper's scale), then the
+    summary."""
+    lines = [
+        "| controller | statistic | the paper | " + " | ".join(labels) + " |",
+        "|---|---|---|" + "---|" * len(labels),
+    ]
+    for row in comparison.to_dict("records"):
+        cells = [
+            row["controller"] + ("" if row["held_out"] else " (fitted)"),
+            LABELS[row["statistic"]],
+            f"{row['paper']:g} ± {row['paper_ci']:g}",
+        ]
+        for label in labels:
+            value, error = row[label], row[f"{label}:error"]
+            cells.append("—" if math.isnan(value) else f"{value:.3g} ({error:+.1f})")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "In parentheses: (ours − the paper's) over the paper's 95 % CI, or over half its last digit where it prints "
+        "a CI of 0 (`analysis/paper.py`). Rows marked fitted are those a fit saw; the others are held out.",
+        "",
+        "| run | part | cells | RMS error | largest | within 1 CI | within 2 CIs |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in summary(comparison, labels).to_dict("records"):
+        lines.append(
+            f"| {row['run']} | {row['part']} | {row['cells']} | {row['rms_error']:.1f} | {row['largest']:.1f} | "
+            f"{row['within_1']} | {row['within_2']} |"
+        )
+    return "\n".join(lines)
+
+
+def fitted_rows(worlds: Sequence[str]) -> tuple[str, ...]:
+    """The rows of Table 4 that the fits of these worlds saw (`worlds.FITTED_ROWS`)."""
+    return tuple(dict.fromkeys(row for world in worlds for row in FITTED_ROWS.get(world, ())))
