@@ -148,3 +148,23 @@ def test_a_fit_starts_from_the_screening_points_nearest_the_papers_row(tmp_path)
     assert json.loads((tmp_path / "fit" / fit.SETTINGS_FILE).read_text())["starts"][0]["point"] == "p001"
     with pytest.raises(FileNotFoundError, match="screen --out"):
         fit.screening_starts(tmp_path / "none", TINY.constants, 1)
+
+
+def test_the_report_says_how_far_the_best_fits_agree():
+    import pandas as pd
+
+    from khepera_emo.worlds import free_constant
+
+    wall = free_constant("behaviour.wall_speed")
+    best = pd.DataFrame(
+        {
+            "behaviour.wall_speed": [wall.value(0.2), wall.value(0.7)],
+            "world.c_motor": [1e-4, 1e-4],
+            **{f"ours:{s}": [m, m] for s, (m, _) in fit.PAPER_ROW.items()},
+        }
+    )
+    best.loc[1, "ours:energy"] += 0.02  # two of the paper's CIs (0.01)
+    spread = fit.agreement(best, TINY.constants)
+    assert spread["behaviour.wall_speed"] == pytest.approx(0.5) and spread["world.c_motor"] == 0.0
+    assert spread["energy"] == pytest.approx(2.0) and spread["emotion"] == 0.0
+    assert "behaviour.wall_speed 50 %" in fit.agreement_line(best, TINY.constants)

@@ -447,9 +447,38 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         values = " | ".join(f"{row[k]:.4g}" for k in settings.constants)
         ours = " | ".join(f"{row[f'ours:{s}']:.3g}" for s in STATISTICS)
         lines.append(f"| {row['candidate']} | {row['distance']:.2f} | {values} | {ours} |")
+    if len(best) > 1:
+        lines += ["", agreement_line(best, settings.constants)]
     text = "\n".join(lines) + "\n"
     results.write_atomic(directory / "fit.md", text.encode())
     return text
+
+
+def agreement(best: pd.DataFrame, constants: tuple[str, ...]) -> dict[str, float]:
+    """How far the best fits (`best_fits`) spread: each fitted constant's range over them as a share of its
+    allowed range (on its sampling scale: log where the constant is sampled on a log scale), and each statistic's
+    range over them in the paper's CIs (`paper.scales`). Small shares say the fits agree on a constant; a large
+    one with small statistics' spreads says the row does not pin that constant down."""
+    spread = {}
+    for key in constants:
+        units = [free_constant(key).unit(float(v)) for v in best[key]]
+        spread[key] = max(units) - min(units)
+    scale = scales()
+    for statistic in STATISTICS:
+        column = best[f"ours:{statistic}"]
+        spread[statistic] = float(column.max() - column.min()) / scale[statistic]
+    return spread
+
+
+def agreement_line(best: pd.DataFrame, constants: tuple[str, ...]) -> str:
+    """`agreement` as a sentence of fit.md."""
+    spread = agreement(best, constants)
+    shares = ", ".join(f"{key} {100 * spread[key]:.0f} %" for key in constants)
+    cis = ", ".join(f"{statistic} {spread[statistic]:.1f}" for statistic in STATISTICS)
+    return (
+        f"Do the {len(best)} best fits agree? Each constant's spread over them, as a share of its allowed range: "
+        f"{shares}. Each statistic's spread, in the paper's CIs: {cis}."
+    )
 
 
 def fitted_world(directory: str | os.PathLike, candidate: int | None = None) -> dict[str, Any]:
