@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from khepera_emo.analysis import paper as the_paper
 from khepera_emo.runs import fit
+from khepera_emo.runs import paper_table as the_paper
 
 TINY = fit.FitSettings(
     constants=("behaviour.wall_speed", "world.c_motor"),

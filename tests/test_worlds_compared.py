@@ -13,9 +13,9 @@ import pandas as pd
 import pytest
 
 from khepera_emo.analysis import worlds_compared
-from khepera_emo.analysis.paper import PAPER_TABLE4, scales
 from khepera_emo.runs.experiment import run_experiment
 from khepera_emo.runs.experiment_config import PRESETS
+from khepera_emo.runs.paper_table import PAPER_TABLE4, scales
 from khepera_emo.runs.periods import STATISTICS
 
 

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure  # a bare Figure draws to files without tou
 from scipy import stats
 
 from khepera_emo.analysis import claims
-from khepera_emo.analysis.paper import PAPER_TABLE4
+from khepera_emo.runs.paper_table import PAPER_TABLE4
 from khepera_emo.runs.periods import EXTRA, LABELS, STATISTICS, last_half
 from khepera_emo.runs.sweep import Margins
 

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from khepera_emo.analysis.paper import PAPER_TABLE4, scales
+from khepera_emo.runs.paper_table import PAPER_TABLE4, scales
 from khepera_emo.runs.periods import LABELS, STATISTICS
 from khepera_emo.worlds import DEFAULT_WORLD, FITTED_ROWS
 
@@ -111,7 +111,7 @@ def markdown(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
     lines += [
         "",
         "In parentheses: (ours − the paper's) over the paper's 95 % CI, or over half its last digit where it prints "
-        "a CI of 0 (`analysis/paper.py`). Rows marked fitted are those a fit saw; the others are held out.",
+        "a CI of 0 (`runs/paper_table.py`). Rows marked fitted are those a fit saw; the others are held out.",
         "",
         "| run | part | cells | RMS error | largest | within 1 CI | within 2 CIs |",
         "|---|---|---|---|---|---|---|",

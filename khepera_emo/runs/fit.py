@@ -35,10 +35,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo.analysis import paper
-from khepera_emo.analysis.paper import PAPER_TABLE4
 from khepera_emo.config import DEFAULT_LEARNER
+from khepera_emo.runs import paper_table as paper
 from khepera_emo.runs import results
+from khepera_emo.runs.paper_table import PAPER_TABLE4
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
 from khepera_emo.worlds import FIT_BASE, FreeConstant, free_constant
 
