@@ -147,3 +147,28 @@ def test_a_points_statistics_come_from_its_part_before_the_sweep_has_finished(tm
         periods.unlink()  # as while the sweep runs: only each point's part is there
     pd.testing.assert_frame_equal(screening.point_statistics(tmp_path / "sweep"), finished)
     assert finished.emotion.notna().all() and len(finished) == 2 * 3
+
+
+def test_an_effect_within_the_noise_of_the_points_trials_moves_nothing(tmp_path, monkeypatch):
+    constants = FREE_CONSTANTS[:3]
+    screening.write_screening(tmp_path, trajectories=4, levels=4, trials=2, steps=1_000, constants=constants)
+    units = np.asarray(json.loads((tmp_path / screening.MORRIS_FILE).read_text())["units"])
+    n = len(units)
+    # Energy: the points' means have a standard error of 0.03; the first constant's effect is 0.2 per range, the
+    # second's 0.03 (15 % of the largest, but below what noise of that size alone makes μ*: 0.051).
+    made = pd.DataFrame(
+        {
+            "point": [f"p{k:03d}" for k in range(n)],
+            **{s: np.full(n, 0.5) for s in ("emotion", "events_pct", "collisions_pct", "distance")},
+            "energy": 0.5 + 0.2 * units[:, 0] + 0.03 * units[:, 1],
+            **{f"se:{s}": np.full(n, 0.03) for s in ("emotion", "events_pct", "energy", "collisions_pct", "distance")},
+        }
+    )
+    monkeypatch.setattr(screening, "point_statistics", lambda _: made)
+    energy = screening.analyse_screening(tmp_path).query("statistic == 'energy'").set_index("constant")
+    floor = 2 * 0.03 / (np.sqrt(np.pi) * (4 / 6))  # √(2/π)·√2·SE/Δ, Δ = 2/3 at 4 levels
+    assert energy.noise_floor.iloc[0] == pytest.approx(floor)
+    assert energy.loc[constants[0].key, "moves"]
+    second = energy.loc[constants[1].key]
+    assert second.mu_star == pytest.approx(0.03) and second.share > 0.1
+    assert not energy.loc[constants[1].key, "moves"]  # above 0 and a tenth of the largest, not above the floor

@@ -6,8 +6,13 @@ its range, on a log scale where it says so) and writes it as a sweep file of exp
 setting per point, each an experiment of the emotional controller alone. `khepera-emo sweep` runs it — resumable like
 any sweep — and `analyse_screening` reads each point's last-half means (mean over its trials) and gives, per
 statistic and constant, Morris's μ* (the mean absolute elementary effect, in the statistic's units per whole range of
-the constant), its bootstrap 95 % CI, μ and σ. A constant moves a statistic when its μ* CI excludes 0 and μ* is at
-least a tenth of the largest μ* for that statistic.
+the constant), its bootstrap 95 % CI, μ and σ. A constant moves a statistic when the lower end of its μ* CI is above
+the noise floor and μ* is at least a tenth of the largest μ* for that statistic.
+
+The **noise floor** is the μ* that a constant with no effect at all would show. μ* is a mean of absolute values, so
+it is never 0, and a CI that excludes 0 says nothing. Each point's statistics are means over a few trials. Their
+standard error SE (the trials' spread, median over the points) makes an elementary effect of a null constant
+N(0, √2·SE/Δ), with Δ the Morris step in the unit range. Its mean absolute value is √(2/π)·√2·SE/Δ = 2·SE/(√π·Δ).
 
 The sample's units (`morris.json`) are kept beside the sweep: SALib's analysis needs the very points it drew, not the
 rounded values the settings hold.
@@ -32,7 +37,8 @@ from khepera_emo.worlds import FIT_BASE, FREE_CONSTANTS, FreeConstant
 MORRIS_FILE = "morris.json"
 SWEEP_FILE = "screening.toml"
 CONTROLLER = "emotional"
-RELEVANT_SHARE = 0.1  # a constant moves a statistic when its μ* is at least this share of the largest μ* (and CI > 0)
+RELEVANT_SHARE = 0.1  # a constant moves a statistic when its μ* is at least this share of the largest μ* (and its
+# CI's lower end is above the noise floor, the module's docstring)
 
 
 def _problem(constants: tuple[FreeConstant, ...]) -> dict[str, Any]:
@@ -141,8 +147,9 @@ def write_screening(
 
 
 def point_statistics(sweep_dir: str | pathlib.Path) -> pd.DataFrame:
-    """Each finished point's last-half means of the five statistics (and deaths), mean over its trials, in the
-    sample's order; a point not finished yet is a row of NaN."""
+    """Each finished point's last-half means of the five statistics (and deaths), mean over its trials, with each
+    mean's standard error over the trials (`se:<statistic>`), in the sample's order; a point not finished yet is a
+    row of NaN."""
     from khepera_emo.runs.experiment import load_periods
     from khepera_emo.runs.sweep import read_sweep_dir
 
@@ -163,6 +170,8 @@ def point_statistics(sweep_dir: str | pathlib.Path) -> pd.DataFrame:
                 late = late[late.controller == CONTROLLER]
                 row |= {name: float(late[name].mean()) for name in (*STATISTICS, "deaths") if name in late}
                 row["trials"] = len(late)
+                # The standard error of each mean over the point's trials: what the noise floor is made of.
+                row |= {f"se:{name}": float(late[name].std(ddof=1) / math.sqrt(len(late))) for name in STATISTICS}
         rows.append(row)
     return pd.DataFrame(rows).sort_values("point", ignore_index=True)
 
@@ -176,8 +185,9 @@ def analyse_screening(study: str | pathlib.Path, sweep_dir: str | pathlib.Path |
 
     Returns:
         One row per (statistic, constant): mu_star, mu_star_conf (the half-width of its bootstrap 95 % CI), mu,
-        sigma, share (μ* over the largest μ* of that statistic), moves (the rule of the module's docstring), and
-        the trajectories used.
+        sigma, share (μ* over the largest μ* of that statistic), noise_floor (the μ* of a constant with no effect;
+        0 where the points carry no standard errors), moves (the rule of the module's docstring), and the
+        trajectories used.
 
     Raises:
         FileNotFoundError: no morris.json in `study`.
@@ -195,9 +205,12 @@ def analyse_screening(study: str | pathlib.Path, sweep_dir: str | pathlib.Path |
     if not whole:
         raise ValueError(f"{study}: no Morris trajectory has finished all its {per} points yet")
     rows = np.concatenate([np.arange(t * per, (t + 1) * per) for t in whole])
+    delta = record["levels"] / (2 * (record["levels"] - 1))  # SALib's Morris step, in the unit range
     table = []
     for statistic in STATISTICS:
         y = points[statistic].to_numpy()[rows]
+        se = points[f"se:{statistic}"].to_numpy()[rows] if f"se:{statistic}" in points else np.zeros(len(rows))
+        floor = 2.0 * float(np.nanmedian(se)) / (math.sqrt(math.pi) * delta)
         with warnings.catch_warnings():
             # One trajectory has one effect per constant: no σ and no CI (SALib divides by zero); they read NaN.
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -225,7 +238,8 @@ def analyse_screening(study: str | pathlib.Path, sweep_dir: str | pathlib.Path |
                     "mu": float(indices["mu"][k]),
                     "sigma": float(indices["sigma"][k]),
                     "share": mu_star / largest,
-                    "moves": bool(mu_star - conf > 0 and mu_star >= RELEVANT_SHARE * largest),  # NaN CI: False
+                    "noise_floor": floor,
+                    "moves": bool(mu_star - conf > floor and mu_star >= RELEVANT_SHARE * largest),  # NaN CI: False
                     "trajectories": len(whole),
                 }
             )
@@ -247,12 +261,16 @@ def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
             if row.moves:
                 moved.append(statistic)
         lines.append(f"| `{name}` | " + " | ".join(cells) + f" | {', '.join(moved) or 'none'} |")
+    floors = indices.drop_duplicates("statistic").set_index("statistic").noise_floor
+    lines.append("| noise floor (no effect) | " + " | ".join(f"{floors[s]:.3g}" for s in STATISTICS) + " | |")
     finished = int(points[list(STATISTICS)].notna().all(axis=1).sum())
     trajectories = int(indices.trajectories.iloc[0])
     lines += [
         "",
         f"μ* ± the half-width of its bootstrap 95 % CI, in each statistic's units per whole range of the constant; "
-        f"bold: the constant moves the statistic (CI above 0 and μ* ≥ {RELEVANT_SHARE:g} of the statistic's largest). "
+        "bold: the constant moves the statistic (its CI's lower end above the noise floor, the μ* of a constant with "
+        f"no effect given the points' trial-to-trial standard errors, and μ* ≥ {RELEVANT_SHARE:g} of the statistic's "
+        "largest). "
         f"{trajectories} Morris trajectories ({finished} of {len(points)} points finished).",
     ]
     if trajectories < 2:
