@@ -172,3 +172,17 @@ def test_an_effect_within_the_noise_of_the_points_trials_moves_nothing(tmp_path,
     second = energy.loc[constants[1].key]
     assert second.mu_star == pytest.approx(0.03) and second.share > 0.1
     assert not energy.loc[constants[1].key, "moves"]  # above 0 and a tenth of the largest, not above the floor
+
+
+def test_the_fit_keeps_the_surest_movers_of_each_statistic():
+    rows = []
+    for statistic, movers in {"energy": {"a": 0.05, "b": 0.03, "c": 0.02}, "distance": {"c": 1.0, "d": 0.5}}.items():
+        for constant, mu_star in movers.items():
+            rows.append({"statistic": statistic, "constant": constant, "mu_star": mu_star, "mu_star_conf": 0.0})
+    rows.append({"statistic": "emotion", "constant": "e", "mu_star": 0.5, "mu_star_conf": 0.0})
+    indices = pd.DataFrame(rows).assign(moves=lambda t: t.constant != "e")  # e is big but does not clear its floor
+    named = {"a": FREE_CONSTANTS[0].key, "b": FREE_CONSTANTS[1].key, "c": FREE_CONSTANTS[2].key}
+    named |= {"d": FREE_CONSTANTS[3].key, "e": FREE_CONSTANTS[4].key}
+    indices["constant"] = indices.constant.map(named)
+    assert screening.kept_constants(indices, per_statistic=2) == [named[k] for k in "abcd"]
+    assert screening.kept_constants(indices, per_statistic=1) == [named["a"], named["c"]]

@@ -31,6 +31,7 @@ import pandas as pd
 
 from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.runs import results
+from khepera_emo.runs.paper_table import scales
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
 from khepera_emo.worlds import FIT_BASE, FREE_CONSTANTS, FreeConstant
 
@@ -39,6 +40,7 @@ SWEEP_FILE = "screening.toml"
 CONTROLLER = "emotional"
 RELEVANT_SHARE = 0.1  # a constant moves a statistic when its μ* is at least this share of the largest μ* (and its
 # CI's lower end is above the noise floor, the module's docstring)
+KEPT_PER_STATISTIC = 2  # the fit's constants: the surest movers of each statistic (`kept_constants`)
 
 
 def _problem(constants: tuple[FreeConstant, ...]) -> dict[str, Any]:
@@ -246,6 +248,26 @@ def analyse_screening(study: str | pathlib.Path, sweep_dir: str | pathlib.Path |
     return pd.DataFrame(table)
 
 
+def kept_constants(indices: pd.DataFrame, per_statistic: int = KEPT_PER_STATISTIC) -> list[str]:
+    """The constants a fit of the emotional row should move: for each statistic, the `per_statistic` constants that
+    move it (`moves`) with the largest lower end of μ*'s CI, counted in the paper's CIs of that statistic
+    (`paper_table.scales`) — so that each statistic has its surest movers and the fit has few constants.
+
+    Against the paper's tight CIs (0.01 in emotion and energy), every constant moves some statistic by several of
+    them over its range; "matters to the objective" cannot prune, so the rule keeps the few surest per statistic.
+
+    Returns:
+        The kept constants, in the order of `worlds.FREE_CONSTANTS`.
+    """
+    scale = scales("emotional")
+    low = (indices.mu_star - indices.mu_star_conf.fillna(indices.mu_star)) / indices.statistic.map(scale)
+    ranked = indices.assign(low=low)[indices.moves]
+    kept = set()
+    for _, group in ranked.groupby("statistic"):
+        kept |= set(group.sort_values("low", ascending=False).constant.head(per_statistic))
+    return [c.key for c in FREE_CONSTANTS if c.key in kept]
+
+
 def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
     """The screening's table: one row per constant, one column per statistic (μ* ± its CI, bold where it moves the
     statistic), and a last column naming the statistics it moves."""
@@ -275,6 +297,13 @@ def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
     ]
     if trajectories < 2:
         lines.append("One trajectory is one elementary effect per constant: no CI yet, and no verdict on what moves.")
+    else:
+        kept = kept_constants(indices)
+        lines += [
+            "",
+            f"The fit's constants by `kept_constants` (for each statistic the {KEPT_PER_STATISTIC} that move it with "
+            f"the largest lower end of μ*'s CI, in the paper's CIs): {', '.join(f'`{k}`' for k in kept) or 'none'}.",
+        ]
     return "\n".join(lines)
 
 
