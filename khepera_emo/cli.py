@@ -455,7 +455,12 @@ def fit(
         None, help="a screening's directory: a new fit's first candidates are its points nearest the paper's row"
     ),
     starts: int = typer.Option(3, help="how many of the screening's points start a new fit (with --start-from)"),
-    report_only: bool = typer.Option(False, "--report", help="only write fit.md: the best feasible candidates"),
+    report_only: bool = typer.Option(
+        False, "--report", help="only write fit.md (the best feasible candidates), and predictions.md once they ran"
+    ),
+    predictions: int = typer.Option(
+        None, help="only write predictions.toml: a sweep of the paper's five controllers in this many best fits"
+    ),
 ) -> None:
     """Fits the free constants (docs/departures.md, item 22) to the paper's emotional row of Table 4 with Optuna;
     resumable: the study is kept in OUT/study.db, and a rerun goes on to --candidates."""
@@ -469,6 +474,17 @@ def fit(
         fail(f"--backend={backend!r}: expected local or ray")
     directory = pathlib.Path(out)
     fresh = not (directory / fit_lib.SETTINGS_FILE).exists()
+    if predictions is not None:
+        if predictions < 1:
+            fail(f"--predictions={predictions!r}: expected an integer >= 1 (how many of the best fits predict)")
+        try:
+            path = fit_lib.write_predictions_sweep(directory, predictions)
+        except (FileNotFoundError, ValueError) as error:
+            fail(str(error))
+        typer.echo(f"written: {path}; run it, then report it with:")
+        typer.echo(f"  khepera-emo sweep {path} --out {directory / fit_lib.PREDICTIONS_DIR} --workers 2")
+        typer.echo(f"  khepera-emo fit --out {directory} --report")
+        return
     try:
         settings = None
         if fresh and not report_only:
@@ -489,6 +505,14 @@ def fit(
         fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed")))
     typer.echo(text)
     typer.echo(f"written: {directory}/fit.md, fit.csv")
+    if (directory / fit_lib.PREDICTIONS_DIR / "sweep.json").is_file():
+        from khepera_emo.analysis.predictions import write_predictions
+
+        try:
+            typer.echo("\n" + write_predictions(directory))
+        except ValueError as error:
+            fail(str(error))
+        typer.echo(f"written: {directory}/predictions.md, predictions.csv")
 
 
 @app.command(short_help="The food budget: the oracle and random at the triggers.")

@@ -175,6 +175,8 @@ WRITTEN = {
     "screening.md",
     "fit.md",
     "worlds.md",
+    "predictions.md",
+    "predictions.toml",
 }
 
 

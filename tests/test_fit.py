@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pytest
 
 from khepera_emo.runs import fit
@@ -168,3 +169,63 @@ def test_the_report_says_how_far_the_best_fits_agree():
     assert spread["behaviour.wall_speed"] == pytest.approx(0.5) and spread["world.c_motor"] == 0.0
     assert spread["energy"] == pytest.approx(2.0) and spread["emotion"] == 0.0
     assert "behaviour.wall_speed 50 %" in fit.agreement_line(best, TINY.constants)
+
+
+def test_the_best_fits_predictions_run_the_papers_five_rows_in_each_fit_on_new_robots(tmp_path, monkeypatch):
+    from khepera_emo.analysis import predictions
+    from khepera_emo.runs import sweep
+
+    study = fit.run_fit(tmp_path, candidates=2, settings=TINY)
+    numbers = {t.number for t in study.trials if t.state.is_finished()}
+    monkeypatch.setattr(fit, "best_fits", lambda s, count: _best(s, numbers).head(count))
+    parsed = sweep.load_sweep(fit.write_predictions_sweep(tmp_path, count=2))
+    assert parsed.experiment.controllers == tuple(the_paper.PAPER_TABLE4)
+    assert (parsed.experiment.trials, parsed.experiment.steps) == (TINY.trials, TINY.steps)
+    assert parsed.experiment.seed == TINY.seed + 1  # robots the fit never ran
+    names = [s.name for s in parsed.settings]
+    assert names[0] == "baseline" and len(names) == 3
+    for setting in parsed.settings[1:]:
+        params = study.trials[int(setting.name.removeprefix("candidate-"))].params
+        assert {k: v for k, v in setting.overrides if k in TINY.constants} == params
+        assert dict(setting.overrides)["emotion.hunger_shape"] == "power"
+    with pytest.raises(FileNotFoundError, match="no predictions there"):
+        predictions.write_predictions(tmp_path)
+
+    sweep.run_sweep(parsed, tmp_path / fit.PREDICTIONS_DIR, workers=1)
+    text = predictions.write_predictions(tmp_path)
+    table = pd.read_csv(tmp_path / "predictions.csv")
+    assert set(table.controller) == set(the_paper.PAPER_TABLE4) and len(table) == 25
+    assert not table[table.controller == "emotional"].held_out.any() and table.held_out.sum() == 20
+    assert "today's world" in text and "emotional (fitted)" in text and "Do the fits agree" in text
+
+
+def test_the_spread_of_predictions_is_the_range_of_the_fits_errors_per_held_out_cell():
+    from khepera_emo.analysis import predictions
+
+    comparison = pd.DataFrame(
+        {
+            "controller": ["emotional", "nonemotional"],
+            "statistic": ["energy", "energy"],
+            "held_out": [False, True],
+            "a:error": [0.0, 1.0],
+            "b:error": [5.0, -0.5],
+        }
+    )
+    spread = predictions.prediction_spread(comparison, ["a", "b"])
+    assert spread.controller.tolist() == ["nonemotional"] and spread.spread.tolist() == [1.5]
+
+
+def test_predictions_need_a_count_of_at_least_one(tmp_path):
+    with pytest.raises(ValueError, match="count=0: expected an integer >= 1"):
+        fit.predictions_sweep_text(tmp_path, count=0)
+
+
+def test_the_command_line_names_a_bad_count_of_predictions_and_a_missing_fit(tmp_path):
+    from typer.testing import CliRunner
+
+    from khepera_emo.cli import app
+
+    shown = CliRunner().invoke(app, ["fit", "--out", str(tmp_path), "--predictions", "0"])
+    assert shown.exit_code != 0 and "--predictions=0: expected an integer >= 1" in shown.output
+    shown = CliRunner().invoke(app, ["fit", "--out", str(tmp_path / "none"), "--predictions", "2"])
+    assert shown.exit_code != 0 and "no fit there" in shown.output

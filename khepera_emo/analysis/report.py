@@ -240,7 +240,7 @@ class Progress:
         return f"partial: {self.closed} of {self.planned} periods"
 
 
-def _closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFrame, Progress | None]:
+def closed_by_all(run: pathlib.Path, periods: pd.DataFrame) -> tuple[pd.DataFrame, Progress | None]:
     """For an unfinished run: the periods every trial has closed, and how far it got.
 
     A finished run (or a trial directory) comes back whole, with None.
@@ -344,7 +344,7 @@ def _against(run: pathlib.Path, table: pd.DataFrame, against: Sequence[str | os.
     from khepera_emo.runs.experiment import load_periods
 
     runs = [run, *map(pathlib.Path, against)]
-    tables = [table, *(table4(_closed_by_all(other, load_periods(other))[0]) for other in runs[1:])]
+    tables = [table, *(table4(closed_by_all(other, load_periods(other))[0]) for other in runs[1:])]
     worlds = [worlds_compared.run_world(r) for r in runs]
     labels = [f"{r.name} ({world})" for r, world in zip(runs, worlds, strict=True)]
     comparison = worlds_compared.compare(tables, labels, worlds_compared.fitted_rows(worlds))
@@ -376,7 +376,7 @@ def write_report(
     from khepera_emo.runs.experiment import load_periods  # here: the experiment imports torch and MuJoCo
 
     run = pathlib.Path(run_dir)
-    periods, progress = _closed_by_all(run, load_periods(run))
+    periods, progress = closed_by_all(run, load_periods(run))
     if beside:
         periods = _joined(run, periods, beside)
     table = table4(periods)

@@ -40,12 +40,16 @@ from khepera_emo.runs import paper_table as paper
 from khepera_emo.runs import results
 from khepera_emo.runs.paper_table import PAPER_TABLE4
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
+from khepera_emo.runs.sweep import toml_value
 from khepera_emo.worlds import FIT_BASE, FreeConstant, free_constant
 
 # The row fitted: the paper's emotional row of Table 4 (mean, 95 % CI), SPEC §10.
 PAPER_ROW = PAPER_TABLE4["emotional"]
 STUDY_NAME = "paper-fit"
 SETTINGS_FILE = "fit.json"
+PREDICTIONS_FILE = "predictions.toml"  # the sweep of the best fits' predictions (`predictions_sweep_text`)
+PREDICTIONS_DIR = "predictions"  # where that sweep runs, beside the study
+PREDICTED_CONTROLLERS = tuple(PAPER_TABLE4)  # the paper's five controllers, the rows of its Table 4
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
 CHECKPOINT_STEPS = 50_000  # a candidate's run is saved this often (about a minute of one core at 6 robots)
 
@@ -497,3 +501,51 @@ def fitted_world(directory: str | os.PathLike, candidate: int | None = None) -> 
         raise ValueError(f"{directory}: no feasible finished candidate{'' if candidate is None else f' {candidate}'}")
     trial = study.trials[int(best.candidate.iloc[0])]
     return dict(candidate_overrides(dict(trial.params)))
+
+
+def predictions_sweep_text(directory: str | os.PathLike, count: int = 3) -> str:
+    """The sweep file of the best fits' predictions: the paper's five controllers in each of the `count` best feasible
+    candidates' worlds (settings `candidate-NNNN`) and in the fit's base alone (the sweep's baseline: today's world),
+    at the fit's scale (trials × steps, the default learner) on the next seed, robots the fit never ran.
+
+    The emotional row is then measured again on new robots (a best fit is partly chosen for its robots' luck), and
+    the four rows the fit did not see are each fit's predictions: do fits that score alike predict alike?
+
+    Raises:
+        ValueError: `count` below 1, or no feasible finished candidate.
+    """
+    if not isinstance(count, int) or count < 1:
+        raise ValueError(f"count={count!r}: expected an integer >= 1 (how many of the best fits predict)")
+    study, settings = open_study(directory)
+    best = best_fits(study, count)
+    if not len(best):
+        raise ValueError(f"{directory}: no feasible finished candidate to predict from: run the fit first")
+    lines = [
+        "# The best fits' predictions (khepera_emo/runs/fit.py, predictions_sweep_text): the paper's five",
+        f"# controllers in each fit's world, at the fit's scale on robots it never ran (seed {settings.seed + 1}).",
+        "[experiment]",
+        'preset = "paper"',
+        "controllers = [" + ", ".join(f'"{c}"' for c in PREDICTED_CONTROLLERS) + "]",
+        f"trials = {settings.trials}",
+        f"steps = {settings.steps}",
+        f"period = {default_period(settings.steps)}",
+        f"seed = {settings.seed + 1}",
+        "workers = 1  # each setting's robots in one batch; the sweep's pool runs settings side by side (--workers)",
+        "",
+        "[base]",
+        f'learner = "{settings.learner}"',
+        *(f'"{key}" = {toml_value(value)}' for key, value in FIT_BASE.items()),
+        "",
+    ]
+    for number in best.candidate:
+        params = study.trials[int(number)].params  # as Optuna chose them (integers stay integers)
+        values = ", ".join(f'"{key}" = {toml_value(params[key])}' for key in settings.constants)
+        lines += ["[[setting]]", f'name = "candidate-{int(number):04d}"', f"set = {{ {values} }}", ""]
+    return "\n".join(lines)
+
+
+def write_predictions_sweep(directory: str | os.PathLike, count: int = 3) -> pathlib.Path:
+    """Writes `predictions_sweep_text` to the fit's directory (PREDICTIONS_FILE); returns its path."""
+    path = pathlib.Path(directory) / PREDICTIONS_FILE
+    results.write_atomic(path, predictions_sweep_text(directory, count).encode())
+    return path

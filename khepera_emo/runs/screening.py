@@ -33,6 +33,7 @@ from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.runs import results
 from khepera_emo.runs.paper_table import scales
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
+from khepera_emo.runs.sweep import toml_value
 from khepera_emo.worlds import FIT_BASE, FREE_CONSTANTS, FreeConstant
 
 MORRIS_FILE = "morris.json"
@@ -46,14 +47,6 @@ KEPT_PER_STATISTIC = 2  # the fit's constants: the surest movers of each statist
 def _problem(constants: tuple[FreeConstant, ...]) -> dict[str, Any]:
     """SALib's problem: each constant in the unit interval of its range."""
     return {"num_vars": len(constants), "names": [c.key for c in constants], "bounds": [[0.0, 1.0]] * len(constants)}
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, int):
-        return str(value)
-    return repr(float(value))
 
 
 def screening_sweep_text(
@@ -86,12 +79,12 @@ def screening_sweep_text(
         "",
         "[base]",
         f'learner = "{learner}"',
-        *(f'"{key}" = {_toml_value(value)}' for key, value in FIT_BASE.items()),
+        *(f'"{key}" = {toml_value(value)}' for key, value in FIT_BASE.items()),
         "",
     ]
     width = max(3, len(str(len(units) - 1)))
     for index, row in enumerate(units):
-        values = ", ".join(f'"{c.key}" = {_toml_value(c.value(float(u)))}' for c, u in zip(constants, row, strict=True))
+        values = ", ".join(f'"{c.key}" = {toml_value(c.value(float(u)))}' for c, u in zip(constants, row, strict=True))
         lines += ["[[setting]]", f'name = "p{index:0{width}d}"', f"set = {{ {values} }}", ""]
     return "\n".join(lines)
 

@@ -40,6 +40,7 @@ import dataclasses
 import itertools
 import json
 import math
+import numbers
 import os
 import pathlib
 import re
@@ -294,6 +295,17 @@ def _section(data: dict, name: str, cls: type, minimum: float = 0) -> Any:
             kind = "non-negative" if minimum == 0 else f">= {minimum}"
             raise _fail(f"{name}.{key}", f"{value!r}: expected a {kind} {type(default).__name__}")
     return cls(**values)
+
+
+def toml_value(value: Any) -> str:
+    """A value of a setting's `set` table as TOML: strings quoted, integers as integers, floats in full (repr)."""
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Integral):  # numpy's integers too
+        return str(int(value))
+    return repr(float(value))
 
 
 def load_sweep(path: str | os.PathLike) -> Sweep:
