@@ -250,6 +250,17 @@ def episode_generator(random_state: np.random.RandomState | np.random.Generator)
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(e) for e in entropy])))
 
 
+def world_config(world: str = DEFAULT_WORLD, overrides: dict[str, Any] | None = None) -> WorldConfig:
+    """The `WorldConfig` of a named world (`worlds.WORLDS`: its `world.` values) with `overrides` (fields by name)
+    after it: what the doors that drive the wheels themselves (`make_env`, the gym envs) simulate.
+
+    Raises:
+        ValueError: an unknown world or field, a value out of range.
+    """
+    named = {key.partition(".")[2]: value for key, value in world_overrides(world) if key.startswith("world.")}
+    return replace_checked(WorldConfig(), {**named, **(overrides or {})})
+
+
 def make_env(
     seed: int | None = None, time_limit: float | None = None, world: str = DEFAULT_WORLD, **overrides: Any
 ) -> composer.Environment:
@@ -272,9 +283,7 @@ def make_env(
         not isinstance(time_limit, (int, float)) or not math.isfinite(time_limit) or time_limit <= 0
     ):
         raise ValueError(f"time_limit={time_limit!r}: expected seconds > 0, or None for no limit")
-    named = {key.partition(".")[2]: value for key, value in world_overrides(world) if key.startswith("world.")}
-    config = replace_checked(WorldConfig(), {**named, **overrides})
-    task = SurvivalTask(config=config, seed=seed)
+    task = SurvivalTask(config=world_config(world, overrides), seed=seed)
     return composer.Environment(
         task,
         time_limit=float("inf") if time_limit is None else float(time_limit),

@@ -197,6 +197,7 @@ def test_the_best_fits_predictions_run_the_papers_five_rows_in_each_fit_on_new_r
     assert set(table.controller) == set(the_paper.PAPER_TABLE4) and len(table) == 25
     assert not table[table.controller == "emotional"].held_out.any() and table.held_out.sum() == 20
     assert "today's world" in text and "emotional (fitted)" in text and "Do the fits agree" in text
+    assert "The fit for the full run: candidate-" in text
 
 
 def test_the_spread_of_predictions_is_the_range_of_the_fits_errors_per_held_out_cell():
@@ -213,6 +214,8 @@ def test_the_spread_of_predictions_is_the_range_of_the_fits_errors_per_held_out_
     )
     spread = predictions.prediction_spread(comparison, ["a", "b"])
     assert spread.controller.tolist() == ["nonemotional"] and spread.spread.tolist() == [1.5]
+    # The full run's fit is chosen on the fitted row alone: a's, though b predicts the held-out cell better.
+    assert predictions.chosen_fit(comparison, ["a", "b"]) == ("a", 0.0)
 
 
 def test_predictions_need_a_count_of_at_least_one(tmp_path):
@@ -229,3 +232,36 @@ def test_the_command_line_names_a_bad_count_of_predictions_and_a_missing_fit(tmp
     assert shown.exit_code != 0 and "--predictions=0: expected an integer >= 1" in shown.output
     shown = CliRunner().invoke(app, ["fit", "--out", str(tmp_path / "none"), "--predictions", "2"])
     assert shown.exit_code != 0 and "no fit there" in shown.output
+
+
+def test_a_candidate_the_food_budget_rejects_ends_before_its_run(tmp_path, monkeypatch):
+    import optuna
+
+    monkeypatch.setattr(fit, "food_budget", lambda values, settings: {"one_lamp_short": -0.5, "three_lamps_over": 1})
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("a rejected candidate ran")
+
+    monkeypatch.setattr(fit, "evaluate", no_run)
+    study = fit.run_fit(tmp_path, candidates=1, settings=TINY)
+    (trial,) = study.trials
+    assert trial.state == optuna.trial.TrialState.PRUNED and trial.user_attrs["rejected"]
+    assert trial.constraints == {"one_lamp": 0.5, "three_lamps": -1}  # one lamp feeds a robot: infeasible
+    assert "1 of them rejected by the food budget" in fit.write_fit_report(tmp_path)
+
+
+def test_the_report_says_on_which_statistics_the_best_fit_lands_and_how_near_the_others_came():
+    paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
+    scale = fit.scales()
+    rows = [
+        {"candidate": 3, **{f"ours:{s}": paper[s] for s in paper}},
+        {"candidate": 7, **{f"ours:{s}": paper[s] for s in paper}},
+    ]
+    rows[0]["ours:distance"] = paper["distance"] + 3 * scale["distance"]  # the best misses distance by 3 CIs …
+    rows[1]["ours:distance"] = paper["distance"] + 1.5 * scale["distance"]  # … another comes within 1.5
+    rows[0]["ours:energy"] = rows[1]["ours:energy"] = paper["energy"] + 5 * scale["energy"]  # none reaches energy
+    feasible = pd.DataFrame(rows)
+    line = fit.reach_line(feasible.iloc[0], feasible)
+    assert "within 2 of the paper's CIs on 3 of 5 statistics (emotion, events_pct, collisions_pct)" in line
+    assert "energy 5.0 (candidate 3)" in line and "distance 1.5 (candidate 7)" in line
+    assert "No candidate tried brings energy within 2 CIs" in line

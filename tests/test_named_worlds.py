@@ -37,11 +37,33 @@ def test_a_world_sets_its_values_and_overrides_come_after_it(test_world):
         section_configs((), world="nope")
 
 
-def test_the_default_world_changes_nothing(tmp_path):
-    plain = run_experiment(SMALL, tmp_path / "plain")
+def test_the_default_world_is_the_configs_defaults():
+    from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, WorldConfig
+
+    assert worlds.WORLDS["default"] == {}
+    configs = section_configs(())
+    assert configs["world"] == WorldConfig() and configs["emotion"] == EmotionConfig()
+    assert configs["behaviour"] == BehaviourConfig() and configs["controller"] == ControllerConfig()
+
+
+def test_a_world_changes_nothing_unless_chosen(tmp_path, monkeypatch):
+    plain = run_experiment(SMALL, tmp_path / "plain")  # before any other world is there
+    monkeypatch.setitem(worlds.WORLDS, "test-world", TEST_WORLD)
+    beside = run_experiment(SMALL, tmp_path / "beside")  # another world there, not chosen
     named = run_experiment(dataclasses.replace(SMALL, world="default"), tmp_path / "named")
+    assert (plain / "periods.csv").read_bytes() == (beside / "periods.csv").read_bytes()
     assert (plain / "periods.csv").read_bytes() == (named / "periods.csv").read_bytes()
     assert json.loads((plain / "manifest.json").read_text())["config"]["world"] == "default"
+
+
+def test_every_fitted_world_names_the_rows_it_was_fitted_to():
+    # The comparison of worlds judges a world on the rows its fit did not see (worlds.FITTED_ROWS): a world without
+    # its entry would have all 25 cells counted as held out.
+    from khepera_emo.runs.paper_table import PAPER_TABLE4
+
+    assert set(worlds.FITTED_ROWS) == set(worlds.WORLDS) - {worlds.DEFAULT_WORLD}
+    for world, rows in worlds.FITTED_ROWS.items():
+        assert rows and set(rows) <= set(PAPER_TABLE4), world
 
 
 def test_a_run_in_a_named_world_records_it_differs_and_resumes_bit_for_bit(test_world, tmp_path):
@@ -84,6 +106,26 @@ def test_every_door_takes_a_world(test_world, tmp_path):
     env = make_env(seed=1, world=test_world)
     assert env.task.core.config.c_motor == 2e-4
     env.close()
+
+
+def test_the_gymnasium_doors_take_a_world(test_world):
+    import gymnasium
+
+    from khepera_emo.gym.vector import SurvivalVectorEnv
+
+    coordinate = gymnasium.make("khepera_emo.gym:khepera-emo/Coordinate-v0", world=test_world)
+    inner = coordinate.unwrapped
+    assert inner.world.core.config.c_motor == 2e-4
+    assert inner.behaviour_config.wall_speed == 0.5 and inner.emotions.config.hunger_shape == "power"
+    coordinate.close()
+    survival = gymnasium.make("khepera_emo.gym:khepera-emo/Survival-v0", world=test_world)
+    survival.reset(seed=1)
+    assert survival.unwrapped._env.task.core.config.c_motor == 2e-4
+    survival.close()
+    vector = SurvivalVectorEnv(2, world=test_world, window_steps=60)
+    assert vector.world.core.config.c_motor == 2e-4 and vector.world.core.config.window_steps == 60
+    with pytest.raises(ValueError, match="world='nope'"):
+        SurvivalVectorEnv(1, world="nope")
 
 
 def test_a_sweep_runs_in_a_named_world(test_world, tmp_path):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import pathlib
 from collections.abc import Sequence
 
+import numpy as np
 import pandas as pd
 
 from khepera_emo.analysis.report import closed_by_all, table4
@@ -42,6 +43,15 @@ def prediction_spread(comparison: pd.DataFrame, labels: Sequence[str]) -> pd.Dat
     held = comparison[comparison.held_out]
     errors = held[[f"{label}:error" for label in labels]].to_numpy(dtype=float)
     return held[["controller", "statistic"]].assign(spread=errors.max(axis=1) - errors.min(axis=1))
+
+
+def chosen_fit(comparison: pd.DataFrame, fits: Sequence[str]) -> tuple[str, float]:
+    """The fit the full run should test: the one whose fitted rows, measured again, lie nearest the paper's (the
+    RMS of their errors over the paper's scales), and that RMS. The held-out rows play no part."""
+    fitted = comparison[~comparison.held_out]
+    rms = {label: float(np.sqrt(np.nanmean(fitted[f"{label}:error"].to_numpy(dtype=float) ** 2))) for label in fits}
+    chosen = min(rms, key=rms.get)
+    return chosen, rms[chosen]
 
 
 def write_predictions(fit_dir: str | pathlib.Path) -> str:
@@ -86,6 +96,13 @@ def write_predictions(fit_dir: str | pathlib.Path) -> str:
             f"Do the fits agree on what they predict? Over the {len(spread)} held-out cells, their errors lie within "
             f"{spread.spread.median():.1f} of the paper's CIs of each other (median; the widest, "
             f"{widest.controller}'s {LABELS[widest.statistic]}, {widest.spread:.1f}).",
+        ]
+    if fits:
+        chosen, rms = chosen_fit(comparison, fits)
+        lines += [
+            "",
+            f"The fit for the full run: {chosen}, whose emotional row on these new robots lies nearest the paper's "
+            f"({rms:.1f} of its CIs, RMS). Only the fitted row chooses; the held-out rows stay held out.",
         ]
     text = "\n".join(lines)
     (fit_dir / "predictions.md").write_text(text + "\n")

@@ -13,9 +13,9 @@ from gymnasium.vector.utils import batch_space
 
 from khepera_emo import task as task_lib
 from khepera_emo.arena import world as world_lib
-from khepera_emo.config import WorldConfig, replace_checked
 from khepera_emo.emotion import sensation_reinforcement
 from khepera_emo.gym.common import survival_observation_space
+from khepera_emo.worlds import DEFAULT_WORLD
 
 
 class SurvivalVectorEnv(VectorEnv):
@@ -38,15 +38,16 @@ class SurvivalVectorEnv(VectorEnv):
         num_envs: N robots.
         time_limit: seconds of simulated time per episode, None for none (composer's rule: an episode is
             truncated once the robot's physics time reaches it).
+        world: a named world (`worlds.WORLDS`): its `world.` values, before the overrides (as `task.make_env`).
         **overrides: `WorldConfig` fields by name.
 
     Raises:
-        ValueError: a bad num_envs or time_limit, an unknown override.
+        ValueError: a bad num_envs or time_limit, an unknown world or override.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int, time_limit: float | None = None, **overrides: Any):
+    def __init__(self, num_envs: int, time_limit: float | None = None, world: str = DEFAULT_WORLD, **overrides: Any):
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs={num_envs!r}: expected an integer >= 1")
         if time_limit is not None and (
@@ -54,7 +55,7 @@ class SurvivalVectorEnv(VectorEnv):
         ):
             raise ValueError(f"time_limit={time_limit!r}: expected seconds > 0, or None for no limit")
         self.num_envs = int(num_envs)
-        self.world = world_lib.BatchedWorld(self.num_envs, config=replace_checked(WorldConfig(), overrides))
+        self.world = world_lib.BatchedWorld(self.num_envs, config=task_lib.world_config(world, overrides))
         self._time_limit = math.inf if time_limit is None else float(time_limit)
         self._time = self.world.physics.bind("time")
         self._qpos = self.world.physics.bind("qpos")

@@ -13,8 +13,8 @@ stops it there when it is worse than the median of the candidates so far.
 
 Before it runs, a candidate's food budget is measured (`budget.run_at_triggers`, the oracle and random at the
 emotional triggers) and SPEC §2's two conditions are Optuna constraints: one lamp must not feed a robot standing by
-it, three must feed one that moves. A candidate that breaks one is infeasible: TPE samples away from it, and the best
-fits reported are feasible ones.
+it, three must feed one that moves. A candidate that breaks one is infeasible: it is rejected before its run (pruned,
+with no value), TPE samples away from it, and the best fits reported are feasible ones.
 
 The study lives in an SQLite file (`study.db`) in the fit's directory, so that a killed fit resumes where it stopped:
 a candidate cut off mid-run is marked failed by Optuna's heartbeat and run again (`RetryHeartbeatStaleTrialCallback`).
@@ -50,6 +50,7 @@ SETTINGS_FILE = "fit.json"
 PREDICTIONS_FILE = "predictions.toml"  # the sweep of the best fits' predictions (`predictions_sweep_text`)
 PREDICTIONS_DIR = "predictions"  # where that sweep runs, beside the study
 PREDICTED_CONTROLLERS = tuple(PAPER_TABLE4)  # the paper's five controllers, the rows of its Table 4
+WITHIN_CIS = 2.0  # the issue's test of the fit: each statistic within twice the paper's 95 % CI (or floor)
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
 CHECKPOINT_STEPS = 50_000  # a candidate's run is saved this often (about a minute of one core at 6 robots)
 
@@ -281,6 +282,11 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
     trial.set_user_attr("budget", margins)
     for key, value in constraints(margins).items():  # TPE samples away from infeasible candidates
         trial.set_constraint(key, value)
+    if any(value > 0 for value in constraints(margins).values()):
+        # SPEC §2 rejects this world, so no run of it can be the fit: it ends here (pruned, with no value), not
+        # after a candidate's run of some twenty minutes of a core.
+        trial.set_user_attr("rejected", "SPEC §2's food budget")
+        raise optuna.TrialPruned()
 
     def report(value: float, step: int) -> None:
         trial.report(value, step)
@@ -426,6 +432,7 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         {
             "candidate": t.number,
             "state": t.state.name.lower(),
+            "rejected": t.user_attrs.get("rejected", ""),
             "distance": t.value,
             **t.params,
             **{f"ours:{k}": v for k, v in t.user_attrs.get("statistics", {}).items()},
@@ -437,7 +444,8 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     best = best_fits(study, count)
     printed = " | ".join(f"{PAPER_ROW[s][0]:g} ± {PAPER_ROW[s][1]:g}" for s in STATISTICS)
     lines = [
-        f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned)",
+        f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned, "
+        f"{sum('rejected' in t.user_attrs for t in trials)} of them rejected by the food budget before their run)",
         "",
         f"Fitted: {', '.join(settings.constants)}; each candidate {settings.trials} trials × {settings.steps:,} steps "
         "of the emotional controller; distance: the root mean square of each statistic's error over the paper's "
@@ -449,12 +457,57 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     ]
     for row in best.to_dict("records"):
         values = " | ".join(f"{row[k]:.4g}" for k in settings.constants)
-        ours = " | ".join(f"{row[f'ours:{s}']:.3g}" for s in STATISTICS)
+        error = errors({s: row[f"ours:{s}"] for s in STATISTICS})
+        ours = " | ".join(f"{row[f'ours:{s}']:.3g} ({error[s]:+.1f})" for s in STATISTICS)
         lines.append(f"| {row['candidate']} | {row['distance']:.2f} | {values} | {ours} |")
+    if len(best):
+        lines += [
+            "",
+            "In parentheses: (ours − the paper's) over the paper's CI (or its floor).",
+            "",
+            reach_line(best.iloc[0], best_fits(study, count=len(study.trials))),
+        ]
     if len(best) > 1:
         lines += ["", agreement_line(best, settings.constants)]
     text = "\n".join(lines) + "\n"
     results.write_atomic(directory / "fit.md", text.encode())
+    return text
+
+
+def reach(feasible: pd.DataFrame) -> dict[str, tuple[float, int]]:
+    """Per statistic, the nearest any of these (feasible, finished) candidates came to the paper's value: the
+    smallest |error| over the paper's CI (`errors`), and which candidate came that near."""
+    nearest = {}
+    for statistic in STATISTICS:
+        distances = [
+            abs(errors({s: row[f"ours:{s}"] for s in STATISTICS})[statistic]) for _, row in feasible.iterrows()
+        ]
+        k = int(np.argmin(distances))
+        nearest[statistic] = (float(distances[k]), int(feasible.candidate.iloc[k]))
+    return nearest
+
+
+def reach_line(best: pd.Series, feasible: pd.DataFrame) -> str:
+    """The issue's test of a fit as a sentence of fit.md: on which statistics the best candidate lands within
+    `WITHIN_CIS` of the paper's CIs, and, for each statistic it misses, the nearest any feasible candidate came
+    (a statistic none brings within reach is one no setting the fit tried reaches)."""
+    error = errors({s: best[f"ours:{s}"] for s in STATISTICS})
+    inside = [s for s in STATISTICS if abs(error[s]) <= WITHIN_CIS]
+    missed = [s for s in STATISTICS if s not in inside]
+    text = (
+        f"The best candidate ({int(best.candidate)}) lands within {WITHIN_CIS:g} of the paper's CIs on "
+        f"{len(inside)} of {len(STATISTICS)} statistics" + (f" ({', '.join(inside)})" if inside else "") + "."
+    )
+    if not missed:
+        return text
+    nearest = reach(feasible)
+    parts = [f"{s} {nearest[s][0]:.1f} (candidate {nearest[s][1]})" for s in missed]
+    never = [s for s in missed if nearest[s][0] > WITHIN_CIS]
+    text += (
+        f" The nearest any of the {len(feasible)} feasible candidates came on the others, in CIs: {', '.join(parts)}."
+    )
+    if never:
+        text += f" No candidate tried brings {', '.join(never)} within {WITHIN_CIS:g} CIs."
     return text
 
 
