@@ -577,7 +577,15 @@ def budget(
     directory = pathlib.Path(out)
     oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
     budget_lib.write_budget(
-        directory, budgets, command=command, world=world_config, oracle=oracle, seed=seed, learner=learner
+        directory,
+        budgets,
+        command=command,
+        world=world_config,
+        oracle=oracle,
+        seed=seed,
+        learner=learner,
+        named_world=world,
+        configs=configs,
     )
     typer.echo((directory / "budget.md").read_text())
 

@@ -6,6 +6,7 @@ value out of range) prints one line naming the problem and exits with code 2, as
 
 from __future__ import annotations
 
+import json
 import pathlib
 import signal
 import time
@@ -49,7 +50,7 @@ def record(
         fail(f"--learner={learner!r}: expected one of {', '.join(LEARNERS)}")
     if world is not None and world not in WORLDS:
         fail(f"--world={world!r}: expected one of {', '.join(WORLDS)}")
-    weights, source = None, None
+    weights = None
     if from_run is not None:
         if learner is not None or world is not None:
             fail("--learner, --world: with --from-run the run's own learner, world and configs are used")
@@ -59,12 +60,15 @@ def record(
         except (OSError, ValueError) as error:
             fail(str(error))
         source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
+        manifest = json.loads((pathlib.Path(from_run) / "manifest.json").read_text())
+        source["world"] = (manifest.get("config") or manifest.get("settings") or {}).get("world", DEFAULT_WORLD)
         typer.echo(f"networks of {controller!r} trial {trial} from {from_run} (learner {learner}, the run's configs)")
     elif trial != 0:
         fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
     else:
         learner = learner or DEFAULT_LEARNER
         configs = overrides.section_configs((), learner, world or DEFAULT_WORLD)
+        source = {"networks": "fresh", "world": world or DEFAULT_WORLD}
     from tqdm import tqdm
 
     try:
@@ -75,7 +79,7 @@ def record(
                 steps,
                 seed,
                 initial_weights=weights,
-                source={**(source or {"networks": "fresh"}), "learner": learner},
+                source={**source, "learner": learner},
                 world_config=configs["world"],
                 controller_config=configs["controller"],
                 emotion_config=configs["emotion"],

@@ -101,6 +101,12 @@ def test_every_door_takes_a_world(test_world, tmp_path):
     for command in (["experiment"], ["trial"], ["budget", "--out", str(tmp_path / "b")], ["record"]):
         bad = runner.invoke(app, [*command, "--world", "nope"])
         assert bad.exit_code == 2 and "--world='nope': expected one of default" in bad.output, command
+    budget = tmp_path / "budget"
+    args = ["budget", "--oracle-robots", "1", "--random-robots", "1", "--steps", "200", "--period", "100"]
+    assert runner.invoke(app, [*args, "--world", test_world, "--out", str(budget)]).exit_code == 0
+    recorded = json.loads((budget / "budget.json").read_text())
+    assert recorded["named_world"] == test_world and recorded["world"]["c_motor"] == 2e-4
+    assert recorded["configs"]["behaviour"]["wall_speed"] == 0.5  # the triggers ran in the world's behaviours
     inspect = runner.invoke(app, ["inspect", "oracle", "--world", "nope", "--out", str(tmp_path / "i")])
     assert inspect.exit_code == 2 and "--world='nope'" in inspect.output
     env = make_env(seed=1, world=test_world)

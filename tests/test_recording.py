@@ -313,6 +313,7 @@ def test_cli_record_from_a_trained_run(trained_run, tmp_path):
     resolved = json.loads((trained_run / "manifest.json").read_text())["resolved"]
     assert log.metadata["controller_config"] == resolved["controller"]
     assert log.metadata["settings"]["source"]["learner"] == "linear-replay"
+    assert log.metadata["settings"]["source"]["world"] == "default"  # the run's world, named in the log
 
 
 @pytest.mark.parametrize(

@@ -186,12 +186,21 @@ def run_at_triggers(
 
 
 def write_budget(
-    directory, budgets: dict[str, Budget], command: str, world, oracle: dict, seed: int, learner: str
+    directory,
+    budgets: dict[str, Budget],
+    command: str,
+    world,
+    oracle: dict,
+    seed: int,
+    learner: str,
+    named_world: str | None = None,
+    configs: dict[str, Any] | None = None,
 ) -> None:
     """Writes `budget.json` (every number, the world config, the oracle's rules {"eat_below", "search_below",
-    "every_step"}, the learner whose triggering it used and the command) and `budget.md` (the tables) into
-    `directory`, atomically; SPEC §2's condition (4) is judged on the oracle's numbers. A budget.json without a
-    learner was measured at the paper-literal learner's triggers."""
+    "every_step"}, the learner whose triggering it used and the command; with `named_world` and `configs`, the named
+    world and every section's config the triggers ran with) and `budget.md` (the tables) into `directory`,
+    atomically; SPEC §2's condition (4) is judged on the oracle's numbers. A budget.json without a learner was
+    measured at the paper-literal learner's triggers."""
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     data = {
@@ -201,6 +210,8 @@ def write_budget(
         "oracle": oracle,
         "learner": learner,
         "world": dataclasses.asdict(world),
+        **({"named_world": named_world} if named_world is not None else {}),
+        **({"configs": {name: dataclasses.asdict(c) for name, c in configs.items()}} if configs else {}),
         "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
     }
     write_atomic(directory / "budget.json", json.dumps(data, indent=2).encode())
