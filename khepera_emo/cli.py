@@ -455,6 +455,9 @@ def fit(
         None, help="a screening's directory: a new fit's first candidates are its points nearest the paper's row"
     ),
     starts: int = typer.Option(3, help="how many of the screening's points start a new fit (with --start-from)"),
+    storage: str = typer.Option(
+        None, help="a new fit's Optuna storage URL, for a Ray cluster (e.g. postgresql://…; default: OUT/study.db)"
+    ),
     report_only: bool = typer.Option(
         False, "--report", help="only write fit.md (the best feasible candidates), and predictions.md once they ran"
     ),
@@ -498,7 +501,14 @@ def fit(
             first = fit_lib.screening_starts(start_from, settings.constants, starts)
         if not report_only:
             fit_lib.run_fit(
-                directory, candidates, settings, workers=workers, backend=backend, address=address, starts=first
+                directory,
+                candidates,
+                settings,
+                workers=workers,
+                backend=backend,
+                address=address,
+                starts=first,
+                storage=storage,
             )
         text = fit_lib.write_fit_report(directory)
     except (FileNotFoundError, ValueError) as error:

@@ -265,3 +265,13 @@ def test_the_report_says_on_which_statistics_the_best_fit_lands_and_how_near_the
     assert "within 2 of the paper's CIs on 3 of 5 statistics (emotion, events_pct, collisions_pct)" in line
     assert "energy 5.0 (candidate 3)" in line and "distance 1.5 (candidate 7)" in line
     assert "No candidate tried brings energy within 2 CIs" in line
+
+
+def test_a_fit_keeps_its_study_in_the_storage_it_was_started_with(tmp_path):
+    elsewhere = tmp_path / "server.db"  # stands in for a database server that a cluster's nodes reach
+    url = f"sqlite:///{elsewhere}"
+    fit.run_fit(tmp_path / "fit", candidates=1, settings=TINY, storage=url)
+    assert elsewhere.is_file() and not (tmp_path / "fit" / "study.db").exists()
+    assert json.loads((tmp_path / "fit" / fit.SETTINGS_FILE).read_text())["storage"] == url
+    study, _ = fit.open_study(tmp_path / "fit")  # reopened without it: the recorded storage, with its candidate
+    assert len(study.trials) == 1

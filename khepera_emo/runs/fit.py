@@ -230,8 +230,17 @@ def constraints(margins: dict[str, float]) -> dict[str, float]:
     return {"one_lamp": -margins["one_lamp_short"], "three_lamps": -margins["three_lamps_over"]}
 
 
-def open_study(directory: str | os.PathLike, settings: FitSettings | None = None) -> tuple[Any, FitSettings]:
+def open_study(
+    directory: str | os.PathLike, settings: FitSettings | None = None, storage: str | None = None
+) -> tuple[Any, FitSettings]:
     """The fit's study in `directory` (created with `settings`, or reopened with the settings it recorded).
+
+    Args:
+        directory: the fit's directory.
+        settings: a new fit's settings (None: reopen the fit there).
+        storage: a new fit's Optuna storage URL, recorded in fit.json and used by every later open (a database
+            server that every node of a Ray cluster reaches, e.g. "postgresql://host/db"); None: the SQLite file
+            `study.db` in the directory, which a shared filesystem serves to one machine's workers only.
 
     Raises:
         FileNotFoundError: no fit there and no settings to start one.
@@ -248,26 +257,25 @@ def open_study(directory: str | os.PathLike, settings: FitSettings | None = None
         if settings is not None and settings != found:
             raise ValueError(f"{directory}: a fit with other settings is there ({found}); resume it without settings")
         settings = found
+        storage = data.get("storage")
     elif settings is None:
         raise FileNotFoundError(f"{str(directory)!r}: no fit there (no {SETTINGS_FILE}): start one with its settings")
     else:
         directory.mkdir(parents=True, exist_ok=True)
-        record = {**dataclasses.asdict(settings), **results.provenance()}
+        record = {**dataclasses.asdict(settings), **({"storage": storage} if storage else {}), **results.provenance()}
         results.write_atomic(recorded, json.dumps(record, indent=2).encode())
     with warnings.catch_warnings():
         # The retry of a stale candidate and multivariate TPE are marked experimental by Optuna; we chose them.
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        storage = optuna.storages.RDBStorage(
-            f"sqlite:///{directory / 'study.db'}",
+        rdb = optuna.storages.RDBStorage(
+            storage or f"sqlite:///{(directory / 'study.db').resolve()}",  # absolute: a worker's directory may differ
             heartbeat_interval=HEARTBEAT_S,
             grace_period=4 * HEARTBEAT_S,
             heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=2),
         )
         sampler = optuna.samplers.TPESampler(seed=settings.sampler_seed, multivariate=True)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5)
-    study = optuna.create_study(
-        study_name=STUDY_NAME, storage=storage, sampler=sampler, pruner=pruner, load_if_exists=True
-    )
+    study = optuna.create_study(study_name=STUDY_NAME, storage=rdb, sampler=sampler, pruner=pruner, load_if_exists=True)
     return study, settings
 
 
@@ -337,6 +345,7 @@ def run_fit(
     backend: str = "local",
     address: str | None = None,
     starts: list[dict[str, Any]] = (),
+    storage: str | None = None,
 ) -> Any:
     """Runs (or resumes) the fit until it holds `candidates` finished candidates (complete or pruned).
 
@@ -349,6 +358,7 @@ def run_fit(
         address: the Ray cluster's address (ray only).
         starts: a new fit's first candidates (`screening_starts`), enqueued before TPE samples any and recorded in
             fit.json; ignored by a fit that has candidates already.
+        storage: a new fit's Optuna storage URL (`open_study`; None: study.db in the directory).
 
     Returns:
         The study.
@@ -356,7 +366,7 @@ def run_fit(
     import optuna
 
     directory = pathlib.Path(directory)
-    study, settings = open_study(directory, settings)
+    study, settings = open_study(directory, settings, storage)
     if starts and not study.trials:
         for start in starts:
             study.enqueue_trial(start["values"], user_attrs={"start": start["point"]})
