@@ -150,8 +150,8 @@ FREE_CONSTANTS: tuple[FreeConstant, ...] = (
         "behaviour.wall_front",
         0.5,
         3.0,
-        why="how hard wall following turns from a wall ahead: below 1 it runs into walls and stays there, the "
-        "unreliable wall follower of §3.3",
+        why="how hard wall following turns from a wall ahead: the lower end is meant to let it run into walls, the "
+        "unreliable wall follower of §3.3 (how often it does at each value is not measured)",
     ),
     # The event test (SPEC §8).
     FreeConstant(

@@ -265,7 +265,7 @@ def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
     """The screening's table: one row per constant, one column per statistic (μ* ± its CI, bold where it moves the
     statistic), and a last column naming the statistics it moves."""
     constants = list(dict.fromkeys(indices.constant))
-    header = "| constant | " + " | ".join(STATISTICS) + " | moves |"
+    header = "| constant | " + " | ".join(STATISTICS) + " | shown to move |"
     lines = [header, "|---" * (len(STATISTICS) + 2) + "|"]
     for name in constants:
         cells, moved = [], []
@@ -275,7 +275,7 @@ def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
             cells.append(f"**{cell}**" if row.moves else cell)
             if row.moves:
                 moved.append(statistic)
-        lines.append(f"| `{name}` | " + " | ".join(cells) + f" | {', '.join(moved) or 'none'} |")
+        lines.append(f"| `{name}` | " + " | ".join(cells) + f" | {', '.join(moved) or 'none shown'} |")
     floors = indices.drop_duplicates("statistic").set_index("statistic").noise_floor
     lines.append("| noise floor (no effect) | " + " | ".join(f"{floors[s]:.3g}" for s in STATISTICS) + " | |")
     finished = int(points[list(STATISTICS)].notna().all(axis=1).sum())
@@ -286,7 +286,9 @@ def screening_markdown(indices: pd.DataFrame, points: pd.DataFrame) -> str:
         "bold: the constant moves the statistic (its CI's lower end above the noise floor, the μ* of a constant with "
         f"no effect given the points' trial-to-trial standard errors, and μ* ≥ {RELEVANT_SHARE:g} of the statistic's "
         "largest). "
-        f"{trajectories} Morris trajectories ({finished} of {len(points)} points finished).",
+        f"{trajectories} Morris trajectories ({finished} of {len(points)} points finished). "
+        "'none shown' is not 'no effect': a μ* with a wide CI (a few trajectories, an effect that depends on the "
+        "other constants: large σ) may still move a statistic by several of the paper's CIs.",
     ]
     if trajectories < 2:
         lines.append("One trajectory is one elementary effect per constant: no CI yet, and no verdict on what moves.")
