@@ -247,7 +247,8 @@ def test_a_candidate_the_food_budget_rejects_ends_before_its_run(tmp_path, monke
     (trial,) = study.trials
     assert trial.state == optuna.trial.TrialState.PRUNED and trial.user_attrs["rejected"]
     assert trial.constraints == {"one_lamp": 0.5, "three_lamps": -1}  # one lamp feeds a robot: infeasible
-    assert "1 of them rejected by the food budget" in fit.write_fit_report(tmp_path)
+    report = fit.write_fit_report(tmp_path)
+    assert "1 of them rejected by the food budget" in report and "a trial fit" in report  # TINY is below the scale
 
 
 def test_the_report_says_on_which_statistics_the_best_fit_lands_and_how_near_the_others_came():

@@ -50,6 +50,7 @@ SETTINGS_FILE = "fit.json"
 PREDICTIONS_FILE = "predictions.toml"  # the sweep of the best fits' predictions (`predictions_sweep_text`)
 PREDICTIONS_DIR = "predictions"  # where that sweep runs, beside the study
 PREDICTED_CONTROLLERS = tuple(PAPER_TABLE4)  # the paper's five controllers, the rows of its Table 4
+STUDY_TRIALS, STUDY_STEPS = 6, 1_000_000  # issue 36's least scale of a candidate (a smaller fit is a trial one)
 WITHIN_CIS = 2.0  # the issue's test of the fit: each statistic within twice the paper's 95 % CI (or floor)
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
 CHECKPOINT_STEPS = 50_000  # a candidate's run is saved this often (about a minute of one core at 6 robots)
@@ -459,7 +460,12 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         "",
         f"Fitted: {', '.join(settings.constants)}; each candidate {settings.trials} trials × {settings.steps:,} steps "
         "of the emotional controller; distance: the root mean square of each statistic's error over the paper's "
-        "95 % CI (or its floor), so 1 is one CI off on average. Feasible: SPEC §2's two food-budget conditions hold.",
+        "95 % CI (or its floor), so 1 is one CI off on average. Feasible: SPEC §2's two food-budget conditions hold."
+        + (
+            f" Below the study's scale of at least {STUDY_TRIALS} trials × {STUDY_STEPS:,} steps: a trial fit."
+            if settings.trials < STUDY_TRIALS or settings.steps < STUDY_STEPS
+            else ""
+        ),
         "",
         "| candidate | distance | " + " | ".join(settings.constants) + " | " + " | ".join(STATISTICS) + " |",
         "|---" * (2 + len(settings.constants) + len(STATISTICS)) + "|",
