@@ -6,7 +6,6 @@ value out of range) prints one line naming the problem and exits with code 2, as
 
 from __future__ import annotations
 
-import json
 import pathlib
 import signal
 import time
@@ -37,6 +36,7 @@ def record(
     ),
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
+    from khepera_emo.analysis.worlds_compared import run_world
     from khepera_emo.media import recording
     from khepera_emo.runs import overrides, results
 
@@ -60,8 +60,7 @@ def record(
         except (OSError, ValueError) as error:
             fail(str(error))
         source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
-        manifest = json.loads((pathlib.Path(from_run) / "manifest.json").read_text())
-        source["world"] = (manifest.get("config") or manifest.get("settings") or {}).get("world", DEFAULT_WORLD)
+        source["world"] = run_world(pathlib.Path(from_run))
         typer.echo(f"networks of {controller!r} trial {trial} from {from_run} (learner {learner}, the run's configs)")
     elif trial != 0:
         fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")

@@ -98,6 +98,9 @@ def test_every_door_takes_a_world(test_world, tmp_path):
     assert runner.invoke(app, args).exit_code == 0
     assert json.loads((out / "manifest.json").read_text())["settings"]["world"] == test_world
     assert run_configs(out)[0]["world"].c_motor == 2e-4
+    from khepera_emo.analysis.worlds_compared import run_world
+
+    assert run_world(out) == test_world  # a trial's world, read from its settings as an experiment's from its config
     for command in (["experiment"], ["trial"], ["budget", "--out", str(tmp_path / "b")], ["record"]):
         bad = runner.invoke(app, [*command, "--world", "nope"])
         assert bad.exit_code == 2 and "--world='nope': expected one of default" in bad.output, command

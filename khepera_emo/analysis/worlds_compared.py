@@ -23,10 +23,11 @@ from khepera_emo.worlds import DEFAULT_WORLD, FITTED_ROWS
 
 
 def run_world(run: pathlib.Path) -> str:
-    """The named world a run ran in (its manifest's; a run from before worlds had names ran the default)."""
+    """The named world a run ran in (its manifest's: an experiment's config or a trial's settings; a run from before
+    worlds had names ran the default)."""
     path = run / "manifest.json"
     manifest = json.loads(path.read_text()) if path.exists() else {}
-    return str((manifest.get("config") or {}).get("world", DEFAULT_WORLD))
+    return str((manifest.get("config") or manifest.get("settings") or {}).get("world", DEFAULT_WORLD))
 
 
 def compare(tables: Sequence[pd.DataFrame], labels: Sequence[str], fitted: Sequence[str] = ()) -> pd.DataFrame:

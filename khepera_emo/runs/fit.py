@@ -40,7 +40,7 @@ from khepera_emo.runs import paper_table as paper
 from khepera_emo.runs import results
 from khepera_emo.runs.paper_table import PAPER_TABLE4
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
-from khepera_emo.runs.sweep import toml_value
+from khepera_emo.runs.sweep import explicit_sweep_text
 from khepera_emo.worlds import FIT_BASE, FreeConstant, free_constant
 
 # The row fitted: the paper's emotional row of Table 4 (mean, 95 % CI), SPEC §10.
@@ -289,9 +289,10 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
     # A retried candidate (a copy of one a killed fit cut off) carries its budget in its user attributes.
     margins = trial.user_attrs.get("budget") or food_budget(values, settings)
     trial.set_user_attr("budget", margins)
-    for key, value in constraints(margins).items():  # TPE samples away from infeasible candidates
+    limits = constraints(margins)
+    for key, value in limits.items():  # TPE samples away from infeasible candidates
         trial.set_constraint(key, value)
-    if any(value > 0 for value in constraints(margins).values()):
+    if any(value > 0 for value in limits.values()):
         # SPEC §2 rejects this world, so no run of it can be the fit: it ends here (pruned, with no value), not
         # after a candidate's run of some twenty minutes of a core.
         trial.set_user_attr("rejected", "SPEC §2's food budget")
@@ -452,7 +453,8 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         for t in trials
     ]
     results.write_atomic(directory / "fit.csv", pd.DataFrame(rows).to_csv(index=False, float_format="%.6g").encode())
-    best = best_fits(study, count)
+    feasible = best_fits(study, count=len(study.trials))
+    best = feasible.head(count)
     printed = " | ".join(f"{PAPER_ROW[s][0]:g} ± {PAPER_ROW[s][1]:g}" for s in STATISTICS)
     lines = [
         f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned, "
@@ -481,7 +483,7 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
             "",
             "In parentheses: (ours − the paper's) over the paper's CI (or its floor).",
             "",
-            reach_line(best.iloc[0], best_fits(study, count=len(study.trials))),
+            reach_line(best.iloc[0], feasible),
         ]
     if len(best) > 1:
         lines += ["", agreement_line(best, settings.constants)]
@@ -493,11 +495,10 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
 def reach(feasible: pd.DataFrame) -> dict[str, tuple[float, int]]:
     """Per statistic, the nearest any of these (feasible, finished) candidates came to the paper's value: the
     smallest |error| over the paper's CI (`errors`), and which candidate came that near."""
+    each = [errors({s: row[f"ours:{s}"] for s in STATISTICS}) for _, row in feasible.iterrows()]
     nearest = {}
     for statistic in STATISTICS:
-        distances = [
-            abs(errors({s: row[f"ours:{s}"] for s in STATISTICS})[statistic]) for _, row in feasible.iterrows()
-        ]
+        distances = [abs(error[statistic]) for error in each]
         k = int(np.argmin(distances))
         nearest[statistic] = (float(distances[k]), int(feasible.candidate.iloc[k]))
     return nearest
@@ -589,28 +590,25 @@ def predictions_sweep_text(directory: str | os.PathLike, count: int = 3) -> str:
     best = best_fits(study, count)
     if not len(best):
         raise ValueError(f"{directory}: no feasible finished candidate to predict from: run the fit first")
-    lines = [
-        "# The best fits' predictions (khepera_emo/runs/fit.py, predictions_sweep_text): the paper's five",
-        f"# controllers in each fit's world, at the fit's scale on robots it never ran (seed {settings.seed + 1}).",
-        "[experiment]",
-        'preset = "paper"',
-        "controllers = [" + ", ".join(f'"{c}"' for c in PREDICTED_CONTROLLERS) + "]",
-        f"trials = {settings.trials}",
-        f"steps = {settings.steps}",
-        f"period = {default_period(settings.steps)}",
-        f"seed = {settings.seed + 1}",
-        "workers = 1  # each setting's robots in one batch; the sweep's pool runs settings side by side (--workers)",
-        "",
-        "[base]",
-        f'learner = "{settings.learner}"',
-        *(f'"{key}" = {toml_value(value)}' for key, value in FIT_BASE.items()),
-        "",
+    # Each candidate's values as Optuna chose them (integers stay integers).
+    candidates = [
+        (f"candidate-{int(n):04d}", {key: study.trials[int(n)].params[key] for key in settings.constants})
+        for n in best.candidate
     ]
-    for number in best.candidate:
-        params = study.trials[int(number)].params  # as Optuna chose them (integers stay integers)
-        values = ", ".join(f'"{key}" = {toml_value(params[key])}' for key in settings.constants)
-        lines += ["[[setting]]", f'name = "candidate-{int(number):04d}"', f"set = {{ {values} }}", ""]
-    return "\n".join(lines)
+    comment = (
+        "The best fits' predictions (khepera_emo/runs/fit.py, predictions_sweep_text): the paper's five controllers "
+        f"in each fit's world, at the fit's scale on robots it never ran (seed {settings.seed + 1})."
+    )
+    return explicit_sweep_text(
+        comment,
+        PREDICTED_CONTROLLERS,
+        settings.trials,
+        settings.steps,
+        settings.seed + 1,
+        settings.learner,
+        FIT_BASE,
+        candidates,
+    )
 
 
 def write_predictions_sweep(directory: str | os.PathLike, count: int = 3) -> pathlib.Path:

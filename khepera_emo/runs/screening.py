@@ -33,7 +33,7 @@ from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.runs import results
 from khepera_emo.runs.paper_table import scales
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
-from khepera_emo.runs.sweep import toml_value
+from khepera_emo.runs.sweep import explicit_sweep_text
 from khepera_emo.worlds import FIT_BASE, FREE_CONSTANTS, FreeConstant
 
 MORRIS_FILE = "morris.json"
@@ -66,27 +66,13 @@ def screening_sweep_text(
         trials, steps, seed: each point's scale and seed.
         learner: the named learner.
     """
-    lines = [
-        "# Morris screening of the free constants (khepera_emo/runs/screening.py): one setting per point.",
-        "[experiment]",
-        'preset = "paper"',
-        f'controllers = ["{CONTROLLER}"]',
-        f"trials = {trials}",
-        f"steps = {steps}",
-        f"period = {default_period(steps)}",
-        f"seed = {seed}",
-        "workers = 1  # each point's robots in one batch; the sweep's pool runs points side by side (--workers)",
-        "",
-        "[base]",
-        f'learner = "{learner}"',
-        *(f'"{key}" = {toml_value(value)}' for key, value in FIT_BASE.items()),
-        "",
-    ]
     width = max(3, len(str(len(units) - 1)))
-    for index, row in enumerate(units):
-        values = ", ".join(f'"{c.key}" = {toml_value(c.value(float(u)))}' for c, u in zip(constants, row, strict=True))
-        lines += ["[[setting]]", f'name = "p{index:0{width}d}"', f"set = {{ {values} }}", ""]
-    return "\n".join(lines)
+    points = [
+        (f"p{index:0{width}d}", {c.key: c.value(float(u)) for c, u in zip(constants, row, strict=True)})
+        for index, row in enumerate(units)
+    ]
+    comment = "Morris screening of the free constants (khepera_emo/runs/screening.py): one setting per point."
+    return explicit_sweep_text(comment, [CONTROLLER], trials, steps, seed, learner, FIT_BASE, points)
 
 
 def write_screening(

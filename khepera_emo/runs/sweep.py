@@ -53,6 +53,7 @@ from khepera_emo.config import LITERAL_LEARNER, check_learner
 from khepera_emo.runs import results
 from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
 from khepera_emo.runs.overrides import parse_override, section_configs
+from khepera_emo.runs.periods import default_period
 
 FORMAT = "khepera-emo-sweep/1"
 _TABLES = {"experiment", "base", "vary", "setting", "margins", "budget"}
@@ -306,6 +307,48 @@ def toml_value(value: Any) -> str:
     if isinstance(value, numbers.Integral):  # numpy's integers too
         return str(int(value))
     return repr(float(value))
+
+
+def explicit_sweep_text(
+    comment: str,
+    controllers: Sequence[str],
+    trials: int,
+    steps: int,
+    seed: int,
+    learner: str,
+    base: dict[str, Any],
+    settings: Sequence[tuple[str, dict[str, Any]]],
+) -> str:
+    """A sweep file of explicit settings at the `paper` preset's defaults otherwise: each setting's robots in one
+    batch (`workers = 1`), the sweep's pool running settings side by side.
+
+    Args:
+        comment: the file's first line, without its "# ".
+        controllers, trials, steps, seed: the scale every setting runs at (periods: `periods.default_period`).
+        learner: the named learner.
+        base: the overrides every setting shares ("section.field" → value).
+        settings: (name, its overrides) per setting.
+    """
+    lines = [
+        f"# {comment}",
+        "[experiment]",
+        'preset = "paper"',
+        "controllers = [" + ", ".join(json.dumps(c) for c in controllers) + "]",
+        f"trials = {trials}",
+        f"steps = {steps}",
+        f"period = {default_period(steps)}",
+        f"seed = {seed}",
+        "workers = 1  # each setting's robots in one batch; the sweep's pool runs settings side by side (--workers)",
+        "",
+        "[base]",
+        f"learner = {json.dumps(learner)}",
+        *(f'"{key}" = {toml_value(value)}' for key, value in base.items()),
+        "",
+    ]
+    for name, overrides in settings:
+        values = ", ".join(f'"{key}" = {toml_value(value)}' for key, value in overrides.items())
+        lines += ["[[setting]]", f"name = {json.dumps(name)}", f"set = {{ {values} }}", ""]
+    return "\n".join(lines)
 
 
 def load_sweep(path: str | os.PathLike) -> Sweep:
