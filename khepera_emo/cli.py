@@ -262,6 +262,7 @@ def baseline(
     learner: str = typer.Option(
         DEFAULT_LEARNER, help=f"Coordinate-v0's triggering and behaviour memory: {' | '.join(LEARNERS)}"
     ),
+    world: str = typer.Option(DEFAULT_WORLD, help=WORLD_HELP),
     resume: str = typer.Option(None, help="continue the interrupted baseline run in this directory"),
     force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
     allow_code_change: bool = typer.Option(
@@ -289,7 +290,7 @@ def baseline(
     # The command that reproduces the run, every value resolved (for the manifest).
     options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
     options |= {"perception": perception, "reinforcement": reinforcement, "workers": workers, "out": directory}
-    options |= {"learner": check_learner_option(learner)}
+    options |= {"learner": check_learner_option(learner), "world": check_world_option(world)}
     command = shlex.join(["khepera-emo", "baseline", *(f"--{k}={v}" for k, v in options.items())])
     _run_then_point_to_report(
         lambda: baseline_lib.run_baseline(
@@ -307,6 +308,7 @@ def baseline(
             command=command,
             allow_code_change=allow_code_change,
             learner=learner,
+            world=world,
         ),
         "/periods.csv",
         " --beside <an experiment run>",

@@ -101,7 +101,14 @@ def test_every_door_takes_a_world(test_world, tmp_path):
     from khepera_emo.analysis.worlds_compared import run_world
 
     assert run_world(out) == test_world  # a trial's world, read from its settings as an experiment's from its config
-    for command in (["experiment"], ["trial"], ["budget", "--out", str(tmp_path / "b")], ["record"]):
+    doors = (
+        ["experiment"],
+        ["trial"],
+        ["budget", "--out", str(tmp_path / "b")],
+        ["record"],
+        ["baseline", "--algo=dqn"],
+    )
+    for command in doors:
         bad = runner.invoke(app, [*command, "--world", "nope"])
         assert bad.exit_code == 2 and "--world='nope': expected one of default" in bad.output, command
     budget = tmp_path / "budget"
@@ -115,6 +122,21 @@ def test_every_door_takes_a_world(test_world, tmp_path):
     env = make_env(seed=1, world=test_world)
     assert env.task.core.config.c_motor == 2e-4
     env.close()
+
+
+@pytest.mark.slow  # ≈ 40 s: two baselines, each training in a spawned worker
+def test_a_baseline_runs_in_a_named_world(test_world, tmp_path):
+    from khepera_emo.gym.baseline import run_baseline
+
+    tiny = {"trials": 1, "period": 100, "workers": 1, "command": "khepera-emo baseline (test)"}
+    named = run_baseline("dqn", 300, 2, tmp_path / "named", world=test_world, **tiny)
+    manifest = json.loads((named / "manifest.json").read_text())
+    assert manifest["settings"]["world"] == test_world and manifest["resolved"]["world"]["c_motor"] == 2e-4
+    assert run_configs(named)[0]["behaviour"].wall_speed == 0.5
+    default = run_baseline("dqn", 300, 2, tmp_path / "default", **tiny)
+    assert json.loads((default / "manifest.json").read_text())["settings"]["world"] == "default"
+    # The trial ran in the world's configs (the spawned worker reads the manifest's), not today's defaults.
+    assert (named / "periods.csv").read_bytes() != (default / "periods.csv").read_bytes()
 
 
 def test_the_gymnasium_doors_take_a_world(test_world):

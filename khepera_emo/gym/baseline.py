@@ -216,6 +216,7 @@ def run_baseline(
     command: str | None = None,
     allow_code_change: bool = False,
     learner: str | None = None,
+    world: str | None = None,
 ) -> pathlib.Path:
     """Trains `trials` agents (in worker processes) into a run directory; returns its path.
 
@@ -235,6 +236,8 @@ def run_baseline(
             `experiment.run_experiment`); the trials still use the manifest's configs.
         learner: whose triggering and behaviour memory Coordinate-v0 uses (`config.LEARNERS`; default the default
             learner's), recorded in the manifest's settings; a run that recorded none used the paper-literal's.
+        world: the named world Coordinate-v0 runs in (`worlds.WORLDS`; default the default world), recorded in the
+            manifest's settings and its resolved configs; a run that recorded none ran in the default world.
 
     Raises:
         ValueError: a bad value (named, with what was expected).
@@ -244,6 +247,7 @@ def run_baseline(
     """
     from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
     from khepera_emo.runs.overrides import resolved_configs
+    from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
@@ -252,9 +256,11 @@ def run_baseline(
         # The environment's triggering and behaviour memory are a learner's (a run made before learners had names:
         # the paper-literal's).
         learner = manifest["settings"].get("learner", LITERAL_LEARNER)
-        results.check_resumable(run, manifest, resolved_configs(learner=learner), allow_code_change)
+        world = manifest["settings"].get("world", DEFAULT_WORLD)
+        results.check_resumable(run, manifest, resolved_configs(learner=learner, world=world), allow_code_change)
     else:
         learner = check_learner(learner or DEFAULT_LEARNER)
+        world = check_world(world or DEFAULT_WORLD)
         _check_choice("algo", algo, ALGORITHMS)
         _check_choice("perception", perception, PERCEPTIONS)
         _check_choice("reinforcement", reinforcement, REINFORCEMENTS)
@@ -274,6 +280,7 @@ def run_baseline(
             "perception": perception,
             "reinforcement": reinforcement,
             "learner": learner,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
+            "world": world,  # its name; the values are in "resolved", which the trials run with
         }
         manifest = {
             "kind": "baseline",
@@ -281,7 +288,7 @@ def run_baseline(
             "settings": settings,
             "hyperparameters": scaled_hyperparameters(algo, steps),
             "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
-            "resolved": resolved_configs(learner=learner),
+            "resolved": resolved_configs(learner=learner, world=world),
             "state": "running",
             "wall_seconds": 0.0,
             **results.provenance(),
