@@ -66,13 +66,22 @@ def test_every_fitted_world_names_the_rows_it_was_fitted_to():
         assert rows and set(rows) <= set(PAPER_TABLE4), world
 
 
-def test_a_run_in_a_named_world_records_it_differs_and_resumes_bit_for_bit(test_world, tmp_path):
-    config = dataclasses.replace(SMALL, world=test_world, checkpoint_periods=3)
+# Every named world of the product is tested as the test's own is; the test's stands in while there is none.
+NAMED_WORLDS = sorted(set(worlds.WORLDS) - {worlds.DEFAULT_WORLD}) or ["test-world"]
+
+
+@pytest.mark.parametrize("world", NAMED_WORLDS)
+def test_a_run_in_a_named_world_records_it_differs_and_resumes_bit_for_bit(world, monkeypatch, tmp_path):
+    monkeypatch.setitem(worlds.WORLDS, "test-world", TEST_WORLD)
+    config = dataclasses.replace(SMALL, world=world, checkpoint_periods=3)
     whole = run_experiment(config, tmp_path / "whole")
     manifest = json.loads((whole / "manifest.json").read_text())
-    assert config_from_manifest(manifest).world == test_world
-    assert manifest["resolved"]["world"]["c_motor"] == 2e-4
-    assert run_configs(whole)[0]["behaviour"].wall_speed == 0.5
+    assert config_from_manifest(manifest).world == world
+    expected = section_configs((), world=world)
+    assert run_configs(whole)[0] == expected  # the manifest's resolved configs are the world's
+    for key, value in worlds.WORLDS[world].items():
+        section, field = key.split(".")
+        assert getattr(expected[section], field) == value, key
     default = run_experiment(SMALL, tmp_path / "default")
     assert (whole / "periods.csv").read_bytes() != (default / "periods.csv").read_bytes()
     # Stopped after its first checkpoint, then resumed: the same bytes as the run that went through.
