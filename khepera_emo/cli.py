@@ -445,7 +445,9 @@ def fit(
     constants: list[str] = typer.Option(  # noqa: B008
         None, "--constants", help="a free constant to fit (section.field; repeat); a resume uses the fit's own"
     ),
-    candidates: int = typer.Option(40, help="how many finished candidates the study should hold"),
+    candidates: int = typer.Option(
+        40, help="how many candidates that ran the study should hold (rejected: not counted)"
+    ),
     trials: int = typer.Option(6, help="robots of the emotional controller per candidate"),
     steps: int = typer.Option(1_000_000, help="control steps per candidate"),
     prune_at: int = typer.Option(500_000, help="the step at which a candidate reports and may be pruned"),

@@ -223,12 +223,19 @@ def test_the_readmes_ledger_says_what_the_runs_claims_say():
     ledger = (ROOT / "README.md").read_text().split("**Every claim of the paper: the ledger.**")[1]
     rows = [line for line in ledger.splitlines() if re.match(r"^\| \d+ \|", line)]
     assert len(rows) == 12, "the ledger has a row per claim"
-    for column, run in ((3, "paper"), (4, "paper-v2")):
-        verdicts = pd.read_csv(ROOT / "results" / run / "claims.csv").set_index("number").verdict
+
+    def verdicts(run: str) -> pd.Series:
+        return pd.read_csv(ROOT / "results" / run / "claims.csv").set_index("number").verdict
+
+    for column, column_run in ((3, "paper"), (4, "paper-v2")):
         for row in rows:
             cells = [cell.strip() for cell in row.split("|")]
             number, cell = int(cells[1]), cells[column].replace("*", "")
             said = next(v for v in ("does not hold", "holds", "undecided") if cell.startswith(v))
-            assert said == verdicts[number], (
-                f"README ledger, claim {number}, {run}: {said!r}, claims.csv {verdicts[number]!r}"
+            # A cell decided by another run names it first ("holds in [results/claims](…)"); the rest are the
+            # column's run's.
+            named = re.match(r"(holds|does not hold|undecided) in \[results/([\w-]+)\]", cell)
+            run = named.group(2) if named else column_run
+            assert said == verdicts(run)[number], (
+                f"README ledger, claim {number}, {run}: {said!r}, claims.csv {verdicts(run)[number]!r}"
             )

@@ -21,6 +21,22 @@ TINY = fit.FitSettings(
 )
 
 
+@pytest.fixture
+def feasible(monkeypatch):
+    """TINY's food budget (1 robot, 300 steps) measures almost no yield, so three lamps never feed a robot and SPEC
+    §2 rejects every candidate: the real budget runs, and its margins are set feasible."""
+    measure = fit.food_budget
+
+    def feasible_budget(values, settings):
+        return {**measure(values, settings), "one_lamp_short": 0.5, "three_lamps_over": 0.5}
+
+    monkeypatch.setattr(fit, "food_budget", feasible_budget)
+
+
+# A candidate's statistics at the paper's emotional row, for tests that need a run without running one.
+PAPER_LIKE = {**{name: mean for name, (mean, _) in fit.PAPER_ROW.items()}, "deaths": 0.0}
+
+
 def test_the_distance_is_zero_at_the_papers_row_and_counts_errors_in_cis():
     paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
     assert fit.distance(paper) == 0.0
@@ -39,7 +55,7 @@ def test_bad_settings_are_named():
         fit.FitSettings(constants=())
 
 
-def test_a_fit_runs_its_candidates_keeps_them_and_resumes_from_its_storage(tmp_path):
+def test_a_fit_runs_its_candidates_keeps_them_and_resumes_from_its_storage(tmp_path, feasible):
     study = fit.run_fit(tmp_path, candidates=2, settings=TINY)
     finished = [t for t in study.trials if t.state.is_finished()]
     assert len(finished) == 2 and (tmp_path / "study.db").is_file()
@@ -244,11 +260,44 @@ def test_a_candidate_the_food_budget_rejects_ends_before_its_run(tmp_path, monke
 
     monkeypatch.setattr(fit, "evaluate", no_run)
     study = fit.run_fit(tmp_path, candidates=1, settings=TINY)
-    (trial,) = study.trials
+    # A rejected candidate does not count as one run: the fit samples on, and stops at REJECTED_PER_CANDIDATE of them.
+    assert len(study.trials) == fit.REJECTED_PER_CANDIDATE
+    assert fit.candidate_counts(study) == {"ran": 0, "rejected": fit.REJECTED_PER_CANDIDATE, "running": 0}
+    trial = study.trials[0]
     assert trial.state == optuna.trial.TrialState.PRUNED and trial.user_attrs["rejected"]
     assert trial.constraints == {"one_lamp": 0.5, "three_lamps": -1}  # one lamp feeds a robot: infeasible
     report = fit.write_fit_report(tmp_path)
-    assert "1 of them rejected by the food budget" in report and "a trial fit" in report  # TINY is below the scale
+    assert "3 of them rejected by the food budget" in report and "a trial fit" in report  # TINY is below the scale
+
+
+def test_rejected_candidates_do_not_count_toward_the_candidates_a_fit_runs(tmp_path, monkeypatch):
+    # Every other candidate is rejected: a fit of 2 candidates runs 2, and rejects the ones between them.
+    budgets = iter(
+        [{"one_lamp_short": -0.5, "three_lamps_over": 1}, {"one_lamp_short": 0.5, "three_lamps_over": 1}] * 4
+    )
+    monkeypatch.setattr(fit, "food_budget", lambda values, settings: next(budgets))
+    monkeypatch.setattr(fit, "evaluate", lambda values, settings, report, checkpoint_to: (PAPER_LIKE, pd.DataFrame()))
+    study = fit.run_fit(tmp_path, candidates=2, settings=TINY)
+    assert fit.candidate_counts(study) == {"ran": 2, "rejected": 2, "running": 0}
+
+
+def test_each_worker_samples_its_own_candidates(tmp_path):
+    # Workers seeded alike drew the same candidates while TPE sampled at random (candidate 5 was candidate 3 again).
+    from khepera_emo.worlds import free_constant
+
+    fit.open_study(tmp_path, TINY)
+    drawn = []
+
+    def draw(trial) -> float:
+        drawn.append({key: fit._suggest(trial, free_constant(key)) for key in TINY.constants})
+        return 0.0
+
+    studies = [fit.open_study(tmp_path, worker=worker)[0] for worker in (0, 1)]  # opened together, as a fit's workers
+    for study in studies:
+        study.optimize(draw, n_trials=1)
+    assert drawn[0] != drawn[1]
+    seeds = {fit.sampler_seed_of(TINY, worker, held) for worker in (0, 1) for held in (0, 2)}
+    assert len(seeds) == 4  # and a resumed fit's workers (more candidates held) draw anew
 
 
 def test_the_report_says_on_which_statistics_the_best_fit_lands_and_how_near_the_others_came():
@@ -268,7 +317,7 @@ def test_the_report_says_on_which_statistics_the_best_fit_lands_and_how_near_the
     assert "No candidate tried brings energy within 2 CIs" in line
 
 
-def test_a_fit_keeps_its_study_in_the_storage_it_was_started_with(tmp_path):
+def test_a_fit_keeps_its_study_in_the_storage_it_was_started_with(tmp_path, feasible):
     elsewhere = tmp_path / "server.db"  # stands in for a database server that a cluster's nodes reach
     url = f"sqlite:///{elsewhere}"
     fit.run_fit(tmp_path / "fit", candidates=1, settings=TINY, storage=url)

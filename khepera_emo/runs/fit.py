@@ -53,6 +53,9 @@ PREDICTED_CONTROLLERS = tuple(PAPER_TABLE4)  # the paper's five controllers, the
 STUDY_TRIALS, STUDY_STEPS = 6, 1_000_000  # issue 36's least scale of a candidate (a smaller fit is a trial one)
 WITHIN_CIS = 2.0  # the issue's test of the fit: each statistic within twice the paper's 95 % CI (or floor)
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
+# A fit stops at this many candidates the food budget rejected per candidate wanted: a sampler that keeps proposing
+# worlds SPEC §2 rejects (its feasible region too small to find) would otherwise never end.
+REJECTED_PER_CANDIDATE = 3
 CHECKPOINT_STEPS = 50_000  # a candidate's run is saved this often (about a minute of one core at 6 robots)
 
 
@@ -232,7 +235,10 @@ def constraints(margins: dict[str, float]) -> dict[str, float]:
 
 
 def open_study(
-    directory: str | os.PathLike, settings: FitSettings | None = None, storage: str | None = None
+    directory: str | os.PathLike,
+    settings: FitSettings | None = None,
+    storage: str | None = None,
+    worker: int | None = None,
 ) -> tuple[Any, FitSettings]:
     """The fit's study in `directory` (created with `settings`, or reopened with the settings it recorded).
 
@@ -242,6 +248,9 @@ def open_study(
         storage: a new fit's Optuna storage URL, recorded in fit.json and used by every later open (a database
             server that every node of a Ray cluster reaches, e.g. "postgresql://host/db"); None: the SQLite file
             `study.db` in the directory, which a shared filesystem serves to one machine's workers only.
+        worker: the worker (0, 1, …) that samples candidates with this study: its sampler's seed is drawn from
+            `sampler_seed`, the worker and the candidates the study holds (`sampler_seed_of`). None: `sampler_seed`
+            itself (a study opened to read, or one worker).
 
     Raises:
         FileNotFoundError: no fit there and no settings to start one.
@@ -277,7 +286,23 @@ def open_study(
         sampler = optuna.samplers.TPESampler(seed=settings.sampler_seed, multivariate=True)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5)
     study = optuna.create_study(study_name=STUDY_NAME, storage=rdb, sampler=sampler, pruner=pruner, load_if_exists=True)
+    if worker is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            seed = sampler_seed_of(settings, worker, len(study.trials))
+            study.sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True)
     return study, settings
+
+
+def sampler_seed_of(settings: FitSettings, worker: int, held: int) -> int:
+    """A worker's sampler seed: drawn from the fit's `sampler_seed`, the worker's number and how many candidates the
+    study held when it opened.
+
+    Workers seeded alike draw the same candidates while TPE still samples at random (its first ten): the first fit
+    of 2026-12-23 ran candidate 3's values again as candidate 5, on the other worker. Counting the candidates held
+    moves a resumed fit's workers on from the values they drew before.
+    """
+    return int(np.random.SeedSequence([settings.sampler_seed, worker, held]).generate_state(1)[0])
 
 
 def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> float:
@@ -349,11 +374,14 @@ def run_fit(
     starts: list[dict[str, Any]] = (),
     storage: str | None = None,
 ) -> Any:
-    """Runs (or resumes) the fit until it holds `candidates` finished candidates (complete or pruned).
+    """Runs (or resumes) the fit until it holds `candidates` candidates that ran (complete, or pruned by the median
+    rule): a candidate the food budget rejects costs its budget's run (≈ 80 s) and does not count. It also stops at
+    `REJECTED_PER_CANDIDATE` × `candidates` rejected ones, a sampler that does not find the feasible worlds.
 
     Args:
         directory: the fit's directory (study.db, fit.json, candidates/).
-        candidates: how many candidates the study should hold, finished, when this returns.
+        candidates: how many candidates that ran the study should hold when this returns (a worker's candidate
+            still running when another reaches the count finishes too, so a fit may hold one more per worker).
         settings: a new fit's settings (None: resume the one there).
         workers: processes (local) or Ray tasks, each running candidates on the shared storage.
         backend: "local" or "ray".
@@ -365,7 +393,6 @@ def run_fit(
     Returns:
         The study.
     """
-    import optuna
 
     directory = pathlib.Path(directory)
     study, settings = open_study(directory, settings, storage)
@@ -375,36 +402,62 @@ def run_fit(
         record = json.loads((directory / SETTINGS_FILE).read_text())
         record["starts"] = list(starts)
         results.write_atomic(directory / SETTINGS_FILE, json.dumps(record, indent=2).encode())
-    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-    left = max(0, candidates - len(study.get_trials(states=finished)))
-    if left == 0:
+    counts = candidate_counts(study)
+    if _enough(counts, candidates):
         return study
-    shares = [left // workers + (k < left % workers) for k in range(workers)]
-    shares = [n for n in shares if n]
+    workers = min(workers, candidates - counts["ran"])
     if backend == "ray":
         import ray
 
         ray.init(address=address, ignore_reinit_error=True)
         task = ray.remote(_optimize)
-        ray.get([task.remote(str(directory), n) for n in shares])
-    elif len(shares) == 1:
-        _optimize(str(directory), shares[0])
+        ray.get([task.remote(str(directory), candidates, k) for k in range(workers)])
+    elif workers == 1:
+        _optimize(str(directory), candidates, 0)
     else:
         import multiprocessing
 
-        with multiprocessing.get_context("spawn").Pool(len(shares)) as pool:
-            pool.starmap(_optimize, [(str(directory), n) for n in shares])
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            pool.starmap(_optimize, [(str(directory), candidates, k) for k in range(workers)])
     return open_study(directory)[0]
 
 
-def _optimize(directory: str, n_trials: int) -> None:
-    """One worker: `n_trials` candidates on the shared study (a process of its own, or a Ray task)."""
+def candidate_counts(study: Any) -> dict[str, int]:
+    """The study's candidates: "ran" (complete, or pruned by the median rule after running), "rejected" (ended by
+    the food budget before their run), "running"."""
+    import optuna
+
+    states = optuna.trial.TrialState
+    counts = {"ran": 0, "rejected": 0, "running": 0}
+    for trial in study.get_trials(deepcopy=False, states=(states.COMPLETE, states.PRUNED, states.RUNNING)):
+        if trial.state == states.RUNNING:
+            counts["running"] += 1
+        else:
+            counts["rejected" if "rejected" in trial.user_attrs else "ran"] += 1
+    return counts
+
+
+def _enough(counts: dict[str, int], candidates: int) -> bool:
+    """Whether a fit that wants `candidates` candidates run has them, counting those running, or has met
+    `REJECTED_PER_CANDIDATE` × as many rejected (a food budget its sampler does not leave)."""
+    return counts["ran"] + counts["running"] >= candidates or counts["rejected"] >= REJECTED_PER_CANDIDATE * candidates
+
+
+def _optimize(directory: str, candidates: int, worker: int) -> None:
+    """One worker (a process of its own, or a Ray task): candidates on the shared study, until it holds
+    `candidates` that ran (`_enough`)."""
     import optuna
 
     os.environ.setdefault("MUJOCO_GL", "disable")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study, settings = open_study(directory)
-    study.optimize(lambda trial: objective(trial, settings, pathlib.Path(directory)), n_trials=n_trials)
+    study, settings = open_study(directory, worker=worker)
+
+    def stop_when_enough(study: Any, _trial: Any) -> None:
+        if _enough(candidate_counts(study), candidates):
+            study.stop()
+
+    if not _enough(candidate_counts(study), candidates):
+        study.optimize(lambda trial: objective(trial, settings, pathlib.Path(directory)), callbacks=[stop_when_enough])
 
 
 def best_fits(study: Any, count: int = 5) -> pd.DataFrame:
