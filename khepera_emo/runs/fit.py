@@ -250,7 +250,7 @@ def open_study(
             `study.db` in the directory, which a shared filesystem serves to one machine's workers only.
         worker: the worker (0, 1, …) that samples candidates with this study: its sampler's seed is drawn from
             `sampler_seed`, the worker and the candidates the study holds (`sampler_seed_of`). None: `sampler_seed`
-            itself (a study opened to read, or one worker).
+            itself (a study opened to read or report; every worker of `run_fit` passes its number).
 
     Raises:
         FileNotFoundError: no fit there and no settings to start one.
@@ -381,7 +381,8 @@ def run_fit(
     Args:
         directory: the fit's directory (study.db, fit.json, candidates/).
         candidates: how many candidates that ran the study should hold when this returns (a worker's candidate
-            still running when another reaches the count finishes too, so a fit may hold one more per worker).
+            a worker stops once those that ran and those running make the count; a running one the food budget
+            then rejects leaves its worker sampling on).
         settings: a new fit's settings (None: resume the one there).
         workers: processes (local) or Ray tasks, each running candidates on the shared storage.
         backend: "local" or "ray".
