@@ -325,3 +325,20 @@ def test_a_fit_keeps_its_study_in_the_storage_it_was_started_with(tmp_path, feas
     assert json.loads((tmp_path / "fit" / fit.SETTINGS_FILE).read_text())["storage"] == url
     study, _ = fit.open_study(tmp_path / "fit")  # reopened without it: the recorded storage, with its candidate
     assert len(study.trials) == 1
+
+
+def test_a_retried_candidate_keeps_the_constraints_it_carries_without_a_warning(tmp_path, feasible):
+    import warnings
+
+    import optuna
+
+    study = fit.run_fit(tmp_path, candidates=1, settings=TINY)
+    cut_off = next(t for t in study.trials if t.state.is_finished())
+    # What the heartbeat does to a candidate a killed fit cut off: a waiting copy, with its attributes.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.RetryHeartbeatStaleTrialCallback()(study, cut_off)
+    resumed = fit.run_fit(tmp_path, candidates=2)  # warnings are errors here: setting the constraints again warns
+    retried = next(t for t in resumed.trials if t.number > cut_off.number and t.state.is_finished())
+    assert retried.params == cut_off.params and retried.user_attrs["budget"] == cut_off.user_attrs["budget"]
+    assert retried.constraints == cut_off.constraints

@@ -311,12 +311,16 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
     import optuna
 
     values = {key: _suggest(trial, free_constant(key)) for key in settings.constants}
-    # A retried candidate (a copy of one a killed fit cut off) carries its budget in its user attributes.
-    margins = trial.user_attrs.get("budget") or food_budget(values, settings)
-    trial.set_user_attr("budget", margins)
+    # A retried candidate (Optuna's copy of one a killed fit cut off) carries its budget in its user attributes and
+    # its constraints in its system attributes; setting them again would only warn. The constraints are set before
+    # the budget, so a candidate that carries its budget carries its constraints too.
+    margins = trial.user_attrs.get("budget")
+    if margins is None:
+        margins = food_budget(values, settings)
+        for key, value in constraints(margins).items():  # TPE samples away from infeasible candidates
+            trial.set_constraint(key, value)
+        trial.set_user_attr("budget", margins)
     limits = constraints(margins)
-    for key, value in limits.items():  # TPE samples away from infeasible candidates
-        trial.set_constraint(key, value)
     if any(value > 0 for value in limits.values()):
         # SPEC §2 rejects this world, so no run of it can be the fit: it ends here (pruned, with no value), not
         # after a candidate's run of some twenty minutes of a core.
