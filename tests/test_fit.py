@@ -342,3 +342,17 @@ def test_a_retried_candidate_keeps_the_constraints_it_carries_without_a_warning(
     retried = next(t for t in resumed.trials if t.number > cut_off.number and t.state.is_finished())
     assert retried.params == cut_off.params and retried.user_attrs["budget"] == cut_off.user_attrs["budget"]
     assert retried.constraints == cut_off.constraints
+
+
+def test_the_report_says_whether_the_food_or_the_forager_holds_energy_back():
+    paper = fit.PAPER_ROW["energy"][0]
+    fed = pd.DataFrame(
+        {"ours:energy": [0.53, 0.55], "oracle_energy": [0.80, 0.70], "random_energy": [0.50, 0.51]},
+    )
+    line = fit.supply_line(fed, TINY)
+    assert "the fitted controller kept 0.53–0.55, the privileged oracle 0.70–0.80, random 0.50–0.51" in line
+    assert f"at least the paper's {paper:g} in 2 of them" in line and "the learner's foraging" in line
+    starved = fed.assign(oracle_energy=[0.60, 0.61])
+    assert "the food budget caps energy" in fit.supply_line(starved, TINY)
+    assert "in the others" in fit.supply_line(fed.assign(oracle_energy=[0.80, 0.61]), TINY)
+    assert fit.supply_line(fed.assign(oracle_energy=float("nan")), TINY) == ""  # a study from before the oracle's

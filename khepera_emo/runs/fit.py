@@ -482,6 +482,8 @@ def best_fits(study: Any, count: int = 5) -> pd.DataFrame:
                 **{f"ours:{k}": v for k, v in trial.user_attrs.get("statistics", {}).items()},
                 "one_lamp_short": margins.get("one_lamp_short", np.nan),
                 "three_lamps_over": margins.get("three_lamps_over", np.nan),
+                "oracle_energy": margins.get("oracle_energy", np.nan),
+                "random_energy": margins.get("random_energy", np.nan),
             }
         )
     table = pd.DataFrame(rows)
@@ -543,6 +545,9 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
             "",
             reach_line(best.iloc[0], feasible),
         ]
+        supply = supply_line(feasible, settings)
+        if supply:
+            lines += ["", supply]
     if len(best) > 1:
         lines += ["", agreement_line(best, settings.constants)]
     text = "\n".join(lines) + "\n"
@@ -584,6 +589,34 @@ def reach_line(best: pd.Series, feasible: pd.DataFrame) -> str:
     if never:
         text += f" No candidate tried brings {', '.join(never)} within {WITHIN_CIS:g} CIs."
     return text
+
+
+def supply_line(feasible: pd.DataFrame, settings: FitSettings) -> str:
+    """Whether the food supply or the forager holds energy back, as a sentence of fit.md: the fitted controller's
+    energy in each feasible world beside what its food budget's coordinators kept in the same world (SPEC §2's
+    privileged oracle and random, `budget.run_at_triggers`). Where the oracle keeps the paper's energy, the world's
+    food allows it and the learner's foraging falls short; where it does not, the food budget itself caps energy.
+    Empty where no candidate carries the oracle's energy."""
+    rows = feasible.dropna(subset=["oracle_energy"])
+    if not len(rows):
+        return ""
+    paper = PAPER_ROW["energy"][0]
+    allowed = int((rows.oracle_energy >= paper).sum())
+
+    def span(column: str) -> str:
+        return f"{rows[column].min():.2f}–{rows[column].max():.2f}"
+
+    text = (
+        f"Energy beside the food budget's coordinators in the same {len(rows)} feasible worlds (each "
+        f"{settings.budget_robots} robots × {settings.budget_steps:,} steps from a full battery): the fitted "
+        f"controller kept {span('ours:energy')}, the privileged oracle {span('oracle_energy')}, random "
+        f"{span('random_energy')}. The oracle keeps at least the paper's {paper:g} in {allowed} of them"
+    )
+    if allowed == len(rows):
+        return text + ": in each, the food allows the paper's energy, and what falls short is the learner's foraging."
+    if allowed == 0:
+        return text + ": none of them feeds even the oracle that well, so there the food budget caps energy."
+    return text + ": in the others the food budget caps energy below the paper's."
 
 
 def agreement(best: pd.DataFrame, constants: tuple[str, ...]) -> dict[str, float]:
