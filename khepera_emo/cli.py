@@ -514,7 +514,9 @@ def fit(
                 starts=first,
                 storage=storage,
             )
-        text = fit_lib.write_fit_report(directory)
+        from khepera_emo.analysis.fit_report import write_fit_report
+
+        text = write_fit_report(directory)
     except (FileNotFoundError, ValueError) as error:
         fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed")))
     typer.echo(text)

@@ -8,6 +8,7 @@ import json
 import pandas as pd
 import pytest
 
+from khepera_emo.analysis import fit_report
 from khepera_emo.runs import fit
 from khepera_emo.runs import paper_table as the_paper
 
@@ -181,10 +182,10 @@ def test_the_report_says_how_far_the_best_fits_agree():
         }
     )
     best.loc[1, "ours:energy"] += 0.02  # two of the paper's CIs (0.01)
-    spread = fit.agreement(best, TINY.constants)
+    spread = fit_report.agreement(best, TINY.constants)
     assert spread["behaviour.wall_speed"] == pytest.approx(0.5) and spread["world.c_motor"] == 0.0
     assert spread["energy"] == pytest.approx(2.0) and spread["emotion"] == 0.0
-    assert "behaviour.wall_speed 50 %" in fit.agreement_line(best, TINY.constants)
+    assert "behaviour.wall_speed 50 %" in fit_report.agreement_line(best, TINY.constants)
 
 
 def test_the_best_fits_predictions_run_the_papers_five_rows_in_each_fit_on_new_robots(tmp_path, monkeypatch):
@@ -266,7 +267,7 @@ def test_a_candidate_the_food_budget_rejects_ends_before_its_run(tmp_path, monke
     trial = study.trials[0]
     assert trial.state == optuna.trial.TrialState.PRUNED and trial.user_attrs["rejected"]
     assert trial.constraints == {"one_lamp": 0.5, "three_lamps": -1}  # one lamp feeds a robot: infeasible
-    report = fit.write_fit_report(tmp_path)
+    report = fit_report.write_fit_report(tmp_path)
     assert "3 of them rejected by the food budget" in report and "a trial fit" in report  # TINY is below the scale
 
 
@@ -311,7 +312,7 @@ def test_the_report_says_on_which_statistics_the_best_fit_lands_and_how_near_the
     rows[1]["ours:distance"] = paper["distance"] + 1.5 * scale["distance"]  # … another comes within 1.5
     rows[0]["ours:energy"] = rows[1]["ours:energy"] = paper["energy"] + 5 * scale["energy"]  # none reaches energy
     feasible = pd.DataFrame(rows)
-    line = fit.reach_line(feasible.iloc[0], feasible)
+    line = fit_report.reach_line(feasible.iloc[0], feasible)
     assert "within 2 of the paper's CIs on 3 of 5 statistics (emotion, events_pct, collisions_pct)" in line
     assert "energy 5.0 (candidate 3)" in line and "distance 1.5 (candidate 7)" in line
     assert "No candidate tried brings energy within 2 CIs" in line
@@ -349,10 +350,36 @@ def test_the_report_says_whether_the_food_or_the_forager_holds_energy_back():
     fed = pd.DataFrame(
         {"ours:energy": [0.53, 0.55], "oracle_energy": [0.80, 0.70], "random_energy": [0.50, 0.51]},
     )
-    line = fit.supply_line(fed, TINY)
+    line = fit_report.supply_line(fed, TINY)
     assert "the fitted controller kept 0.53–0.55, the privileged oracle 0.70–0.80, random 0.50–0.51" in line
     assert f"at least the paper's {paper:g} in 2 of them" in line and "the learner's foraging" in line
     starved = fed.assign(oracle_energy=[0.60, 0.61])
-    assert "the food budget caps energy" in fit.supply_line(starved, TINY)
-    assert "in the others" in fit.supply_line(fed.assign(oracle_energy=[0.80, 0.61]), TINY)
-    assert fit.supply_line(fed.assign(oracle_energy=float("nan")), TINY) == ""  # a study from before the oracle's
+    assert "the food budget caps energy" in fit_report.supply_line(starved, TINY)
+    assert "in the others" in fit_report.supply_line(fed.assign(oracle_energy=[0.80, 0.61]), TINY)
+    assert (
+        fit_report.supply_line(fed.assign(oracle_energy=float("nan")), TINY) == ""
+    )  # a study from before the oracle's
+
+
+def test_the_report_says_whether_two_statistics_out_of_reach_pull_against_each_other():
+    paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
+    scale = fit.scales()
+    # Errors in CIs on (energy, collisions): they rise together, so the candidate that eats most collides most.
+    misses = [(-8.0, 3.0), (-3.0, 9.0), (-5.0, 5.0)]
+    rows = []
+    for n, (energy, collisions) in enumerate(misses):
+        row = {"candidate": n, **{f"ours:{s}": paper[s] for s in paper}}
+        row["ours:energy"] = paper["energy"] + energy * scale["energy"]
+        row["ours:collisions_pct"] = paper["collisions_pct"] + collisions * scale["collisions_pct"]
+        rows.append(row)
+    feasible = pd.DataFrame(rows)
+    pull = fit_report.trade_off(feasible, "energy", "collisions_pct")
+    assert pull["r"] > 0.9
+    assert (pull["energy_candidate"], pull["energy_other"]) == (1, pytest.approx(9.0))
+    assert (pull["collisions_pct_candidate"], pull["collisions_pct_other"]) == (0, pytest.approx(8.0))
+    line = fit_report.trade_off_line(feasible)
+    assert "energy and collisions_pct: r = +0.9" in line
+    assert "the nearest on energy (candidate 1, 3.0 CIs off) is 9.0 CIs off on collisions_pct" in line
+    assert "the nearest on collisions_pct (candidate 0, 3.0 CIs off) is 8.0 CIs off on energy" in line
+    # One statistic out of reach has no pair: no line.
+    assert fit_report.trade_off_line(feasible.assign(**{"ours:collisions_pct": paper["collisions_pct"]})) == ""

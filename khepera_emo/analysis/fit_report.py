@@ -1,0 +1,234 @@
+"""The fit's report (issue 36): fit.md and fit.csv from a fit's study (`runs/fit.py`).
+
+fit.md sets the best feasible candidates' constants and five statistics beside the paper's emotional row, and says
+in sentences what the issue asks of a fit: on which statistics the best lands within `fit.WITHIN_CIS` of the paper's
+CIs and how near any candidate came on the others (`reach_line`); whether the food or the forager holds energy back
+(`supply_line`); whether two missed statistics pull against each other (`trade_off_line`); and whether the best fits
+agree on their constants (`agreement_line`).
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+
+import numpy as np
+import pandas as pd
+
+from khepera_emo.runs import results
+from khepera_emo.runs.fit import (
+    PAPER_ROW,
+    STUDY_STEPS,
+    STUDY_TRIALS,
+    WITHIN_CIS,
+    FitSettings,
+    best_fits,
+    errors,
+    open_study,
+    scales,
+)
+from khepera_emo.runs.periods import STATISTICS
+from khepera_emo.worlds import free_constant
+
+
+def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
+    """Writes fit.md (the best feasible candidates: their constants and five statistics beside the paper's) and fit.csv
+    (every finished candidate) into the fit's directory; returns the Markdown."""
+    import optuna
+
+    directory = pathlib.Path(directory)
+    study, settings = open_study(directory)
+    trials = study.get_trials(states=(optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED))
+    rows = [
+        {
+            "candidate": t.number,
+            "state": t.state.name.lower(),
+            "rejected": t.user_attrs.get("rejected", ""),
+            "distance": t.value,
+            **t.params,
+            **{f"ours:{k}": v for k, v in t.user_attrs.get("statistics", {}).items()},
+            **{f"margin:{k}": v for k, v in t.user_attrs.get("budget", {}).items() if k.startswith(("one", "three"))},
+        }
+        for t in trials
+    ]
+    results.write_atomic(directory / "fit.csv", pd.DataFrame(rows).to_csv(index=False, float_format="%.6g").encode())
+    feasible = best_fits(study, count=len(study.trials))
+    best = feasible.head(count)
+    printed = " | ".join(f"{PAPER_ROW[s][0]:g} ± {PAPER_ROW[s][1]:g}" for s in STATISTICS)
+    lines = [
+        f"# The fit: {len(trials)} candidates finished ({sum(t.state.name == 'PRUNED' for t in trials)} pruned, "
+        f"{sum('rejected' in t.user_attrs for t in trials)} of them rejected by the food budget before their run)",
+        "",
+        f"Fitted: {', '.join(settings.constants)}; each candidate {settings.trials} trials × {settings.steps:,} steps "
+        "of the emotional controller; distance: the root mean square of each statistic's error over the paper's "
+        "95 % CI (or its floor), so 1 is one CI off on average. Feasible: SPEC §2's two food-budget conditions hold."
+        + (
+            f" Below the study's scale of at least {STUDY_TRIALS} trials × {STUDY_STEPS:,} steps: a trial fit."
+            if settings.trials < STUDY_TRIALS or settings.steps < STUDY_STEPS
+            else ""
+        ),
+        "",
+        "| candidate | distance | " + " | ".join(settings.constants) + " | " + " | ".join(STATISTICS) + " |",
+        "|---" * (2 + len(settings.constants) + len(STATISTICS)) + "|",
+        "| the paper | 0 | " + " | ".join("" for _ in settings.constants) + " | " + printed + " |",
+    ]
+    for row in best.to_dict("records"):
+        values = " | ".join(f"{row[k]:.4g}" for k in settings.constants)
+        error = errors({s: row[f"ours:{s}"] for s in STATISTICS})
+        ours = " | ".join(f"{row[f'ours:{s}']:.3g} ({error[s]:+.1f})" for s in STATISTICS)
+        lines.append(f"| {row['candidate']} | {row['distance']:.2f} | {values} | {ours} |")
+    if len(best):
+        lines += [
+            "",
+            "In parentheses: (ours − the paper's) over the paper's CI (or its floor).",
+            "",
+            reach_line(best.iloc[0], feasible),
+        ]
+        supply = supply_line(feasible, settings)
+        if supply:
+            lines += ["", supply]
+        trade_off = trade_off_line(feasible)
+        if trade_off:
+            lines += ["", trade_off]
+    if len(best) > 1:
+        lines += ["", agreement_line(best, settings.constants)]
+    text = "\n".join(lines) + "\n"
+    results.write_atomic(directory / "fit.md", text.encode())
+    return text
+
+
+def reach(feasible: pd.DataFrame) -> dict[str, tuple[float, int]]:
+    """Per statistic, the nearest any of these (feasible, finished) candidates came to the paper's value: the
+    smallest |error| over the paper's CI (`errors`), and which candidate came that near."""
+    each = [errors({s: row[f"ours:{s}"] for s in STATISTICS}) for _, row in feasible.iterrows()]
+    nearest = {}
+    for statistic in STATISTICS:
+        distances = [abs(error[statistic]) for error in each]
+        k = int(np.argmin(distances))
+        nearest[statistic] = (float(distances[k]), int(feasible.candidate.iloc[k]))
+    return nearest
+
+
+def reach_line(best: pd.Series, feasible: pd.DataFrame) -> str:
+    """The issue's test of a fit as a sentence of fit.md: on which statistics the best candidate lands within
+    `WITHIN_CIS` of the paper's CIs, and, for each statistic it misses, the nearest any feasible candidate came
+    (a statistic none brings within reach is one no setting the fit tried reaches)."""
+    error = errors({s: best[f"ours:{s}"] for s in STATISTICS})
+    inside = [s for s in STATISTICS if abs(error[s]) <= WITHIN_CIS]
+    missed = [s for s in STATISTICS if s not in inside]
+    text = (
+        f"The best candidate ({int(best.candidate)}) lands within {WITHIN_CIS:g} of the paper's CIs on "
+        f"{len(inside)} of {len(STATISTICS)} statistics" + (f" ({', '.join(inside)})" if inside else "") + "."
+    )
+    if not missed:
+        return text
+    nearest = reach(feasible)
+    parts = [f"{s} {nearest[s][0]:.1f} (candidate {nearest[s][1]})" for s in missed]
+    never = [s for s in missed if nearest[s][0] > WITHIN_CIS]
+    text += (
+        f" The nearest any of the {len(feasible)} feasible candidates came on the others, in CIs: {', '.join(parts)}."
+    )
+    if never:
+        text += f" No candidate tried brings {', '.join(never)} within {WITHIN_CIS:g} CIs."
+    return text
+
+
+def supply_line(feasible: pd.DataFrame, settings: FitSettings) -> str:
+    """Whether the food supply or the forager holds energy back, as a sentence of fit.md: the fitted controller's
+    energy in each feasible world beside what its food budget's coordinators kept in the same world (SPEC §2's
+    privileged oracle and random, `budget.run_at_triggers`). Where the oracle keeps the paper's energy, the world's
+    food allows it and the learner's foraging falls short; where it does not, the food budget itself caps energy.
+    Empty where no candidate carries the oracle's energy."""
+    rows = feasible.dropna(subset=["oracle_energy"])
+    if not len(rows):
+        return ""
+    paper = PAPER_ROW["energy"][0]
+    allowed = int((rows.oracle_energy >= paper).sum())
+
+    def span(column: str) -> str:
+        return f"{rows[column].min():.2f}–{rows[column].max():.2f}"
+
+    text = (
+        f"Energy beside the food budget's coordinators in the same {len(rows)} feasible worlds (each "
+        f"{settings.budget_robots} robots × {settings.budget_steps:,} steps from a full battery): the fitted "
+        f"controller kept {span('ours:energy')}, the privileged oracle {span('oracle_energy')}, random "
+        f"{span('random_energy')}. The oracle keeps at least the paper's {paper:g} in {allowed} of them"
+    )
+    if allowed == len(rows):
+        return text + ": in each, the food allows the paper's energy, and what falls short is the learner's foraging."
+    if allowed == 0:
+        return text + ": none of them feeds even the oracle that well, so there the food budget caps energy."
+    return text + ": in the others the food budget caps energy below the paper's."
+
+
+def agreement(best: pd.DataFrame, constants: tuple[str, ...]) -> dict[str, float]:
+    """How far the best fits (`best_fits`) spread: each fitted constant's range over them as a share of its
+    allowed range (on its sampling scale: log where the constant is sampled on a log scale), and each statistic's
+    range over them in the paper's CIs (`paper.scales`). Small shares say the fits agree on a constant; a large
+    one with small statistics' spreads says the row does not pin that constant down."""
+    spread = {}
+    for key in constants:
+        units = [free_constant(key).unit(float(v)) for v in best[key]]
+        spread[key] = max(units) - min(units)
+    scale = scales()
+    for statistic in STATISTICS:
+        column = best[f"ours:{statistic}"]
+        spread[statistic] = float(column.max() - column.min()) / scale[statistic]
+    return spread
+
+
+def agreement_line(best: pd.DataFrame, constants: tuple[str, ...]) -> str:
+    """`agreement` as a sentence of fit.md."""
+    spread = agreement(best, constants)
+    shares = ", ".join(f"{key} {100 * spread[key]:.0f} %" for key in constants)
+    cis = ", ".join(f"{statistic} {spread[statistic]:.1f}" for statistic in STATISTICS)
+    return (
+        f"Do the {len(best)} best fits agree? Each constant's spread over them, as a share of its allowed range: "
+        f"{shares}. Each statistic's spread, in the paper's CIs: {cis}."
+    )
+
+
+def trade_off(feasible: pd.DataFrame, first: str, second: str) -> dict[str, float | int]:
+    """How two statistics pull against each other over the feasible candidates: their correlation, and, for each
+    of the two, the candidate nearest the paper on it and how far that candidate is on the other.
+
+    Returns:
+        {"r": Pearson's r of the two statistics' values over the candidates (nan for fewer than 3),
+        f"{first}_candidate": the candidate nearest on `first`, f"{first}": its |error| there and f"{first}_other":
+        its |error| on `second` (both in the paper's CIs), and the same three for `second`}.
+    """
+    error = pd.DataFrame([errors({s: row[f"ours:{s}"] for s in STATISTICS}) for _, row in feasible.iterrows()])
+    error.index = feasible.index
+    r = feasible[f"ours:{first}"].corr(feasible[f"ours:{second}"]) if len(feasible) >= 3 else float("nan")
+    out: dict[str, float | int] = {"r": float(r)}
+    for name, other in ((first, second), (second, first)):
+        k = error[name].abs().idxmin()
+        out[f"{name}_candidate"] = int(feasible.loc[k, "candidate"])
+        out[name], out[f"{name}_other"] = float(abs(error.loc[k, name])), float(abs(error.loc[k, other]))
+    return out
+
+
+def trade_off_line(feasible: pd.DataFrame) -> str:
+    """For each pair of statistics that no feasible candidate brings within `WITHIN_CIS` (`reach`), whether they
+    pull against each other, as a sentence of fit.md: their correlation over the candidates, and how far the
+    candidate nearest on each is on the other. A pair that moves together, with each one's nearest candidate far on
+    the other, is a trade-off of the worlds the fit chose among, not a shortfall of one candidate; a correlation
+    alone does not show that, so the line gives both. Empty where fewer than two statistics are out of reach."""
+    nearest = reach(feasible)
+    never = [s for s in STATISTICS if nearest[s][0] > WITHIN_CIS]
+    parts = []
+    for i, first in enumerate(never):
+        for second in never[i + 1 :]:
+            pull = trade_off(feasible, first, second)
+            sides = [
+                f"the nearest on {name} (candidate {pull[f'{name}_candidate']}, {pull[name]:.1f} CIs off) is "
+                f"{pull[f'{name}_other']:.1f} CIs off on {other}"
+                for name, other in ((first, second), (second, first))
+            ]
+            parts.append(
+                f"{first} and {second}: r = {pull['r']:+.2f} over the {len(feasible)} feasible candidates; "
+                + "; ".join(sides)
+            )
+    if not parts:
+        return ""
+    return "Out of reach together? " + ". ".join(parts) + "."
