@@ -356,9 +356,15 @@ def test_the_report_says_whether_the_food_or_the_forager_holds_energy_back():
     starved = fed.assign(oracle_energy=[0.60, 0.61])
     assert "the food budget caps energy" in fit_report.supply_line(starved, TINY)
     assert "in the others" in fit_report.supply_line(fed.assign(oracle_energy=[0.80, 0.61]), TINY)
-    assert (
-        fit_report.supply_line(fed.assign(oracle_energy=float("nan")), TINY) == ""
-    )  # a study from before the oracle's
+    no_oracle = fed.assign(oracle_energy=float("nan"))  # a study from before the budget kept the oracle's energy
+    assert fit_report.supply_line(no_oracle, TINY) == ""
+    # Three worlds on a line: the learner gains 0.2 of what the oracle gains, so 0.63 needs an oracle past a battery.
+    line = fit_report.follow_line(
+        pd.DataFrame({"oracle_energy": [0.7, 0.8, 0.9], "ours:energy": [0.52, 0.54, 0.56]}),
+    )
+    assert "follows the oracle's as 0.380 + 0.20 × the oracle's (r = +1.00)" in line
+    assert "would need an oracle at 1.25, more than a full battery" in line
+    assert fit_report.follow_line(fed) == ""  # two worlds draw no line
 
 
 def test_the_report_says_whether_two_statistics_out_of_reach_pull_against_each_other():

@@ -155,10 +155,34 @@ def supply_line(feasible: pd.DataFrame, settings: FitSettings) -> str:
         f"{span('random_energy')}. The oracle keeps at least the paper's {paper:g} in {allowed} of them"
     )
     if allowed == len(rows):
-        return text + ": in each, the food allows the paper's energy, and what falls short is the learner's foraging."
-    if allowed == 0:
-        return text + ": none of them feeds even the oracle that well, so there the food budget caps energy."
-    return text + ": in the others the food budget caps energy below the paper's."
+        text += ": in each, the food allows the paper's energy, and what falls short is the learner's foraging."
+    elif allowed == 0:
+        text += ": none of them feeds even the oracle that well, so there the food budget caps energy."
+    else:
+        text += ": in the others the food budget caps energy below the paper's."
+    return text + follow_line(rows)
+
+
+def follow_line(rows: pd.DataFrame) -> str:
+    """How closely the learner's energy follows the oracle's across worlds, as a clause of `supply_line`: the least
+    squares line through them, and the oracle's energy at which that line reaches the paper's. A slope well below 1
+    says a richer supply lifts the learner little. Empty below 3 worlds, or where the oracle's energy does not vary."""
+    if len(rows) < 3 or rows.oracle_energy.nunique() < 2:
+        return ""
+    slope, intercept = np.polyfit(rows.oracle_energy, rows["ours:energy"], 1)
+    r = rows.oracle_energy.corr(rows["ours:energy"])
+    text = (
+        f" Across them the learner's energy follows the oracle's as {intercept:.3f} + {slope:.2f} × the oracle's "
+        f"(r = {r:+.2f})"
+    )
+    if slope <= 0:
+        return text + ", so no richer supply on this line lifts it to the paper's."
+    needed = (PAPER_ROW["energy"][0] - intercept) / slope
+    return (
+        text
+        + f": the paper's {PAPER_ROW['energy'][0]:g} would need an oracle at {needed:.2f}"
+        + (", more than a full battery." if needed > 1 else ".")
+    )
 
 
 def agreement(best: pd.DataFrame, constants: tuple[str, ...]) -> dict[str, float]:
