@@ -180,3 +180,35 @@ world = "{test_world}"
 """
     parsed = sweep.parse_sweep(text)
     assert sweep.setting_config(parsed, parsed.settings[0]).world == test_world
+
+
+def test_a_sweep_takes_a_world_per_setting(test_world, tmp_path):
+    from khepera_emo.runs import sweep
+
+    text = f"""
+[experiment]
+preset = "tiny"
+controllers = ["emotional"]
+trials = 1
+steps = 200
+period = 100
+[base]
+"controller.temperature" = 0.2
+[[setting]]
+name = "fitted"
+world = "{test_world}"
+"""
+    parsed = sweep.parse_sweep(text)
+    configs = [sweep.setting_config(parsed, s) for s in parsed.settings]
+    assert [c.world for c in configs] == ["default", test_world]
+    assert all(dict(c.overrides)["controller.temperature"] == 0.2 for c in configs)  # the base is under each world
+    with pytest.raises(ValueError, match=r"setting\[0\].world: world='nope': expected one of default"):
+        sweep.parse_sweep(text.replace(f'world = "{test_world}"', 'world = "nope"'))
+    out = sweep.run_sweep(parsed, tmp_path / "sweep", workers=1)
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert [entry["world"] for entry in manifest["settings"]] == ["default", test_world]
+    fitted = out / manifest["settings"][1]["dir"]
+    assert json.loads((fitted / "manifest.json").read_text())["config"]["world"] == test_world
+    assert run_configs(fitted)[0]["world"].c_motor == 2e-4
+    reread, _ = sweep.read_sweep_dir(out)  # as a resume reads it
+    assert [sweep.setting_config(reread, s).world for s in reread.settings] == ["default", test_world]

@@ -21,6 +21,7 @@ A sweep file (TOML) states the scale every setting runs at, the overrides they s
     name = "no-odour"
     set = { "world.odour_radius" = 0.0 }
     learner = "paper-literal"      # optional: this setting's learner (default: the base's)
+    world = "default"              # optional: this setting's named world (worlds.WORLDS; default: the experiment's)
 
     [margins]                      # the verdicts' margins (sweep_report)
     energy = 0.05
@@ -54,6 +55,7 @@ from khepera_emo.runs import results
 from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
 from khepera_emo.runs.overrides import parse_override, section_configs
 from khepera_emo.runs.periods import default_period
+from khepera_emo.worlds import check_world
 
 FORMAT = "khepera-emo-sweep/1"
 _TABLES = {"experiment", "base", "vary", "setting", "margins", "budget"}
@@ -106,6 +108,7 @@ class Setting:
             sweep; "" for the baseline, grid points and explicit settings.
         value: the key's value in this setting.
         learner: its named learner (`config.LEARNERS`); None: the sweep's experiment's.
+        world: its named world (`worlds.WORLDS`), under its overrides; None: the sweep's experiment's.
     """
 
     name: str
@@ -113,6 +116,7 @@ class Setting:
     key: str = ""
     value: Any = None
     learner: str | None = None
+    world: str | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -236,9 +240,9 @@ def parse_sweep(text: str) -> Sweep:
 
     for k, entry in enumerate(settings_tables):
         where = f"setting[{k}]"
-        unknown = sorted(set(entry) - {"name", "set", "learner"})
+        unknown = sorted(set(entry) - {"name", "set", "learner", "world"})
         if unknown:
-            raise _fail(f"{where}.{unknown[0]}", "unknown field: expected name, set, learner")
+            raise _fail(f"{where}.{unknown[0]}", "unknown field: expected name, set, learner, world")
         name = entry.get("name")
         if not isinstance(name, str) or not name:
             raise _fail(f"{where}.name", f"{name!r}: expected a non-empty string")
@@ -248,7 +252,13 @@ def parse_sweep(text: str) -> Sweep:
         for key, value in entry.get("set", {}).items():
             overrides = _with(overrides, _checked_override(f"{where}.set.{key}", key, value, overrides))
         setting_learner = _checked_learner(f"{where}.learner", entry["learner"]) if "learner" in entry else None
-        settings.append(Setting(name, overrides, learner=setting_learner))
+        setting_world = _checked_world(f"{where}.world", entry["world"]) if "world" in entry else None
+        if setting_world is not None:  # its overrides must hold in its own world
+            try:
+                section_configs(overrides, setting_learner or config.learner, setting_world)
+            except ValueError as error:
+                raise _fail(f"{where}.set", str(error)) from error
+        settings.append(Setting(name, overrides, learner=setting_learner, world=setting_world))
     names = [s.name for s in settings]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
@@ -257,6 +267,13 @@ def parse_sweep(text: str) -> Sweep:
     margins = _section(data, "margins", Margins)
     budget = _section(data, "budget", BudgetScale, minimum=1) if "budget" in data else None
     return Sweep(config, tuple(settings), margins, budget, text)
+
+
+def _checked_world(where: str, name: Any) -> str:
+    try:
+        return check_world(name)
+    except ValueError as error:
+        raise _fail(where, str(error)) from error
 
 
 def _checked_learner(where: str, name: Any) -> str:
@@ -366,9 +383,10 @@ def setting_dirs(sweep: Sweep) -> list[str]:
 
 
 def setting_config(sweep: Sweep, setting: Setting) -> ExperimentConfig:
-    """The experiment a setting runs: the sweep's scale with the setting's learner and overrides."""
+    """The experiment a setting runs: the sweep's scale with the setting's learner, world and overrides."""
     learner = setting.learner or sweep.experiment.learner
-    return dataclasses.replace(sweep.experiment, overrides=setting.overrides, learner=learner)
+    world = setting.world or sweep.experiment.world
+    return dataclasses.replace(sweep.experiment, overrides=setting.overrides, learner=learner, world=world)
 
 
 def is_sweep(directory: str | os.PathLike) -> bool:
@@ -379,15 +397,18 @@ def is_sweep(directory: str | os.PathLike) -> bool:
 def read_sweep_dir(directory: str | os.PathLike) -> tuple[Sweep, dict]:
     """A sweep directory's sweep (parsed from the recorded file text) and its manifest.
 
-    Each setting's learner is the one its sweep.json recorded; a sweep started before learners had names ran the
-    paper-literal learner in every setting.
+    Each setting's learner and world are the ones its sweep.json recorded; a sweep started before learners had
+    names ran the paper-literal learner in every setting, and one started before settings had worlds ran the
+    experiment's world in each.
     """
     manifest = json.loads((pathlib.Path(directory) / "sweep.json").read_text())
     if manifest.get("format") != FORMAT:
         raise ValueError(f"{directory}/sweep.json has format {manifest.get('format')!r}: expected {FORMAT}")
     sweep = parse_sweep(manifest["text"])
-    learners = [entry.get("learner", LITERAL_LEARNER) for entry in manifest["settings"]]
-    settings = tuple(dataclasses.replace(s, learner=name) for s, name in zip(sweep.settings, learners, strict=True))
+    settings = tuple(
+        dataclasses.replace(s, learner=entry.get("learner", LITERAL_LEARNER), world=entry.get("world", s.world))
+        for s, entry in zip(sweep.settings, manifest["settings"], strict=True)
+    )
     return dataclasses.replace(sweep, settings=settings), manifest
 
 
@@ -452,6 +473,7 @@ def run_sweep(
                     "overrides": [[k, v] for k, v in s.overrides],
                     "key": s.key,
                     "learner": setting_config(sweep, s).learner,
+                    "world": setting_config(sweep, s).world,
                 }
                 for s, d in zip(sweep.settings, setting_dirs(sweep), strict=True)
             ],
