@@ -168,21 +168,7 @@ def test_the_gymnasium_doors_take_a_world(test_world):
         SurvivalVectorEnv(1, world="nope")
 
 
-def test_a_sweep_runs_in_a_named_world(test_world, tmp_path):
-    from khepera_emo.runs import sweep
-
-    text = f"""
-[experiment]
-preset = "tiny"
-controllers = ["emotional"]
-steps = 300
-world = "{test_world}"
-"""
-    parsed = sweep.parse_sweep(text)
-    assert sweep.setting_config(parsed, parsed.settings[0]).world == test_world
-
-
-def test_a_sweep_takes_a_world_per_setting(test_world, tmp_path):
+def test_a_sweep_takes_a_world_for_all_settings_and_per_setting(test_world, tmp_path):
     from khepera_emo.runs import sweep
 
     text = f"""
@@ -204,6 +190,11 @@ world = "{test_world}"
     assert all(dict(c.overrides)["controller.temperature"] == 0.2 for c in configs)  # the base is under each world
     with pytest.raises(ValueError, match=r"setting\[0\].world: world='nope': expected one of default"):
         sweep.parse_sweep(text.replace(f'world = "{test_world}"', 'world = "nope"'))
+    # A world for every setting, in [experiment], and a setting back in the default world.
+    everywhere = text.replace("period = 100", f'period = 100\nworld = "{test_world}"')
+    fitted_line = f'"fitted"\nworld = "{test_world}"'
+    everywhere = sweep.parse_sweep(everywhere.replace(fitted_line, '"fitted"\nworld = "default"'))
+    assert [sweep.setting_config(everywhere, s).world for s in everywhere.settings] == [test_world, "default"]
     out = sweep.run_sweep(parsed, tmp_path / "sweep", workers=1)
     manifest = json.loads((out / "sweep.json").read_text())
     assert [entry["world"] for entry in manifest["settings"]] == ["default", test_world]
