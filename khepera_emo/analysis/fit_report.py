@@ -97,15 +97,21 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     return text
 
 
+def error_table(feasible: pd.DataFrame) -> pd.DataFrame:
+    """Each candidate's |error| over the paper's CI (`errors`) per statistic, a row per candidate, indexed as
+    `feasible`."""
+    rows = [errors({s: row[f"ours:{s}"] for s in STATISTICS}) for _, row in feasible.iterrows()]
+    return pd.DataFrame(rows, index=feasible.index, columns=list(STATISTICS)).abs()
+
+
 def reach(feasible: pd.DataFrame) -> dict[str, tuple[float, int]]:
     """Per statistic, the nearest any of these (feasible, finished) candidates came to the paper's value: the
     smallest |error| over the paper's CI (`errors`), and which candidate came that near."""
-    each = [errors({s: row[f"ours:{s}"] for s in STATISTICS}) for _, row in feasible.iterrows()]
+    error = error_table(feasible)
     nearest = {}
     for statistic in STATISTICS:
-        distances = [abs(error[statistic]) for error in each]
-        k = int(np.argmin(distances))
-        nearest[statistic] = (float(distances[k]), int(feasible.candidate.iloc[k]))
+        k = error[statistic].idxmin()
+        nearest[statistic] = (float(error.loc[k, statistic]), int(feasible.loc[k, "candidate"]))
     return nearest
 
 
@@ -221,14 +227,13 @@ def trade_off(feasible: pd.DataFrame, first: str, second: str) -> dict[str, floa
         f"{first}_candidate": the candidate nearest on `first`, f"{first}": its |error| there and f"{first}_other":
         its |error| on `second` (both in the paper's CIs), and the same three for `second`}.
     """
-    error = pd.DataFrame([errors({s: row[f"ours:{s}"] for s in STATISTICS}) for _, row in feasible.iterrows()])
-    error.index = feasible.index
+    error = error_table(feasible)
     r = feasible[f"ours:{first}"].corr(feasible[f"ours:{second}"]) if len(feasible) >= 3 else float("nan")
     out: dict[str, float | int] = {"r": float(r)}
     for name, other in ((first, second), (second, first)):
-        k = error[name].abs().idxmin()
+        k = error[name].idxmin()
         out[f"{name}_candidate"] = int(feasible.loc[k, "candidate"])
-        out[name], out[f"{name}_other"] = float(abs(error.loc[k, name])), float(abs(error.loc[k, other]))
+        out[name], out[f"{name}_other"] = float(error.loc[k, name]), float(error.loc[k, other])
     return out
 
 
