@@ -11,6 +11,7 @@ import pytest
 from khepera_emo.analysis import fit_report
 from khepera_emo.runs import fit
 from khepera_emo.runs import paper_table as the_paper
+from khepera_emo.runs.periods import default_period
 
 TINY = fit.FitSettings(
     constants=("behaviour.wall_speed", "world.c_motor"),
@@ -365,6 +366,24 @@ def test_the_report_says_whether_the_food_or_the_forager_holds_energy_back():
     assert "follows the oracle's as 0.380 + 0.20 × the oracle's (r = +1.00)" in line
     assert "would need an oracle at 1.25, more than a full battery" in line
     assert fit_report.follow_line(fed) == ""  # two worlds draw no line
+
+
+def test_the_report_says_how_often_the_learner_starves_beside_the_oracle_and_random():
+    period = default_period(TINY.steps)  # the learner's deaths are per robot per period
+    worlds = pd.DataFrame(
+        {
+            "ours:deaths": [9.0 * period / 100_000, 10.0 * period / 100_000],
+            "oracle_deaths_per_100k": [0.0, 2.0],
+            "random_deaths_per_100k": [8.0, 12.0],
+        }
+    )
+    line = fit_report.starvation_line(worlds, TINY)
+    assert "the learner 9.0–10.0 over its last half, random 8.0–12.0 and the oracle 0.0–2.0" in line
+    assert "about as often as random (0.95× its deaths" in line
+    fewer = worlds.assign(**{"ours:deaths": worlds["ours:deaths"] / 4})
+    assert "less often than random (0.24× its deaths" in fit_report.starvation_line(fewer, TINY)
+    assert fit_report.starvation_line(worlds.drop(columns="ours:deaths"), TINY) == ""  # an older study
+    assert fit_report.starvation_line(worlds.assign(oracle_deaths_per_100k=float("nan")), TINY) == ""
 
 
 def test_the_report_says_whether_two_statistics_out_of_reach_pull_against_each_other():

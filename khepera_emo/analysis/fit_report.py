@@ -2,9 +2,9 @@
 
 fit.md sets the best feasible candidates' constants and five statistics beside the paper's emotional row, and says
 in sentences what the issue asks of a fit: on which statistics the best lands within `fit.WITHIN_CIS` of the paper's
-CIs and how near any candidate came on the others (`reach_line`); whether the food or the forager holds energy back
-(`supply_line`); whether two missed statistics pull against each other (`trade_off_line`); and whether the best fits
-agree on their constants (`agreement_line`).
+CIs and how near any candidate came on the others (`reach_line`); whether the food or the forager holds energy back,
+and how often the learner starves beside the oracle and random (`supply_line`); whether two missed statistics pull
+against each other (`trade_off_line`); and whether the best fits agree on their constants (`agreement_line`).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from khepera_emo.runs.fit import (
     open_study,
     scales,
 )
-from khepera_emo.runs.periods import STATISTICS
+from khepera_emo.runs.periods import STATISTICS, default_period
 from khepera_emo.worlds import free_constant
 
 
@@ -166,7 +166,36 @@ def supply_line(feasible: pd.DataFrame, settings: FitSettings) -> str:
         text += ": none of them feeds even the oracle that well, so there the food budget caps energy."
     else:
         text += ": in the others the food budget caps energy below the paper's."
-    return text + follow_line(rows)
+    return text + follow_line(rows) + starvation_line(rows, settings)
+
+
+def starvation_line(rows: pd.DataFrame, settings: FitSettings) -> str:
+    """How often the fitted controller starves beside its food budget's coordinators, as a clause of `supply_line`:
+    deaths per robot per 100,000 steps, the learner's over its last half, the oracle's and random's over their
+    budget runs. Those start from a full battery, which undercounts their deaths against a steady state, so a learner
+    that dies as often as random there starves at most as often as random does. Empty where no candidate carries
+    the coordinators' deaths (a study from before the budget kept them)."""
+    needed = ["oracle_deaths_per_100k", "random_deaths_per_100k", "ours:deaths"]
+    if not set(needed) <= set(rows.columns):
+        return ""
+    rows = rows.dropna(subset=needed)
+    if not len(rows):
+        return ""
+    ours = rows["ours:deaths"] / default_period(settings.steps) * 100_000  # deaths per period → per 100,000 steps
+
+    def span(values: pd.Series) -> str:
+        return f"{values.min():.1f}–{values.max():.1f}"
+
+    ratio = ours.mean() / rows.random_deaths_per_100k.mean() if rows.random_deaths_per_100k.mean() > 0 else np.inf
+    if ratio >= 0.75:
+        verdict = f"the learner starves about as often as random ({ratio:.2f}× its deaths, on the means)"
+    else:
+        verdict = f"the learner starves less often than random ({ratio:.2f}× its deaths, on the means)"
+    return (
+        f" Deaths per robot per 100,000 steps in the same worlds: the learner {span(ours)} over its last half, "
+        f"random {span(rows.random_deaths_per_100k)} and the oracle {span(rows.oracle_deaths_per_100k)} over "
+        f"their budget runs (which start from a full battery, so undercount): {verdict}."
+    )
 
 
 def follow_line(rows: pd.DataFrame) -> str:

@@ -484,6 +484,8 @@ def best_fits(study: Any, count: int = 5) -> pd.DataFrame:
                 "three_lamps_over": margins.get("three_lamps_over", np.nan),
                 "oracle_energy": margins.get("oracle_energy", np.nan),
                 "random_energy": margins.get("random_energy", np.nan),
+                "oracle_deaths_per_100k": margins.get("oracle_deaths_per_100k", np.nan),
+                "random_deaths_per_100k": margins.get("random_deaths_per_100k", np.nan),
             }
         )
     table = pd.DataFrame(rows)
