@@ -382,6 +382,8 @@ def test_the_report_says_how_often_the_learner_starves_beside_the_oracle_and_ran
     assert "about as often as random (0.95× its deaths" in line
     fewer = worlds.assign(**{"ours:deaths": worlds["ours:deaths"] / 4})
     assert "less often than random (0.24× its deaths" in fit_report.starvation_line(fewer, TINY)
+    immortal = worlds.assign(random_deaths_per_100k=0.0)
+    assert "random did not starve in its budget runs" in fit_report.starvation_line(immortal, TINY)
     assert fit_report.starvation_line(worlds.drop(columns="ours:deaths"), TINY) == ""  # an older study
     assert fit_report.starvation_line(worlds.assign(oracle_deaths_per_100k=float("nan")), TINY) == ""
 

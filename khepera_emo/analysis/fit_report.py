@@ -30,6 +30,11 @@ from khepera_emo.runs.fit import (
 from khepera_emo.runs.periods import STATISTICS, default_period
 from khepera_emo.worlds import free_constant
 
+# A learner whose deaths are at least this share of random's (on the means over the feasible worlds) starves "about as
+# often as random". A quarter, and not a test: the budget runs start full and undercount random's deaths by an amount
+# not measured here, so a finer call would claim more than they show.
+AS_OFTEN_AS_RANDOM = 0.75
+
 
 def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     """Writes fit.md (the best feasible candidates: their constants and five statistics beside the paper's) and fit.csv
@@ -186,11 +191,13 @@ def starvation_line(rows: pd.DataFrame, settings: FitSettings) -> str:
     def span(values: pd.Series) -> str:
         return f"{values.min():.1f}–{values.max():.1f}"
 
-    ratio = ours.mean() / rows.random_deaths_per_100k.mean() if rows.random_deaths_per_100k.mean() > 0 else np.inf
-    if ratio >= 0.75:
-        verdict = f"the learner starves about as often as random ({ratio:.2f}× its deaths, on the means)"
+    random_mean = rows.random_deaths_per_100k.mean()
+    if random_mean <= 0:
+        verdict = "random did not starve in its budget runs, so they say nothing of how well the learner forages"
     else:
-        verdict = f"the learner starves less often than random ({ratio:.2f}× its deaths, on the means)"
+        ratio = ours.mean() / random_mean
+        how = "about as often as" if ratio >= AS_OFTEN_AS_RANDOM else "less often than"
+        verdict = f"the learner starves {how} random ({ratio:.2f}× its deaths, on the means)"
     return (
         f" Deaths per robot per 100,000 steps in the same worlds: the learner {span(ours)} over its last half, "
         f"random {span(rows.random_deaths_per_100k)} and the oracle {span(rows.oracle_deaths_per_100k)} over "
