@@ -102,6 +102,11 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     return text
 
 
+def span(values: pd.Series, digits: int) -> str:
+    """The range of some values as "min–max", each with `digits` decimals (a range in fit.md's sentences)."""
+    return f"{values.min():.{digits}f}–{values.max():.{digits}f}"
+
+
 def error_table(feasible: pd.DataFrame) -> pd.DataFrame:
     """Each candidate's |error| over the paper's CI (`errors`) per statistic, a row per candidate, indexed as
     `feasible`."""
@@ -156,14 +161,11 @@ def supply_line(feasible: pd.DataFrame, settings: FitSettings) -> str:
     paper = PAPER_ROW["energy"][0]
     allowed = int((rows.oracle_energy >= paper).sum())
 
-    def span(column: str) -> str:
-        return f"{rows[column].min():.2f}–{rows[column].max():.2f}"
-
     text = (
         f"Energy beside the food budget's coordinators in the same {len(rows)} feasible worlds (each "
         f"{settings.budget_robots} robots × {settings.budget_steps:,} steps from a full battery): the fitted "
-        f"controller kept {span('ours:energy')}, the privileged oracle {span('oracle_energy')}, random "
-        f"{span('random_energy')}. The oracle keeps at least the paper's {paper:g} in {allowed} of them"
+        f"controller kept {span(rows['ours:energy'], 2)}, the privileged oracle {span(rows.oracle_energy, 2)}, random "
+        f"{span(rows.random_energy, 2)}. The oracle keeps at least the paper's {paper:g} in {allowed} of them"
     )
     if allowed == len(rows):
         text += ": in each, the food allows the paper's energy, and what falls short is the learner's foraging."
@@ -188,9 +190,6 @@ def starvation_line(rows: pd.DataFrame, settings: FitSettings) -> str:
         return ""
     ours = rows["ours:deaths"] / default_period(settings.steps) * 100_000  # deaths per period → per 100,000 steps
 
-    def span(values: pd.Series) -> str:
-        return f"{values.min():.1f}–{values.max():.1f}"
-
     random_mean = rows.random_deaths_per_100k.mean()
     if random_mean <= 0:
         verdict = "random did not starve in its budget runs, so they say nothing of how well the learner forages"
@@ -199,8 +198,8 @@ def starvation_line(rows: pd.DataFrame, settings: FitSettings) -> str:
         how = "about as often as" if ratio >= AS_OFTEN_AS_RANDOM else "less often than"
         verdict = f"the learner starves {how} random ({ratio:.2f}× its deaths, on the means)"
     return (
-        f" Deaths per robot per 100,000 steps in the same worlds: the learner {span(ours)} over its last half, "
-        f"random {span(rows.random_deaths_per_100k)} and the oracle {span(rows.oracle_deaths_per_100k)} over "
+        f" Deaths per robot per 100,000 steps in the same worlds: the learner {span(ours, 1)} over its last half, "
+        f"random {span(rows.random_deaths_per_100k, 1)} and the oracle {span(rows.oracle_deaths_per_100k, 1)} over "
         f"their budget runs (which start from a full battery, so undercount): {verdict}."
     )
 
