@@ -466,7 +466,9 @@ def fit(
         False, "--report", help="only write fit.md (the best feasible candidates), and predictions.md once they ran"
     ),
     predictions: int = typer.Option(
-        None, help="only write predictions.toml: a sweep of the paper's five controllers in this many best fits"
+        None,
+        help="only write predictions.toml: a sweep of the paper's five controllers and the two random "
+        "choosers in this many best fits",
     ),
 ) -> None:
     """Fits the free constants (docs/departures.md, item 22) to the paper's emotional row of Table 4 with Optuna;

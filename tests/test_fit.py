@@ -197,7 +197,7 @@ def test_the_best_fits_predictions_run_the_papers_five_rows_in_each_fit_on_new_r
     numbers = {t.number for t in study.trials if t.state.is_finished()}
     monkeypatch.setattr(fit, "best_fits", lambda s, count: _best(s, numbers).head(count))
     parsed = sweep.load_sweep(fit.write_predictions_sweep(tmp_path, count=2))
-    assert parsed.experiment.controllers == tuple(the_paper.PAPER_TABLE4)
+    assert parsed.experiment.controllers == (*the_paper.PAPER_TABLE4, "random", "random-interval")
     assert (parsed.experiment.trials, parsed.experiment.steps) == (TINY.trials, TINY.steps)
     assert parsed.experiment.seed == TINY.seed + 1  # robots the fit never ran
     names = [s.name for s in parsed.settings]
@@ -216,6 +216,38 @@ def test_the_best_fits_predictions_run_the_papers_five_rows_in_each_fit_on_new_r
     assert not table[table.controller == "emotional"].held_out.any() and table.held_out.sum() == 20
     assert "today's world" in text and "emotional (fitted)" in text and "Do the fits agree" in text
     assert "The fit for the full run: candidate-" in text
+    starving = pd.read_csv(tmp_path / "starvation.csv")  # every learner beside the random chooser at its triggers
+    assert len(starving) == 3 * 5 and set(starving.random) == {"random", "random-interval"}
+    assert "The fourth hypothesis" in text
+
+
+def test_the_predictions_set_each_learners_deaths_beside_the_random_chooser_at_its_triggers():
+    from khepera_emo.analysis import predictions
+
+    def table(emotional: float, nonemotional: float, random: float, interval: float) -> pd.DataFrame:
+        deaths = {"emotional": emotional, "nonemotional": nonemotional, "random": random, "random-interval": interval}
+        return pd.DataFrame({"controller": list(deaths), "deaths": list(deaths.values()), "deaths_ci": 0.2})
+
+    # Deaths per period of 20,000 steps: 2 a period is 10 per 100,000 steps.
+    tables = [table(1.8, 1.0, 2.0, 2.0), table(0.4, 1.0, 2.0, 4.0)]
+    starving = predictions.starvation(tables, ["candidate-0001", "today's world"], period=20_000)
+    assert starving.random.tolist() == ["random", "random-interval", "random", "random-interval"]
+    assert starving.deaths_per_100k.tolist() == pytest.approx([9.0, 5.0, 2.0, 5.0])
+    assert starving.ratio.tolist() == pytest.approx([0.9, 0.5, 0.2, 0.25])
+    lines = "\n".join(predictions.starvation_lines(starving, ["candidate-0001"]))
+    assert (
+        "9.0 ± 1.0 (0.90×)" in lines
+        and "0.90–0.90× as often as random in the 1 fitted world(s) where random died: **supported**" in lines
+    )
+    # The verdict reads the fitted worlds only: today's world's 0.20× does not count, a fit's own 0.20× does.
+    lines = "\n".join(predictions.starvation_lines(starving, ["candidate-0001", "today's world"]))
+    assert "**not supported** in every fitted world" in lines
+    # Where random never died (a short run), the cell says so, and the hypothesis is not judged.
+    calm = predictions.starvation([table(0.0, 0.0, 0.0, 0.0)], ["candidate-0001"], period=20_000)
+    lines = "\n".join(predictions.starvation_lines(calm, ["candidate-0001"]))
+    assert "0.0 ± 1.0 (random did not die)" in lines and "so these runs cannot test it" in lines
+    # A predictions sweep without the random choosers (from before they were added) has no such section.
+    assert predictions.starvation_lines(predictions.starvation([tables[0].iloc[:2]], ["x"], 20_000), ["x"]) == []
 
 
 def test_the_spread_of_predictions_is_the_range_of_the_fits_errors_per_held_out_cell():

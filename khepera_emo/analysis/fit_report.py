@@ -30,9 +30,11 @@ from khepera_emo.runs.fit import (
 from khepera_emo.runs.periods import STATISTICS, default_period
 from khepera_emo.worlds import free_constant
 
-# A learner whose deaths are at least this share of random's (on the means over the feasible worlds) starves "about as
-# often as random". A quarter, and not a test: the budget runs start full and undercount random's deaths by an amount
-# not measured here, so a finer call would claim more than they show.
+# A learner whose deaths are at least this share of random's starves "about as often as random": on the means over
+# the feasible worlds here, and in each fitted world in predictions.md (the fourth hypothesis of
+# results/world-fit/README.md). A quarter off, and not a test: the budget runs start full and undercount random's
+# deaths by an amount not measured, so a finer call would claim more than they show; the predictions' runs, at steady
+# state, give the CIs beside it.
 AS_OFTEN_AS_RANDOM = 0.75
 
 

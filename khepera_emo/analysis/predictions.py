@@ -1,8 +1,9 @@
 """The best fits' predictions (issue 36): Table 4 in each of a fit's best worlds, on robots the fit never ran.
 
-`fit.predictions_sweep_text` writes the sweep (the paper's five controllers in each best fit's world and in the fit's
-base alone, today's world); this module reads it back as Table 4 each way (`worlds_compared.compare`, the emotional
-row the fitted one) and asks whether fits that score alike on the fitted row predict alike on the four others.
+`fit.predictions_sweep_text` writes the sweep (the paper's five controllers and the two random choosers in each best
+fit's world and in the fit's base alone, today's world); this module reads it back as Table 4 each way
+(`worlds_compared.compare`, the emotional row the fitted one), asks whether fits that score alike on the fitted row
+predict alike on the four others, and sets each learner's deaths beside its random chooser's (`starvation`).
 """
 
 from __future__ import annotations
@@ -13,13 +14,20 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from khepera_emo.analysis.fit_report import AS_OFTEN_AS_RANDOM
 from khepera_emo.analysis.report import closed_by_all, table4
 from khepera_emo.analysis.worlds_compared import compare, markdown
+from khepera_emo.controllers import CONTROLLERS
+from khepera_emo.runs import results
 from khepera_emo.runs.periods import LABELS
 
+# Each trigger's random chooser: the baseline a learner at those triggers is judged against (controllers.py).
+RANDOM_AT = {"event": "random", "interval": "random-interval"}
 
-def sweep_tables(directory: str | pathlib.Path) -> tuple[list[pd.DataFrame], list[str]]:
-    """Each started setting's Table 4 (`report.table4`, over the periods all its trials have closed) and name."""
+
+def sweep_tables(directory: str | pathlib.Path) -> tuple[list[pd.DataFrame], list[str], int]:
+    """Each started setting's Table 4 (`report.table4`, over the periods all its trials have closed) and name, and the
+    sweep's period (steps)."""
     from khepera_emo.runs import sweep as sweep_lib
     from khepera_emo.runs.experiment import load_periods
 
@@ -34,7 +42,83 @@ def sweep_tables(directory: str | pathlib.Path) -> tuple[list[pd.DataFrame], lis
             continue  # not started
         tables.append(table4(closed_by_all(run, periods)[0]))
         labels.append(setting.name)
-    return tables, labels
+    return tables, labels, sweep.experiment.period
+
+
+def starvation(tables: Sequence[pd.DataFrame], labels: Sequence[str], period: int) -> pd.DataFrame:
+    """Per world and learner with a random chooser at its triggers in the same run: both one's deaths per robot per
+    100,000 steps (over the last half, with the 95 % CI) and the learner's as a share of random's. Empty for runs
+    without the random choosers (a predictions sweep from before they were added)."""
+    rows = []
+    for table, label in zip(tables, labels, strict=True):
+        by = table.set_index("controller")
+        per_100k = by.deaths * 100_000 / period  # deaths per period → per 100,000 steps
+        ci_100k = by.deaths_ci * 100_000 / period
+        for controller in by.index:
+            spec = CONTROLLERS[controller]
+            chooser = RANDOM_AT[spec.triggering]
+            if not spec.learning or chooser not in by.index:
+                continue
+            rows.append(
+                {
+                    "world": label,
+                    "controller": controller,
+                    "deaths_per_100k": per_100k[controller],
+                    "deaths_per_100k_ci": ci_100k[controller],
+                    "random": chooser,
+                    "random_deaths_per_100k": per_100k[chooser],
+                    "random_deaths_per_100k_ci": ci_100k[chooser],
+                    "ratio": per_100k[controller] / per_100k[chooser] if per_100k[chooser] > 0 else np.nan,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def starvation_lines(table: pd.DataFrame, fits: Sequence[str]) -> list[str]:
+    """predictions.md's test of results/world-fit/README.md's fourth hypothesis: in the fitted worlds the emotional
+    controller starves about as often as random does at its triggers (at least `AS_OFTEN_AS_RANDOM` of random's
+    deaths), which would hold its energy below the paper's whatever the world. A table of every learner's deaths
+    beside its random chooser's, and the verdict on the emotional controller's."""
+    if not len(table):
+        return []
+    lines = [
+        "Deaths per robot per 100,000 steps (last half, ± 95 % CI), and in parentheses each learner's as a share of "
+        "the random chooser's at its triggers (`random` at emotion events, `random-interval` every 35 steps):",
+        "",
+        "| world | " + " | ".join(dict.fromkeys(table.controller)) + " | random | random-interval |",
+        "|---" * (3 + table.controller.nunique()) + "|",
+    ]
+    for world, rows in table.groupby("world", sort=False):
+        cells = [
+            f"{r.deaths_per_100k:.1f} ± {r.deaths_per_100k_ci:.1f} "
+            + ("(random did not die)" if np.isnan(r.ratio) else f"({r.ratio:.2f}×)")
+            for r in rows.itertuples()
+        ]
+        for chooser in RANDOM_AT.values():
+            of = rows[rows.random == chooser]
+            cells.append(
+                f"{of.random_deaths_per_100k.iloc[0]:.1f} ± {of.random_deaths_per_100k_ci.iloc[0]:.1f}"
+                if len(of)
+                else ""
+            )
+        lines.append(f"| {world} | " + " | ".join(cells) + " |")
+    hypothesis = (
+        "The fourth hypothesis (results/world-fit/README.md: the learner starves about as often as random, at least "
+        f"{AS_OFTEN_AS_RANDOM:g} of its deaths)"
+    )
+    emotional = table[(table.controller == "emotional") & table.world.isin(fits)]
+    judged = emotional.dropna(subset=["ratio"])
+    if len(judged):
+        held = bool((judged.ratio >= AS_OFTEN_AS_RANDOM).all())
+        lines += [
+            "",
+            f"{hypothesis}: the emotional controller dies {judged.ratio.min():.2f}–{judged.ratio.max():.2f}× as often "
+            f"as random in the {len(judged)} fitted world(s) where random died: "
+            + ("**supported**." if held else "**not supported** in every fitted world."),
+        ]
+    elif len(emotional):
+        lines += ["", f"{hypothesis}: random did not die in any fitted world, so these runs cannot test it."]
+    return lines
 
 
 def prediction_spread(comparison: pd.DataFrame, labels: Sequence[str]) -> pd.DataFrame:
@@ -75,12 +159,12 @@ def write_predictions(fit_dir: str | pathlib.Path) -> str:
             f"{str(directory)!r}: no predictions there: "
             f"khepera-emo sweep {fit_dir / PREDICTIONS_FILE} --out {directory}"
         )
-    tables, labels = sweep_tables(directory)
+    tables, labels, period = sweep_tables(directory)
     if not tables:
         raise ValueError(f"{str(directory)!r}: no setting of the predictions has started")
     labels = ["today's world" if label == "baseline" else label for label in labels]
     comparison = compare(tables, labels, fitted=("emotional",))
-    comparison.to_csv(fit_dir / "predictions.csv", index=False)
+    results.write_atomic(fit_dir / "predictions.csv", comparison.to_csv(index=False).encode())
     fits = [label for label in labels if label != "today's world"]
     lines = [
         f"# The best fits' predictions: Table 4 in {len(fits)} fitted world(s) and today's, "
@@ -104,6 +188,10 @@ def write_predictions(fit_dir: str | pathlib.Path) -> str:
             f"The fit for the full run: {chosen}, whose emotional row on these new robots lies nearest the paper's "
             f"({rms:.1f} of its CIs, RMS). Only the fitted row chooses; the held-out rows stay held out.",
         ]
+    starving = starvation(tables, labels, period)
+    if len(starving):
+        starving.to_csv(fit_dir / "starvation.csv", index=False)
+        lines += ["", *starvation_lines(starving, fits)]
     text = "\n".join(lines)
-    (fit_dir / "predictions.md").write_text(text + "\n")
+    results.write_atomic(fit_dir / "predictions.md", (text + "\n").encode())
     return text

@@ -49,7 +49,9 @@ STUDY_NAME = "paper-fit"
 SETTINGS_FILE = "fit.json"
 PREDICTIONS_FILE = "predictions.toml"  # the sweep of the best fits' predictions (`predictions_sweep_text`)
 PREDICTIONS_DIR = "predictions"  # where that sweep runs, beside the study
-PREDICTED_CONTROLLERS = tuple(PAPER_TABLE4)  # the paper's five controllers, the rows of its Table 4
+# The paper's five controllers (the rows of its Table 4), and a random chooser at each of their triggers: the baseline
+# each learner's deaths are judged against at steady state (the fourth hypothesis of results/world-fit/README.md).
+PREDICTED_CONTROLLERS = (*PAPER_TABLE4, "random", "random-interval")
 STUDY_TRIALS, STUDY_STEPS = 6, 1_000_000  # issue 36's least scale of a candidate (a smaller fit is a trial one)
 WITHIN_CIS = 2.0  # the issue's test of the fit: each statistic within twice the paper's 95 % CI (or floor)
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
@@ -513,9 +515,10 @@ def fitted_world(directory: str | os.PathLike, candidate: int | None = None) -> 
 
 
 def predictions_sweep_text(directory: str | os.PathLike, count: int = 3) -> str:
-    """The sweep file of the best fits' predictions: the paper's five controllers in each of the `count` best feasible
-    candidates' worlds (settings `candidate-NNNN`) and in the fit's base alone (the sweep's baseline: today's world),
-    at the fit's scale (trials × steps, the default learner) on the next seed, robots the fit never ran.
+    """The sweep file of the best fits' predictions: the paper's five controllers and the two random choosers
+    (`PREDICTED_CONTROLLERS`) in each of the `count` best feasible candidates' worlds (settings `candidate-NNNN`) and in
+    the fit's base alone (the sweep's baseline: today's world), at the fit's scale (trials × steps, the default
+    learner) on the next seed, robots the fit never ran.
 
     The emotional row is then measured again on new robots (a best fit is partly chosen for its robots' luck), and
     the four rows the fit did not see are each fit's predictions: do fits that score alike predict alike?
@@ -536,7 +539,8 @@ def predictions_sweep_text(directory: str | os.PathLike, count: int = 3) -> str:
     ]
     comment = (
         "The best fits' predictions (khepera_emo/runs/fit.py, predictions_sweep_text): the paper's five controllers "
-        f"in each fit's world, at the fit's scale on robots it never ran (seed {settings.seed + 1})."
+        "and the two random choosers in each fit's world, at the fit's scale on robots it never ran "
+        f"(seed {settings.seed + 1})."
     )
     return explicit_sweep_text(
         comment,
