@@ -442,3 +442,33 @@ def test_the_report_says_whether_two_statistics_out_of_reach_pull_against_each_o
     assert "the nearest on collisions_pct (candidate 0, 3.0 CIs off) is 8.0 CIs off on energy" in line
     # One statistic out of reach has no pair: no line.
     assert fit_report.trade_off_line(feasible.assign(**{"ours:collisions_pct": paper["collisions_pct"]})) == ""
+
+
+def test_the_report_says_which_constant_moves_a_missed_statistic_and_whether_its_range_reaches_the_paper():
+    from khepera_emo.worlds import free_constant
+
+    paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
+    scale = fit.scales()
+    wall, motor = free_constant("behaviour.wall_speed"), free_constant("world.c_motor")
+    rows = []
+    for n, unit in enumerate([0.0, 0.25, 0.5]):
+        row = {"candidate": n, **{f"ours:{s}": paper[s] for s in paper}}
+        row["behaviour.wall_speed"], row["world.c_motor"] = wall.value(unit), motor.value([0.3, 0.9, 0.1][n])
+        # Collisions fall 2 CIs per quarter of wall_speed's range from 10 CIs off; emotion rises 1 CI per quarter.
+        row["ours:collisions_pct"] = paper["collisions_pct"] + (10 - 8 * unit) * scale["collisions_pct"]
+        row["ours:emotion"] = paper["emotion"] + 4 * unit * scale["emotion"]
+        rows.append(row)
+    feasible = pd.DataFrame(rows)
+    found = fit_report.lever(feasible, "collisions_pct", TINY.constants)
+    # Within 2 CIs at 10 − 8u = 2, so u = 1: the range's high end, where emotion's line is 4 CIs off.
+    assert found["key"] == "behaviour.wall_speed" and found["r"] == pytest.approx(-1.0)
+    assert found["unit"] == pytest.approx(1.0) and found["value"] == pytest.approx(wall.high)
+    assert found["others"]["emotion"] == pytest.approx(4.0) and found["others"]["energy"] == pytest.approx(0.0)
+    line = fit_report.lever_line(feasible, TINY.constants)
+    assert "collisions_pct follows behaviour.wall_speed most (r = -1.00)" in line
+    assert f"within 2 CIs at {wall.high:.3g}, within the range" in line and "emotion +4.0" in line
+    # From 14 CIs off, the line needs u = 1.5: beyond the range, at a value the fit does not allow.
+    farther = feasible.assign(**{"ours:collisions_pct": feasible["ours:collisions_pct"] + 4 * scale["collisions_pct"]})
+    assert fit_report.lever(farther, "collisions_pct", TINY.constants)["unit"] == pytest.approx(1.5)
+    assert "beyond the range" in fit_report.lever_line(farther, TINY.constants)
+    assert fit_report.lever_line(feasible.head(2), TINY.constants) == ""  # too few candidates for a line

@@ -4,13 +4,16 @@ fit.md sets the best feasible candidates' constants and five statistics beside t
 in sentences what the issue asks of a fit: on which statistics the best lands within `fit.WITHIN_CIS` of the paper's
 CIs and how near any candidate came on the others (`reach_line`); whether the food or the forager holds energy back,
 and how often the learner starves beside the oracle and random (`supply_line`); whether two missed statistics pull
-against each other (`trade_off_line`); and whether the best fits agree on their constants (`agreement_line`).
+against each other (`trade_off_line`); which constant moves each missed statistic most, and whether its range
+allows the paper's value (`lever_line`); and whether the best fits agree on their constants (`agreement_line`).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -97,6 +100,9 @@ def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
         trade_off = trade_off_line(feasible)
         if trade_off:
             lines += ["", trade_off]
+        levers = lever_line(feasible, settings.constants)
+        if levers:
+            lines += ["", levers]
     if len(best) > 1:
         lines += ["", agreement_line(best, settings.constants)]
     text = "\n".join(lines) + "\n"
@@ -298,3 +304,70 @@ def trade_off_line(feasible: pd.DataFrame) -> str:
     if not parts:
         return ""
     return "Out of reach together? " + ". ".join(parts) + "."
+
+
+def unit_to_value(key: str, unit: float) -> float:
+    """`FreeConstant.value` continued past the range's ends (a line's extrapolation, not a value the fit allows)."""
+    constant = free_constant(key)
+    if constant.log:
+        return math.exp(math.log(constant.low) + unit * (math.log(constant.high) - math.log(constant.low)))
+    return constant.low + unit * (constant.high - constant.low)
+
+
+def lever(feasible: pd.DataFrame, statistic: str, constants: tuple[str, ...]) -> dict[str, Any]:
+    """The fitted constant a statistic follows most over the feasible candidates, and where a line through them
+    brings the statistic within `WITHIN_CIS` of the paper's value (from the side the candidates lie on).
+
+    Each constant is taken on its sampling scale (`FreeConstant.unit`: 0 its low end, 1 its high end, log where it
+    is sampled so), and the line is least squares. A line says what one constant would do with the others as the
+    candidates had them; it is a hypothesis for the next run, not a prediction.
+
+    Returns:
+        {"key": the constant, "r": Pearson's r, "unit": where the line comes within reach (outside [0, 1]: beyond
+        the range; nan where the line is flat), "value": that place in the constant's units, and "others": each other
+        statistic's error over the paper's CI that its own line on the same constant gives there}.
+    """
+    units = {key: feasible[key].map(lambda v, key=key: free_constant(key).unit(float(v))) for key in constants}
+    ours = feasible[f"ours:{statistic}"]
+    r = {key: u.corr(ours) for key, u in units.items() if u.nunique() > 1}
+    key = max(r, key=lambda k: abs(r[k]))
+    slope, intercept = np.polyfit(units[key], ours, 1)
+    paper, side = PAPER_ROW[statistic][0], np.sign(ours.mean() - PAPER_ROW[statistic][0])
+    unit = (paper + side * WITHIN_CIS * scales()[statistic] - intercept) / slope if slope else math.nan
+    others = {}
+    if math.isfinite(unit):
+        at = {s: float(np.polyval(np.polyfit(units[key], feasible[f"ours:{s}"], 1), unit)) for s in STATISTICS}
+        others = {s: error for s, error in errors(at).items() if s != statistic}
+    return {"key": key, "r": float(r[key]), "unit": float(unit), "value": unit_to_value(key, unit), "others": others}
+
+
+def lever_line(feasible: pd.DataFrame, constants: tuple[str, ...]) -> str:
+    """For each statistic no feasible candidate brings within `WITHIN_CIS` (`reach`), the constant that moves it
+    most and what the line along it says (`lever`), as a sentence of fit.md: within the constant's range, the fit
+    could go there and the other statistics' lines say what it would cost; beyond it, no allowed value of that
+    constant reaches the paper's. Empty below 3 feasible candidates or where every statistic is within reach."""
+    if len(feasible) < 3:
+        return ""
+    nearest = reach(feasible)
+    parts = []
+    for statistic in (s for s in STATISTICS if nearest[s][0] > WITHIN_CIS):
+        found = lever(feasible, statistic, constants)
+        constant = free_constant(found["key"])
+        text = f"{statistic} follows {found['key']} most (r = {found['r']:+.2f})"
+        if not math.isfinite(found["unit"]):
+            parts.append(text + ", and not along a line")
+            continue
+        where = "within" if -1e-9 <= found["unit"] <= 1 + 1e-9 else "beyond"  # a line's rounding at an end is in
+        costs = ", ".join(f"{other} {error:+.1f}" for other, error in found["others"].items())
+        parts.append(
+            f"{text}: its line comes within {WITHIN_CIS:g} CIs at {found['value']:.3g}, {where} the range "
+            f"({constant.low:g}–{constant.high:g}), where the other statistics' lines give, in CIs: {costs}"
+        )
+    if not parts:
+        return ""
+    return (
+        f"What would bring them within reach? Along the fitted constant each follows most over the {len(feasible)} "
+        "feasible candidates (a least-squares line on its sampling scale; a hypothesis, not a prediction): "
+        + "; ".join(parts)
+        + "."
+    )
