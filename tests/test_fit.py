@@ -246,6 +246,11 @@ def test_the_predictions_set_each_learners_deaths_beside_the_random_chooser_at_i
     calm = predictions.starvation([table(0.0, 0.0, 0.0, 0.0)], ["candidate-0001"], period=20_000)
     lines = "\n".join(predictions.starvation_lines(calm, ["candidate-0001"]))
     assert "0.0 ± 1.0 (random did not die)" in lines and "so these runs cannot test it" in lines
+    # A world without one of the learners leaves that learner's cell empty instead of shifting the others (and its
+    # random chooser's, since no learner there is judged against it).
+    fewer = predictions.starvation([tables[0], tables[1].iloc[1:]], ["candidate-0001", "today's world"], 20_000)
+    row = [line for line in predictions.starvation_lines(fewer, ["candidate-0001"]) if "today's world" in line][0]
+    assert row == "| today's world |  | 5.0 ± 1.0 (0.25×) |  | 20.0 ± 1.0 |"
     # A predictions sweep without the random choosers (from before they were added) has no such section.
     assert predictions.starvation_lines(predictions.starvation([tables[0].iloc[:2]], ["x"], 20_000), ["x"]) == []
 
@@ -472,3 +477,7 @@ def test_the_report_says_which_constant_moves_a_missed_statistic_and_whether_its
     assert fit_report.lever(farther, "collisions_pct", TINY.constants)["unit"] == pytest.approx(1.5)
     assert "beyond the range" in fit_report.lever_line(farther, TINY.constants)
     assert fit_report.lever_line(feasible.head(2), TINY.constants) == ""  # too few candidates for a line
+    # Candidates that all had the same constants give no line to follow, and the sentence says so.
+    alike = feasible.assign(**{key: feasible.loc[0, key] for key in TINY.constants})
+    assert fit_report.lever(alike, "collisions_pct", TINY.constants) is None
+    assert "collisions_pct follows no fitted constant" in fit_report.lever_line(alike, TINY.constants)

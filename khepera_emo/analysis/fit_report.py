@@ -314,7 +314,7 @@ def unit_to_value(key: str, unit: float) -> float:
     return constant.low + unit * (constant.high - constant.low)
 
 
-def lever(feasible: pd.DataFrame, statistic: str, constants: tuple[str, ...]) -> dict[str, Any]:
+def lever(feasible: pd.DataFrame, statistic: str, constants: tuple[str, ...]) -> dict[str, Any] | None:
     """The fitted constant a statistic follows most over the feasible candidates, and where a line through them
     brings the statistic within `WITHIN_CIS` of the paper's value (from the side the candidates lie on).
 
@@ -325,11 +325,14 @@ def lever(feasible: pd.DataFrame, statistic: str, constants: tuple[str, ...]) ->
     Returns:
         {"key": the constant, "r": Pearson's r, "unit": where the line comes within reach (outside [0, 1]: beyond
         the range; nan where the line is flat), "value": that place in the constant's units, and "others": each other
-        statistic's error over the paper's CI that its own line on the same constant gives there}.
+        statistic's error over the paper's CI that its own line on the same constant gives there}; None where no
+        fitted constant varies over the candidates, or the statistic does not.
     """
     units = {key: feasible[key].map(lambda v, key=key: free_constant(key).unit(float(v))) for key in constants}
     ours = feasible[f"ours:{statistic}"]
-    r = {key: u.corr(ours) for key, u in units.items() if u.nunique() > 1}
+    r = {key: u.corr(ours) for key, u in units.items() if u.nunique() > 1 and ours.nunique() > 1}
+    if not r:
+        return None
     key = max(r, key=lambda k: abs(r[k]))
     slope, intercept = np.polyfit(units[key], ours, 1)
     paper, side = PAPER_ROW[statistic][0], np.sign(ours.mean() - PAPER_ROW[statistic][0])
@@ -352,6 +355,9 @@ def lever_line(feasible: pd.DataFrame, constants: tuple[str, ...]) -> str:
     parts = []
     for statistic in (s for s in STATISTICS if nearest[s][0] > WITHIN_CIS):
         found = lever(feasible, statistic, constants)
+        if found is None:
+            parts.append(f"{statistic} follows no fitted constant (over these candidates, none varies, or it does not)")
+            continue
         constant = free_constant(found["key"])
         text = f"{statistic} follows {found['key']} most (r = {found['r']:+.2f})"
         if not math.isfinite(found["unit"]):

@@ -81,19 +81,26 @@ def starvation_lines(table: pd.DataFrame, fits: Sequence[str]) -> list[str]:
     beside its random chooser's, and the verdict on the emotional controller's."""
     if not len(table):
         return []
+    learners = list(dict.fromkeys(table.controller))
     lines = [
         "Deaths per robot per 100,000 steps (last half, ± 95 % CI), and in parentheses each learner's as a share of "
         "the random chooser's at its triggers (`random` at emotion events, `random-interval` every 35 steps):",
         "",
-        "| world | " + " | ".join(dict.fromkeys(table.controller)) + " | random | random-interval |",
-        "|---" * (3 + table.controller.nunique()) + "|",
+        "| world | " + " | ".join(learners) + " | random | random-interval |",
+        "|---" * (3 + len(learners)) + "|",
     ]
     for world, rows in table.groupby("world", sort=False):
-        cells = [
-            f"{r.deaths_per_100k:.1f} ± {r.deaths_per_100k_ci:.1f} "
-            + ("(random did not die)" if np.isnan(r.ratio) else f"({r.ratio:.2f}×)")
-            for r in rows.itertuples()
-        ]
+        cells = []
+        for learner in learners:  # by the header's columns: a world without a learner leaves its cell empty
+            of = rows[rows.controller == learner]
+            if not len(of):
+                cells.append("")
+                continue
+            ratio = of.ratio.iloc[0]
+            cells.append(
+                f"{of.deaths_per_100k.iloc[0]:.1f} ± {of.deaths_per_100k_ci.iloc[0]:.1f} "
+                + ("(random did not die)" if np.isnan(ratio) else f"({ratio:.2f}×)")
+            )
         for chooser in RANDOM_AT.values():
             of = rows[rows.random == chooser]
             cells.append(
@@ -190,7 +197,7 @@ def write_predictions(fit_dir: str | pathlib.Path) -> str:
         ]
     starving = starvation(tables, labels, period)
     if len(starving):
-        starving.to_csv(fit_dir / "starvation.csv", index=False)
+        results.write_atomic(fit_dir / "starvation.csv", starving.to_csv(index=False).encode())
         lines += ["", *starvation_lines(starving, fits)]
     text = "\n".join(lines)
     results.write_atomic(fit_dir / "predictions.md", (text + "\n").encode())
