@@ -47,11 +47,15 @@ class FreeConstant:
         """The constant's value at `unit` ∈ [0, 1] of its range (0 its low end, 1 its high end)."""
         if not 0 <= unit <= 1:
             raise ValueError(f"{self.key}: unit={unit!r}: expected a share of the range in [0, 1]")
-        if self.log:
-            value = math.exp(math.log(self.low) + unit * (math.log(self.high) - math.log(self.low)))
-        else:
-            value = self.low + unit * (self.high - self.low)
+        value = self.extrapolated(unit)
         return int(round(value)) if self.integer else float(f"{value:.6g}")  # 6 digits: a readable sweep file
+
+    def extrapolated(self, unit: float) -> float:
+        """The same map as `value`, continued past the range's ends and unrounded: where a line through candidates
+        would put a constant (`fit_report.lever`), not a value the fit allows."""
+        if self.log:
+            return math.exp(math.log(self.low) + unit * (math.log(self.high) - math.log(self.low)))
+        return self.low + unit * (self.high - self.low)
 
     def unit(self, value: float) -> float:
         """Where `value` lies in the range, as a share in [0, 1] (the inverse of `value`)."""

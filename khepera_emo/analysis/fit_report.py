@@ -306,14 +306,6 @@ def trade_off_line(feasible: pd.DataFrame) -> str:
     return "Out of reach together? " + ". ".join(parts) + "."
 
 
-def unit_to_value(key: str, unit: float) -> float:
-    """`FreeConstant.value` continued past the range's ends (a line's extrapolation, not a value the fit allows)."""
-    constant = free_constant(key)
-    if constant.log:
-        return math.exp(math.log(constant.low) + unit * (math.log(constant.high) - math.log(constant.low)))
-    return constant.low + unit * (constant.high - constant.low)
-
-
 def lever(feasible: pd.DataFrame, statistic: str, constants: tuple[str, ...]) -> dict[str, Any] | None:
     """The fitted constant a statistic follows most over the feasible candidates, and where a line through them
     brings the statistic within `WITHIN_CIS` of the paper's value (from the side the candidates lie on).
@@ -341,7 +333,8 @@ def lever(feasible: pd.DataFrame, statistic: str, constants: tuple[str, ...]) ->
     if math.isfinite(unit):
         at = {s: float(np.polyval(np.polyfit(units[key], feasible[f"ours:{s}"], 1), unit)) for s in STATISTICS}
         others = {s: error for s, error in errors(at).items() if s != statistic}
-    return {"key": key, "r": float(r[key]), "unit": float(unit), "value": unit_to_value(key, unit), "others": others}
+    value = free_constant(key).extrapolated(unit)
+    return {"key": key, "r": float(r[key]), "unit": float(unit), "value": value, "others": others}
 
 
 def lever_line(feasible: pd.DataFrame, constants: tuple[str, ...]) -> str:

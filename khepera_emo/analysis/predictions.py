@@ -17,12 +17,9 @@ import pandas as pd
 from khepera_emo.analysis.fit_report import AS_OFTEN_AS_RANDOM
 from khepera_emo.analysis.report import closed_by_all, table4
 from khepera_emo.analysis.worlds_compared import compare, markdown
-from khepera_emo.controllers import CONTROLLERS
+from khepera_emo.controllers import CONTROLLERS, random_baseline
 from khepera_emo.runs import results
 from khepera_emo.runs.periods import LABELS
-
-# Each trigger's random chooser: the baseline a learner at those triggers is judged against (controllers.py).
-RANDOM_AT = {"event": "random", "interval": "random-interval"}
 
 
 def sweep_tables(directory: str | pathlib.Path) -> tuple[list[pd.DataFrame], list[str], int]:
@@ -55,9 +52,8 @@ def starvation(tables: Sequence[pd.DataFrame], labels: Sequence[str], period: in
         per_100k = by.deaths * 100_000 / period  # deaths per period → per 100,000 steps
         ci_100k = by.deaths_ci * 100_000 / period
         for controller in by.index:
-            spec = CONTROLLERS[controller]
-            chooser = RANDOM_AT[spec.triggering]
-            if not spec.learning or chooser not in by.index:
+            chooser = random_baseline(controller, list(by.index))
+            if not CONTROLLERS[controller].learning or chooser is None:
                 continue
             rows.append(
                 {
@@ -81,13 +77,13 @@ def starvation_lines(table: pd.DataFrame, fits: Sequence[str]) -> list[str]:
     beside its random chooser's, and the verdict on the emotional controller's."""
     if not len(table):
         return []
-    learners = list(dict.fromkeys(table.controller))
+    learners, choosers = list(dict.fromkeys(table.controller)), list(dict.fromkeys(table.random))
     lines = [
         "Deaths per robot per 100,000 steps (last half, ± 95 % CI), and in parentheses each learner's as a share of "
         "the random chooser's at its triggers (`random` at emotion events, `random-interval` every 35 steps):",
         "",
-        "| world | " + " | ".join(learners) + " | random | random-interval |",
-        "|---" * (3 + len(learners)) + "|",
+        "| world | " + " | ".join([*learners, *choosers]) + " |",
+        "|---" * (1 + len(learners) + len(choosers)) + "|",
     ]
     for world, rows in table.groupby("world", sort=False):
         cells = []
@@ -101,7 +97,7 @@ def starvation_lines(table: pd.DataFrame, fits: Sequence[str]) -> list[str]:
                 f"{of.deaths_per_100k.iloc[0]:.1f} ± {of.deaths_per_100k_ci.iloc[0]:.1f} "
                 + ("(random did not die)" if np.isnan(ratio) else f"({ratio:.2f}×)")
             )
-        for chooser in RANDOM_AT.values():
+        for chooser in choosers:
             of = rows[rows.random == chooser]
             cells.append(
                 f"{of.random_deaths_per_100k.iloc[0]:.1f} ± {of.random_deaths_per_100k_ci.iloc[0]:.1f}"

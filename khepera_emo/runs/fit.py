@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from khepera_emo.config import DEFAULT_LEARNER
+from khepera_emo.controllers import random_baseline
 from khepera_emo.runs import paper_table as paper
 from khepera_emo.runs import results
 from khepera_emo.runs.paper_table import PAPER_TABLE4
@@ -51,7 +52,7 @@ PREDICTIONS_FILE = "predictions.toml"  # the sweep of the best fits' predictions
 PREDICTIONS_DIR = "predictions"  # where that sweep runs, beside the study
 # The paper's five controllers (the rows of its Table 4), and a random chooser at each of their triggers: the baseline
 # each learner's deaths are judged against at steady state (the fourth hypothesis of results/world-fit/README.md).
-PREDICTED_CONTROLLERS = (*PAPER_TABLE4, "random", "random-interval")
+PREDICTED_CONTROLLERS = (*PAPER_TABLE4, *dict.fromkeys(random_baseline(name) for name in PAPER_TABLE4))
 STUDY_TRIALS, STUDY_STEPS = 6, 1_000_000  # issue 36's least scale of a candidate (a smaller fit is a trial one)
 WITHIN_CIS = 2.0  # the issue's test of the fit: each statistic within twice the paper's 95 % CI (or floor)
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
