@@ -173,11 +173,25 @@ FIT_BASE: dict[str, Any] = {"emotion.hunger_shape": "power"}
 # The named worlds: "section.field" → value over the configs' defaults. "default" is SPEC §2's rule.
 WORLDS: dict[str, dict[str, Any]] = {
     "default": {},
+    # The fit of results/world-fit/fit (issue 36), candidate 57: the best fit whose emotional row, measured again on
+    # new robots (fit/predictions.md), came nearest the paper's. Its values are
+    # fit.fitted_world("results/world-fit/fit", candidate=57), unrounded (FITTED_FROM; a test checks they agree).
+    "paper-fit": {
+        "emotion.hunger_shape": "power",
+        "world.energy_gain": 0.014502269356597569,
+        "world.recovery_steps": 38999,
+        "world.temperature_gain": 2.3782405253679024,
+        "world.restlessness_up": 0.0022260429182900925,
+        "emotion.hunger_exponent": 2.0754127082119767,
+        "behaviour.wall_speed": 0.450689441638846,
+    },
 }
 DEFAULT_WORLD = "default"
 # The rows of the paper's Table 4 each fitted world was fitted to (a world not listed was fitted to none): the report
 # that compares worlds (`analysis/worlds_compared.py`) judges a world on the other rows, the ones it did not see.
-FITTED_ROWS: dict[str, tuple[str, ...]] = {}
+FITTED_ROWS: dict[str, tuple[str, ...]] = {"paper-fit": ("emotional",)}
+# Where each fitted world came from: its fit's directory and candidate (`fit.fitted_world` gives its values).
+FITTED_FROM: dict[str, tuple[str, int]] = {"paper-fit": ("results/world-fit/fit", 57)}
 
 
 def check_world(name: Any) -> str:

@@ -1,11 +1,12 @@
 """Named worlds (`--world`, `worlds.WORLDS`): chosen everywhere a world is, recorded in the manifest, changing nothing
-unless chosen, and a run in one reproducible and resumable bit for bit. A world made for the test stands in for a
-fitted one (`paper-fit` is added when the fit has found it)."""
+unless chosen, and a run in one reproducible and resumable bit for bit. Every fitted world of the product (`paper-fit`)
+is tested so, and a world made for the test stands in for one where the door's test needs no real fit."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import pathlib
 
 import pandas as pd
 import pytest
@@ -203,3 +204,14 @@ world = "{test_world}"
     assert run_configs(fitted)[0]["world"].c_motor == 2e-4
     reread, _ = sweep.read_sweep_dir(out)  # as a resume reads it
     assert [sweep.setting_config(reread, s).world for s in reread.settings] == ["default", test_world]
+
+
+def test_every_fitted_world_holds_the_values_of_the_fit_it_names():
+    # worlds.py holds a fitted world's values by hand, so that a run needs neither Optuna nor the study to read them;
+    # they must be those of the fit and candidate that FITTED_FROM names (results/world-fit/fit is committed).
+    from khepera_emo.runs import fit
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    assert set(worlds.FITTED_FROM) == set(worlds.FITTED_ROWS)
+    for world, (directory, candidate) in worlds.FITTED_FROM.items():
+        assert worlds.WORLDS[world] == fit.fitted_world(root / directory, candidate=candidate), world
