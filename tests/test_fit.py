@@ -241,7 +241,7 @@ def test_the_predictions_set_each_learners_deaths_beside_the_random_chooser_at_i
     )
     # The verdict reads the fitted worlds only: today's world's 0.20× does not count, a fit's own 0.20× does.
     lines = "\n".join(predictions.starvation_lines(starving, ["candidate-0001", "today's world"]))
-    assert "**not supported** in every fitted world" in lines
+    assert "**not supported**: it holds in 1 of 2, and fails in today's world (0.200×)." in lines
     # Where random never died (a short run), the cell says so, and the hypothesis is not judged.
     calm = predictions.starvation([table(0.0, 0.0, 0.0, 0.0)], ["candidate-0001"], period=20_000)
     lines = "\n".join(predictions.starvation_lines(calm, ["candidate-0001"]))

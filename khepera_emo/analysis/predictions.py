@@ -112,12 +112,18 @@ def starvation_lines(table: pd.DataFrame, fits: Sequence[str]) -> list[str]:
     emotional = table[(table.controller == "emotional") & table.world.isin(fits)]
     judged = emotional.dropna(subset=["ratio"])
     if len(judged):
-        held = bool((judged.ratio >= AS_OFTEN_AS_RANDOM).all())
+        holds = judged.ratio >= AS_OFTEN_AS_RANDOM
+        # Which worlds fail it, by name: a ratio printed as 0.75× may lie on either side of the bar.
+        failed = ", ".join(f"{w} ({r:.3f}×)" for w, r in zip(judged.world[~holds], judged.ratio[~holds], strict=True))
         lines += [
             "",
             f"{hypothesis}: the emotional controller dies {judged.ratio.min():.2f}–{judged.ratio.max():.2f}× as often "
             f"as random in the {len(judged)} fitted world(s) where random died: "
-            + ("**supported**." if held else "**not supported** in every fitted world."),
+            + (
+                "**supported**."
+                if holds.all()
+                else f"**not supported**: it holds in {int(holds.sum())} of {len(judged)}, and fails in {failed}."
+            ),
         ]
     elif len(emotional):
         lines += ["", f"{hypothesis}: random did not die in any fitted world, so these runs cannot test it."]
