@@ -209,7 +209,10 @@ def test_every_free_constant_is_listed_in_the_departures_with_its_range():
 
     text = (ROOT / "docs" / "departures.md").read_text()
     section = text.split("### 22.")[1].split("\n## ")[0]
-    rows = {row.split("|")[1].strip().split(" ")[0].strip("`"): row for row in section.splitlines() if "| `" in row}
+    # The table of ranges: from its header to the first line that is not a table row (a later table in the item,
+    # such as the fitted world's values, is not the list).
+    table = section.split("| constant | default world | range |")[1].strip().split("\n\n")[0]
+    rows = {row.split("|")[1].strip().split(" ")[0].strip("`"): row for row in table.splitlines() if "| `" in row}
     assert sorted(rows) == sorted(c.key for c in FREE_CONSTANTS), "departures item 22 lists the free constants"
     for constant in FREE_CONSTANTS:
         cell = rows[constant.key].split("|")[3]  # "5e-5 – 2e-4", "5,000 – 60,000", "0.1 – 0.35 m"
