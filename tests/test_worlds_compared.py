@@ -52,6 +52,19 @@ def test_each_error_counts_the_papers_cis_and_only_held_out_rows_are_summarised_
     assert "| emotional (fitted) | emotion | 0.24 ± 0.01 | 0.24 (+0.0) | 0.245 (+0.5) |" in text
 
 
+def test_the_compact_table_has_one_row_per_controller_with_the_paper_first():
+    at_paper, off = _table(), _table({"emotional": 0.5, "nonemotional": 3.0})
+    comparison = worlds_compared.compare([at_paper, off], ["a", "b"], fitted=("emotional",))
+    lines = worlds_compared.compact(comparison, ["a", "b"]).splitlines()
+    assert lines[0].startswith("| controller (the paper / a / b) | emotion |") and len(lines) == 2 + 5
+    # b's emotional row is half a scale off: the collisions' CI of 0.3 moves it by 0.15
+    assert lines[2].startswith("| emotional (fitted) | 0.24 / 0.24 / 0.24 | 0.50 / 0.50 / 0.53 | 0.63 / 0.63 / 0.64")
+    assert "| 0.60 / 0.60 / 0.75 |" in lines[2]
+    assert "| nonemotional | 0.21 / 0.21 / 0.27 |" in lines[-1]  # +3 × its CI of 0.02
+    alone = worlds_compared.compare([at_paper[lambda t: t.controller == "emotional"]], ["e"])
+    assert "| nonemotional | 0.21 / — |" in worlds_compared.compact(alone, ["e"])
+
+
 def test_a_run_without_a_controller_has_no_cell_and_labels_are_checked():
     partial = _table()[lambda t: t.controller == "emotional"]
     comparison = worlds_compared.compare([partial], ["only-emotional"])

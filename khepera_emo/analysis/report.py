@@ -349,7 +349,7 @@ def _against(run: pathlib.Path, table: pd.DataFrame, against: Sequence[str | os.
     labels = [f"{r.name} ({world})" for r, world in zip(runs, worlds, strict=True)]
     comparison = worlds_compared.compare(tables, labels, worlds_compared.fitted_rows(worlds))
     comparison.to_csv(run / "worlds.csv", index=False)
-    text = worlds_compared.markdown(comparison, labels)
+    text = worlds_compared.compact(comparison, labels) + "\n\n" + worlds_compared.markdown(comparison, labels)
     (run / "worlds.md").write_text(f"# Table 4 three ways: the paper, {', '.join(labels)}\n\n{text}\n")
     return text
 

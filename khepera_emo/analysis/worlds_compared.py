@@ -3,8 +3,9 @@
 A fitted world is judged on what was not fitted: the rows of Table 4 its fit did not see (`worlds.FITTED_ROWS`
 names the rows each world was fitted to). For each controller of the paper's table and each of its five statistics,
 the comparison gives the paper's mean ± CI, each run's mean and its error (ours − the paper's) over the paper's scale
-(`paper.scales`: its 95 % CI, or a floor where it prints 0). Its summary is, per run, the root mean square of the
-held-out errors and how many of them lie within 1 and 2 of the paper's CIs: does matching one row predict the rest?
+(`paper.scales`: its 95 % CI, or a floor where it prints 0); a compact form gives one row per controller. Its summary
+is, per run, the root mean square of the held-out errors and how many of them lie within 1 and 2 of the paper's CIs:
+does matching one row predict the rest?
 """
 
 from __future__ import annotations
@@ -122,6 +123,26 @@ def markdown(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
             f"| {row['run']} | {row['part']} | {row['cells']} | {row['rms_error']:.1f} | {row['largest']:.1f} | "
             f"{row['within_1']} | {row['within_2']} |"
         )
+    return "\n".join(lines)
+
+
+def compact(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
+    """The comparison as one Markdown row per controller: each statistic's cell is the paper's mean, then each run's,
+    separated by " / " (two decimals; "—" where a run lacks the controller). Its errors are `markdown`'s."""
+    header = " / ".join(["the paper", *labels])
+    lines = [
+        f"| controller ({header}) | " + " | ".join(LABELS[s] for s in STATISTICS) + " |",
+        "|---|" + "---|" * len(STATISTICS),
+    ]
+    for controller, rows in comparison.groupby("controller", sort=False):
+        by_statistic = rows.set_index("statistic")
+        cells = []
+        for statistic in STATISTICS:
+            row = by_statistic.loc[statistic]
+            values = [row["paper"], *(row[label] for label in labels)]
+            cells.append(" / ".join("—" if math.isnan(v) else f"{v:.2f}" for v in values))
+        fitted = "" if rows.held_out.all() else " (fitted)"
+        lines.append(f"| {controller}{fitted} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
