@@ -47,7 +47,7 @@ def test_a_reference_matches_only_its_kind_of_processor():
     intel = {"vendor": "GenuineIntel", "model": "Intel Xeon", "isa": "AVX512"}
     assert [r.name for r in REFERENCES if _made_on(r, amd)] == ["smoke-run-amd"]
     assert [r.name for r in REFERENCES if _made_on(r, intel)] == ["smoke-run"]
-    assert not any(_made_on(r, {**amd, "isa": "AVX512"}) for r in REFERENCES)
+    assert [r.name for r in REFERENCES if _made_on(r, {**amd, "isa": "AVX512"})] == ["smoke-run-amd-avx512"]
 
 
 @pytest.mark.slow
