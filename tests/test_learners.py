@@ -58,7 +58,7 @@ def test_an_unknown_learner_is_named():
 
 
 @pytest.mark.parametrize("reference", sorted(DATA.glob("smoke-run*")), ids=lambda p: p.name)
-def test_a_run_made_before_learners_had_names_reads_as_the_literal_learner(reference):
+def test_each_smoke_reference_reads_as_the_literal_learner(reference):
     manifest = json.loads((reference / "manifest.json").read_text())
     # The older references predate named learners; a newer one (smoke-run-amd-avx512) names the literal learner.
     assert manifest["config"].get("learner", LITERAL_LEARNER) == LITERAL_LEARNER

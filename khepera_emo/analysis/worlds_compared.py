@@ -93,6 +93,11 @@ def summary(comparison: pd.DataFrame, labels: Sequence[str]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _row_name(controller: str, held_out: bool) -> str:
+    """A controller's name in both tables, marked where a fit saw its row."""
+    return controller + ("" if held_out else " (fitted)")
+
+
 def markdown(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
     """The comparison as Markdown: the table (each run's mean with its error over the paper's scale), then the
     summary."""
@@ -102,7 +107,7 @@ def markdown(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
     ]
     for row in comparison.to_dict("records"):
         cells = [
-            row["controller"] + ("" if row["held_out"] else " (fitted)"),
+            _row_name(row["controller"], row["held_out"]),
             LABELS[row["statistic"]],
             f"{row['paper']:g} ± {row['paper_ci']:g}",
         ]
@@ -141,8 +146,7 @@ def compact(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
             row = by_statistic.loc[statistic]
             values = [row["paper"], *(row[label] for label in labels)]
             cells.append(" / ".join("—" if math.isnan(v) else f"{v:.2f}" for v in values))
-        fitted = "" if rows.held_out.all() else " (fitted)"
-        lines.append(f"| {controller}{fitted} | " + " | ".join(cells) + " |")
+        lines.append(f"| {_row_name(controller, rows.held_out.all())} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
