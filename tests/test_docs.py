@@ -242,3 +242,22 @@ def test_the_readmes_ledger_says_what_the_runs_claims_say():
             assert said == verdicts(run)[number], (
                 f"README ledger, claim {number}, {run}: {said!r}, claims.csv {verdicts(run)[number]!r}"
             )
+
+
+def test_the_readmes_table_three_ways_says_what_the_fitted_worlds_run_measured():
+    import pandas as pd
+
+    from khepera_emo.runs.periods import STATISTICS
+
+    section = (ROOT / "README.md").read_text().split("**The test on what was not fitted**")[1]
+    table = section.split("| controller (the paper / paper-fit / today's world) |")[1].split("\n\n")[0]
+    rows = [line for line in table.splitlines()[2:] if line.startswith("| ")]
+    measured = pd.read_csv(ROOT / "results" / "paper-fit" / "worlds.csv").set_index(["controller", "statistic"])
+    assert len(rows) == 5, "a row per controller of the paper's Table 4"
+    for row in rows:
+        cells = [cell.strip() for cell in row.split("|")[1:-1]]
+        controller = cells[0].removesuffix(" (fitted)").replace("non-emotional", "nonemotional").replace(" ", "-")
+        for statistic, cell in zip(STATISTICS, cells[1:], strict=True):
+            entry = measured.loc[(controller, statistic)]
+            expected = [f"{entry[c]:.2f}" for c in ("paper", "paper-fit (paper-fit)", "paper-v2 (default)")]
+            assert cell.replace("−", "-").split(" / ") == expected, f"README three ways, {controller} {statistic}"
