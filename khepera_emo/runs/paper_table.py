@@ -24,6 +24,10 @@ PAPER_TABLE4: dict[str, dict[str, tuple[float, float]]] = {
 }
 # Where the paper's CI is printed as 0 (0.5 ± 0.0, 0.9 ± 0.0): half its table's last digit, a CI below it.
 FLOORS = {"emotion": 0.005, "events_pct": 0.05, "energy": 0.005, "collisions_pct": 0.05, "distance": 0.05}
+# The differences between two of its controllers that the paper names as real (§3.6): the sensation reinforcement's
+# energy and distance (0.70 against 0.63, 1.4 against 1.0), and collisions of non-emotional triggering and of the
+# non-emotional controller against the emotional one (1.7 and 1.4 against 0.6). Every margin must lie below these.
+REAL_DIFFERENCES = {"energy": (0.07,), "distance": (0.4,), "collisions_pct": (1.1, 0.8)}
 
 
 def scales(controller: str = "emotional") -> dict[str, float]:
@@ -33,6 +37,22 @@ def scales(controller: str = "emotional") -> dict[str, float]:
         KeyError: a controller the paper's Table 4 does not have.
     """
     return {s: max(ci, FLOORS[s]) for s, (_, ci) in PAPER_TABLE4[controller].items()}
+
+
+def resolution(statistic: str) -> float:
+    """The smallest difference between two of Table 4's controllers that the table resolves, in a statistic's units.
+
+    It is the half-width of the 95 % CI of a difference between two rows whose CIs are the table's median CI of that
+    statistic: √2 × the median over the five rows of its CI (each at least its floor, `FLOORS`). A difference below
+    it the paper's 30 trials would as often call nonsignificant as not, so the paper's "no significant difference"
+    speaks of differences up to about this size. It is every equivalence and non-inferiority margin of the ledger
+    (docs/model.md §10): emotion 0.028, events 0.071 %, energy 0.042, collisions 0.42 %, distance 0.14.
+
+    Raises:
+        KeyError: a statistic Table 4 does not have.
+    """
+    cis = sorted(max(PAPER_TABLE4[c][statistic][1], FLOORS[statistic]) for c in PAPER_TABLE4)
+    return math.sqrt(2.0) * cis[len(cis) // 2]
 
 
 def errors(statistics: Mapping[str, float], controller: str = "emotional") -> dict[str, float]:

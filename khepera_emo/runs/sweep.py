@@ -51,7 +51,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from khepera_emo.config import LITERAL_LEARNER, check_learner
-from khepera_emo.runs import results
+from khepera_emo.runs import paper_table, results
 from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
 from khepera_emo.runs.overrides import parse_override, section_configs
 from khepera_emo.runs.periods import default_period
@@ -67,25 +67,28 @@ _INDEXED = re.compile(r"^(?P<key>[a-z_]+\.[a-z_0-9]+)(?P<index>(\[\d+\])+)$")
 class Margins:
     """How large a difference a verdict tolerates.
 
+    The paper's margins come from its own Table 4 by one rule, fixed before the runs they judge (docs/model.md §10):
+    each is the smallest difference between two controllers that Table 4 resolves (`paper_table.resolution`).
+
     Attributes:
         energy: "without loss": event-triggered controllers' energy may be this much lower than interval-
-            triggered ones' (the lower end of the difference's 95 % CI ≥ −energy).
+            triggered ones' (the lower end of the difference's 95 % CI ≥ −energy); Table 4's resolution, 0.042.
         feeds_energy: "feeds": the emotional controller's energy exceeds random's by more than this (the learning
-            issue's criterion for a learner that learns: 0.10).
-        feeds_deaths: "feeds": … and its deaths are below this share of random's (0.5).
-        same_emotion, same_energy, same_collisions: "no significant difference" (the ledger's equivalence claims,
-            TOST): two controllers' last-half means differ by less than this in the emotion statistic (0.05, a
-            fifth of the paper's 0.24), energy (0.05, as `energy`) and collisions (0.5 % of steps, the paper's CI of
-            the emotional controller's 0.6 % is ± 0.3); and, for convergence, a statistic changes by less than this
-            across the last half.
+            issue's criterion for a learner that learns: 0.10; ours, not the paper's).
+        feeds_deaths: "feeds": … and its deaths are below this share of random's (0.5; ours).
+        same_emotion, same_energy, same_collisions, same_events: "no significant difference" and "without loss"
+            (the ledger's equivalence and non-inferiority tests): two controllers' last-half means differ by less
+            than this in the emotion statistic (0.028), energy (0.042), collisions (0.42 % of steps) and events
+            (0.071 % of steps); and, for convergence, a statistic changes by less than this across the last half.
     """
 
-    energy: float = 0.05
+    energy: float = paper_table.resolution("energy")
     feeds_energy: float = 0.10
     feeds_deaths: float = 0.5
-    same_emotion: float = 0.05
-    same_energy: float = 0.05
-    same_collisions: float = 0.5
+    same_emotion: float = paper_table.resolution("emotion")
+    same_energy: float = paper_table.resolution("energy")
+    same_collisions: float = paper_table.resolution("collisions_pct")
+    same_events: float = paper_table.resolution("events_pct")
 
 
 @dataclasses.dataclass(frozen=True)
