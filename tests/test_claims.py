@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from khepera_emo.analysis import report, significance
+from khepera_emo.analysis import ledger, significance
 from khepera_emo.analysis.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
 from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.runs.sweep import Margins
@@ -63,33 +63,32 @@ def test_the_learn_verdict_reports_which_part_fails(
     assert row["learn_p"] == max(row[f"learn_{part}_p"] for part in LEARN_PARTS)
 
 
-def test_the_report_states_each_verdict_with_its_numbers():
-    """claim_lines writes claim_verdicts' verdicts and numbers; nothing is judged twice."""
+def test_the_sweep_row_takes_the_ledgers_verdicts_and_numbers():
+    """claim_verdicts' event, collisions and learn are the ledger's claims 1, 5 and 3: nothing is judged twice."""
     periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
     row = claim_verdicts(periods, Margins())
-    event, collisions, learn, objective = claim_lines(periods, Margins())
-    assert row["event"] == "holds" and row["event_ratio"] == pytest.approx(5.8)
+    judged = {claim.number: claim for claim in ledger.ledger(periods)}
+    assert (row["event"], row["event_p"]) == (judged[1].verdict, judged[1].p)
+    assert (row["collisions"], row["collisions_p"]) == (judged[5].verdict, judged[5].p)
+    assert (row["learn"], row["learn_p"]) == (judged[3].verdict, judged[3].p)
+    assert row["event_ratio"] == pytest.approx(5.8)
     # Every trial triggers at exactly its controller's rate: the ratio's CI is the ratio itself.
     assert (row["event_ratio_low"], row["event_ratio_high"]) == pytest.approx((5.8, 5.8))
-    assert event.startswith("Event triggering: the interval-triggered controllers run the controller 5.8× (95 % CI")
-    assert "(2.90 % vs 0.50 %" in event and f"{row['event_energy_diff']:+.3f}" in event
-    assert row["event_p"] < 0.001 and event.endswith("fewer without loss: holds (p < 0.001).")
-    assert f"({row['collisions_closest']})" in collisions
-    assert collisions.endswith(f"{row['collisions']} (p = {row['collisions_p']:.3f}).")
-    assert learn.startswith("All learn") and ": holds (p < 0.001;" in learn
-    for part, label in LEARN_PARTS.items():
-        assert row[f"learn_{part}_p"] < 0.001 and f"{label} p < 0.001" in learn
+    assert "5.8× fewer decisions" in judged[1].line
+    for part in LEARN_PARTS:
+        assert row[f"learn_{part}_p"] < 0.001
     # The emotion of these periods is 0 everywhere: no controller learns its objective.
+    (objective,) = claim_lines(periods, Margins())
     assert objective.startswith("Learns its objective") and ": 0 of 5 — " in objective
 
 
 def test_without_random_the_learn_verdict_says_what_it_needs():
     periods = _periods_where(collisions_learnt=True, energy_learnt=True)
-    lines = claim_lines(periods[periods.controller != "random"], Margins())
-    learn = next(line for line in lines if line.startswith("All learn"))
-    assert learn.startswith("All learn: undecided (needs the random coordinators: rerun with `--controllers emotional")
-    alone = claim_lines(periods[periods.controller == "emotional"], Margins())
-    assert alone[0].startswith("Event triggering: undecided") and alone[1].startswith("Fewest collisions: undecided")
+    assert claim_verdicts(periods[periods.controller != "random"], Margins())["learn"] == "needs random"
+    learn = ledger.ledger(periods[periods.controller != "random"])[2]
+    assert learn.verdict == "undecided" and "needs random" in learn.decide and "--preset quick" in learn.decide
+    event, collisions = (c.verdict for c in ledger.ledger(periods[periods.controller == "emotional"])[0:5:4])
+    assert event == collisions == "undecided"
 
 
 @pytest.mark.parametrize(
@@ -142,14 +141,13 @@ def test_one_controller_that_does_not_learn_fails_all_learn():
     assert row["learn_collisions_start_p"] < 0.001  # the other parts still pass
 
 
-def test_a_run_with_some_of_the_paper_controllers_says_so():
+def test_a_run_with_some_of_the_paper_controllers_is_undecided_where_a_claim_needs_the_rest():
     periods = _periods_where(collisions_learnt=True, energy_learnt=True, event_fewer=True)
     some = periods[periods.controller.isin(["emotional", "nonemotional", "random"])]
-    for line in claim_lines(some, Margins()):
-        if not line.startswith("Learns its objective"):  # per controller: it names each
-            assert line.endswith("(judged on 2 of the paper's 5 controllers)."), line
-    for line in claim_lines(periods, Margins()):
-        assert "judged on" not in line
+    row = claim_verdicts(some, Margins())
+    assert row["paper_controllers"] == 2
+    assert row["collisions"] == "undecided"  # claim 5 needs all four others
+    assert claim_verdicts(periods, Margins())["collisions"] != "undecided"
 
 
 def test_the_tests_match_scipy_and_skip_non_finite_values():
@@ -183,23 +181,5 @@ def test_a_start_up_transient_is_not_learning():
     assert row["learn_collisions_start_p"] < 0.001
     assert row["learn_beyond_random_collisions_p"] > 0.025
     assert row["learn_beyond_random_energy_p"] < 0.001  # the energy was learnt: +0.2 against random's 0
-    learn = next(line for line in claim_lines(periods, Margins()) if line.startswith("All learn"))
+    learn = ledger.ledger(periods)[2].line
     assert "against random's own change: energy p < 0.001, collisions p = " in learn
-
-
-def test_convergence_flags_a_statistic_still_moving_in_the_last_half():
-    periods = _periods_where(collisions_learnt=True, energy_learnt=True)
-    flat = report.convergence(periods)
-    assert (flat.p.dropna() > 0.001).all()  # NaN: a statistic constant in every trial (emotion, distance here)
-    moving = periods.copy()
-    late = (moving.controller == "emotional") & (moving.period > 10)
-    moving.loc[late, "energy"] += 0.01 * moving.loc[late, "period"]
-    trend = report.convergence(moving).set_index(["controller", "statistic"])
-    assert trend.loc[("emotional", "energy"), "p"] < 0.001
-    assert trend.loc[("emotional", "energy"), "slope"] == pytest.approx(0.01, abs=0.002)
-    assert "emotional/energy" in report.convergence_line(moving)
-    moving.loc[moving.controller == "nonemotional", "distance"] = np.nan  # no interval to measure: no slope
-    assert (
-        report.convergence(moving).set_index(["controller", "statistic"]).loc[("nonemotional", "distance"), "slope"]
-        == 0
-    )

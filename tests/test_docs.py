@@ -220,28 +220,38 @@ def test_every_free_constant_is_listed_in_the_departures_with_its_range():
         assert (low, high) == (constant.low, constant.high), constant.key
 
 
+README_LEDGER_RUNS = {  # the README ledger's columns: its label → the run whose claims.csv it shows
+    "[paper-literal](results/paper/claims.csv)": "paper",
+    "[default](results/paper-v2/claims.csv)": "paper-v2",
+    "[fitted world](results/paper-fit/claims.csv)": "paper-fit",
+    "[beyond the five, default](results/claims/claims.csv)": "claims",
+}
+
+
+def _generated(text: str, name: str) -> str:
+    """The block between `<!-- name ... -->` and `<!-- /name -->`."""
+    found = re.search(rf"<!-- {name}\b[^>]*-->\n(.*?)\n<!-- /{name} -->", text, re.S)
+    assert found, f"no generated block {name!r}"
+    return found.group(1)
+
+
+def test_section10s_table_renders_from_the_ledgers_registry():
+    from khepera_emo.analysis import ledger
+
+    model = (ROOT / "docs" / "model.md").read_text()
+    assert _generated(model, "ledger:section10") == ledger.section10_markdown(), (
+        "docs/model.md §10 is stale: python -m khepera_emo.analysis.ledger --section10"
+    )
+
+
 def test_the_readmes_ledger_says_what_the_runs_claims_say():
-    import pandas as pd
+    # Verdicts and p-values, every cell, rendered from each run's claims.csv and the paper's own Table 4.
+    from khepera_emo.analysis import ledger
 
-    ledger = (ROOT / "README.md").read_text().split("**Every claim of the paper: the ledger.**")[1]
-    rows = [line for line in ledger.splitlines() if re.match(r"^\| \d+ \|", line)]
-    assert len(rows) == 12, "the ledger has a row per claim"
-
-    def verdicts(run: str) -> pd.Series:
-        return pd.read_csv(ROOT / "results" / run / "claims.csv").set_index("number").verdict
-
-    for column, column_run in ((3, "paper"), (4, "paper-v2")):
-        for row in rows:
-            cells = [cell.strip() for cell in row.split("|")]
-            number, cell = int(cells[1]), cells[column].replace("*", "")
-            said = next(v for v in ("does not hold", "holds", "undecided") if cell.startswith(v))
-            # A cell decided by another run names it first ("holds in [results/claims](…)"); the rest are the
-            # column's run's.
-            named = re.match(r"(holds|does not hold|undecided) in \[results/([\w-]+)\]", cell)
-            run = named.group(2) if named else column_run
-            assert said == verdicts(run)[number], (
-                f"README ledger, claim {number}, {run}: {said!r}, claims.csv {verdicts(run)[number]!r}"
-            )
+    runs = {label: ROOT / "results" / run for label, run in README_LEDGER_RUNS.items()}
+    table = _generated((ROOT / "README.md").read_text(), "ledger:readme")
+    assert table == ledger.runs_markdown(runs), "README's ledger is stale: see the command in its comment"
+    assert len([line for line in table.splitlines() if re.match(r"^\| \d+ \|", line)]) == 12
 
 
 def test_the_readmes_table_three_ways_says_what_the_fitted_worlds_run_measured():

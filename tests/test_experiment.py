@@ -133,7 +133,7 @@ def test_smoke_end_to_end_with_report(tmp_path):
     assert result.exit_code == 0, result.output
     result = CliRunner().invoke(app, ["report", str(out)])
     assert result.exit_code == 0, result.output
-    assert "Table 4" in result.output and "Verdicts" in result.output and "emotional" in result.output
+    assert "Table 4" in result.output and "Every claim of the paper" in result.output and "emotional" in result.output
     png = (out / "figure11.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert (out / "table4.md").exists() and (out / "table4.csv").exists()
@@ -354,7 +354,8 @@ def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controll
     kept = after[after.controller != "sixth"].reset_index(drop=True)
     pd.testing.assert_frame_equal(kept, before)
     assert after[after.controller == "sixth"].robot.unique().tolist() == [600_000]
-    assert "Event triggering: the interval-triggered controllers run" in verdicts(after)[1]
+    event = verdicts(after)[0]
+    assert event.startswith("Claim 1,") and "event- and interval-triggered paper controllers" not in event
     CONTROLLERS["seventh"] = ControllerSpec(6, "feelings", "emotion", "event", paper=False)
     with pytest.raises(ValueError, match="'sixth' and 'seventh' share stream=6"):
         ExperimentConfig(controllers=("sixth", "seventh"))

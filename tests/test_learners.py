@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from khepera_emo.analysis import claims
+from khepera_emo.analysis import claims, ledger
 from khepera_emo.cli import app
 from khepera_emo.config import (
     DEFAULT_LEARNER,
@@ -177,16 +177,16 @@ def test_without_random_interval_the_interval_controllers_are_judged_against_ran
     row = claims.claim_verdicts(periods, sweep.Margins())
     assert row["objective/nonemotional_baseline"] == "random"
     assert row["learn"] in ("holds", "does not hold")
-    learn = next(line for line in claims.claim_lines(periods, sweep.Margins()) if line.startswith("All learn"))
+    learn = ledger.ledger(periods)[2].line
     assert "(the interval-triggered against `random`: no `random-interval` ran)" in learn
 
 
 def test_without_any_random_the_hint_gives_a_command_that_decides():
     periods = _periods(0.1)
     periods = periods[~periods.controller.isin(RANDOM_CONTROLLERS)]
-    lines = claims.claim_lines(periods, sweep.Margins())
-    learn = next(line for line in lines if line.startswith("All learn"))
-    assert "--controllers random --controllers random-interval" in learn and "--preset quick" in learn
+    learn = ledger.ledger(periods)[2]
+    assert learn.verdict == "undecided" and learn.line.startswith("Claim 3, all learn: undecided")
+    assert "--controllers random --controllers random-interval" in learn.line and "--preset quick" in learn.line
 
 
 def test_the_food_budget_records_whose_triggering_it_used(tmp_path):

@@ -1,15 +1,19 @@
-"""The ledger (`claims.ledger`): every claim of the paper holds on periods built to hold it, fails on periods built
-to fail it, and is undecided without its controllers or data, naming the command that decides it."""
+"""The ledger (`ledger.ledger`): every claim of the paper holds on periods built to hold it, fails on periods built
+to fail it, and is undecided without its controllers or data, naming the command that decides it; each test passes
+the paper's own Table 4 where the paper says the claim holds, or docs/model.md §10 says why not; the null control
+says which verdicts a non-learner earns too."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
-from khepera_emo.analysis import claims
+from khepera_emo.analysis import evidence, ledger
 from khepera_emo.behaviors import BEHAVIOURS
 from khepera_emo.controllers import CONTROLLERS
+from khepera_emo.runs.paper_table import FLOORS, PAPER_TABLE4
 from khepera_emo.runs.statistics import CAUSE_NAMES, trigger_kind_column
 from khepera_emo.runs.sweep import Margins
 
@@ -35,6 +39,8 @@ def _periods(
     trend: float = 0.0,
     kinds: bool = True,
     noise: float = 0.005,
+    learned: float = 0.0,
+    events: dict[str, float] | None = None,
 ) -> pd.DataFrame:
     """Synthetic periods: each controller's statistics at BASE changed by `levels[controller]`, with small noise.
 
@@ -45,6 +51,9 @@ def _periods(
         trend: every statistic's change per period in the last half (claim 12).
         kinds: the triggers counted by the dominant emotion (runs since issue 37) are in the table.
         noise: each trial's offset of every statistic (SD), and a tenth of it period by period.
+        learned: how much better than its start every learner ends, in energy (and a tenth of it, in collisions %),
+            reached after its first tenth of periods (claim 3); the random coordinators stay where the learners start.
+        events: each named controller's events % in place of the one its triggers add up to (claim 1).
     """
     rng = np.random.default_rng(7)
     levels = levels or {}
@@ -59,8 +68,12 @@ def _periods(
                 for statistic, base in BASE.items():
                     shift = levels.get(controller, {}).get(statistic, 0.0)
                     row[statistic] = base + shift + offset[statistic] + trend * late + rng.normal(0, noise / 10)
+                learning = CONTROLLERS[controller].learning
+                if learned and (not learning or period <= n_periods // 10):  # random stays where learners start
+                    row["energy"] -= learned
+                    row["collisions_pct"] += learned / 10
                 shares = {"happiness": 30.0, "sadness": 30.0, "fear": 5.0, "anger": 5.0, "neutral": 30.0}
-                triggers = {e: (adverse if e in claims.NEGATIVE else calm) * share / 100 for e, share in shares.items()}
+                triggers = {e: (adverse if e in ledger.NEGATIVE else calm) * share / 100 for e, share in shares.items()}
                 for e, share in shares.items():
                     row[f"dominant_{e}_pct"] = share
                     for c, cause in enumerate(CAUSE_NAMES):
@@ -69,7 +82,7 @@ def _periods(
                             row[trigger_kind_column(e, cause)] = count
                 for c, cause in enumerate(CAUSE_NAMES):
                     row[f"triggers_{cause}"] = sum(triggers.values()) / 100 * PERIOD_STEPS if c == 0 else 0.0
-                row["events_pct"] = sum(triggers.values())
+                row["events_pct"] = (events or {}).get(controller, sum(triggers.values()))
                 for b in BEHAVIOURS:
                     row[f"selections_{b}"] = 10.0
                     row[f"run_length_{b}"] = runs[b] * (1 + rng.normal(0, 0.05))
@@ -77,16 +90,20 @@ def _periods(
     return pd.DataFrame(rows)
 
 
-def _claim(periods: pd.DataFrame, number: int) -> claims.Claim:
-    found = claims.ledger(periods, Margins())
+def _claim(periods: pd.DataFrame, number: int) -> ledger.Claim:
+    found = ledger.ledger(periods, Margins())
     assert [c.number for c in found] == list(range(1, 13))
     return found[number - 1]
 
 
+EXTRA = ("all-emotions", "action-emotion", "action-sensation", "action-random")
+
+
 def test_every_claim_has_its_statement_and_test():
-    for claim in claims.ledger(_periods(), Margins()):
+    for claim in ledger.ledger(_periods(), Margins()):
         assert claim.paper and claim.test and claim.name
-        assert claim.verdict in ("holds", "does not hold", "undecided")
+        for verdict in (claim.verdict, claim.paper_verdict, claim.null_verdict):
+            assert verdict in (ledger.HOLDS, ledger.FAILS, ledger.UNDECIDED)
 
 
 @pytest.mark.parametrize(
@@ -98,15 +115,17 @@ def test_every_claim_has_its_statement_and_test():
             {"nonemotional-triggering": {"collisions_pct": 0.5}},
             {"nonemotional-triggering": {"collisions_pct": -0.5}},
         ),
-        # 4: swapping the trigger raises collisions more than swapping perception or reinforcement.
+        # 4: the non-emotional controller collides more, and the trigger swap alone makes at least half of that.
         (
             4,
-            {
-                "nonemotional-triggering": {"collisions_pct": 1.0},
-                "nonemotional-perception": {"collisions_pct": 0.3},
-                "nonemotional-reinforcement": {"collisions_pct": 0.3},
-            },
-            {"nonemotional-triggering": {"collisions_pct": 0.3}, "nonemotional-reinforcement": {"collisions_pct": 1.0}},
+            {"nonemotional": {"collisions_pct": 1.0}, "nonemotional-triggering": {"collisions_pct": 0.8}},
+            {"nonemotional": {"collisions_pct": 1.0}, "nonemotional-triggering": {"collisions_pct": 0.1}},
+        ),
+        # 5: the emotional controller collides less than each of the other four.
+        (
+            5,
+            {c: {"collisions_pct": 0.3} for c in PAPER[1:]},
+            {**{c: {"collisions_pct": 0.3} for c in PAPER[1:]}, "nonemotional-perception": {"collisions_pct": -0.2}},
         ),
         # 6: emotional perception changes neither emotion nor collisions (within the margins).
         (6, {"nonemotional-perception": {"emotion": -0.01}}, {"nonemotional-perception": {"emotion": -0.2}}),
@@ -127,52 +146,166 @@ def test_every_claim_has_its_statement_and_test():
     ],
 )
 def test_a_comparison_holds_when_built_to_and_fails_when_not(number, holding, failing):
-    controllers = (*PAPER, "random", "random-interval", "all-emotions", "action-emotion", "action-sensation")
-    assert _claim(_periods(holding, controllers), number).verdict == "holds"
-    assert _claim(_periods(failing, controllers), number).verdict == "does not hold"
+    controllers = (*PAPER, "random", "random-interval", *EXTRA)
+    assert _claim(_periods(holding, controllers), number).verdict == ledger.HOLDS
+    assert _claim(_periods(failing, controllers), number).verdict == ledger.FAILS
+
+
+def test_event_triggering_holds_with_fewer_decisions_and_fails_on_a_loss_in_emotion():
+    interval = [c for c in PAPER if CONTROLLERS[c].triggering == "interval"]
+    fewer = {c: 3.0 for c in interval} | {c: 0.5 for c in PAPER if c not in interval}
+    assert _claim(_periods(events=fewer), 1).verdict == ledger.HOLDS
+    # The paper's measure of overall performance is emotion (§3.5): a loss in it beyond the margin fails the claim,
+    # though energy and collisions are unchanged.
+    lose = {c: {"emotion": -0.08} for c in PAPER if c not in interval}
+    claim = _claim(_periods(lose, events=fewer), 1)
+    assert claim.verdict == ledger.FAILS and "event − interval emotion" in claim.effect
+    assert _claim(_periods(events=dict.fromkeys(PAPER, 1.0)), 1).verdict == ledger.FAILS  # no fewer decisions
+
+
+def test_learning_holds_when_the_learners_improve_and_fails_when_they_end_where_they_start():
+    assert _claim(_periods(learned=0.1, n_periods=40), 3).verdict == ledger.HOLDS
+    assert _claim(_periods(learned=0.0, n_periods=40), 3).verdict == ledger.FAILS
 
 
 def test_triggered_more_often_in_adverse_situations():
-    assert _claim(_periods(adverse=2.0, calm=1.0), 8).verdict == "holds"
-    assert _claim(_periods(adverse=1.0, calm=2.0), 8).verdict == "does not hold"
+    assert _claim(_periods(adverse=2.0, calm=1.0), 8).verdict == ledger.HOLDS
+    assert _claim(_periods(adverse=1.0, calm=2.0), 8).verdict == ledger.FAILS
     undecided = _claim(_periods(kinds=False), 8)
-    assert undecided.verdict == "undecided" and "khepera-emo experiment" in undecided.decide
+    assert undecided.verdict == ledger.UNDECIDED and "khepera-emo experiment" in undecided.decide
 
 
 def test_goal_behaviours_run_shorter_than_wall_following():
-    assert _claim(_periods(), 9).verdict == "holds"
+    assert _claim(_periods(), 9).verdict == ledger.HOLDS
     long_seek = {"avoid_obstacles": 20.0, "seek_light": 900.0, "wall_following": 500.0}
-    assert _claim(_periods(runs=long_seek), 9).verdict == "does not hold"
+    assert _claim(_periods(runs=long_seek), 9).verdict == ledger.FAILS
 
 
-def test_convergence_is_an_equivalence_of_the_last_half_to_no_change():
-    assert _claim(_periods(trend=0.0), 12).verdict == "holds"
-    assert _claim(_periods(trend=0.02), 12).verdict == "does not hold"  # 0.2 across the half: beyond every margin
+def test_convergence_is_an_equivalence_of_the_last_half_to_no_change_in_every_statistic():
+    assert _claim(_periods(trend=0.0), 12).verdict == ledger.HOLDS
+    assert _claim(_periods(trend=0.02), 12).verdict == ledger.FAILS  # 0.2 across the half: beyond every margin
+    # events % is one of its statistics: a drift of the decisions alone fails it.
+    periods = _periods()
+    late = periods.period > periods.period.max() // 2
+    periods.loc[late, "events_pct"] += 0.05 * (periods.loc[late, "period"] - periods.period.max() // 2)
+    claim = _claim(periods, 12)
+    assert claim.verdict == ledger.FAILS and "events change" in claim.effect
 
 
 @pytest.mark.parametrize(
     ("number", "needs", "command"),
     [
         (2, "nonemotional-triggering", "--preset paper"),
-        (4, "nonemotional-perception", "--preset paper"),
+        (4, "nonemotional-triggering", "--preset paper"),
+        (5, "nonemotional-perception", "--preset paper"),
         (6, "nonemotional-perception", "--preset paper"),
         (7, "nonemotional-reinforcement", "--preset paper"),
         (10, "all-emotions", "--preset claims"),
-        (11, "action-emotion", "--preset claims" if "action-emotion" in CONTROLLERS else "not built yet"),
+        (11, "action-emotion", "--preset claims"),
     ],
 )
 def test_a_claim_without_its_controllers_is_undecided_and_names_the_run_that_decides_it(number, needs, command):
-    claim = _claim(_periods(controllers=("emotional", "random")), number)
-    assert claim.verdict == "undecided" and needs in claim.decide and command in claim.decide
+    claim = _claim(_periods(controllers=("emotional", "nonemotional", "random")), number)
+    assert claim.verdict == ledger.UNDECIDED and needs in claim.decide and command in claim.decide
     assert "undecided" in claim.line and command in claim.line
 
 
+def test_an_equivalence_is_three_way():
+    rng = np.random.default_rng(3)
+    same = rng.normal(0.0, 0.001, 30)
+    assert ledger.equivalent("x", same + 0.005, same, margin=0.028).verdict == ledger.HOLDS
+    assert ledger.equivalent("x", same + 0.2, same, margin=0.028).verdict == ledger.FAILS
+    # Three noisy trials each: no difference is found (two-sided p far from small), and the TOST cannot show the two
+    # within the margin either; "no significant difference" is then undecided, neither shown nor refuted.
+    a, b = rng.normal(0.0, 0.2, 3), rng.normal(0.0, 0.2, 3)
+    part = ledger.equivalent("x", a, b, margin=0.028)
+    assert part.verdict == ledger.UNDECIDED and part.p > ledger.ALPHA
+
+
 def test_no_difference_found_is_not_equivalence_shown():
-    # Three noisy trials each: no difference test would find one (Welch p far from small), and the TOST cannot show
-    # the two within the margins either, so "no significant difference" does not hold.
-    periods = _periods(trials=3, controllers=PAPER, noise=0.2)
-    late = claims.last_half(periods)
-    emotional, other = (late[late.controller == c].emotion for c in ("emotional", "nonemotional-perception"))
-    assert 0.025 < claims.welch(emotional, other)[2] < 0.975
-    claim = _claim(periods, 6)
-    assert claim.verdict == "does not hold" and claim.p > 0.025
+    claim = _claim(_periods(trials=3, controllers=PAPER, noise=0.2), 6)
+    assert claim.verdict == ledger.UNDECIDED and claim.p > ledger.ALPHA
+
+
+def test_claims_10_and_11_give_a_verdict_on_each_task_measure():
+    controllers = (*PAPER, "random", "random-interval", *EXTRA)
+    poorer = {"all-emotions": {"emotion": -0.2, "energy": -0.2, "collisions_pct": 1.0}}
+    claim = _claim(_periods(poorer, controllers), 10)
+    # Deaths: none in either (a tie), so "more deaths" does not hold.
+    assert (claim.task_energy, claim.task_collisions, claim.task_deaths) == (ledger.HOLDS, ledger.HOLDS, ledger.FAILS)
+    assert "Task measures: energy holds, collisions holds" in claim.line
+    # Poorer in emotion only: the emotion verdict holds, the task measures do not.
+    claim = _claim(_periods({"all-emotions": {"emotion": -0.2}}, controllers), 10)
+    assert claim.verdict == ledger.HOLDS and (claim.task_energy, claim.task_collisions) == (ledger.FAILS, ledger.FAILS)
+
+
+# --- the paper's own Table 4 ------------------------------------------------------------------------------------
+
+
+def test_table4_evidence_has_the_papers_means_and_cis():
+    paper = evidence.table4()
+    t = stats.t.ppf(0.975, evidence.PAPER_TRIALS - 1)
+    for controller, cells in PAPER_TABLE4.items():
+        rows = paper.late[controller]
+        assert len(rows) == evidence.PAPER_TRIALS
+        for statistic, (mean, ci) in cells.items():
+            values = rows[statistic].to_numpy()
+            assert values.mean() == pytest.approx(mean, abs=1e-12)
+            half = t * values.std(ddof=1) / np.sqrt(len(values))
+            assert half == pytest.approx(max(ci, FLOORS[statistic]), rel=1e-9)
+
+
+def test_on_table4_the_paper_passes_the_tests_it_can_decide():
+    on_paper = ledger.paper_outcomes()
+    verdicts = {n: o.verdict for n, o in on_paper.items()}
+    assert {n for n, v in verdicts.items() if v == ledger.HOLDS} == {1, 2, 4}
+    assert verdicts[5] == ledger.FAILS
+    # Every claim the paper says holds (all twelve) either holds on its Table 4, lacks Table 4's data (it names
+    # them), or has docs/model.md §10's reason why not.
+    for spec in ledger.CLAIMS:
+        outcome = on_paper[spec.number]
+        if outcome.verdict == ledger.HOLDS:
+            assert not spec.on_table4
+        elif outcome.missing:
+            assert any("Table 4" in m for m in outcome.missing)
+        else:
+            assert spec.on_table4, f"claim {spec.number} fails the paper's own numbers without a reason"
+
+
+def test_the_claims_the_paper_overstated_fail_on_its_numbers_for_the_reason_given():
+    closest = ledger.paper_outcomes()[5]
+    failing = [part for part in closest.parts if part.verdict != ledger.HOLDS]
+    assert [p.label.split(" − ")[0] for p in failing] == ["nonemotional-perception", "nonemotional-reinforcement"]
+    assert [round(p.p, 3) for p in failing] == [0.058, 0.041]
+    assert "0.058" in ledger.CLAIMS[4].on_table4 and "0.041" in ledger.CLAIMS[4].on_table4
+
+
+# --- the null control -------------------------------------------------------------------------------------------
+
+
+def test_the_null_control_puts_random_in_each_learners_place():
+    periods = _periods({"random-interval": {"collisions_pct": 0.7}})
+    null = evidence.null_control(periods)
+    for controller in PAPER:
+        baseline = "random-interval" if CONTROLLERS[controller].triggering == "interval" else "random"
+        expected = periods[periods.controller == baseline].collisions_pct.mean()
+        assert null.periods[null.periods.controller == controller].collisions_pct.mean() == pytest.approx(expected)
+    assert evidence.null_control(periods[periods.controller == "emotional"]).late == {}
+
+
+def test_a_verdict_the_null_control_earns_too_is_about_the_mechanism():
+    # Interval triggering collides more whoever chooses: the learners do, and the random coordinator does too.
+    mechanism = {"nonemotional-triggering": {"collisions_pct": 0.6}, "random-interval": {"collisions_pct": 0.6}}
+    claim = _claim(_periods(mechanism), 2)
+    assert claim.verdict == claim.null_verdict == ledger.HOLDS and claim.about == "the mechanism"
+    assert "about the mechanism" in claim.line
+    learned = _claim(_periods({"nonemotional-triggering": {"collisions_pct": 0.6}}), 2)
+    assert learned.verdict == ledger.HOLDS and learned.null_verdict == ledger.FAILS and not learned.about
+
+
+def test_claims_csv_has_every_verdict_beside_its_p():
+    table = ledger.frame(ledger.ledger(_periods()))
+    assert list(table.number) == list(range(1, 13))
+    for column in ("verdict", "p", "effect", "decide", "paper_verdict", "paper_p", "null_verdict", "null_p", "about"):
+        assert column in table.columns
+    assert {"shares", "task_energy", "task_collisions", "task_deaths"} <= set(table.columns)

@@ -81,6 +81,30 @@ def test_the_fitted_rows_come_from_the_worlds_that_ran(monkeypatch):
     assert worlds_compared.fitted_rows(["default"]) == ()
 
 
+def test_contrasts_are_differences_from_the_emotional_row_and_a_common_shift_leaves_them():
+    at_paper = _table()
+    table = worlds_compared.contrasts([at_paper], ["a"])
+    assert set(table.controller) == set(PAPER_TABLE4) - {worlds_compared.REFERENCE}
+    assert np.allclose(table["a:error"], 0.0) and worlds_compared.contrasts_rms(table, "a") == (
+        0.0,
+        4 * len(STATISTICS),
+    )
+    # Every row moved by the same amount: the levels are off, the differences the paper's claims are about are not.
+    shifted = at_paper.assign(**{s: at_paper[s] + 0.1 for s in STATISTICS})
+    assert np.allclose(worlds_compared.contrasts([shifted], ["b"])["b:error"], 0.0)
+    # One row moved by one combined CI in every statistic: an error of 1 in each of its contrasts.
+    off = at_paper.copy()
+    row = off.controller == "nonemotional"
+    for statistic in STATISTICS:
+        scale = table[(table.controller == "nonemotional") & (table.statistic == statistic)].scale.item()
+        off.loc[row, statistic] += scale
+    moved = worlds_compared.contrasts([off], ["c"])
+    assert np.allclose(moved[moved.controller == "nonemotional"]["c:error"], 1.0)
+    assert np.allclose(moved[moved.controller != "nonemotional"]["c:error"], 0.0)
+    with pytest.raises(ValueError, match="labels"):
+        worlds_compared.contrasts([at_paper], ["a", "a"])
+
+
 def test_report_against_another_run_writes_the_three_way_table(tiny_experiment, tmp_path):
     from khepera_emo.analysis.report import write_report
 
@@ -93,3 +117,5 @@ def test_report_against_another_run_writes_the_three_way_table(tiny_experiment, 
     written = pd.read_csv(here / "worlds.csv")
     assert np.allclose(written["here (default)"], written["there (default)"], equal_nan=True)
     assert (here / "worlds.md").read_text().startswith("# Table 4 three ways: the paper, here (default), there")
+    contrasts = pd.read_csv(here / "contrasts.csv")
+    assert np.allclose(contrasts["here (default)"], contrasts["there (default)"], equal_nan=True)

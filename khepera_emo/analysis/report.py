@@ -2,9 +2,10 @@
 
 Table 4: per controller, the mean over trials of each trial's mean over the last half of the periods, with a
 95 % confidence interval over trials (Student's t). Figure 11: each statistic per period, mean over trials
-with 95 % error bars. Verdicts: a convergence check (no trend across the last half), then the paper's three
-claims — event triggering cuts triggers without loss, the emotional controller has the fewest collisions, all
-learn — each from the 95 % CI of a difference against the default margins, with its p-value (`claims`).
+with 95 % error bars. The ledger: every claim of the paper judged on the run, on the paper's own Table 4 and on
+the null control (`ledger`), then our two criteria beside them (`claims`); the contrasts: each controller's
+difference from the emotional controller beside the paper's, in the paper's combined CIs
+(`worlds_compared.contrasts`).
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ import json
 import math
 import os
 import pathlib
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,21 +22,10 @@ import pandas as pd
 from matplotlib.figure import Figure  # a bare Figure draws to files without touching pyplot's backend
 from scipy import stats
 
-from khepera_emo.analysis import claims
+from khepera_emo.analysis import claims, ledger, worlds_compared
 from khepera_emo.runs.paper_table import PAPER_TABLE4
 from khepera_emo.runs.periods import EXTRA, LABELS, STATISTICS, last_half
 from khepera_emo.runs.sweep import Margins
-
-
-def _quiet_pvalue(test, *samples) -> float:
-    """A scipy test's p-value; NaN when the samples are (nearly) constant and the test says nothing."""
-    if all(np.std(sample) < 1e-12 for sample in samples):
-        return float("nan")
-    with warnings.catch_warnings():
-        # Nearly identical values (e.g. 2.857 % events for every interval-triggered trial) make scipy warn of
-        # precision loss; the p-value is then reported as it comes.
-        warnings.filterwarnings("ignore", message="Precision loss occurred", category=RuntimeWarning)
-        return float(test(*samples).pvalue)
 
 
 def confidence_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -99,49 +88,15 @@ def table4_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def _slope(x: pd.Series, y: pd.Series) -> float:
-    """The least-squares slope of y on x over the rows where y is finite (0 for a flat or too short series)."""
-    finite = np.isfinite(y.to_numpy(dtype=float))
-    x, y = x.to_numpy(dtype=float)[finite], y.to_numpy(dtype=float)[finite]
-    return float(np.polyfit(x, y, 1)[0]) if len(y) > 1 and np.ptp(y) > 0 else 0.0
-
-
-def convergence(periods: pd.DataFrame) -> pd.DataFrame:
-    """Per controller and statistic: the trend across the last half's periods (slope per period, p-value).
-
-    Each trial's least-squares slope over the last half is tested against 0 with a one-sample t-test over
-    trials; p < 0.05 flags a statistic that is still moving, and its Table 4 entry is not to be trusted.
-    """
-    n_periods = int(periods["period"].max())
-    half = periods[periods["period"] > n_periods // 2]
-    rows = []
-    for controller, group in half.groupby("controller", sort=False):
-        for column in STATISTICS:
-            slopes = [_slope(t["period"], t[column]) for _, t in group.groupby("trial")]
-            slopes = np.array(slopes)
-            p = _quiet_pvalue(lambda x: stats.ttest_1samp(x, 0.0), slopes) if len(slopes) > 1 else float("nan")
-            rows.append({"controller": controller, "statistic": column, "slope": slopes.mean(), "p": p})
-    return pd.DataFrame(rows)
-
-
-def convergence_line(periods: pd.DataFrame) -> str:
-    """The convergence check as a sentence: which statistics still trend across the last half."""
-    trend = convergence(periods)
-    moving = trend[(trend.p < 0.05)]
-    if len(moving):
-        pairs = ", ".join(f"{r.controller}/{r.statistic}" for r in moving.itertuples())
-        return f"Convergence: NOT converged — trend over the last half (p < 0.05) in {pairs}."
-    return "Convergence: no significant trend across the last half's periods (p ≥ 0.05 for all)."
-
-
 def verdicts(periods: pd.DataFrame, margins: Margins | None = None) -> list[str]:
-    """The report's verdicts, as sentences: the convergence check, then the paper's three claims.
+    """The report's verdicts, as sentences: every claim of the ledger, then our two criteria beside them.
 
     Args:
         periods: one row per controller, trial and period.
-        margins: the claims' margins (`sweep.Margins`); the defaults when None.
+        margins: the claims' margins (`sweep.Margins`); the defaults (from Table 4, docs/model.md §10) when None.
     """
-    return [convergence_line(periods), *claims.claim_lines(periods, margins or Margins())]
+    margins = margins or Margins()
+    return [claim.line for claim in ledger.ledger(periods, margins)] + claims.claim_lines(periods, margins)
 
 
 # Each statistic's range, to which its 95 % band is clipped (a rate below 0 % or an energy above 1 is no value).
@@ -340,7 +295,6 @@ def _joined(run: pathlib.Path, periods: pd.DataFrame, beside: Sequence[str | os.
 def _against(run: pathlib.Path, table: pd.DataFrame, against: Sequence[str | os.PathLike]) -> str:
     """Writes worlds.md and worlds.csv (Table 4 three ways: the paper, the run, each `against` run; held-out
     errors) into the run directory; returns the Markdown section."""
-    from khepera_emo.analysis import worlds_compared
     from khepera_emo.runs.experiment import load_periods
 
     runs = [run, *map(pathlib.Path, against)]
@@ -349,7 +303,16 @@ def _against(run: pathlib.Path, table: pd.DataFrame, against: Sequence[str | os.
     labels = [f"{r.name} ({world})" for r, world in zip(runs, worlds, strict=True)]
     comparison = worlds_compared.compare(tables, labels, worlds_compared.fitted_rows(worlds))
     comparison.to_csv(run / "worlds.csv", index=False)
-    text = worlds_compared.compact(comparison, labels) + "\n\n" + worlds_compared.markdown(comparison, labels)
+    differences = worlds_compared.contrasts(tables, labels)
+    differences.to_csv(run / "contrasts.csv", index=False)
+    text = "\n\n".join(
+        [
+            worlds_compared.compact(comparison, labels),
+            worlds_compared.markdown(comparison, labels),
+            "### The contrasts: each controller's difference from the emotional controller",
+            worlds_compared.contrasts_markdown(differences, labels),
+        ]
+    )
     (run / "worlds.md").write_text(f"# Table 4 three ways: the paper, {', '.join(labels)}\n\n{text}\n")
     return text
 
@@ -381,9 +344,9 @@ def write_report(
         periods = _joined(run, periods, beside)
     table = table4(periods)
     table.to_csv(run / "table4.csv", index=False)
-    ledger = claims.ledger(periods, Margins())
-    rows = [{k: v for k, v in dataclasses.asdict(c).items() if k not in ("paper", "test")} for c in ledger]
-    pd.DataFrame(rows).to_csv(run / "claims.csv", index=False)
+    judged = ledger.ledger(periods, Margins())
+    ledger.frame(judged).to_csv(run / "claims.csv", index=False)
+    contrasts = worlds_compared.contrasts([table], [run.name])
     sources = f" beside {', '.join(pathlib.Path(b).name for b in beside)}" if beside else ""
     text = "\n".join(
         [
@@ -394,13 +357,23 @@ def write_report(
             *([learned, ""] if (learned := learner_line(run)) else []),
             table4_markdown(table),
             "",
-            "## Verdicts",
-            "",
-            *[f"- {line}" for line in verdicts(periods)],
-            "",
             "## Every claim of the paper (the ledger, docs/model.md §10)",
             "",
-            *[f"- {claim.line}" for claim in ledger],
+            "Each claim judged on this run, on the paper's own Table 4 (standard deviations from its 95 % CIs, 30 "
+            "trials) and on the null control (the random coordinator at each learner's triggers in its place: a "
+            "claim it passes is about the mechanism, not about learning).",
+            "",
+            ledger.markdown(judged),
+            "",
+            *[f"- {claim.line}" for claim in judged],
+            "",
+            "## Our criteria beside the paper's",
+            "",
+            *[f"- {line}" for line in claims.claim_lines(periods, Margins())],
+            "",
+            "## The contrasts: each controller's difference from the emotional controller",
+            "",
+            worlds_compared.contrasts_markdown(contrasts, [run.name]),
             "",
             *(["## Table 4 three ways (worlds.md)", "", _against(run, table, against), ""] if against else []),
             "Figure 11: figure11.png (emotional vs non-emotional, as the paper's; every controller in "

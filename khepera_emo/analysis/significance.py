@@ -45,6 +45,30 @@ def welch(a: np.ndarray, b: np.ndarray, shift: float = 0.0) -> tuple[float, floa
     return difference, half, p
 
 
+def contrast(samples: list[np.ndarray], weights: list[float]) -> tuple[float, float, float]:
+    """A weighted sum of independent means, Σ w_i · mean(x_i), its Welch CI half-width (Satterthwaite's degrees of
+    freedom), and the one-sided p of H0: the sum ≤ 0. `welch(a, b)` is the contrast of [a, b] with weights [1, −1]."""
+    samples = [finite(x) for x in samples]
+    if any(len(x) == 0 for x in samples):
+        return math.nan, math.nan, math.nan
+    estimate = float(sum(w * x.mean() for w, x in zip(weights, samples, strict=True)))
+    if any(len(x) < 2 for x in samples):
+        return estimate, math.nan, math.nan
+    parts = [w * w * variance(x) / len(x) for w, x in zip(weights, samples, strict=True)]
+    se = math.sqrt(sum(parts))
+    if se == 0:
+        return estimate, 0.0, 0.0 if estimate > 0 else 1.0
+    df = sum(parts) ** 2 / sum(v * v / (len(x) - 1) for v, x in zip(parts, samples, strict=True) if v > 0)
+    half = float(stats.t.ppf(0.5 + LEVEL / 2, df) * se)
+    return estimate, half, float(stats.t.sf(estimate / se, df))
+
+
+def different(a: np.ndarray, b: np.ndarray) -> float:
+    """The two-sided Welch p of H0: mean(a) = mean(b) (NaN where a test cannot be made)."""
+    _, _, above = welch(a, b)
+    return math.nan if math.isnan(above) else 2.0 * min(above, 1.0 - above)
+
+
 def paired(after: np.ndarray, before: np.ndarray) -> tuple[float, float, float]:
     """mean(after − before) over pairs, its CI half-width, and the one-sided p of H0: after − before ≤ 0."""
     differences = finite(np.asarray(after, dtype=float) - np.asarray(before, dtype=float))

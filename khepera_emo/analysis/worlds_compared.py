@@ -6,6 +6,11 @@ the comparison gives the paper's mean ± CI, each run's mean and its error (ours
 (`paper.scales`: its 95 % CI, or a floor where it prints 0); a compact form gives one row per controller. Its summary
 is, per run, the root mean square of the held-out errors and how many of them lie within 1 and 2 of the paper's CIs:
 does matching one row predict the rest?
+
+The contrasts (`contrasts`) are what the paper's claims are about: each controller's difference from the emotional
+controller, the paper's against each run's, and their error over the paper's combined CI of that difference (its two
+rows' CIs, or floors, combined in quadrature). A world that moves every row together matches levels without matching
+contrasts; their RMS says how far a run's differences between controllers lie from the paper's.
 """
 
 from __future__ import annotations
@@ -153,3 +158,82 @@ def compact(comparison: pd.DataFrame, labels: Sequence[str]) -> str:
 def fitted_rows(worlds: Sequence[str]) -> tuple[str, ...]:
     """The rows of Table 4 that the fits of these worlds saw (`worlds.FITTED_ROWS`)."""
     return tuple(dict.fromkeys(row for world in worlds for row in FITTED_ROWS.get(world, ())))
+
+
+REFERENCE = "emotional"  # the row every contrast is taken from
+
+
+def contrasts(tables: Sequence[pd.DataFrame], labels: Sequence[str]) -> pd.DataFrame:
+    """One row per other controller of the paper's Table 4 and statistic: the paper's difference from the emotional
+    controller and each run's, with each run's error over the paper's combined CI.
+
+    Args:
+        tables: each run's Table 4 (`report.table4`), in the order of `labels`.
+        labels: a name for each run.
+
+    Returns:
+        Columns controller, statistic, paper (its difference), scale (√(CI² + CI_emotional²), each CI at least its
+        floor), and per label `<label>` (the run's difference; NaN where it lacks either row) and `<label>:error`.
+
+    Raises:
+        ValueError: labels that are not one per table, or not distinct.
+    """
+    if len(tables) != len(labels) or len(set(labels)) != len(labels):
+        raise ValueError(f"labels={list(labels)!r}: expected one distinct label per table ({len(tables)})")
+    reference, reference_scale = PAPER_TABLE4[REFERENCE], scales(REFERENCE)
+    rows = []
+    for controller, row in PAPER_TABLE4.items():
+        if controller == REFERENCE:
+            continue
+        scale = scales(controller)
+        for statistic in STATISTICS:
+            entry = {
+                "controller": controller,
+                "statistic": statistic,
+                "paper": row[statistic][0] - reference[statistic][0],
+                "scale": math.hypot(scale[statistic], reference_scale[statistic]),
+            }
+            for table, label in zip(tables, labels, strict=True):
+                mine = table.set_index("controller")[statistic] if len(table) else pd.Series(dtype=float)
+                value = (
+                    float(mine[controller] - mine[REFERENCE])
+                    if {controller, REFERENCE} <= set(mine.index)
+                    else math.nan
+                )
+                entry[label], entry[f"{label}:error"] = value, (value - entry["paper"]) / entry["scale"]
+            rows.append(entry)
+    return pd.DataFrame(rows)
+
+
+def contrasts_rms(table: pd.DataFrame, label: str) -> tuple[float, int]:
+    """The RMS of a run's contrast errors over the paper's combined CIs, and how many contrasts it has."""
+    errors = table[f"{label}:error"].to_numpy(dtype=float)
+    errors = errors[np.isfinite(errors)]
+    return (math.sqrt(float(np.mean(errors**2))) if len(errors) else math.nan), len(errors)
+
+
+def contrasts_markdown(table: pd.DataFrame, labels: Sequence[str]) -> str:
+    """The contrasts as Markdown: one row per controller, each statistic's cell the paper's difference, then each
+    run's with its error in combined CIs; then each run's RMS."""
+    lines = [
+        "| controller − emotional | " + " | ".join(LABELS[s] for s in STATISTICS) + " |",
+        "|---|" + "---|" * len(STATISTICS),
+    ]
+    for controller, rows in table.groupby("controller", sort=False):
+        cells = []
+        for row in rows.to_dict("records"):
+            ours = [
+                "—" if math.isnan(row[label]) else f"{row[label]:+.2f} ({row[f'{label}:error']:+.1f})"
+                for label in labels
+            ]
+            cells.append(" / ".join([f"{row['paper']:+.2f}", *ours]))
+        lines.append(f"| {controller} | " + " | ".join(cells) + " |")
+    rms = "; ".join(
+        f"{label} {contrasts_rms(table, label)[0]:.1f} over {contrasts_rms(table, label)[1]}" for label in labels
+    )
+    lines += [
+        "",
+        f"Each cell: the paper's difference / {' / '.join(labels)} (in parentheses: (ours − the paper's) over the "
+        f"paper's combined CI of the difference). RMS of the errors, in combined CIs: {rms}.",
+    ]
+    return "\n".join(lines)
