@@ -551,6 +551,9 @@ def budget(
     set_: list[str] = typer.Option(None, "--set", help="world.field=value overrides (JSON value)"),  # noqa: B008
     learner: str = typer.Option(DEFAULT_LEARNER, help=f"whose triggering and behaviour memory: {' | '.join(LEARNERS)}"),
     world: str = typer.Option(DEFAULT_WORLD, help=WORLD_HELP),
+    report_only: bool = typer.Option(
+        False, "--report", help="only rewrite OUT's budget.md from its budget.json (runs nothing)"
+    ),
 ) -> None:
     """The food budget's conditions (4) and (5) (docs/model.md §2): the privileged oracle and the random coordinator."""
     import pathlib
@@ -562,6 +565,13 @@ def budget(
     from khepera_emo import scripted
     from khepera_emo.runs import budget as budget_lib
     from khepera_emo.runs import overrides as overrides_lib
+
+    if report_only:
+        try:
+            typer.echo(budget_lib.rewrite_markdown(out))
+        except FileNotFoundError as error:
+            fail(str(error))
+        return
 
     if oracle_robots < 0 or random_robots < 0 or steps < 1 or period < 1 or steps % period or seed < 0:
         fail(

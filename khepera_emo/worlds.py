@@ -28,6 +28,9 @@ class FreeConstant:
         log: sampled on a log scale (the range spans a factor of several).
         integer: the field takes whole numbers (rounded after sampling).
         why: the grounds for the range, in one sentence.
+        changes: the paper's stated definition that any value but the default changes, in one sentence; empty for a
+            value the paper does not give. Such a constant is a departure (docs/departures.md, item 25), not a free
+            constant: a fit may still move it, and says so.
     """
 
     key: str
@@ -36,6 +39,7 @@ class FreeConstant:
     log: bool = False
     integer: bool = False
     why: str = ""
+    changes: str = ""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
@@ -64,7 +68,8 @@ class FreeConstant:
         return (value - self.low) / (self.high - self.low)
 
 
-# The free constants (docs/departures.md, item 22, gives each with its reasons at length). Fewer is better: five
+# What a fit may move: the free constants (docs/departures.md, item 22, gives each with its reasons at length) and
+# the one that changes a definition the paper states (`changes`; item 25). Fewer is better: five
 # numbers of Table 4 cannot pin down twenty, so the screening (Morris) keeps only those that move a statistic.
 FREE_CONSTANTS: tuple[FreeConstant, ...] = (
     # The food supply (SPEC §2). c_idle stays 1e-4 (SPEC §2's rule fixes it and lets c_motor set the room).
@@ -140,7 +145,8 @@ FREE_CONSTANTS: tuple[FreeConstant, ...] = (
         "emotion.hunger_exponent",
         1.0,
         3.0,
-        why="the hunger feeling as the energy deficit itself (1) or its cube (3): the paper says 'energy deficit'",
+        why="the hunger feeling as the energy deficit itself (1) or its cube (3)",
+        changes="the paper defines hunger as the robot's energy deficit (§3.1): any exponent but 1 changes it",
     ),
     # The behaviours (SPEC §6): the paper gives full speed with no wall in sight, and nothing else.
     FreeConstant(
@@ -204,6 +210,11 @@ def check_world(name: Any) -> str:
 def world_overrides(name: str = DEFAULT_WORLD) -> tuple[tuple[str, Any], ...]:
     """The ("section.field", value) overrides a named world makes, in a stable order."""
     return tuple(WORLDS[check_world(name)].items())
+
+
+def definition_changes() -> tuple[FreeConstant, ...]:
+    """The constants a fit may move that change a definition the paper states (departures, item 25)."""
+    return tuple(c for c in FREE_CONSTANTS if c.changes)
 
 
 def free_constant(key: str) -> FreeConstant:

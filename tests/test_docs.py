@@ -204,18 +204,25 @@ def test_every_help_fits_80_columns_and_shows_its_defaults():
             assert "random-interval" in text, "record --controller names the controllers"
 
 
+def _constants_table(section: str) -> dict[str, str]:
+    """A departures item's table of constants (from its header to the first line that is not a table row: a later
+    table in the item, such as the fitted world's values, is not the list), by key."""
+    table = section.split("| constant | default world | range |")[1].strip().split("\n\n")[0]
+    return {row.split("|")[1].strip().split(" ")[0].strip("`"): row for row in table.splitlines() if "| `" in row}
+
+
 def test_every_free_constant_is_listed_in_the_departures_with_its_range():
     from khepera_emo.worlds import FREE_CONSTANTS
 
     text = (ROOT / "docs" / "departures.md").read_text()
-    section = text.split("### 22.")[1].split("\n## ")[0]
-    # The table of ranges: from its header to the first line that is not a table row (a later table in the item,
-    # such as the fitted world's values, is not the list).
-    table = section.split("| constant | default world | range |")[1].strip().split("\n\n")[0]
-    rows = {row.split("|")[1].strip().split(" ")[0].strip("`"): row for row in table.splitlines() if "| `" in row}
-    assert sorted(rows) == sorted(c.key for c in FREE_CONSTANTS), "departures item 22 lists the free constants"
+    free = _constants_table(text.split("### 22.")[1].split("\n### ")[0])
+    changes = _constants_table(text.split("### 25.")[1].split("\n## ")[0])
+    assert sorted(free) == sorted(c.key for c in FREE_CONSTANTS if not c.changes), "item 22 lists the free constants"
+    assert sorted(changes) == sorted(c.key for c in FREE_CONSTANTS if c.changes), (
+        "item 25 lists the definitions' changes"
+    )
     for constant in FREE_CONSTANTS:
-        cell = rows[constant.key].split("|")[3]  # "5e-5 – 2e-4", "5,000 – 60,000", "0.1 – 0.35 m"
+        cell = {**free, **changes}[constant.key].split("|")[3]  # "5e-5 – 2e-4", "5,000 – 60,000", "0.1 – 0.35 m"
         low, high = (float(end.replace(",", "").replace("m", "").strip()) for end in cell.split("–"))
         assert (low, high) == (constant.low, constant.high), constant.key
 

@@ -416,9 +416,11 @@ def test_the_report_says_how_often_the_learner_starves_beside_the_oracle_and_ran
     )
     line = fit_report.starvation_line(worlds, TINY)
     assert "the learner 9.0–10.0 over its last half, random 8.0–12.0 and the oracle 0.0–2.0" in line
-    assert "about as often as random (0.95× its deaths" in line
+    # Random's runs start from a full battery and undercount its deaths: the ratio is an upper bound, never "as often".
+    assert "the learner dies 0.95× as often as random on the means, which overstates" in line
+    assert "about as often" not in line
     fewer = worlds.assign(**{"ours:deaths": worlds["ours:deaths"] / 4})
-    assert "less often than random (0.24× its deaths" in fit_report.starvation_line(fewer, TINY)
+    assert "the learner dies 0.24× as often as random" in fit_report.starvation_line(fewer, TINY)
     immortal = worlds.assign(random_deaths_per_100k=0.0)
     assert "random did not starve in its budget runs" in fit_report.starvation_line(immortal, TINY)
     assert fit_report.starvation_line(worlds.drop(columns="ours:deaths"), TINY) == ""  # an older study

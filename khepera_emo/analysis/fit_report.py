@@ -33,13 +33,6 @@ from khepera_emo.runs.fit import (
 from khepera_emo.runs.periods import STATISTICS, default_period
 from khepera_emo.worlds import free_constant
 
-# A learner whose deaths are at least this share of random's starves "about as often as random": on the means over
-# the feasible worlds here, and in each fitted world in predictions.md (the fourth hypothesis of
-# results/world-fit/README.md). A quarter off, and not a test: the budget runs start full and undercount random's
-# deaths by an amount not measured, so a finer call would claim more than they show; the predictions' runs, at steady
-# state, give the CIs beside it.
-AS_OFTEN_AS_RANDOM = 0.75
-
 
 def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:
     """Writes fit.md (the best feasible candidates: their constants and five statistics beside the paper's) and fit.csv
@@ -187,9 +180,10 @@ def supply_line(feasible: pd.DataFrame, settings: FitSettings) -> str:
 def starvation_line(rows: pd.DataFrame, settings: FitSettings) -> str:
     """How often the fitted controller starves beside its food budget's coordinators, as a clause of `supply_line`:
     deaths per robot per 100,000 steps, the learner's over its last half, the oracle's and random's over their
-    budget runs. Those start from a full battery, which undercounts their deaths against a steady state, so a learner
-    that dies as often as random there starves at most as often as random does. Empty where no candidate carries
-    the coordinators' deaths (a study from before the budget kept them)."""
+    budget runs. Those start from a full battery, which undercounts their deaths against a steady state, so the
+    learner's ratio to random here overstates the steady-state ratio: it is given as an upper bound, never as "about
+    as often" (the steady-state ratio, from the fitted worlds' full runs, is predictions.md's). Empty where no
+    candidate carries the coordinators' deaths (a study from before the budget kept them)."""
     needed = ["oracle_deaths_per_100k", "random_deaths_per_100k", "ours:deaths"]
     if not set(needed) <= set(rows.columns):
         return ""
@@ -203,8 +197,10 @@ def starvation_line(rows: pd.DataFrame, settings: FitSettings) -> str:
         verdict = "random did not starve in its budget runs, so they say nothing of how well the learner forages"
     else:
         ratio = ours.mean() / random_mean
-        how = "about as often as" if ratio >= AS_OFTEN_AS_RANDOM else "less often than"
-        verdict = f"the learner starves {how} random ({ratio:.2f}× its deaths, on the means)"
+        verdict = (
+            f"the learner dies {ratio:.2f}× as often as random on the means, which overstates the steady-state ratio "
+            "(random's runs start full, so undercount its deaths; predictions.md gives it at steady state)"
+        )
     return (
         f" Deaths per robot per 100,000 steps in the same worlds: the learner {span(ours, 1)} over its last half, "
         f"random {span(rows.random_deaths_per_100k, 1)} and the oracle {span(rows.oracle_deaths_per_100k, 1)} over "

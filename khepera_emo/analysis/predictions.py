@@ -14,12 +14,16 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from khepera_emo.analysis.fit_report import AS_OFTEN_AS_RANDOM
 from khepera_emo.analysis.report import closed_by_all, table4
 from khepera_emo.analysis.worlds_compared import compare, markdown
 from khepera_emo.controllers import CONTROLLERS, random_baseline
 from khepera_emo.runs import results
 from khepera_emo.runs.periods import LABELS
+
+# A learner whose deaths are at least this share of random's at its triggers starves "about as often as random" (the
+# fourth hypothesis of results/world-fit/README.md), judged in each fitted world on full runs at steady state, with
+# the CIs beside it. A quarter off: the hypothesis was stated that loosely before it was tested.
+AS_OFTEN_AS_RANDOM = 0.75
 
 
 def sweep_tables(directory: str | pathlib.Path) -> tuple[list[pd.DataFrame], list[str], int]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import pathlib
+import types
 from typing import Any
 
 import numpy as np
@@ -215,14 +216,41 @@ def write_budget(
         "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
     }
     write_atomic(directory / "budget.json", json.dumps(data, indent=2).encode())
+    write_atomic(directory / "budget.md", budget_markdown(data).encode())
+
+
+def rewrite_markdown(directory) -> str:
+    """Rewrites `budget.md` from the `budget.json` beside it (`khepera-emo budget --out DIR --report`), and returns it.
+
+    Raises:
+        FileNotFoundError: no budget.json in `directory`.
+    """
+    path = pathlib.Path(directory) / "budget.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no budget.json (`khepera-emo budget --out {directory}` measures one)")
+    text = budget_markdown(json.loads(path.read_text()))
+    write_atomic(path.with_name("budget.md"), text.encode())
+    return text
+
+
+def budget_markdown(data: dict) -> str:
+    """budget.md's text from budget.json's data: the coordinators' budgets, by period, condition (4) on the oracle's
+    numbers, and SPEC §2's two margins from its ȳ and ū (`lamp_margins`) where the oracle ran."""
+    budgets = {name: Budget(**b) for name, b in data["budgets"].items()}
     lines = [
         f"# SPEC §2 conditions (4) and (5): the oracle choosing {data['oracle_chooses']}",
         "",
-        f"    {command}",
+        f"    {data['command']}",
         "",
-        f"The oracle seeks a lamp it sees at E ≤ {oracle['eat_below']} and searches in the dark (wall following) at "
-        f"E ≤ {oracle['eat_below'] if oracle['search_below'] is None else oracle['search_below']}.",
-        "",
+    ]
+    if rules := data.get("oracle"):  # a budget.json from before the oracle's rules were recorded has none
+        search = rules["eat_below"] if rules["search_below"] is None else rules["search_below"]
+        lines += [
+            f"The oracle seeks a lamp it sees at E ≤ {rules['eat_below']} and searches in the dark (wall following) "
+            f"at E ≤ {search}.",
+            "",
+        ]
+    lines += [
         "| coordinator | robots × steps | mean E | deaths per 100,000 steps | windows | ȳ | ū | contact % |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -247,7 +275,28 @@ def write_budget(
             "",
             f"Condition (4) (mean E ≥ 0.6, fewer than 1 death per 100,000 steps): {'HOLDS' if holds else 'FAILS'}.",
         ]
-    write_atomic(directory / "budget.md", ("\n".join(lines) + "\n").encode())
+    if "oracle" in budgets:
+        world = types.SimpleNamespace(**data["world"])  # the config the budget ran with, as recorded
+        one, three = lamp_margins(budgets["oracle"], world)
+        b = budgets["oracle"]
+        lines += [
+            "",
+            f"SPEC §2's two margins, from the oracle's ȳ {b.yield_per_window:.3f} and ū {b.motor_usage:.3f} (K = "
+            f"{world.windows_per_lamp}, R = {world.recovery_steps:,}): one lamp falls short of feeding a robot "
+            f"standing by it by {one:+.1%} (1 − K ȳ / (c_idle R); must be > 0), and three lamps feed a moving robot "
+            f"with {three:+.1%} to spare (3 K ȳ / ((c_idle + c_motor ū) R) − 1; must be > 0): "
+            f"{'both HOLD' if one > 0 and three > 0 else 'FAIL'}.",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def lamp_margins(oracle: Budget, world: Any) -> tuple[float, float]:
+    """SPEC §2's two margins from the oracle's budget, as fractions: one_lamp_short = 1 − K ȳ / (c_idle R) (> 0: one
+    lamp cannot feed a robot standing by it) and three_lamps_over = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three
+    lamps feed one that moves)."""
+    y, u = oracle.yield_per_window, oracle.motor_usage
+    k, r = world.windows_per_lamp, world.recovery_steps
+    return 1 - k * y / (world.c_idle * r), 3 * k * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1
 
 
 def budget_margins(measured: dict, world: Any) -> dict[str, float]:
@@ -260,15 +309,14 @@ def budget_margins(measured: dict, world: Any) -> dict[str, float]:
         = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three lamps feed a moving robot).
     """
     oracle, random = measured["oracle"], measured["random"]
-    y, u = oracle.yield_per_window, oracle.motor_usage
-    k, r = world.windows_per_lamp, world.recovery_steps
+    one_lamp_short, three_lamps_over = lamp_margins(oracle, world)
     return {
-        "y_bar": y,
-        "u_bar": u,
+        "y_bar": oracle.yield_per_window,
+        "u_bar": oracle.motor_usage,
         "oracle_energy": oracle.mean_energy,
         "oracle_deaths_per_100k": oracle.deaths_per_100k,
         "random_energy": random.mean_energy,
         "random_deaths_per_100k": random.deaths_per_100k,
-        "one_lamp_short": 1 - k * y / (world.c_idle * r),
-        "three_lamps_over": 3 * k * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1,
+        "one_lamp_short": one_lamp_short,
+        "three_lamps_over": three_lamps_over,
     }

@@ -1,0 +1,68 @@
+"""The food budget's files (`runs/budget.py`): every committed budget.md says what its budget.json measured, SPEC §2's
+two margins included, and the fitted world passes both."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import pytest
+from typer.testing import CliRunner
+
+from khepera_emo.cli import app
+from khepera_emo.config import WorldConfig
+from khepera_emo.runs import budget
+from khepera_emo.worlds import WORLDS
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+COMMITTED = sorted(path.parent for path in (ROOT / "results").rglob("budget.json"))
+
+
+def _oracle(y: float, u: float) -> budget.Budget:
+    return budget.Budget(1, 100, 0.7, 0.0, 10, y, u, 0.0, {}, {})
+
+
+def test_the_margins_are_spec_2s_two_conditions():
+    world = WorldConfig()
+    k, r = world.windows_per_lamp, world.recovery_steps
+    # At the ȳ where K lamps' windows just feed a robot standing by one (K ȳ = c_idle R), one lamp is not short.
+    one, _ = budget.lamp_margins(_oracle(world.c_idle * r / k, 0.0), world)
+    assert one == pytest.approx(0.0, abs=1e-12)
+    # Three lamps feed a moving robot exactly when 3 K ȳ = (c_idle + c_motor ū) R.
+    u = 0.5
+    y = (world.c_idle + world.c_motor * u) * r / (3 * k)
+    assert budget.lamp_margins(_oracle(y, u), world)[1] == pytest.approx(0.0, abs=1e-12)
+    assert budget.lamp_margins(_oracle(y / 2, u), world)[0] > 0 > budget.lamp_margins(_oracle(y / 2, u), world)[1]
+
+
+@pytest.mark.parametrize("directory", COMMITTED, ids=[str(d.relative_to(ROOT)) for d in COMMITTED])
+def test_every_committed_budget_md_says_what_its_budget_json_measured(directory):
+    data = json.loads((directory / "budget.json").read_text())
+    text = (directory / "budget.md").read_text()
+    assert text == budget.budget_markdown(data), f"stale: khepera-emo budget --out {directory} --report"
+    assert "SPEC §2's two margins" in text
+
+
+def test_the_fitted_world_passes_both_margins():
+    directory = ROOT / "results" / "world-fit" / "budget-paper-fit"
+    data = json.loads((directory / "budget.json").read_text())
+    assert data["named_world"] == "paper-fit"
+    recorded = data["world"]
+    for key, value in WORLDS["paper-fit"].items():
+        section, field = key.split(".")
+        if section == "world":
+            assert recorded[field] == value, key
+    oracle = budget.Budget(**data["budgets"]["oracle"])
+    one, three = budget.lamp_margins(oracle, WorldConfig(**recorded))
+    assert one > 0 and three > 0
+    assert "both HOLD" in (directory / "budget.md").read_text()
+
+
+def test_report_rewrites_budget_md_from_budget_json(tmp_path):
+    source = ROOT / "results" / "world-fit" / "budget-paper-fit"
+    (tmp_path / "budget.json").write_text((source / "budget.json").read_text())
+    result = CliRunner().invoke(app, ["budget", "--out", str(tmp_path), "--report"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "budget.md").read_text() == (source / "budget.md").read_text()
+    missing = CliRunner().invoke(app, ["budget", "--out", str(tmp_path / "none"), "--report"])
+    assert missing.exit_code != 0 and "no budget.json" in missing.output
