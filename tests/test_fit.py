@@ -75,6 +75,62 @@ def test_a_fit_runs_its_candidates_keeps_them_and_resumes_from_its_storage(tmp_p
         fit.open_study(tmp_path, fit.FitSettings(constants=("world.c_motor",), steps=1_000, prune_at=500))
 
 
+def test_a_fit_resumed_at_once_after_its_process_died_reruns_the_candidate_it_left_running(tmp_path, feasible):
+    """A fit killed mid-candidate leaves it RUNNING, its heartbeat fresh for the grace period (4 minutes): resumed at
+    once, the fit must run it again, not count it as running and end one short."""
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    import optuna
+
+    fit.run_fit(tmp_path, candidates=1, settings=TINY)
+    study, _ = fit.open_study(tmp_path)
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # a process id that has exited: the killed fit's
+    distributions = {
+        c: optuna.distributions.FloatDistribution(*_range(c), log=c == "world.c_motor") for c in TINY.constants
+    }
+    left = _ask(study, distributions)
+    left.set_user_attr("runner", {"host": socket.gethostname(), "pid": gone.pid})
+    assert fit.candidate_counts(study) == {"ran": 1, "rejected": 0, "running": 1}
+
+    resumed = fit.run_fit(tmp_path, candidates=2)
+    states = {t.number: t.state for t in resumed.trials}
+    assert states[left.number] == optuna.trial.TrialState.FAIL
+    rerun = [t for t in resumed.trials if t.system_attrs.get("failed_trial") == left.number]
+    assert len(rerun) == 1 and rerun[0].state.is_finished() and rerun[0].params == left.params
+    assert fit.candidate_counts(resumed) == {"ran": 2, "rejected": 0, "running": 0}
+    # A candidate of a live process (this one) is left to the heartbeat.
+    alive = _ask(resumed, distributions)
+    alive.set_user_attr("runner", {"host": socket.gethostname(), "pid": os.getpid()})
+    assert fit.reclaim_dead_candidates(resumed) == []
+
+
+def _ask(study, distributions):
+    """A candidate started by hand, as a fit's worker starts one (Optuna warns that a heartbeat wants optimize)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "Heartbeat of storage is supposed to be used with Study.optimize")
+        return study.ask(distributions)
+
+
+def _range(key: str) -> tuple[float, float]:
+    from khepera_emo.worlds import free_constant
+
+    constant = free_constant(key)
+    return constant.low, constant.high
+
+
+@pytest.mark.parametrize("candidates", [0, -1, 2.5])
+def test_a_fit_of_no_candidates_is_refused(tmp_path, candidates):
+    with pytest.raises(ValueError, match=f"candidates={candidates!r}: expected an integer >= 1"):
+        fit.run_fit(tmp_path, candidates=candidates, settings=TINY)
+    assert not (tmp_path / fit.SETTINGS_FILE).exists()
+
+
 def test_the_constraints_are_the_food_budgets_two_conditions():
     # Feasible on the first (one lamp is 20 % short of feeding), not on the second (three are 10 % short).
     assert fit.constraints({"one_lamp_short": 0.2, "three_lamps_over": -0.1}) == {"one_lamp": -0.2, "three_lamps": 0.1}

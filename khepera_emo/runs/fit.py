@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import pathlib
+import socket
 import warnings
 from typing import Any
 
@@ -314,6 +315,7 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
     import optuna
 
     values = {key: _suggest(trial, free_constant(key)) for key in settings.constants}
+    trial.set_user_attr("runner", _runner())  # who runs it: a resume on this host reclaims it if that process died
     # A retried candidate (Optuna's copy of one a killed fit cut off) carries its budget in its user attributes and
     # its constraints in its system attributes; setting them again would only warn. The constraints are set before
     # the budget, so a candidate that carries its budget carries its constraints too.
@@ -402,8 +404,11 @@ def run_fit(
         The study.
     """
 
+    if not (isinstance(candidates, int) and candidates >= 1):
+        raise ValueError(f"candidates={candidates!r}: expected an integer >= 1 (the candidates the fit should run)")
     directory = pathlib.Path(directory)
     study, settings = open_study(directory, settings, storage)
+    reclaim_dead_candidates(study)
     if starts and not study.trials:
         for start in starts:
             study.enqueue_trial(start["values"], user_attrs={"start": start["point"]})
@@ -428,6 +433,53 @@ def run_fit(
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             pool.starmap(_optimize, [(str(directory), candidates, k) for k in range(workers)])
     return open_study(directory)[0]
+
+
+def _runner() -> dict[str, Any]:
+    """This process, as a candidate's runner: its host and process id."""
+    return {"host": socket.gethostname(), "pid": os.getpid()}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # a process of another user holds the id: alive
+        return True
+    return True
+
+
+def reclaim_dead_candidates(study: Any) -> list[int]:
+    """Candidates left RUNNING by a process of this host that is gone (a fit killed mid-candidate), each marked
+    failed and retried with its values by the heartbeat's own callback, as Optuna does for a stale one (its
+    checkpoint resumes it). Without this a fit resumed within the heartbeat's grace counts a dead candidate as
+    running and can end one short, never running it. A candidate of another host, or a live process, is left to
+    the heartbeat.
+
+    Returns:
+        The numbers of the candidates reclaimed.
+    """
+    import optuna
+
+    states = optuna.trial.TrialState
+    here = socket.gethostname()
+    reclaimed = []
+    storage = study._storage  # as optuna.storages.fail_stale_trials does: the study's storage fails a trial
+    retry = storage.get_heartbeat_stale_trial_callback()
+    for trial in study.get_trials(deepcopy=False, states=(states.RUNNING,)):
+        runner = trial.user_attrs.get("runner")
+        if not runner or runner.get("host") != here or _alive(int(runner["pid"])):
+            continue
+        try:
+            failed = storage.set_trial_state_values(trial._trial_id, state=states.FAIL)
+        except optuna.exceptions.UpdateFinishedTrialError:  # another process got there first
+            continue
+        if failed:
+            reclaimed.append(trial.number)
+            if retry is not None:  # the heartbeat's own retry (at most its max_retry times)
+                retry(study, storage.get_trial(trial._trial_id))
+    return reclaimed
 
 
 def candidate_counts(study: Any) -> dict[str, int]:
