@@ -11,6 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW wa
 import numpy as np  # noqa: E402
 import typer  # noqa: E402
 
+from khepera_emo.cli_options import check_learner_option, check_world_option  # noqa: E402
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
 from khepera_emo.controllers import CONTROLLERS  # noqa: E402
 from khepera_emo.usage import as_typed, fail  # noqa: E402
@@ -33,20 +34,6 @@ LEARNER_HELP = (
     f"the learner: {' | '.join(LEARNERS)} (linear-replay: the learning study's; paper-literal: the paper's as "
     "printed); --set controller.<field> changes single fields on top"
 )
-
-
-def check_world_option(world: str) -> str:
-    """`--world`'s value, or one line naming it and the valid names (exit 2)."""
-    if world not in WORLDS:
-        fail(f"--world={world!r}: expected one of {', '.join(WORLDS)}")
-    return world
-
-
-def check_learner_option(learner: str) -> str:
-    """`--learner`'s value, or one line naming it and the valid names (exit 2)."""
-    if learner not in LEARNERS:
-        fail(f"--learner={learner!r}: expected one of {', '.join(LEARNERS)}")
-    return learner
 
 
 # What the library raises for bad input or a run that cannot go on: each becomes one named line and exit code 2.
@@ -579,9 +566,7 @@ def budget(
             f"--seed={seed}: expected counts >= 0, steps >= 1, a period dividing steps and a seed >= 0"
         )
     try:
-        overrides = tuple(overrides_lib.parse_override(text) for text in set_ or ())
-        if any(not key.startswith("world.") for key, _ in overrides):
-            raise ValueError(f"--set {[k for k, _ in overrides]}: expected world.<field> keys only")
+        overrides = budget_lib.check_overrides(overrides_lib.parse_override(text) for text in set_ or ())
         configs = overrides_lib.section_configs(overrides, check_learner_option(learner), check_world_option(world))
         world_config = configs["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
@@ -600,7 +585,7 @@ def budget(
                 behaviour_config=configs["behaviour"],
             )
     except ValueError as error:
-        fail(str(error))
+        fail(as_typed(error, ("set",)))
     command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
     directory = pathlib.Path(out)
     oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
@@ -655,13 +640,11 @@ def inspect(
 
     if robots < 1 or steps < 1 or seed < 0:
         fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
-    scripted_source = source in inspection.COORDINATORS
-    if set_ and not scripted_source:
-        fail("--set: a run directory's own configs are used; --set is for a scripted coordinator")
-    if learner is not None and not scripted_source:
-        fail("--learner: a run directory's own learner is used; --learner is for a scripted coordinator")
-    if world is not None and not scripted_source:
-        fail("--world: a run directory's own world is used; --world is for a scripted coordinator")
+    try:
+        scripted_source = inspection.check_sources_options(source, bool(set_), learner is not None, world is not None)
+    except ValueError as error:
+        names, _, rest = str(error).partition(": ")  # "set, learner: …" → "--set, --learner: …"
+        fail(", ".join(f"--{name}" for name in names.split(", ")) + ": " + rest)
     world = check_world_option(world or DEFAULT_WORLD)
     learner = check_learner_option(learner or DEFAULT_LEARNER)
     # Never into the source (a committed run directory): runs/inspect-NAME unless told, and never over what is there.

@@ -13,6 +13,7 @@ import warnings
 
 import typer
 
+from khepera_emo.cli_options import check_learner_option, check_world_option
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS
 from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.usage import fail
@@ -46,10 +47,10 @@ def record(
         fail(f"--steps={steps}: expected a positive multiple of 100")
     if seed < 0:
         fail(f"--seed={seed}: expected a non-negative integer")
-    if learner is not None and learner not in LEARNERS:
-        fail(f"--learner={learner!r}: expected one of {', '.join(LEARNERS)}")
-    if world is not None and world not in WORLDS:
-        fail(f"--world={world!r}: expected one of {', '.join(WORLDS)}")
+    if learner is not None:
+        check_learner_option(learner)
+    if world is not None:
+        check_world_option(world)
     weights = None
     if from_run is not None:
         if learner is not None or world is not None:

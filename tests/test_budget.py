@@ -66,3 +66,13 @@ def test_report_rewrites_budget_md_from_budget_json(tmp_path):
     assert (tmp_path / "budget.md").read_text() == (source / "budget.md").read_text()
     missing = CliRunner().invoke(app, ["budget", "--out", str(tmp_path / "none"), "--report"])
     assert missing.exit_code != 0 and "no budget.json" in missing.output
+
+
+def test_a_budget_changes_world_fields_only():
+    assert budget.check_overrides([("world.c_motor", 1e-4)]) == (("world.c_motor", 1e-4),)
+    with pytest.raises(ValueError, match=r"set=\['emotion.hunger_exponent'\]: expected world.<field> keys only"):
+        budget.check_overrides([("world.c_motor", 1e-4), ("emotion.hunger_exponent", 2.0)])
+    result = CliRunner().invoke(app, ["budget", "--out", "unused", "--set", "controller.event_tolerance=0.1"])
+    assert (
+        result.exit_code == 2 and "--set=['controller.event_tolerance']: expected world.<field> keys" in result.output
+    )

@@ -193,3 +193,16 @@ def test_the_default_out_is_under_runs_and_an_existing_one_needs_force(trained_r
     assert written.read_text() == "kept"
     forced = runner.invoke(app, ["inspect", "oracle", *small, "--force"])
     assert forced.exit_code == 0 and written.read_text().startswith("#"), forced.output
+
+
+def test_a_run_directorys_inspection_takes_no_scripted_coordinators_options(tmp_path):
+    from typer.testing import CliRunner
+
+    from khepera_emo.cli import app
+
+    assert inspection.check_sources_options("oracle", overrides=True, learner=True, world=True)
+    assert not inspection.check_sources_options(tmp_path, overrides=False, learner=False, world=False)
+    with pytest.raises(ValueError, match=r"^set, world: a run directory's own configs, learner and world are used"):
+        inspection.check_sources_options(tmp_path, overrides=True, learner=False, world=True)
+    result = CliRunner().invoke(app, ["inspect", str(tmp_path), "--learner", "paper-literal"])
+    assert result.exit_code == 2 and "--learner: a run directory's own configs" in result.output

@@ -10,7 +10,7 @@ The layers, from the ground up (a module may import its own layer and the ones l
     analysis/  claims, reports, inspection              ground, arena/, the agent, runs/
     media/     logs, recording, replay                  ground, arena/, the agent, runs/
     gym/       gymnasium and the SB3 baseline           ground, arena/, the agent, runs/
-    cli        cli, cli_media                           everything
+    cli        cli, cli_media, cli_options              everything
 
 Imports inside functions count: a lazy import is an arrow too. Imports are read with `ast`, so the rules judge the
 source, not what happens to be imported when the test runs.
@@ -29,7 +29,7 @@ LAYOUT_DOC = ROOT / "docs" / "architecture.md"
 FACE = ""  # the package itself, `khepera_emo/__init__.py`: the public face, for users only
 
 GROUND = ("config", "seeding", "usage", "worlds")
-CLI = ("cli", "cli_media")
+CLI = ("cli", "cli_media", "cli_options")
 SUBPACKAGES = ("arena", "runs", "analysis", "media", "gym")
 BELOW = {  # the layers each layer may import, besides its own
     "ground": (),

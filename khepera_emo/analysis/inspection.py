@@ -197,6 +197,25 @@ def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[
     )
 
 
+def check_sources_options(source: str | pathlib.Path, overrides: bool, learner: bool, world: bool) -> bool:
+    """Whether `source` is a scripted coordinator (one of COORDINATORS) rather than a run directory; raises a
+    ValueError when a run directory comes with options only a scripted coordinator takes (a run's own configs,
+    learner and world are always used for it).
+
+    Args:
+        source: a run directory or a scripted coordinator's name.
+        overrides, learner, world: whether config overrides, a learner, a world were given.
+    """
+    scripted = isinstance(source, str) and source in COORDINATORS
+    given = [name for name, on in (("set", overrides), ("learner", learner), ("world", world)) if on]
+    if given and not scripted:
+        raise ValueError(
+            f"{', '.join(given)}: a run directory's own configs, learner and world are used; these are for a "
+            f"scripted coordinator ({' | '.join(COORDINATORS)})"
+        )
+    return scripted
+
+
 def inspect_run(
     source: str | pathlib.Path,
     robots: int = 20,

@@ -61,6 +61,15 @@ class Budget:
     energy_by_period: tuple[float, ...] = ()
 
 
+def check_overrides(overrides) -> tuple:
+    """A budget's `--set` overrides, or a ValueError naming those that are not world fields: the budget measures a
+    world's food (SPEC §2), at the triggers of a named learner and world, so only `world.*` keys may change."""
+    others = [key for key, _ in overrides if not key.startswith("world.")]
+    if others:
+        raise ValueError(f"set={others}: expected world.<field> keys only (a budget measures the world's food)")
+    return tuple(overrides)
+
+
 def run_at_triggers(
     oracle_robots: int,
     random_robots: int,
