@@ -111,7 +111,7 @@ def kernel_step(case: dict, cfg: WorldConfig) -> dict:
         c["recovery_steps_left"],
         c["window_steps_left"],
         c["windows_left"],
-        cfg.window_steps,
+        world_step.WindowParams.of(cfg),
         out["collision"],
         out["bumped"],
         out["lit"],
@@ -134,8 +134,6 @@ def kernel_step(case: dict, cfg: WorldConfig) -> dict:
         c["restlessness"],
         c["temperature"],
         params,
-        cfg.windows_per_lamp,
-        cfg.recovery_steps,
         gained,
     )
     sensations = np.empty((N, 8))
@@ -150,8 +148,7 @@ def kernel_step(case: dict, cfg: WorldConfig) -> dict:
         c["lamp_xy"],
         c["light"],
         c["proximity"],
-        cfg.energy_gain,
-        cfg.odour_radius,
+        world_step.SensationParams.of(cfg),
         sensations,
     )
     out.update({name: c[name] for name in ("window_steps_left", "windows_left", "recovery_steps_left")})

@@ -299,7 +299,7 @@ class WorldCore:
             s.recovery_steps_left,
             s.window_steps_left,
             s.windows_left,
-            int(cfg.window_steps),
+            world_step.WindowParams.of(cfg),
             collision,
             bumped,
             lit,
@@ -325,8 +325,6 @@ class WorldCore:
             s.restlessness,
             s.temperature,
             world_step.AdvanceParams.of(cfg),
-            int(cfg.windows_per_lamp),
-            int(cfg.recovery_steps),
             gained,
         )
         s.prev_xy = xy
@@ -365,8 +363,7 @@ class WorldCore:
             self.layout.lamp_xy,
             light,
             proximity,
-            float(cfg.energy_gain),
-            float(cfg.odour_radius),
+            world_step.SensationParams.of(cfg),
             sensations,
         )
         return Observation(

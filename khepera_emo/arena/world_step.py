@@ -10,13 +10,29 @@ and arrays it is given, so that a robot's values do not depend on its batch.
 from __future__ import annotations
 
 import math
+import typing
 from typing import NamedTuple
 
 import numba
 
 
+def _record_of(record: type, config):
+    """A kernel's record of a `config.WorldConfig`: each field of the same name, as the record's type (int or float):
+    numba compiles a kernel for its record's types, so they must not follow the config's."""
+    kinds = typing.get_type_hints(record)  # int or float
+    return record(*(kinds[name](getattr(config, name)) for name in record._fields))
+
+
+class WindowParams(NamedTuple):
+    """The world's constants that `open_windows` reads (WorldConfig's fields of the same names), by name."""
+
+    window_steps: int
+
+    of = classmethod(_record_of)
+
+
 class AdvanceParams(NamedTuple):
-    """The world's floats that `advance` reads (WorldConfig's fields of the same names), by name."""
+    """The world's constants that `advance` reads (WorldConfig's fields of the same names), by name."""
 
     energy_gain: float
     c_idle: float
@@ -26,11 +42,19 @@ class AdvanceParams(NamedTuple):
     restlessness_down: float
     temperature_rate: float
     temperature_gain: float
+    windows_per_lamp: int
+    recovery_steps: int
 
-    @classmethod
-    def of(cls, config) -> AdvanceParams:
-        """The fields of a `config.WorldConfig`, as floats."""
-        return cls(*(float(getattr(config, name)) for name in cls._fields))
+    of = classmethod(_record_of)
+
+
+class SensationParams(NamedTuple):
+    """The world's constants that `sensations` reads (WorldConfig's fields of the same names), by name."""
+
+    energy_gain: float
+    odour_radius: float
+
+    of = classmethod(_record_of)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -47,7 +71,7 @@ def open_windows(  # pragma: no cover - compiled
     recovery_steps_left,
     window_steps_left,
     windows_left,
-    window_steps,
+    params,
     collision,
     bumped,
     lit,
@@ -61,7 +85,7 @@ def open_windows(  # pragma: no cover - compiled
             (row 0) and each lamp's, one per substep.
         recovery_steps_left, window_steps_left, windows_left: (N, L) the lamps' state (`world.CoreState`);
             the last two are changed in place.
-        window_steps: W, steps of a release window.
+        params: the world's constants (`WindowParams`): W, the steps of a release window.
         collision: (N,) out: the chassis touched an obstacle on some substep.
         bumped: (N, L) out: the chassis touched that lamp on some substep.
         lit: (N, L) out: the lamp is lit (not recovering).
@@ -81,7 +105,7 @@ def open_windows(  # pragma: no cover - compiled
             # A bump on a lit lamp with no open window opens one and spends one of its K windows.
             lit[r, lamp] = recovery_steps_left[r, lamp] == 0
             if touched and lit[r, lamp] and window_steps_left[r, lamp] == 0 and windows_left[r, lamp] > 0:
-                window_steps_left[r, lamp] = window_steps
+                window_steps_left[r, lamp] = params.window_steps
                 windows_left[r, lamp] -= 1
             window_open[r, lamp] = window_steps_left[r, lamp] > 0
 
@@ -102,8 +126,6 @@ def advance(  # pragma: no cover - compiled
     restlessness,
     temperature,
     params,
-    windows_per_lamp,
-    recovery_steps,
     gained,
 ):
     """Energy, the lamps' windows, restlessness and temperature after the readings (SPEC §2, §3, §3.1).
@@ -117,8 +139,7 @@ def advance(  # pragma: no cover - compiled
         window_open: (N, L) the windows open during this step.
         window_steps_left, windows_left, recovery_steps_left: (N, L) the lamps' state, changed in place.
         energy, restlessness, temperature: (N,) the robots' state, changed in place.
-        params: the floats of the world (`AdvanceParams`).
-        windows_per_lamp, recovery_steps: K and R (WorldConfig).
+        params: the world's constants (`AdvanceParams`), K and R among them.
         gained: (N,) out: energy gained this step.
     """
     gain, still_threshold, temperature_rate = params.energy_gain, params.still_threshold, params.temperature_rate
@@ -137,9 +158,9 @@ def advance(  # pragma: no cover - compiled
             if recovery_steps_left[r, lamp] > 0:
                 recovery_steps_left[r, lamp] -= 1
                 if recovery_steps_left[r, lamp] == 0:  # relit
-                    windows_left[r, lamp] = windows_per_lamp
+                    windows_left[r, lamp] = params.windows_per_lamp
             if exhausted:
-                recovery_steps_left[r, lamp] = recovery_steps
+                recovery_steps_left[r, lamp] = params.recovery_steps
 
         # Restlessness (SPEC §3): reset by a selection, then up while standing still, down while moving.
         if selected[r]:
@@ -164,8 +185,7 @@ def sensations(  # pragma: no cover - compiled
     lamp_xy,
     light,
     proximity,
-    energy_gain,
-    odour_radius,
+    params,
     out,
 ):
     """The eight sensations of SPEC §3, in FEELING_NAMES order, into out (n, 8).
@@ -177,7 +197,7 @@ def sensations(  # pragma: no cover - compiled
         smell = False
         for lamp in range(lamp_xy.shape[0]):
             dx, dy = xy[r, 0] - lamp_xy[lamp, 0], xy[r, 1] - lamp_xy[lamp, 1]
-            smell = smell or (window_open[r, lamp] and math.sqrt(dx * dx + dy * dy) < odour_radius)
+            smell = smell or (window_open[r, lamp] and math.sqrt(dx * dx + dy * dy) < params.odour_radius)
         warmth, near = light[r, 0], proximity[r, 0]
         for i in range(1, light.shape[1]):
             warmth, near = max(warmth, light[r, i]), max(near, proximity[r, i])
@@ -185,7 +205,7 @@ def sensations(  # pragma: no cover - compiled
         out[r, 1] = 1.0 if collision[r] else 0.0
         out[r, 2] = restlessness[r]
         out[r, 3] = temperature[r]
-        out[r, 4] = gained[r] / energy_gain if energy_gain > 0 else 0.0
+        out[r, 4] = gained[r] / params.energy_gain if params.energy_gain > 0 else 0.0
         out[r, 5] = 1.0 if smell else 0.0
         out[r, 6] = warmth
         out[r, 7] = near
