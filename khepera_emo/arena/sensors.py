@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -71,6 +72,17 @@ class IRProbeRays:
     ray: np.ndarray
     distance: np.ndarray
     reach: float
+
+
+class SensorParams(NamedTuple):
+    """The world's constants the sensors' kernel reads: an IR ray's length (m), the IR and light noise levels, the
+    light sensors' range (m) and half angle (rad)."""
+
+    ir_reach: float
+    proximity_noise: float
+    light_range: float
+    half_angle: float
+    light_noise: float
 
 
 def ir_probe_rays() -> IRProbeRays:
@@ -153,11 +165,13 @@ def read(
         probes.ray,
         probes.distance,
         IR_PROBE_VALUES,
-        float(ir_reach),
-        float(cfg.proximity_noise),
-        float(cfg.light_range),
-        float(np.radians(cfg.light_half_angle)),
-        float(cfg.light_noise),
+        SensorParams(
+            float(ir_reach),
+            float(cfg.proximity_noise),
+            float(cfg.light_range),
+            float(np.radians(cfg.light_half_angle)),
+            float(cfg.light_noise),
+        ),
         layout.obstacle_center,
         layout.obstacle_rot,
         layout.obstacle_half,
@@ -209,11 +223,7 @@ def _read(  # pragma: no cover - compiled
     probe_ray,
     probe_distance,
     probe_values,
-    ir_reach,
-    proximity_noise,
-    light_range,
-    half_angle,
-    light_noise,
+    params,
     center,
     rot,
     half,
@@ -224,6 +234,7 @@ def _read(  # pragma: no cover - compiled
     light,
     window_light,
 ):
+    ir_reach, proximity_noise, light_range, half_angle, light_noise = params
     n_boxes, n_rays, n_lamps = center.shape[0], probe_angle.shape[0], lamp_geoms.shape[0]
     near = np.empty(n_boxes, dtype=np.int64)
     every_box = np.arange(n_boxes)
