@@ -13,7 +13,7 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -64,6 +64,28 @@ def _parse_mode(mode: Any, n: int) -> np.ndarray:
     if flags.shape != (n,):
         raise ValueError(f"mode: expected one value or {n} (one per robot), got shape {flags.shape}")
     return flags.copy()
+
+
+class DetectorParams(NamedTuple):
+    """The controller's constants the detector's kernel reads (ControllerConfig's event_tolerance, event_sigmas,
+    max_interval, fixed_interval and min_record)."""
+
+    tol: float
+    alpha: float
+    max_interval: int
+    every: int
+    min_record: float
+
+    @classmethod
+    def of(cls, config: ControllerConfig) -> DetectorParams:
+        """The record of a ControllerConfig, typed for the compiled kernel."""
+        return cls(
+            float(config.event_tolerance),
+            float(config.event_sigmas),
+            int(config.max_interval),
+            int(config.fixed_interval),
+            float(config.min_record),
+        )
 
 
 class EventDetector:
@@ -129,11 +151,7 @@ class EventDetector:
         self._n = int(n_robots)
         self._event = _parse_mode(mode, self._n)
         self._event.flags.writeable = False
-        self._tol = float(self.config.event_tolerance)
-        self._alpha = float(self.config.event_sigmas)
-        self._max = int(self.config.max_interval)
-        self._every = int(self.config.fixed_interval)
-        self._min_record = float(self.config.min_record)
+        self._params = DetectorParams.of(self.config)
         n = self._n
         self._started = np.zeros(n, dtype=bool)
         self._prev_dominant = np.full(n, NONE, dtype=np.int64)
@@ -239,11 +257,7 @@ class EventDetector:
             x,
             forced,
             self._event,
-            self._tol,
-            self._alpha,
-            self._max,
-            self._every,
-            self._min_record,
+            self._params,
             self._started,
             self._prev_dominant,
             self._since,
@@ -264,11 +278,7 @@ def _update(  # pragma: no cover - compiled
     intensity,
     forced,
     event,
-    tol,
-    alpha,
-    max_interval,
-    every,
-    min_record,
+    params,
     started,
     prev_dominant,
     since,
@@ -281,7 +291,9 @@ def _update(  # pragma: no cover - compiled
 ):
     """`EventDetector.update` robot by robot: writes each robot's cause and advances its record in place (the
     arithmetic of the numpy code it replaced, in its order: tests/test_detector_kernel.py). With `trend` (event_test
-    "trend", beyond the paper) test (b) measures against the record's line, and `sum_tx` holds each Σ t · x."""
+    "trend", beyond the paper) test (b) measures against the record's line, and `sum_tx` holds each Σ t · x.
+    `params`: the controller's constants (`DetectorParams`)."""
+    tol, alpha, max_interval, every, min_record = params
     for r in range(dominant.shape[0]):
         neutral = dominant[r] < 0
         x = intensity[r]  # 0 where neutral (`update` sets it)

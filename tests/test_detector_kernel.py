@@ -57,10 +57,10 @@ def test_the_kernel_updates_as_the_numpy_code_did():
     copy = types.SimpleNamespace(
         **{name: getattr(detector, name).copy() for name in fields},
         _event=detector._event,
-        _tol=detector._tol,
-        _alpha=detector._alpha,
-        _max=detector._max,
-        _every=detector._every,
+        _tol=detector._params.tol,
+        _alpha=detector._params.alpha,
+        _max=detector._params.max_interval,
+        _every=detector._params.every,
         _check_mask=lambda name, mask: mask,
     )
     dominant = rng.integers(-1, 4, n)
