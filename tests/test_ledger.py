@@ -159,7 +159,14 @@ def test_event_triggering_holds_with_fewer_decisions_and_fails_on_a_loss_in_emot
     # though energy and collisions are unchanged.
     lose = {c: {"emotion": -0.08} for c in PAPER if c not in interval}
     claim = _claim(_periods(lose, events=fewer), 1)
-    assert claim.verdict == ledger.FAILS and "event − interval emotion" in claim.effect
+    assert claim.verdict == ledger.FAILS
+    parts = ledger.CLAIMS[0].judge(evidence.from_periods(_periods(lose, events=fewer)), Margins()).parts
+    assert {p.label: p.verdict for p in parts} == {
+        "interval − event events %": ledger.HOLDS,
+        "event − interval emotion": ledger.FAILS,
+        "event − interval energy": ledger.HOLDS,
+        "interval − event collisions %": ledger.HOLDS,
+    }
     assert _claim(_periods(events=dict.fromkeys(PAPER, 1.0)), 1).verdict == ledger.FAILS  # no fewer decisions
 
 
@@ -283,13 +290,22 @@ def test_the_claims_the_paper_overstated_fail_on_its_numbers_for_the_reason_give
 # --- the null control -------------------------------------------------------------------------------------------
 
 
-def test_the_null_control_puts_random_in_each_learners_place():
+def test_the_null_control_puts_random_in_each_learners_place_with_trials_of_its_own():
     periods = _periods({"random-interval": {"collisions_pct": 0.7}})
     null = evidence.null_control(periods)
-    for controller in PAPER:
-        baseline = "random-interval" if CONTROLLERS[controller].triggering == "interval" else "random"
-        expected = periods[periods.controller == baseline].collisions_pct.mean()
-        assert null.periods[null.periods.controller == controller].collisions_pct.mean() == pytest.approx(expected)
+    seen: dict[str, set] = {}
+    for controller in (*PAPER, "random", "random-interval"):
+        source = controller if not CONTROLLERS[controller].learning else CONTROLLERS[controller].triggering
+        source = {"event": "random", "interval": "random-interval"}.get(source, source)
+        mine = null.periods[null.periods.controller == controller]
+        theirs = periods[(periods.controller == source) & periods.trial.isin(mine.trial.unique())]
+        assert len(mine) and np.array_equal(mine.collisions_pct.to_numpy(), theirs.collisions_pct.to_numpy())
+        trials = set(mine.trial)
+        assert not trials & seen.setdefault(source, set()), f"{controller} shares a trial of {source}"
+        seen[source] |= trials
+    # Two learners at the same triggers are two independent samples of the non-learner, never one sample twice.
+    a, b = (null.late[c].emotion.to_numpy() for c in ("emotional", "nonemotional-perception"))
+    assert len(a) and len(b) and not np.array_equal(a, b)
     assert evidence.null_control(periods[periods.controller == "emotional"]).late == {}
 
 
@@ -309,3 +325,45 @@ def test_claims_csv_has_every_verdict_beside_its_p():
     for column in ("verdict", "p", "effect", "decide", "paper_verdict", "paper_p", "null_verdict", "null_p", "about"):
         assert column in table.columns
     assert {"shares", "task_energy", "task_collisions", "task_deaths"} <= set(table.columns)
+
+
+def test_the_action_levels_task_measures_get_their_own_verdicts():
+    controllers = (*PAPER, "random", "random-interval", *EXTRA)
+    worse = {"action-emotion": {"emotion": -0.3, "collisions_pct": 3.0, "energy": -0.1}}
+    claim = _claim(_periods(worse, controllers), 11)
+    assert (claim.task_energy, claim.task_collisions, claim.task_deaths) == (ledger.HOLDS, ledger.HOLDS, ledger.FAILS)
+    alike = _claim(_periods({"action-emotion": {"emotion": -0.3}}, controllers), 11)
+    assert alike.verdict == ledger.HOLDS and (alike.task_energy, alike.task_collisions) == (ledger.FAILS, ledger.FAILS)
+
+
+def test_a_claim_about_every_paper_controller_is_not_held_on_some_of_them():
+    # Claims 3 and 12 are about every paper controller: on two of the five, parts that all hold leave them
+    # undecided, naming the others; a part that fails refutes them all the same.
+    few = ("emotional", "nonemotional", "random", "random-interval")
+    for number, built in ((3, _periods(learned=0.1, n_periods=40, controllers=few)), (12, _periods(controllers=few))):
+        claim = _claim(built, number)
+        assert claim.verdict == ledger.UNDECIDED and "nonemotional-perception" in claim.decide, number
+    assert _claim(_periods(learned=0.0, n_periods=40, controllers=few), 3).verdict == ledger.FAILS
+    assert _claim(_periods(trend=0.02, controllers=few), 12).verdict == ledger.FAILS
+    # Claim 1 compares pooled means: on a subset it is another comparison, so it is undecided.
+    assert _claim(_periods(controllers=few), 1).verdict == ledger.UNDECIDED
+
+
+def test_the_null_controls_mark_needs_the_run_to_hold_too():
+    # Interval triggering collides more for random, and the learners reverse it: the null control holds, the run
+    # does not, and the claim is not "about the mechanism".
+    reversed_ = {"random-interval": {"collisions_pct": 0.6}, "nonemotional-triggering": {"collisions_pct": -0.6}}
+    claim = _claim(_periods(reversed_), 2)
+    assert (claim.verdict, claim.null_verdict, claim.about) == (ledger.FAILS, ledger.HOLDS, "")
+
+
+def test_the_welch_tests_directions_and_shift():
+    from khepera_emo.analysis import significance
+
+    low, high = np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.1, 1.2])
+    assert significance.welch(high, low)[2] < 0.01 < 0.99 < significance.welch(low, high)[2]
+    # Non-inferiority: a below b by 0.05 is not a loss beyond a margin of 0.5, and is one beyond 0.01.
+    a, b = np.array([0.95, 1.0, 1.05]), np.array([1.0, 1.05, 1.1])
+    assert significance.welch(a, b, shift=0.5)[2] < 0.01 and significance.welch(a, b, shift=0.01)[2] > 0.5
+    same = np.full(4, 0.3)
+    assert significance.different(same, same) == 1.0  # no spread, no difference: nothing to reject

@@ -79,16 +79,26 @@ def from_periods(periods: pd.DataFrame) -> Evidence:
 
 def null_control(periods: pd.DataFrame) -> Evidence:
     """The null control: every controller that learns replaced by the random coordinator at its own triggers and
-    level (`controllers.random_baseline`), its trials relabelled as that controller's; the random coordinators stay.
-    A learner whose random coordinator the run lacks is left out (its claims are then undecided here)."""
+    level (`controllers.random_baseline`), relabelled as that controller's. The trials of each random coordinator
+    are dealt out in turn (trial by trial, in order) among itself and every learner it stands in for, so that no two
+    controllers of the null control share a trial: a comparison of two learners there is one of two independent
+    samples of the same non-learner, never of a sample with itself. A learner whose random coordinator the run lacks
+    is left out (its claims are then undecided here, or judged on the rest where they are about each learner)."""
     present = list(periods.controller.unique())
-    tables = []
+    stands_in: dict[str, list[str]] = {}  # a random coordinator → itself, then the learners it replaces
     for controller in present:
         spec = CONTROLLERS.get(controller)
         if spec is None or not spec.learning:
-            tables.append(periods[periods.controller == controller])
+            stands_in.setdefault(controller, []).insert(0, controller)
         elif baseline := random_baseline(controller, present):
-            tables.append(periods[periods.controller == baseline].assign(controller=controller))
+            stands_in.setdefault(baseline, []).append(controller)
+    tables = []
+    for source, takers in stands_in.items():
+        rows = periods[periods.controller == source]
+        trials = sorted(rows.trial.unique())
+        for k, taker in enumerate(takers):
+            mine = trials[k :: len(takers)]
+            tables.append(rows[rows.trial.isin(mine)].assign(controller=taker))
     if not tables:  # no controller with a random coordinator: nothing to judge
         return Evidence(NULL, {}, periods.iloc[:0])
     return dataclasses.replace(from_periods(pd.concat(tables, ignore_index=True)), source=NULL)

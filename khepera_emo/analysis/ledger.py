@@ -45,7 +45,10 @@ NEGATIVE = ("sadness", "fear", "anger")  # the adverse dominant emotions of clai
 PAPER_SCALE = "khepera-emo experiment --preset paper"  # decides every claim about the paper's five controllers
 CLAIMS_SCALE = "khepera-emo experiment --preset claims"  # decides the claims that need the controllers beyond them
 TABLE4_HAS_NO = "Table 4 gives each controller's last-half means only"
-TASK_MEASURES = ("energy", "collisions", "deaths")  # claims 10 and 11's task measures beside the emotion statistic
+TASK_MEASURES = ("energy", "collisions", "deaths")
+PAPER_FIVE = tuple(
+    c for c in CONTROLLERS if CONTROLLERS[c].paper
+)  # Table 3's five, in the registry's order  # claims 10 and 11's task measures beside the emotion statistic
 
 
 def p_text(value: float) -> str:
@@ -100,8 +103,12 @@ def equivalent(label: str, a: np.ndarray, b: np.ndarray, margin: float, digits: 
 
 
 def worst(parts: Sequence[Part]) -> Part:
-    """The part that decides: the first that cannot be made, else the one of largest p."""
-    return max(parts, key=lambda part: (math.isnan(part.p), part.p if not math.isnan(part.p) else 0.0))
+    """The part that decides: a failing one (of largest p) if any, else the first that cannot be made, else the one
+    of largest p (as `combined` decides: one part that does not hold makes the claim not hold)."""
+    return max(
+        parts,
+        key=lambda part: (part.verdict == FAILS, math.isnan(part.p), part.p if not math.isnan(part.p) else 0.0),
+    )
 
 
 def combined(verdicts: Sequence[str]) -> str:
@@ -120,6 +127,8 @@ class Outcome:
     Attributes:
         parts: its tests; the verdict is theirs combined (`combined`).
         missing: what the evidence lacks to judge it (controllers, or data); non-empty makes it undecided.
+        partial: for a claim about every paper controller (3, 12), those the evidence lacks: a part that does not
+            hold still refutes it, but parts that all hold leave it undecided, for the controllers not seen.
         task: the task measures' verdicts beside it (claims 10 and 11), by measure.
         note: numbers beside the parts (an effect size, a ratio), as text.
         values: the numbers the sweep's table prints (`claims.claim_verdicts`), by name.
@@ -127,13 +136,17 @@ class Outcome:
 
     parts: tuple[Part, ...] = ()
     missing: tuple[str, ...] = ()
+    partial: tuple[str, ...] = ()
     task: dict[str, Part] = dataclasses.field(default_factory=dict)
     note: str = ""
     values: dict[str, float | str] = dataclasses.field(default_factory=dict)
 
     @property
     def verdict(self) -> str:
-        return UNDECIDED if self.missing else combined([part.verdict for part in self.parts])
+        if self.missing:
+            return UNDECIDED
+        verdict = combined([part.verdict for part in self.parts])
+        return UNDECIDED if self.partial and verdict == HOLDS else verdict
 
     @property
     def p(self) -> float:
@@ -156,11 +169,11 @@ def _lacks(ev: Evidence, *controllers: str) -> Outcome | None:
 
 def _event(ev: Evidence, m: Margins) -> Outcome:
     """1: the event-triggered paper controllers trigger less often, and lose nothing beyond the margins."""
+    if lacks := _lacks(ev, *PAPER_FIVE):  # pooled means of a subset would be another comparison
+        return lacks
     paper = ev.paper_controllers()
     event = [ev.late[c] for c in paper if CONTROLLERS[c].triggering == "event"]
     interval = [ev.late[c] for c in paper if CONTROLLERS[c].triggering == "interval"]
-    if not event or not interval:
-        return Outcome(missing=("event- and interval-triggered paper controllers",))
     e, i = pd.concat(event), pd.concat(interval)
     if not e.events_pct.mean() > 0:  # a short run's last half can hold no event trigger
         return Outcome(missing=("an event trigger in the last half (the run is too short to tell)",))
@@ -236,6 +249,7 @@ def _learn(ev: Evidence, m: Margins) -> Outcome:
         beyond["collisions"].append(welch(random_change, change)[2])
     parts = tuple(worst(found[part]) for part in LEARN_PARTS)
     values: dict[str, float | str] = {f"{part}_p": worst(found[part]).p for part in LEARN_PARTS}
+    unseen = tuple(ev.missing(*PAPER_FIVE))
     values.update({f"beyond_random_{s}_p": largest(ps) for s, ps in beyond.items()})
     values["baselines"] = ", ".join(f"{c}: {baseline_of(c, list(ev.late))}" for c in paper)
     interval = any(CONTROLLERS[c].triggering == "interval" for c in paper)
@@ -245,7 +259,7 @@ def _learn(ev: Evidence, m: Margins) -> Outcome:
         f"{p_text(values['beyond_random_energy_p'])}, collisions {p_text(values['beyond_random_collisions_p'])}"
         f"{unmatched if interval and 'random-interval' not in ev.late else ''}"
     )
-    return Outcome(parts, note=note, values=values)
+    return Outcome(parts, partial=unseen, note=note, values=values)
 
 
 def _triggering_main_factor(ev: Evidence, m: Margins) -> Outcome:
@@ -434,10 +448,10 @@ def _slope(x: np.ndarray, y: np.ndarray) -> float:
 
 def last_half_changes(periods: pd.DataFrame, controller: str, statistic: str) -> np.ndarray:
     """Each trial's change of a statistic across the last half of its periods: its least-squares slope per period
-    times the half's length in periods."""
+    times the half's span, from its first period to its last (one fewer than its periods)."""
     n_periods = int(periods["period"].max())
     half = periods[(periods["period"] > n_periods // 2) & (periods.controller == controller)]
-    width = n_periods - n_periods // 2
+    width = n_periods - n_periods // 2 - 1
     return np.array(
         [
             _slope(t["period"].to_numpy(dtype=float), t[statistic].to_numpy(dtype=float)) * width
@@ -461,7 +475,9 @@ def _converged(ev: Evidence, m: Margins) -> Outcome:
             parts.append(equivalent(f"{c} {statistic.removesuffix('_pct')} change", changes, 0 * changes, margin))
     moving = [part.label.removesuffix(" change") for part in parts if part.verdict != HOLDS]
     note = f"not within the margin: {', '.join(moving)}" if moving else "every change within its margin"
-    return Outcome((worst(parts),) if not moving else tuple(p for p in parts if p.verdict != HOLDS), note=note)
+    unseen = tuple(ev.missing(*PAPER_FIVE))
+    kept = (worst(parts),) if not moving else tuple(p for p in parts if p.verdict != HOLDS)
+    return Outcome(kept, partial=unseen, note=note)
 
 
 # --- the registry -----------------------------------------------------------------------------------------------
@@ -569,6 +585,7 @@ CLAIMS: tuple[ClaimSpec, ...] = (
         "emotional and non-emotional reinforcement equivalent in emotion and collisions % (TOST), and the sensation "
         "reinforcement above in energy and in distance (Welch, one-sided)",
         _no_difference("nonemotional-reinforcement", with_task=True),
+        shares=(11,),
         on_table4=(
             "Table 4 cannot decide it: the energy and distance parts hold (p < 0.001), but the equivalences are "
             "difference tests that did not reject (emotion +0.02 ± 0.02, collisions −1.0 ± 1.1 %, p = 0.07 and "
@@ -634,7 +651,8 @@ class Claim:
         decide: for an undecided verdict, what the run lacks and the command whose run decides it.
         paper_verdict, paper_p: the same test on the paper's Table 4 (`evidence.table4`).
         null_verdict, null_p: the same test on the null control (`evidence.null_control`).
-        about: "the mechanism" where the null control passes it (a non-learner does), else "".
+        about: "the mechanism" where the run's verdict holds and the null control's does too (a non-learner earns
+            it), else "".
         shares: the claims whose tests this one also makes, as "2, 4".
         task_energy, task_collisions, task_deaths: the task measures' verdicts beside it (claims 10 and 11).
     """
@@ -673,7 +691,8 @@ class Claim:
 
 
 def _decide_text(outcome: Outcome, spec: ClaimSpec) -> str:
-    return f"needs {', '.join(outcome.missing)}: {spec.decide}" if outcome.missing else ""
+    lacking = outcome.missing or (outcome.partial if outcome.verdict == UNDECIDED else ())
+    return f"needs {', '.join(lacking)}: {spec.decide}" if lacking else ""
 
 
 def judge(spec: ClaimSpec, ev: Evidence, margins: Margins) -> Outcome:
@@ -710,7 +729,7 @@ def ledger(periods: pd.DataFrame, margins: Margins | None = None) -> list[Claim]
                 on_paper[spec.number].p,
                 nulled.verdict,
                 nulled.p,
-                "the mechanism" if nulled.verdict == HOLDS else "",
+                "the mechanism" if nulled.verdict == HOLDS and outcome.verdict == HOLDS else "",
                 ", ".join(map(str, spec.shares)),
                 **task,
             )

@@ -64,8 +64,11 @@ def contrast(samples: list[np.ndarray], weights: list[float]) -> tuple[float, fl
 
 
 def different(a: np.ndarray, b: np.ndarray) -> float:
-    """The two-sided Welch p of H0: mean(a) = mean(b) (NaN where a test cannot be made)."""
-    _, _, above = welch(a, b)
+    """The two-sided Welch p of H0: mean(a) = mean(b) (NaN where a test cannot be made; 1 for two samples without
+    spread and with the same mean, which no test can tell apart)."""
+    d, half, above = welch(a, b)
+    if half == 0.0 and d == 0.0:
+        return 1.0
     return math.nan if math.isnan(above) else 2.0 * min(above, 1.0 - above)
 
 
