@@ -45,6 +45,10 @@ EMPTY_BATTERY = ("recharge", "stay")  # what an empty battery does (SPEC §2: ou
 SMELL_SATIETY = ("none", "hunger", "below")  # how a fed robot feels an open window's smell
 HUNGER_SHAPES = ("linear", "squared", "below", "power")  # how the hunger feeling follows the battery
 EVENT_TESTS = ("mean", "trend")  # test (b) of event triggering: against the record's mean, or its linear trend
+# Readings of the lamps' rules (§3.1: a source "can only release energy a few times before it is exhausted"; to get
+# more the robot "has to restart the whole process by hitting the light again"), the first value ours by default.
+LAMP_SPENDING = ("opened-windows", "eaten-windows", "energy-taken")  # what exhausts a lamp
+WINDOW_REOPENING = ("on-contact", "after-leaving")  # when a bump may open the lamp's next window
 TABLE2_DEPENDENCIES = (
     # hunger pain  restl. temp.  eating smell  warmth prox.
     (-0.2, -0.3, -0.2, +0.2, +0.4, +0.3, 0.0, 0.0),  # happiness
@@ -119,6 +123,18 @@ class WorldConfig:
             tends to min(1, gain · u) [chosen: 1, temperature follows u itself; a free constant of the fitted world,
             docs/departures.md item 22].
         start_clearance: a start pose keeps the robot's centre this far from every obstacle, m [chosen: 0.06].
+        lamp_spent_by: a reading of §3.1's "a few times": what exhausts a lamp. "opened-windows": each window
+            opened spends one of its K, eaten from or not [chosen, the default]; "eaten-windows": a window is spent
+            when it closes if energy was taken in it; "energy-taken": a lit lamp holds K · lamp_energy_per_window of
+            energy, each step's gain is taken from it, and it is exhausted when it is empty (K then counts nothing
+            else). docs/departures.md, "readings of the lamps' rules".
+        window_reopens: a reading of §3.1's "hitting the light again": "on-contact" (any contact with a lit lamp
+            whose window is closed opens the next one, so a robot pushing on opens them back to back) [chosen, the
+            default] or "after-leaving" (the next window needs a new hit: contact with the lamp must have broken
+            since its last window opened).
+        lamp_energy_per_window: with lamp_spent_by "energy-taken", a lamp holds K times this [chosen: 0.242, the
+            pacing oracle's yield per window in the default reading, results/oracle-150k/at-triggers-pacing, so
+            that the bound's lamps hold what they give it today].
         empty_battery: what a learning trial does when E reaches 0 (a death, counted either way): "recharge" (E = 1
             at a random free pose, emotions and triggering restart; SPEC §2) or "stay" (E stays at 0 and the robot
             goes on where it is, eating when it can) [chosen; the paper describes no deaths].
@@ -144,11 +160,41 @@ class WorldConfig:
     temperature_rate: float = 0.01
     temperature_gain: float = 1.0
     start_clearance: float = 0.06
+    lamp_spent_by: str = "opened-windows"
+    window_reopens: str = "on-contact"
+    lamp_energy_per_window: float = 0.242
     empty_battery: str = "recharge"
+
+    @property
+    def reopen_after_leaving(self) -> bool:
+        """The next window needs a new hit (`window_reopens` "after-leaving"): for the kernels' records."""
+        return self.window_reopens == "after-leaving"
+
+    @property
+    def spend_eaten_windows_only(self) -> bool:
+        """A window is spent only if eaten from (`lamp_spent_by` "eaten-windows")."""
+        return self.lamp_spent_by == "eaten-windows"
+
+    @property
+    def lamp_holds_energy(self) -> bool:
+        """A lamp is spent by the energy taken (`lamp_spent_by` "energy-taken")."""
+        return self.lamp_spent_by == "energy-taken"
+
+    @property
+    def lamp_energy(self) -> float:
+        """What a lit lamp holds with `lamp_spent_by` "energy-taken", energy units: K · lamp_energy_per_window."""
+        return self.windows_per_lamp * self.lamp_energy_per_window
 
     def __post_init__(self) -> None:
         _check(self.empty_battery in EMPTY_BATTERY, "empty_battery", self.empty_battery, f"one of {EMPTY_BATTERY}")
-        positive = ("control_dt", "v_max", "light_range", "odour_radius")
+        _check(self.lamp_spent_by in LAMP_SPENDING, "lamp_spent_by", self.lamp_spent_by, f"one of {LAMP_SPENDING}")
+        _check(
+            self.window_reopens in WINDOW_REOPENING,
+            "window_reopens",
+            self.window_reopens,
+            f"one of {WINDOW_REOPENING}",
+        )
+        positive = ("control_dt", "v_max", "light_range", "odour_radius", "lamp_energy_per_window")
         for name in positive:
             value = getattr(self, name)
             _check(_is_number(value) and value > 0, name, value, "a finite number > 0")

@@ -152,11 +152,12 @@ def _drive_to(xy: np.ndarray, heading: float, target: np.ndarray) -> np.ndarray:
     return np.array([forward - steer, forward + steer])
 
 
-def opened_windows(windows_left_before: np.ndarray, windows_left_after: np.ndarray) -> np.ndarray:
-    """(N, n_lamps) windows each lamp still gave before and after a step → (N,) windows opened in the step.
+def spent_windows(windows_left_before: np.ndarray, windows_left_after: np.ndarray) -> np.ndarray:
+    """(N, n_lamps) windows each lamp still gave before and after a step → (N,) windows of the K spent in the step.
 
-    Opening a window spends one of a lamp's K; a relit lamp gets K back, which is not an opening. Counted this way,
-    a window opened on the step the previous one closed (a robot still touching the lamp) counts too.
+    In the default reading of the lamps' rules a window is spent as it opens (so this counts the windows opened, as
+    `Observation.opened` does); with `lamp_spent_by` "eaten-windows" it is spent as it closes, if eaten from; with
+    "energy-taken" none is. A relit lamp gets K back, which is not a spending.
     """
     return np.maximum(windows_left_before - windows_left_after, 0).sum(axis=1)
 

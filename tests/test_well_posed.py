@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from khepera_emo import scripted
 from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.config import WorldConfig
 from khepera_emo.runs import budget as budget_lib
@@ -35,9 +34,8 @@ def test_one_lamp_cannot_keep_a_robot_alive_but_three_can():
         for robot, policy in policies.items():
             if robot not in death:
                 actions[robot] = policy.act(observation, robot, layout)
-        windows_left = world.core.state.windows_left.copy()
         observation = world.step(actions)
-        windows += scripted.opened_windows(windows_left, world.core.state.windows_left)
+        windows += observation.opened.sum(axis=1)
         for robot in np.flatnonzero(observation.dead):
             death.setdefault(int(robot), step)
         if 1 in death and step >= 100_000:

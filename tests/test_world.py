@@ -322,3 +322,62 @@ def test_a_stop_from_full_speed_does_not_spring_back():
     back = along.max(axis=0) - along[-1]
     assert np.all(back < 0.001), f"moved back {back * 1000} mm after stopping"
     assert np.all(np.abs(np.diff(along[-3:], axis=0)) < 1e-4), "and is at rest"
+
+
+# --- readings of the lamps' rules (WorldConfig.lamp_spent_by, window_reopens; docs/departures.md) ---------------
+
+
+def _push_at_lamp(steps: int, **overrides) -> list:
+    """A robot at lamp_2's face, driving into it with its front (its rear sensors see nothing: it eats nothing)."""
+    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.005, SOUTH], **overrides)
+    world.core.state.energy[:] = 0.5
+    return world, run(world, [0.3, 0.3], steps)
+
+
+def test_pushing_on_opens_window_after_window_until_a_new_hit_is_needed():
+    _, pushed = _push_at_lamp(3 * WorldConfig().window_steps)
+    _, leaving = _push_at_lamp(3 * WorldConfig().window_steps, window_reopens="after-leaving")
+    assert sum(o.opened[0, 2] for o in pushed) == 3  # back to back, while the robot keeps pushing
+    assert sum(o.opened[0, 2] for o in leaving) == 1  # contact never broke: one window
+    # Nothing but the windows differs: the same poses, readings of the obstacles and energy (none was eaten).
+    for a, b in zip(pushed, leaving, strict=True):
+        np.testing.assert_array_equal(a.xy, b.xy)
+        np.testing.assert_array_equal(a.energy, b.energy)
+
+
+def test_a_window_not_eaten_from_is_not_spent():
+    world, pushed = _push_at_lamp(3 * WorldConfig().window_steps)
+    assert sum(o.gained[0] for o in pushed) == 0  # facing the lamp: nothing eaten
+    assert world.core.state.windows_left[0, 2] == WorldConfig().windows_per_lamp - 3
+    world, pushed = _push_at_lamp(3 * WorldConfig().window_steps, lamp_spent_by="eaten-windows")
+    assert sum(o.opened[0, 2] for o in pushed) == 3
+    assert world.core.state.windows_left[0, 2] == WorldConfig().windows_per_lamp
+    # An eaten window is spent as it closes.
+    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.01, SOUTH], lamp_spent_by="eaten-windows")
+    world.core.state.energy[:] = 0.5
+    observations = _bump_and_soak(world)
+    assert sum(o.gained[0] for o in observations) > 0
+    assert world.core.state.windows_left[0, 2] == WorldConfig().windows_per_lamp - 1
+
+
+def test_a_lamp_holding_energy_is_spent_by_what_is_taken_and_goes_dark_when_empty():
+    config = WorldConfig(lamp_spent_by="energy-taken", lamp_energy_per_window=0.02, windows_per_lamp=5)
+    world = placed([LAMP2[0], LAMP2[1] + TOUCH + 0.01, SOUTH], **dataclasses.asdict(config))
+    world.core.state.energy[:] = 0.2
+    assert world.core.state.lamp_store[0, 2] == pytest.approx(0.1)  # K × 0.02
+    taken = 0.0
+    for _ in range(20):
+        observations = _bump_and_soak(world)
+        taken += sum(o.gained[0] for o in observations)
+        if not observations[-1].lamp_lit[0, 2]:
+            break
+        run(world, [1.0, -1.0], 16)  # face the lamp again
+    assert taken == pytest.approx(0.1)  # all it held, and not more
+    assert world.core.state.recovery_steps_left[0, 2] > 0  # dark until it recovers
+    assert world.core.state.windows_left[0, 2] == 5  # windows count nothing in this reading
+
+
+def test_the_readings_are_checked():
+    for field, value in (("lamp_spent_by", "opened"), ("window_reopens", "leave"), ("lamp_energy_per_window", 0)):
+        with pytest.raises(ValueError, match=field):
+            WorldConfig(**{field: value})

@@ -318,7 +318,6 @@ def inspect_run(
                     picks = np.where(coin.random(len(triggered)) < epsilon, chosen, picks)
                 return picks
 
-        windows_left = world.core.state.windows_left.copy()
         observation, decision, _ = control_step(coordinator, world, observation, choose)
         triggered = np.flatnonzero(decision.triggered)
         selected_at[triggered] = step
@@ -348,7 +347,7 @@ def inspect_run(
                 )
         rewards[step] = decision.reward
         previous_dominant = decision.dominant.copy()
-        opened = scripted.opened_windows(windows_left, world.core.state.windows_left) > 0
+        opened = observation.opened.any(axis=1)
         traces.record(step, opened, observation, decision)
         energy_sum += float(observation.energy.sum())
         np.add.at(sources, (decision.dominant, 0), 1.0)  # index −1 is the last row, neutral

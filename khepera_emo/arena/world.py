@@ -58,6 +58,7 @@ class Observation:
         bumped: (N, n_lamps) the chassis touched that lamp on some substep of this step.
         lamp_lit: (N, n_lamps) the lamp is lit (not exhausted).
         window_open: (N, n_lamps) the lamp's release window was open during this step (odour released).
+        opened: (N, n_lamps) the lamp's release window opened on this step.
         gained: (N,) energy gained this step.
         motor_usage: (N,) u in [0, 1].
         dead: (N,) energy reached 0 on this step (from above: a robot left at E = 0 is not dead again).
@@ -73,6 +74,7 @@ class Observation:
     bumped: np.ndarray
     lamp_lit: np.ndarray
     window_open: np.ndarray
+    opened: np.ndarray
     gained: np.ndarray
     motor_usage: np.ndarray
     dead: np.ndarray
@@ -94,6 +96,9 @@ class CoreState:
         windows_left: (N, n_lamps) release windows a lamp still gives before it is exhausted.
         window_steps_left: (N, n_lamps) steps left in the open window, 0 when closed.
         recovery_steps_left: (N, n_lamps) steps until an exhausted lamp is lit again, 0 when lit.
+        left_lamp: (N, n_lamps) contact with the lamp broke since its last window opened (`window_reopens`).
+        eaten: (N, n_lamps) energy was taken in the lamp's current or last window (`lamp_spent_by`).
+        lamp_store: (N, n_lamps) energy the lamp still holds, with `lamp_spent_by` "energy-taken".
         prev_xy: (N, 2) the centre at the end of the previous step, m.
         selected: (N,) a behaviour was selected since the last step (restlessness resets at the next step).
     """
@@ -104,6 +109,9 @@ class CoreState:
     windows_left: np.ndarray
     window_steps_left: np.ndarray
     recovery_steps_left: np.ndarray
+    left_lamp: np.ndarray
+    eaten: np.ndarray
+    lamp_store: np.ndarray
     prev_xy: np.ndarray
     selected: np.ndarray
 
@@ -141,6 +149,9 @@ class WorldCore:
             windows_left=np.full((n_robots, n_lamps), config.windows_per_lamp),
             window_steps_left=np.zeros((n_robots, n_lamps), dtype=int),
             recovery_steps_left=np.zeros((n_robots, n_lamps), dtype=int),
+            left_lamp=np.ones((n_robots, n_lamps), dtype=bool),
+            eaten=np.zeros((n_robots, n_lamps), dtype=bool),
+            lamp_store=np.full((n_robots, n_lamps), config.lamp_energy),
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
@@ -193,6 +204,9 @@ class WorldCore:
             s.windows_left[robots] = self.config.windows_per_lamp
             s.window_steps_left[robots] = 0
             s.recovery_steps_left[robots] = 0
+            s.left_lamp[robots] = True
+            s.eaten[robots] = False
+            s.lamp_store[robots] = self.config.lamp_energy
 
     def behaviour_selected(self, robots: np.ndarray | slice) -> None:
         """The agent selected a behaviour for these robots: restlessness restarts from 0 (SPEC §3).
@@ -248,6 +262,7 @@ class WorldCore:
             bumped=zeros((n, n_lamps), dtype=bool),
             lamp_lit=zeros((n, n_lamps), dtype=bool),
             window_open=zeros((n, n_lamps), dtype=bool),
+            opened=zeros((n, n_lamps), dtype=bool),
             gained=zeros(n),
             motor_usage=zeros(n),
             dead=zeros(n, dtype=bool),
@@ -278,7 +293,9 @@ class WorldCore:
         proximity, light, _ = self._read(xy, heading, lit, open_now, self._noise[robots, 2:])
         none = np.zeros((n, n_lamps), dtype=bool)
         nothing = np.zeros(n, dtype=bool)
-        return self._observation(robots, xy, heading, proximity, light, nothing, none, np.zeros(n), open_now, nothing)
+        return self._observation(
+            robots, xy, heading, proximity, light, nothing, none, np.zeros(n), open_now, none.copy(), nothing
+        )
 
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.
@@ -292,6 +309,7 @@ class WorldCore:
         xy, heading = model_lib.pose_of(qpos, self.layout)
         collision, bumped = np.empty(n, dtype=bool), np.empty((n, n_lamps), dtype=bool)
         lit, window_open = np.empty((n, n_lamps), dtype=bool), np.empty((n, n_lamps), dtype=bool)
+        opened = np.empty((n, n_lamps), dtype=bool)
         # Contacts on any substep; lamps (§3.1): a bump on a lit lamp with no open window opens one.
         world_step.open_windows(
             history,
@@ -299,11 +317,14 @@ class WorldCore:
             s.recovery_steps_left,
             s.window_steps_left,
             s.windows_left,
+            s.left_lamp,
+            s.eaten,
             world_step.WindowParams.of(cfg),
             collision,
             bumped,
             lit,
             window_open,
+            opened,
         )
         everyone = slice(None)
         proximity, light, window_light = self._read(xy, heading, lit, window_open, self._noise[:, 2:])
@@ -321,6 +342,8 @@ class WorldCore:
             s.window_steps_left,
             s.windows_left,
             s.recovery_steps_left,
+            s.eaten,
+            s.lamp_store,
             s.energy,
             s.restlessness,
             s.temperature,
@@ -329,7 +352,9 @@ class WorldCore:
         )
         s.prev_xy = xy
         dead = alive & (s.energy <= 0.0)
-        return self._observation(everyone, xy, heading, proximity, light, collision, bumped, gained, window_open, dead)
+        return self._observation(
+            everyone, xy, heading, proximity, light, collision, bumped, gained, window_open, opened, dead
+        )
 
     def _observation(
         self,
@@ -342,6 +367,7 @@ class WorldCore:
         bumped: np.ndarray,
         gained: np.ndarray,
         window_open: np.ndarray,
+        opened: np.ndarray,
         dead: np.ndarray,
     ) -> Observation:
         """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation.
@@ -377,6 +403,7 @@ class WorldCore:
             bumped=bumped,
             lamp_lit=s.recovery_steps_left[robots] == 0,
             window_open=window_open,
+            opened=opened,
             gained=gained,
             motor_usage=usage.copy(),
             dead=dead,

@@ -24,9 +24,12 @@ def _record_of(record: type, config):
 
 
 class WindowParams(NamedTuple):
-    """The world's constants that `open_windows` reads (WorldConfig's fields of the same names), by name."""
+    """The world's constants that `open_windows` reads (WorldConfig's fields and properties of the same names)."""
 
     window_steps: int
+    reopen_after_leaving: int  # 1: a new window needs a new hit (world.window_reopens "after-leaving")
+    spend_eaten_windows_only: int  # 1: a window is spent when it closes, if eaten from ("eaten-windows")
+    lamp_holds_energy: int  # 1: a lamp is spent by the energy taken, not by counting windows ("energy-taken")
 
     of = classmethod(_record_of)
 
@@ -44,6 +47,9 @@ class AdvanceParams(NamedTuple):
     temperature_gain: float
     windows_per_lamp: int
     recovery_steps: int
+    spend_eaten_windows_only: int  # 1: world.lamp_spent_by "eaten-windows"
+    lamp_holds_energy: int  # 1: world.lamp_spent_by "energy-taken"
+    lamp_energy: float  # what a lit lamp holds with "energy-taken": K × lamp_energy_per_window
 
     of = classmethod(_record_of)
 
@@ -71,11 +77,14 @@ def open_windows(  # pragma: no cover - compiled
     recovery_steps_left,
     window_steps_left,
     windows_left,
+    left_lamp,
+    eaten,
     params,
     collision,
     bumped,
     lit,
     window_open,
+    opened,
 ):
     """Contacts of the step and the lamps' release windows (SPEC §3.1), before the readings.
 
@@ -85,11 +94,14 @@ def open_windows(  # pragma: no cover - compiled
             (row 0) and each lamp's, one per substep.
         recovery_steps_left, window_steps_left, windows_left: (N, L) the lamps' state (`world.CoreState`);
             the last two are changed in place.
-        params: the world's constants (`WindowParams`): W, the steps of a release window.
+        left_lamp, eaten: (N, L) the lamps' state of the world's readings (`world.CoreState`), changed in place.
+        params: the world's constants (`WindowParams`): W, the steps of a release window, and the reading of the
+            lamps' rules.
         collision: (N,) out: the chassis touched an obstacle on some substep.
         bumped: (N, L) out: the chassis touched that lamp on some substep.
         lit: (N, L) out: the lamp is lit (not recovering).
         window_open: (N, L) out: the lamp's window is open during this step.
+        opened: (N, L) out: the lamp's window opened on this step.
     """
     n_substeps = contact_history.shape[1]
     for r in range(history.shape[0]):
@@ -102,11 +114,22 @@ def open_windows(  # pragma: no cover - compiled
             for k in range(n_substeps):
                 touched = touched or history[r, contact_history[1 + lamp, k]] > 0
             bumped[r, lamp] = touched
-            # A bump on a lit lamp with no open window opens one and spends one of its K windows.
+            # A bump on a lit lamp with no open window opens one; counting windows, it needs one of the K left.
             lit[r, lamp] = recovery_steps_left[r, lamp] == 0
-            if touched and lit[r, lamp] and window_steps_left[r, lamp] == 0 and windows_left[r, lamp] > 0:
+            opens = touched and lit[r, lamp] and window_steps_left[r, lamp] == 0
+            if not params.lamp_holds_energy:
+                opens = opens and windows_left[r, lamp] > 0
+            if params.reopen_after_leaving:  # "hitting the light again" (§3.1): contact broke since the last window
+                opens = opens and left_lamp[r, lamp]
+            opened[r, lamp] = opens
+            if opens:
                 window_steps_left[r, lamp] = params.window_steps
-                windows_left[r, lamp] -= 1
+                if not (params.lamp_holds_energy or params.spend_eaten_windows_only):
+                    windows_left[r, lamp] -= 1  # the paper's "a few times", read as windows opened (the default)
+                eaten[r, lamp] = False
+                left_lamp[r, lamp] = False
+            elif not touched:
+                left_lamp[r, lamp] = True
             window_open[r, lamp] = window_steps_left[r, lamp] > 0
 
 
@@ -122,6 +145,8 @@ def advance(  # pragma: no cover - compiled
     window_steps_left,
     windows_left,
     recovery_steps_left,
+    eaten,
+    lamp_store,
     energy,
     restlessness,
     temperature,
@@ -138,6 +163,8 @@ def advance(  # pragma: no cover - compiled
         selected: (N,) a behaviour was selected since the last step; cleared in place.
         window_open: (N, L) the windows open during this step.
         window_steps_left, windows_left, recovery_steps_left: (N, L) the lamps' state, changed in place.
+        eaten, lamp_store: (N, L) the lamps' state of the world's readings: energy was taken in the open window;
+            the energy a lamp still holds ("energy-taken"). Changed in place.
         energy, restlessness, temperature: (N,) the robots' state, changed in place.
         params: the world's constants (`AdvanceParams`), K and R among them.
         gained: (N,) out: energy gained this step.
@@ -147,18 +174,40 @@ def advance(  # pragma: no cover - compiled
     for r in range(energy.shape[0]):
         # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
         gained[r] = gain * ((window_light[r, rear_sensors[0]] + window_light[r, rear_sensors[1]]) / 2.0)
+        if params.lamp_holds_energy:  # a lamp gives no more than it holds
+            held = 0.0
+            for lamp in range(window_open.shape[1]):
+                if window_open[r, lamp]:
+                    held += lamp_store[r, lamp]
+            gained[r] = min(gained[r], held)
         spent = energy_spent(params.c_idle, params.c_motor, usage[r])
         energy[r] = min(max(energy[r] - spent + gained[r], 0.0), 1.0)
 
-        # Window countdown; a lamp whose last window closes is exhausted and dark for R steps.
+        # Window countdown; a lamp whose last window closes (or whose energy runs out) is exhausted, dark for R steps.
+        to_take = gained[r]
         for lamp in range(window_open.shape[1]):
             if window_open[r, lamp]:
                 window_steps_left[r, lamp] -= 1
-            exhausted = window_open[r, lamp] and window_steps_left[r, lamp] == 0 and windows_left[r, lamp] == 0
+                if gained[r] > 0.0:  # lamps are farther apart than the light's range: only the open one feeds
+                    eaten[r, lamp] = True
+            if params.lamp_holds_energy:
+                if window_open[r, lamp]:
+                    taken = min(lamp_store[r, lamp], to_take)
+                    lamp_store[r, lamp] -= taken
+                    to_take -= taken
+                exhausted = window_open[r, lamp] and lamp_store[r, lamp] <= 0.0
+                if exhausted:
+                    window_steps_left[r, lamp] = 0
+            else:
+                closes = window_open[r, lamp] and window_steps_left[r, lamp] == 0
+                if closes and params.spend_eaten_windows_only and eaten[r, lamp]:
+                    windows_left[r, lamp] -= 1  # "eaten-windows": a window is spent when it closes, if eaten from
+                exhausted = closes and windows_left[r, lamp] == 0
             if recovery_steps_left[r, lamp] > 0:
                 recovery_steps_left[r, lamp] -= 1
                 if recovery_steps_left[r, lamp] == 0:  # relit
                     windows_left[r, lamp] = params.windows_per_lamp
+                    lamp_store[r, lamp] = params.lamp_energy
             if exhausted:
                 recovery_steps_left[r, lamp] = params.recovery_steps
 

@@ -24,7 +24,7 @@ from khepera_emo.arena import world_step
 from khepera_emo.controller import Coordinator
 from khepera_emo.runs.results import write_atomic
 from khepera_emo.runs.trial import control_step
-from khepera_emo.scripted import Oracle, opened_windows
+from khepera_emo.scripted import Oracle, spent_windows
 
 
 @dataclasses.dataclass
@@ -37,6 +37,9 @@ class Budget:
         deaths_per_100k: deaths per robot per 100,000 steps.
         windows: release windows opened, all robots.
         yield_per_window: ȳ, energy gained per window opened (all gain / windows).
+        windows_spent: windows of the lamps' K spent, all robots: `windows` in the default reading of the lamps'
+            rules, the eaten ones with "eaten-windows", 0 with "energy-taken"; None in a budget.json written
+            before the readings (the default's).
         motor_usage: ū, mean motor usage.
         contact_pct: % of steps in contact with an obstacle.
         behaviour_share: {behaviour: share of steps it drove the robot}.
@@ -59,6 +62,7 @@ class Budget:
     period: int = 0
     deaths_by_period: tuple[float, ...] = ()
     energy_by_period: tuple[float, ...] = ()
+    windows_spent: int | None = None
 
 
 def check_overrides(overrides) -> tuple:
@@ -135,6 +139,7 @@ def run_at_triggers(
     deaths = np.zeros(n)
     gained = np.zeros(n)
     windows = np.zeros(n)
+    windows_spent = np.zeros(n)
     usage = np.zeros(n)
     contact = np.zeros(n)
     by_behaviour = np.zeros((n, len(behaviors.BEHAVIOURS)))
@@ -155,7 +160,8 @@ def run_at_triggers(
         observation, decision, _ = control_step(coordinator, world, observation, choose, force)
         energy += observation.energy
         gained += observation.gained
-        windows += opened_windows(windows_left, world.core.state.windows_left)
+        windows += observation.opened.sum(axis=1)
+        windows_spent += spent_windows(windows_left, world.core.state.windows_left)
         usage += observation.motor_usage
         contact += observation.collision
         by_behaviour[rows, decision.behaviour] += 1
@@ -191,6 +197,7 @@ def run_at_triggers(
             period=period,
             deaths_by_period=tuple(float(v) for v in deaths_in[mask].sum(axis=0) / (period * mask.sum()) * 100_000),
             energy_by_period=tuple(float(v) for v in energy_in[mask].sum(axis=0) / (period * mask.sum())),
+            windows_spent=int(windows_spent[mask].sum()),
         )
     return budgets
 
@@ -299,13 +306,25 @@ def budget_markdown(data: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def lamp_yield(oracle: Budget, world: Any) -> float:
+    """What one lamp gives the oracle between two recoveries, energy units: K ȳ, with ȳ the oracle's yield per window
+    spent (per window opened in the default reading of the lamps' rules); K · lamp_energy_per_window where a lamp
+    holds energy (`lamp_spent_by` "energy-taken"). `world` is a WorldConfig or a budget.json's recorded world
+    (which, written before the readings, has the default's)."""
+    spent_by = getattr(world, "lamp_spent_by", "opened-windows")
+    if spent_by == "energy-taken":
+        return world.windows_per_lamp * world.lamp_energy_per_window
+    spent = oracle.windows if oracle.windows_spent is None else oracle.windows_spent
+    per_window = oracle.yield_per_window * oracle.windows / max(spent, 1)
+    return world.windows_per_lamp * per_window
+
+
 def lamp_margins(oracle: Budget, world: Any) -> tuple[float, float]:
-    """SPEC §2's two margins from the oracle's budget, as fractions: one_lamp_short = 1 − K ȳ / (c_idle R) (> 0: one
-    lamp cannot feed a robot standing by it) and three_lamps_over = 3 K ȳ / ((c_idle + c_motor ū) R) − 1 (> 0: three
-    lamps feed one that moves)."""
-    y, u = oracle.yield_per_window, oracle.motor_usage
-    k, r = world.windows_per_lamp, world.recovery_steps
-    return 1 - k * y / (world.c_idle * r), 3 * k * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1
+    """SPEC §2's two margins from the oracle's budget, as fractions, with Y a lamp's yield (`lamp_yield`, K ȳ):
+    one_lamp_short = 1 − Y / (c_idle R) (> 0: one lamp cannot feed a robot standing by it) and three_lamps_over =
+    3 Y / ((c_idle + c_motor ū) R) − 1 (> 0: three lamps feed one that moves)."""
+    y, u, r = lamp_yield(oracle, world), oracle.motor_usage, world.recovery_steps
+    return 1 - y / (world.c_idle * r), 3 * y / (world_step.energy_spent(world.c_idle, world.c_motor, u) * r) - 1
 
 
 def budget_margins(measured: dict, world: Any) -> dict[str, float]:
