@@ -44,6 +44,8 @@ EMPTY_BATTERY = ("recharge", "stay")  # what an empty battery does (SPEC §2: ou
 # Beyond the paper (docs/departures.md): switches whose first value is the paper's model.
 SMELL_SATIETY = ("none", "hunger", "below")  # how a fed robot feels an open window's smell
 HUNGER_SHAPES = ("linear", "squared", "below", "power")  # how the hunger feeling follows the battery
+# What every learner is reinforced by: its controller's own (Table 3) or, beyond the paper, the homeostatic one.
+LEARNER_REINFORCEMENTS = ("controller", "homeostatic")
 EVENT_TESTS = ("mean", "trend")  # test (b) of event triggering: against the record's mean, or its linear trend
 # Readings of the lamps' rules (§3.1: a source "can only release energy a few times before it is exhausted"; to get
 # more the robot "has to restart the whole process by hitting the light again"), the first value ours by default.
@@ -358,6 +360,11 @@ class ControllerConfig:
         death_penalty: beyond the paper: 0 for the paper's model (no learning update across a death, whose
             transition is not one of one world); p > 0: at a death, the learner's last (state, behaviour) is
             updated towards −p as a terminal transition (no successor), so that the end of starving is felt.
+        reinforcement: beyond the paper, a switch of the learner-gap study (results/learner-gap): "controller" (each
+            controller's own reinforcement of Table 3, the paper's) or "homeostatic" (Keramati & Gutkin 2014's
+            drive reduction, with the battery the one internal variable and full its set point: the reinforcement
+            of a trigger is the fall of the hunger sensation 1 − E since the robot's previous trigger, i.e. the
+            energy gained net of what was spent over the behaviour's run). With `targets` "trigger" only.
 
     The defaults of the four fields marked "chosen" above are the learner named "linear-replay" (`LEARNERS`), the
     learning study's; the learner named "paper-literal" is the paper's as printed.
@@ -382,8 +389,21 @@ class ControllerConfig:
     keep_memory: bool = True
     event_test: str = "mean"
     death_penalty: float = 0.0
+    reinforcement: str = "controller"
 
     def __post_init__(self) -> None:
+        _check(
+            self.reinforcement in LEARNER_REINFORCEMENTS,
+            "reinforcement",
+            self.reinforcement,
+            f"one of {LEARNER_REINFORCEMENTS}",
+        )
+        _check(
+            self.reinforcement == "controller" or self.targets == "trigger",
+            "reinforcement",
+            self.reinforcement,
+            'targets "trigger" (the homeostatic reinforcement is a trigger-to-trigger drive reduction)',
+        )
         _check(self.event_test in EVENT_TESTS, "event_test", self.event_test, f"one of {EVENT_TESTS}")
         _check(
             _is_number(self.death_penalty) and self.death_penalty >= 0,

@@ -180,6 +180,9 @@ class Coordinator:
         # Σ_k γ_step^k R_{t+k}, and γ_step^τ for its τ steps so far.
         self._run_return = np.zeros(n)
         self._run_discount = np.ones(n)
+        # The homeostatic reinforcement (config.reinforcement): the hunger sensation at each robot's last trigger.
+        self._homeostatic = self.config.reinforcement == "homeostatic"
+        self._hunger_at_trigger = np.zeros(n)
 
     def _detector_config(self) -> ControllerConfig:
         """The triggering's parameters: the controller config (an action-level coordinator decides more often)."""
@@ -284,6 +287,8 @@ class Coordinator:
         reward = np.where(self._emotion_reward, emotion_reward, perception.sensation_reward)
         if self._all_emotions.any():  # §3.7's alternative: every emotion's signed intensity, summed
             reward = np.where(self._all_emotions, all_emotions_reinforcement(state), reward)
+        if self._homeostatic:  # drive reduction since the last trigger (Keramati & Gutkin 2014), hunger the drive
+            reward = self._hunger_at_trigger - sensations[:, 0]
         smdp = self.config.targets == "smdp"
         if smdp:  # the running behaviour earns this step's reinforcement
             self._run_return += self._run_discount * reward
@@ -311,6 +316,7 @@ class Coordinator:
                 discounts=discounts,
             )
             self.behaviour[robots] = chosen if choose is None else choose(robots, chosen)
+            self._hunger_at_trigger[robots] = sensations[robots, 0]
             self._prev_state[robots] = perceived
             self._has_prev[robots] = True
         return Decision(
