@@ -74,5 +74,6 @@ class ActionCoordinator(Coordinator):
         """
         # The readings join the state the networks perceive (`_perceived`), for this step's decision only.
         self._readings = np.concatenate([observation.proximity, observation.light], axis=1)
+        self.read_lamps(observation)
         decision = self.decide(observation.sensations, choose, force)
         return ACTION_WHEELS[decision.behaviour].copy(), decision

@@ -33,6 +33,7 @@ FEELING_NAMES = (
     "warmth",
     "proximity",
 )
+N_LAMPS = 3  # the arena's lamps (models/arena.xml)
 BEHAVIOURS = ("avoid_obstacles", "seek_light", "wall_following")  # SPEC §6, in the learner's index order (§7)
 PERCEPTIONS = ("feelings", "sensations")  # SPEC §7: emotional or non-emotional perception of the controller
 REINFORCEMENTS = ("emotion", "sensation")  # SPEC §5: R_e (Eq. 12–13) or R_s (Eq. 14)
@@ -365,6 +366,10 @@ class ControllerConfig:
             drive reduction, with the battery the one internal variable and full its set point: the reinforcement
             of a trigger is the fall of the hunger sensation 1 − E since the robot's previous trigger, i.e. the
             energy gained net of what was spent over the behaviour's run). With `targets` "trigger" only.
+        lamp_inputs: beyond the paper, a switch of the learner-gap study: the networks also take what the oracle
+            reads and the state lacks, 2 × 3 + 1 inputs after the feelings or sensations: each lamp's lit state,
+            each lamp's window-open state (1 or 0) and whether a lamp is in sight (a light reading above the
+            behaviours' `light_threshold`). Privileged: a door whose observations carry no lamp states refuses it.
 
     The defaults of the four fields marked "chosen" above are the learner named "linear-replay" (`LEARNERS`), the
     learning study's; the learner named "paper-literal" is the paper's as printed.
@@ -390,8 +395,10 @@ class ControllerConfig:
     event_test: str = "mean"
     death_penalty: float = 0.0
     reinforcement: str = "controller"
+    lamp_inputs: bool = False
 
     def __post_init__(self) -> None:
+        _check(isinstance(self.lamp_inputs, bool), "lamp_inputs", self.lamp_inputs, "true or false")
         _check(
             self.reinforcement in LEARNER_REINFORCEMENTS,
             "reinforcement",

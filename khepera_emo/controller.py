@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from khepera_emo import behaviors
-from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, check_robot_emotions
+from khepera_emo.config import N_LAMPS, BehaviourConfig, ControllerConfig, EmotionConfig, check_robot_emotions
 from khepera_emo.controllers import controller_spec
 from khepera_emo.emotion import (
     EmotionModel,
@@ -31,6 +31,8 @@ from khepera_emo.emotion import (
 from khepera_emo.qnetworks import N_STATE, QNetworks
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
+
+LAMP_INPUTS = 2 * N_LAMPS + 1  # with ControllerConfig.lamp_inputs: each lamp lit, each window open, a lamp in sight
 
 __all__ = ["Coordinator", "Decision", "Perception", "Sensed", "perceive"]
 
@@ -159,6 +161,8 @@ class Coordinator:
         self.n_robots = n
         self.config = controller_config or ControllerConfig()
         self.behaviour_config = behaviour_config or BehaviourConfig()
+        # This step's lamp inputs with config.lamp_inputs (`read_lamps`); None, not state, when it is off.
+        self._lamps = np.zeros((n, LAMP_INPUTS)) if self.config.lamp_inputs else None
         behaviors.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
         self._feelings_in = np.array([s.perception == "feelings" for s in specs])
         self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
@@ -170,27 +174,54 @@ class Coordinator:
         modes = ["event" if s.triggering == "event" else "interval" for s in specs]
         self.detector = EventDetector(n, mode=modes, config=self._detector_config())
         self.networks = QNetworks(
-            n, generators=self.generators, config=self.config, n_state=self.STATE_SIZE, n_choices=len(self.CHOICES)
+            n, generators=self.generators, config=self.config, n_state=self.state_size, n_choices=len(self.CHOICES)
         )
         self.behaviour = np.zeros(n, dtype=int)
         self.memory = behaviors.BehaviourMemory.fresh(n)
-        self._prev_state = np.zeros((n, self.STATE_SIZE))
+        self._prev_state = np.zeros((n, self.state_size))
         self._has_prev = np.zeros(n, dtype=bool)
         # SMDP targets (config.targets == "smdp"): the reinforcement of the running behaviour's steps so far,
         # Σ_k γ_step^k R_{t+k}, and γ_step^τ for its τ steps so far.
         self._run_return = np.zeros(n)
         self._run_discount = np.ones(n)
-        # The homeostatic reinforcement (config.reinforcement): the hunger sensation at each robot's last trigger.
-        self._homeostatic = self.config.reinforcement == "homeostatic"
-        self._hunger_at_trigger = np.zeros(n)
+        # The homeostatic reinforcement (config.reinforcement): the hunger sensation at each robot's last trigger;
+        # None, not state, when it is off (so a checkpoint of code before the switch restores).
+        self._hunger_at_trigger = np.zeros(n) if self.config.reinforcement == "homeostatic" else None
+
+    @property
+    def state_size(self) -> int:
+        """The networks' inputs besides the bias: the class's state, and with config.lamp_inputs the lamps'."""
+        return self.STATE_SIZE + (LAMP_INPUTS if self.config.lamp_inputs else 0)
 
     def _detector_config(self) -> ControllerConfig:
         """The triggering's parameters: the controller config (an action-level coordinator decides more often)."""
         return self.config
 
     def _perceived(self, robots: np.ndarray, state: EmotionState, sensations: np.ndarray) -> np.ndarray:
-        """(M, STATE_SIZE) what the listed robots' networks take as their state: feelings or sensations (§3.4.1)."""
-        return np.where(self._feelings_in[robots, None], state.feelings[robots], sensations[robots])
+        """(M, state_size) what the listed robots' networks take as their state: feelings or sensations (§3.4.1),
+        and with config.lamp_inputs this step's lamp inputs (`read_lamps`)."""
+        own = np.where(self._feelings_in[robots, None], state.feelings[robots], sensations[robots])
+        if self.config.lamp_inputs:
+            return np.concatenate([own, self._lamps[robots]], axis=1)
+        return own
+
+    def read_lamps(self, observation: Sensed) -> None:
+        """With config.lamp_inputs, keeps this step's lamp inputs for `_perceived`: each lamp lit, each lamp's window
+        open, a lamp in sight (a light reading above the behaviours' light_threshold). Call before `decide`.
+
+        Raises:
+            ValueError: the observation carries no lamp states (a door without the world's privileged state).
+        """
+        if not self.config.lamp_inputs:
+            return
+        lit, window = getattr(observation, "lamp_lit", None), getattr(observation, "window_open", None)
+        if lit is None or window is None or lit.shape[1] != N_LAMPS:
+            raise ValueError(
+                "controller.lamp_inputs=True: expected observations with the world's lamp_lit and window_open "
+                f"({N_LAMPS} lamps; `world.Observation`), got {type(observation).__name__}"
+            )
+        in_sight = observation.light.max(axis=1) > self.behaviour_config.light_threshold
+        self._lamps = np.concatenate([lit, window, in_sight[:, None]], axis=1).astype(float)
 
     @property
     def last_states(self) -> np.ndarray:
@@ -248,6 +279,7 @@ class Coordinator:
             (`decision.triggered`) so their restlessness resets (`trial.control_step` does both).
         """
         running = self.behaviour.copy()
+        self.read_lamps(observation)
         decision = self.decide(observation.sensations, choose, force)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
         resets = self.memory_resets(decision, running)
@@ -287,7 +319,9 @@ class Coordinator:
         reward = np.where(self._emotion_reward, emotion_reward, perception.sensation_reward)
         if self._all_emotions.any():  # §3.7's alternative: every emotion's signed intensity, summed
             reward = np.where(self._all_emotions, all_emotions_reinforcement(state), reward)
-        if self._homeostatic:  # drive reduction since the last trigger (Keramati & Gutkin 2014), hunger the drive
+        if (
+            self._hunger_at_trigger is not None
+        ):  # drive reduction since the last trigger (Keramati & Gutkin 2014), hunger the drive
             reward = self._hunger_at_trigger - sensations[:, 0]
         smdp = self.config.targets == "smdp"
         if smdp:  # the running behaviour earns this step's reinforcement
@@ -316,7 +350,8 @@ class Coordinator:
                 discounts=discounts,
             )
             self.behaviour[robots] = chosen if choose is None else choose(robots, chosen)
-            self._hunger_at_trigger[robots] = sensations[robots, 0]
+            if self._hunger_at_trigger is not None:
+                self._hunger_at_trigger[robots] = sensations[robots, 0]
             self._prev_state[robots] = perceived
             self._has_prev[robots] = True
         return Decision(

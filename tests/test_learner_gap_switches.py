@@ -1,15 +1,18 @@
 """The learner-gap study's switches on the learner (results/learner-gap): each changes what it says and nothing else.
 
-The lamps' readings are the world's (tests/test_world.py, tests/test_world_step.py); here the reinforcement.
+The lamps' readings are the world's (tests/test_world.py, tests/test_world_step.py); here the reinforcement and
+the lamp inputs.
 """
 
 from __future__ import annotations
+
+import types
 
 import numpy as np
 import pytest
 
 from khepera_emo.config import ControllerConfig
-from khepera_emo.controller import Coordinator
+from khepera_emo.controller import Coordinator, Sensed
 
 
 def _sensations(steps: int, robots: int, seed: int = 3) -> np.ndarray:
@@ -50,3 +53,45 @@ def test_the_homeostatic_reinforcement_needs_trigger_targets():
         ControllerConfig(reinforcement="homeostatic", targets="smdp")
     with pytest.raises(ValueError, match="reinforcement"):
         ControllerConfig(reinforcement="energy")
+
+
+def _observed(sensations: np.ndarray, step: int):
+    """A world-like observation: the sensations, readings, and lamps that take turns being lit and open."""
+    robots = sensations.shape[0]
+    light = np.full((robots, 8), 0.01)
+    light[:, 2] = 0.5 if step % 3 == 0 else 0.01  # a lamp in sight on every third step
+    return types.SimpleNamespace(
+        sensations=sensations,
+        proximity=np.zeros((robots, 8)),
+        light=light,
+        lamp_lit=np.tile([True, step % 2 == 0, False], (robots, 1)),
+        window_open=np.tile([step % 5 == 0, False, False], (robots, 1)),
+    )
+
+
+def test_the_lamp_inputs_join_the_state_the_networks_take_and_change_nothing_else():
+    sensations = _sensations(300, 2)
+    runs = {}
+    for lamp_inputs in (False, True):
+        coordinator = Coordinator(
+            ["emotional"] * 2, seed=5, controller_config=ControllerConfig(lamp_inputs=lamp_inputs)
+        )
+        runs[lamp_inputs] = coordinator, [coordinator.step(_observed(s, t))[1] for t, s in enumerate(sensations)]
+    with_lamps, plain = runs[True], runs[False]
+    assert with_lamps[0].networks.n_state == 8 + 7 and plain[0].networks.n_state == 8
+    for a, b in zip(with_lamps[1], plain[1], strict=True):  # the emotions, rewards and triggers are the same
+        np.testing.assert_array_equal(a.triggered, b.triggered)
+        np.testing.assert_array_equal(a.reward, b.reward)
+    # The last trigger's perceived state is the feelings, then the lamps of that step.
+    last = max(t for t, d in enumerate(with_lamps[1]) if d.triggered[0])
+    expected = _observed(sensations[last], last)
+    lamps = [*expected.lamp_lit[0], *expected.window_open[0], last % 3 == 0]
+    np.testing.assert_array_equal(with_lamps[0].last_states[0, 8:], np.array(lamps, dtype=float))
+    np.testing.assert_array_equal(with_lamps[0].last_states[0, :8], plain[0].last_states[0])
+
+
+def test_the_lamp_inputs_need_the_worlds_lamp_states():
+    coordinator = Coordinator(["emotional"], seed=5, controller_config=ControllerConfig(lamp_inputs=True))
+    sensed = Sensed(sensations=np.zeros((1, 8)), proximity=np.zeros((1, 8)), light=np.zeros((1, 8)))
+    with pytest.raises(ValueError, match="lamp_inputs"):
+        coordinator.step(sensed)

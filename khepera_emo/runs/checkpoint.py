@@ -95,6 +95,8 @@ class _Writer:
         if isinstance(value, pd.DataFrame):
             columns = {str(c): self._array(_column_array(value[c]), path) for c in value}
             return {"kind": "table", "columns": columns, "dtypes": {str(c): str(value[c].dtype) for c in value}}
+        if _is_record(value):  # a kernel's record of a config's constants (world_step, triggering): derived
+            return {"kind": "record", "type": type(value).__qualname__, "value": value._asdict()}
         if isinstance(value, (list, tuple)):
             items = [self.node(item, f"{path}[{k}]") for k, item in enumerate(value)]
             return {"kind": type(value).__name__, "items": items}
@@ -120,8 +122,21 @@ def _json_or_none(value: Any) -> Any:
         return None
 
 
+def _is_record(value: Any) -> bool:
+    """A NamedTuple of plain numbers: a kernel's record of a configuration's constants (`world_step.AdvanceParams`,
+    `triggering.DetectorParams`), rebuilt from the configuration."""
+    return (
+        isinstance(value, tuple)
+        and hasattr(value, "_fields")
+        and all(isinstance(v, (bool, int, float, str)) for v in value)
+    )
+
+
 def _is_configuration(value: Any) -> bool:
-    """A frozen dataclass of plain values: a configuration, rebuilt from the run's manifest."""
+    """A frozen dataclass of plain values, or a record of one (`_is_record`): a configuration, rebuilt from the run's
+    manifest."""
+    if _is_record(value):
+        return True
     is_frozen = dataclasses.is_dataclass(value) and type(value).__dataclass_params__.frozen
     return is_frozen and not isinstance(value, type) and _json_or_none(value) is not None
 
@@ -303,6 +318,12 @@ class _Reader:
                 fresh.update(items)
                 return fresh
             return items
+        if kind == "record":
+            if type(fresh).__qualname__ != saved["type"]:
+                raise self.fail(path, f"a {saved['type']} in the checkpoint, a {type(fresh).__qualname__} in the run")
+            if not _same_configuration(saved["value"], fresh._asdict()):
+                raise self.fail(path, f"the checkpoint's constants {saved['value']} differ from the run's")
+            return fresh
         if kind == "frozen":
             if type(fresh).__qualname__ != saved["type"]:
                 raise self.fail(path, f"a {saved['type']} in the checkpoint, a {type(fresh).__qualname__} in the run")
