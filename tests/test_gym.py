@@ -274,3 +274,56 @@ def test_vector_env_through_make_vec_and_bad_input():
         kgym.SurvivalVectorEnv(2).reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match=r"actions of shape \(3, 2\)"):
         vector.step(np.zeros((3, 2)))
+
+
+def test_the_sb3_adapter_of_the_batched_env_equals_single_environments():
+    """BatchedVecEnv (SB3's VecEnv over SurvivalVectorEnv): sub-environment i is SurvivalEnv reset with seed k + i,
+    SB3's same-step autoreset included (the last observation in infos, the next episode's first returned)."""
+    from khepera_emo.gym.sb3 import BatchedVecEnv
+
+    n, seed, steps = 3, 20, 70
+    overrides = {"c_idle": 0.02, "c_motor": 0.02}  # a death within 25–50 steps, depending on the wheels
+    vec = BatchedVecEnv(kgym.SurvivalVectorEnv(n, time_limit=2.0, **overrides))
+    singles = [kgym.SurvivalEnv(time_limit=2.0, **overrides) for _ in range(n)]
+    vec.seed(seed)
+    obs = vec.reset()
+    single_obs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(steps):
+        for i in range(n):
+            for name in obs:
+                np.testing.assert_array_equal(obs[name][i], single_obs[i][name], err_msg=name)
+        actions = np.stack([np.ones(2), np.zeros(2), rng.uniform(-1, 1, 2)])
+        obs, rewards, dones, infos = vec.step(actions)
+        for i, env in enumerate(singles):
+            single_obs[i], reward, term, trunc, _ = env.step(actions[i])
+            assert rewards[i] == np.float32(reward) and dones[i] == (term or trunc)
+            if dones[i]:
+                assert infos[i]["TimeLimit.truncated"] == (trunc and not term)
+                for name, value in infos[i]["terminal_observation"].items():
+                    np.testing.assert_array_equal(value, single_obs[i][name], err_msg=name)
+                single_obs[i], _ = env.reset()
+        ends += int(dones.sum())
+    assert ends >= 3
+
+
+def test_the_batched_env_rewards_emotions_or_the_battery_on_request():
+    from khepera_emo.emotion import EmotionModel, emotion_reinforcement
+
+    envs = {reward: kgym.SurvivalVectorEnv(2, reward=reward) for reward in ("sensation", "emotion", "homeostatic")}
+    emotions = EmotionModel(n_robots=2)
+    observed = {reward: env.reset(seed=4)[0] for reward, env in envs.items()}
+    energy = observed["sensation"]["energy"][:, 0]
+    for _ in range(30):
+        actions = np.array([[1.0, 1.0], [1.0, -1.0]])
+        steps = {reward: env.step(actions) for reward, env in envs.items()}
+        sensations = steps["sensation"][0]["sensations"]
+        for reward in envs:  # the same world whatever it rewards
+            np.testing.assert_array_equal(steps[reward][0]["sensations"], sensations)
+        np.testing.assert_allclose(steps["emotion"][1], emotion_reinforcement(emotions.step(sensations)))
+        now = steps["sensation"][0]["energy"][:, 0]
+        np.testing.assert_allclose(steps["homeostatic"][1], now - energy)
+        energy = now
+    with pytest.raises(ValueError, match="reward='pain'"):
+        kgym.SurvivalVectorEnv(1, reward="pain")

@@ -13,9 +13,15 @@ from gymnasium.vector.utils import batch_space
 
 from khepera_emo import task as task_lib
 from khepera_emo.arena import world as world_lib
-from khepera_emo.emotion import sensation_reinforcement
-from khepera_emo.gym.common import survival_observation_space
+from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
+from khepera_emo.gym.common import check_option, survival_observation_space
+from khepera_emo.runs.overrides import section_configs
 from khepera_emo.worlds import DEFAULT_WORLD
+
+# What a step rewards: R_s (Eq. 14, Survival-v0's), R_e (Eq. 12–13, of the emotion model run on the sensations; the
+# named world's emotion config), or the homeostatic drive reduction (the energy gained net of spent in the step,
+# Keramati & Gutkin 2014 with the battery as the drive; `ControllerConfig.reinforcement`'s per step).
+REWARDS = ("sensation", "emotion", "homeostatic")
 
 
 class SurvivalVectorEnv(VectorEnv):
@@ -39,15 +45,23 @@ class SurvivalVectorEnv(VectorEnv):
         time_limit: seconds of simulated time per episode, None for none (composer's rule: an episode is
             truncated once the robot's physics time reaches it).
         world: a named world (`worlds.WORLDS`): its `world.` values, before the overrides (as `task.make_env`).
+        reward: one of `REWARDS`: "sensation" (R_s, Survival-v0's), "emotion" (R_e) or "homeostatic" (ΔE).
         **overrides: `WorldConfig` fields by name.
 
     Raises:
-        ValueError: a bad num_envs or time_limit, an unknown world or override.
+        ValueError: a bad num_envs, time_limit or reward, an unknown world or override.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int, time_limit: float | None = None, world: str = DEFAULT_WORLD, **overrides: Any):
+    def __init__(
+        self,
+        num_envs: int,
+        time_limit: float | None = None,
+        world: str = DEFAULT_WORLD,
+        reward: str = "sensation",
+        **overrides: Any,
+    ):
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs={num_envs!r}: expected an integer >= 1")
         if time_limit is not None and (
@@ -55,7 +69,11 @@ class SurvivalVectorEnv(VectorEnv):
         ):
             raise ValueError(f"time_limit={time_limit!r}: expected seconds > 0, or None for no limit")
         self.num_envs = int(num_envs)
+        self.reward = check_option("reward", reward, REWARDS)
         self.world = world_lib.BatchedWorld(self.num_envs, config=task_lib.world_config(world, overrides))
+        emotion_config = section_configs((), world=world)["emotion"]
+        self._emotions = EmotionModel(emotion_config, n_robots=self.num_envs) if reward == "emotion" else None
+        self._energy = np.ones(self.num_envs)  # E at the previous step, for the homeostatic reward
         self._time_limit = math.inf if time_limit is None else float(time_limit)
         self._time = self.world.physics.bind("time")
         self._qpos = self.world.physics.bind("qpos")
@@ -78,6 +96,11 @@ class SurvivalVectorEnv(VectorEnv):
         # The same draws in the same order as SurvivalTask.initialize_episode: the pose, then the readings' noise.
         self.world.place(robots, core.random_free_poses(robots), full=True)
         fresh = core.look(np.asarray(self._qpos), robots)
+        self._energy[robots] = fresh.energy
+        if self._emotions is not None:
+            mask = np.zeros(self.num_envs, dtype=bool)
+            mask[robots] = True
+            self._emotions.reset(mask)
         if len(robots) == self.num_envs:
             self.world.last = fresh
         else:
@@ -139,7 +162,7 @@ class SurvivalVectorEnv(VectorEnv):
         resetting = self._autoreset.copy()
         # A sub-environment due for its reset steps with its wheels still; the reset then replaces its state.
         observation = self.world.step(np.where(resetting[:, None], 0.0, actions))
-        rewards = np.asarray(sensation_reinforcement(observation.sensations, validate=False), dtype=np.float64)
+        rewards = np.asarray(self._rewards(observation), dtype=np.float64)
         terminated = observation.dead.copy()
         truncated = (np.asarray(self._time) >= self._time_limit) & ~terminated
         if resetting.any():
@@ -149,3 +172,27 @@ class SurvivalVectorEnv(VectorEnv):
             truncated[resetting] = False
         self._autoreset = terminated | truncated
         return self._observations(), rewards, terminated, truncated, {}
+
+    def _rewards(self, observation: world_lib.Observation) -> np.ndarray:
+        """(N,) this step's rewards (`REWARDS`); the emotion model steps on every step's sensations."""
+        if self.reward == "emotion":
+            return emotion_reinforcement(self._emotions.step(observation.sensations, validate=False))
+        if self.reward == "homeostatic":
+            gained, self._energy = observation.energy - self._energy, observation.energy.copy()
+            return gained
+        return sensation_reinforcement(observation.sensations, validate=False)
+
+    def start_now(self, mask: np.ndarray) -> dict[str, np.ndarray]:
+        """Starts the masked sub-environments' next episodes at once (not at their next step): Stable-Baselines3's
+        autoreset (`gym.sb3.BatchedVecEnv`). Returns every sub-environment's observation.
+
+        Raises:
+            RuntimeError: before reset.
+        """
+        if not self._started:
+            raise RuntimeError("start_now() before reset(): call reset() first")
+        robots = np.flatnonzero(np.asarray(mask, dtype=bool))
+        if len(robots):
+            self._start_episodes(robots)
+            self._autoreset[robots] = False
+        return self._observations()
