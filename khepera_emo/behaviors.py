@@ -79,6 +79,7 @@ _SCALARS = (
     "wall_side",
     "wall_target",
     "wall_speed",
+    "seek_lamp_stop",
 )
 # Their indices (prefixed: the kernels' globals share one namespace with Phase's _LOOK … _DONE).
 (
@@ -94,7 +95,9 @@ _SCALARS = (
     _P_WALL_SIDE,
     _P_WALL_TARGET,
     _P_WALL_SPEED,
+    _P_SEEK_LAMP_STOP,
 ) = range(len(_SCALARS))
+_FRONT_SENSORS = (2, 3)  # the two front sensors, which seek_lamp_stop reads
 
 
 def _steering_weights(sign: float, spin_angle: float, full_angle: float, turn: float, tie: float) -> np.ndarray:
@@ -364,6 +367,12 @@ def _act(
                 )
                 sideways += unlit * _SIN[i]
             turn -= p[_P_SEEK_AVOID] * sideways * forward
+            # With seek_lamp_stop > 0 (beyond the paper): at a lit lamp (a front sensor reading that close and that
+            # lit) it stops instead of pushing on.
+            if p[_P_SEEK_LAMP_STOP] > 0.0:
+                for i in _FRONT_SENSORS:
+                    if readings[r, i] >= p[_P_SEEK_LAMP_STOP] and readings[r, N_SENSORS + i] >= p[_P_SEEK_LIT]:
+                        forward, turn = 0.0, 0.0
         else:
             # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front
             # sensors (then the turn is 0 and the forward speed 1: full speed ahead on open floor).

@@ -536,6 +536,10 @@ class BehaviourConfig:
         wall_speed: along a wall (one seen by the six front sensors), wall following's commands times this; with no
             wall in sight it goes at full speed, as §3.3 says [1: full speed along a wall too; the paper does not say,
             a free constant of the fitted world, docs/departures.md item 22].
+        seek_lamp_stop: beyond the paper, a switch of the learner-gap study: seek light stops (both wheels 0) when a
+            front sensor reads at least this proximity and at least `seek_lit` light, i.e. at a lit lamp; 0: it
+            pushes on, as it always has [0; the paper's seek light "moves towards the light", what it does at the
+            lamp is ours, docs/departures.md B6].
     """
 
     light_threshold: float = 0.08
@@ -558,8 +562,15 @@ class BehaviourConfig:
     wall_slow: float = 1.5
     wall_tie: float = 1e-3
     wall_speed: float = 1.0
+    seek_lamp_stop: float = 0.0
 
     def __post_init__(self) -> None:
+        _check(
+            _is_number(self.seek_lamp_stop) and 0 <= self.seek_lamp_stop <= 1,
+            "seek_lamp_stop",
+            self.seek_lamp_stop,
+            "a proximity reading in [0, 1] (0: seek light pushes on at a lamp)",
+        )
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             _check(_is_number(value) and value >= 0, field.name, value, "a finite number >= 0")

@@ -95,3 +95,22 @@ def test_the_lamp_inputs_need_the_worlds_lamp_states():
     sensed = Sensed(sensations=np.zeros((1, 8)), proximity=np.zeros((1, 8)), light=np.zeros((1, 8)))
     with pytest.raises(ValueError, match="lamp_inputs"):
         coordinator.step(sensed)
+
+
+def test_seek_light_stops_at_a_lit_lamp_only_when_asked():
+    from khepera_emo import behaviors
+    from khepera_emo.config import BehaviourConfig
+
+    rng = np.random.default_rng(2)
+    readings = rng.uniform(0.0, 0.3, (200, 16))
+    readings[:, 8 + 3] = 0.6  # a light ahead, so that seek light drives
+    at_lamp = np.arange(200) < 50
+    readings[at_lamp, 3], readings[at_lamp, 8 + 3] = 0.95, 0.9  # touching a lit lamp with a front sensor
+    readings[50:100, 3] = 0.95  # … an unlit obstacle that close: no stop
+    pushing = behaviors.seek_light(readings)
+    stopping = behaviors.seek_light(readings, BehaviourConfig(seek_lamp_stop=0.9))
+    assert np.abs(pushing[at_lamp]).sum() > 0
+    np.testing.assert_array_equal(stopping[at_lamp], 0.0)
+    np.testing.assert_array_equal(stopping[~at_lamp], pushing[~at_lamp])
+    with pytest.raises(ValueError, match="seek_lamp_stop"):
+        BehaviourConfig(seek_lamp_stop=2.0)

@@ -119,6 +119,8 @@ ADDED_LATER = {
         "keep_memory": False,
         "event_test": "mean",
         "death_penalty": 0.0,
+        "reinforcement": "controller",
+        "lamp_inputs": False,
     },
     "emotion": {
         "smell_satiety": "none",
@@ -127,7 +129,13 @@ ADDED_LATER = {
         "hunger_battery": 0.7,
         "hunger_exponent": 1.0,
     },
-    "world": {"empty_battery": "recharge", "temperature_gain": 1.0},
+    "world": {
+        "empty_battery": "recharge",
+        "temperature_gain": 1.0,
+        "lamp_spent_by": "opened-windows",
+        "window_reopens": "on-contact",
+        "lamp_energy_per_window": 0.242,
+    },
     "behaviour": {
         "light_threshold": 0.08,
         "proximity_threshold": 6.0 / 1023.0,
@@ -149,6 +157,7 @@ ADDED_LATER = {
         "wall_slow": 1.5,
         "wall_tie": 1e-3,
         "wall_speed": 1.0,
+        "seek_lamp_stop": 0.0,
     },
 }
 
