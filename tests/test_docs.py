@@ -232,6 +232,7 @@ README_LEDGER_RUNS = {  # the README ledger's columns: its label → the run who
     "[default](results/paper-v2/claims.csv)": "paper-v2",
     "[fitted world](results/paper-fit/claims.csv)": "paper-fit",
     "[beyond the five, default](results/claims/claims.csv)": "claims",
+    "[beyond the five, paper-literal](results/claims-paper-literal/claims.csv)": "claims-paper-literal",
 }
 
 
