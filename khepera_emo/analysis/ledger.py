@@ -168,23 +168,21 @@ def _lacks(ev: Evidence, *controllers: str) -> Outcome | None:
 
 
 def _event(ev: Evidence, m: Margins) -> Outcome:
-    """1: the event-triggered paper controllers trigger less often, and lose nothing beyond the margins."""
-    if lacks := _lacks(ev, *PAPER_FIVE):  # pooled means of a subset would be another comparison
-        return lacks
+    """1: the event-triggered paper controllers trigger less often, and lose nothing beyond the margins.
+
+    The verdict needs all five (pooled means of a subset would be another comparison); the decisions' ratio and the
+    energy difference (`values`, the sweep's table) are given whenever both kinds of trigger are there.
+    """
     paper = ev.paper_controllers()
     event = [ev.late[c] for c in paper if CONTROLLERS[c].triggering == "event"]
     interval = [ev.late[c] for c in paper if CONTROLLERS[c].triggering == "interval"]
+    if not (event and interval):
+        return _lacks(ev, *PAPER_FIVE)
     e, i = pd.concat(event), pd.concat(interval)
     if not e.events_pct.mean() > 0:  # a short run's last half can hold no event trigger
         return Outcome(missing=("an event trigger in the last half (the run is too short to tell)",))
     ratio = float(i.events_pct.mean() / e.events_pct.mean())
     low, high = ratio_ci(i.events_pct, e.events_pct)
-    parts = (
-        above("interval − event events %", i.events_pct, e.events_pct, digits=2),
-        above("event − interval emotion", e.emotion, i.emotion, shift=m.same_emotion),
-        above("event − interval energy", e.energy, i.energy, shift=m.energy),
-        above("interval − event collisions %", i.collisions_pct, e.collisions_pct, shift=m.same_collisions, digits=2),
-    )
     energy, energy_ci, _ = welch(e.energy, i.energy)
     values = {
         "ratio": ratio,
@@ -195,6 +193,14 @@ def _event(ev: Evidence, m: Margins) -> Outcome:
         "energy_diff": energy,
         "energy_ci": energy_ci,
     }
+    if lacks := _lacks(ev, *PAPER_FIVE):
+        return dataclasses.replace(lacks, values=values)
+    parts = (
+        above("interval − event events %", i.events_pct, e.events_pct, digits=2),
+        above("event − interval emotion", e.emotion, i.emotion, shift=m.same_emotion),
+        above("event − interval energy", e.energy, i.energy, shift=m.energy),
+        above("interval − event collisions %", i.collisions_pct, e.collisions_pct, shift=m.same_collisions, digits=2),
+    )
     note = f"{ratio:.1f}× fewer decisions (95 % CI {low:.1f}–{high:.1f}×; paper ≈ 6×)"
     return Outcome(parts, note=note, values=values)
 
