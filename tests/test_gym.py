@@ -327,3 +327,20 @@ def test_the_batched_env_rewards_emotions_or_the_battery_on_request():
         energy = now
     with pytest.raises(ValueError, match="reward='pain'"):
         kgym.SurvivalVectorEnv(1, reward="pain")
+
+
+@pytest.mark.parametrize("keep_lamps", [False, True])
+def test_the_batched_env_keeps_the_lamps_through_a_death_on_request(keep_lamps):
+    env = kgym.SurvivalVectorEnv(1, keep_lamps=keep_lamps, c_idle=0.02, c_motor=0.02)  # dies within 50 steps
+    env.reset(seed=3)
+    env.world.core.state.recovery_steps_left[0, 1] = 500  # lamp 1 dark
+    for _ in range(100):
+        _, _, terminated, _, _ = env.step(np.zeros((1, 2)))
+        if terminated[0]:
+            break
+    assert terminated[0]
+    env.step(np.zeros((1, 2)))  # the next episode starts
+    dark = env.world.core.state.recovery_steps_left[0, 1]
+    assert (dark > 0) == keep_lamps
+    env.reset(seed=3)  # a reset relights whatever came before
+    assert env.world.core.state.recovery_steps_left[0, 1] == 0

@@ -46,6 +46,8 @@ class SurvivalVectorEnv(VectorEnv):
             truncated once the robot's physics time reaches it).
         world: a named world (`worlds.WORLDS`): its `world.` values, before the overrides (as `task.make_env`).
         reward: one of `REWARDS`: "sensation" (R_s, Survival-v0's), "emotion" (R_e) or "homeostatic" (ΔE).
+        keep_lamps: the episode after a death keeps the lamps as they were (a learning trial's recharge, SPEC §2),
+            instead of relighting them all as a new episode does (Survival-v0's); a time limit's still relights.
         **overrides: `WorldConfig` fields by name.
 
     Raises:
@@ -60,6 +62,7 @@ class SurvivalVectorEnv(VectorEnv):
         time_limit: float | None = None,
         world: str = DEFAULT_WORLD,
         reward: str = "sensation",
+        keep_lamps: bool = False,
         **overrides: Any,
     ):
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
@@ -70,6 +73,10 @@ class SurvivalVectorEnv(VectorEnv):
             raise ValueError(f"time_limit={time_limit!r}: expected seconds > 0, or None for no limit")
         self.num_envs = int(num_envs)
         self.reward = check_option("reward", reward, REWARDS)
+        if not isinstance(keep_lamps, bool):
+            raise ValueError(f"keep_lamps={keep_lamps!r}: expected True or False")
+        self.keep_lamps = keep_lamps
+        self._died = np.zeros(int(num_envs), dtype=bool)  # the episode that just ended ended in a death
         self.world = world_lib.BatchedWorld(self.num_envs, config=task_lib.world_config(world, overrides))
         emotion_config = section_configs((), world=world)["emotion"]
         self._emotions = EmotionModel(emotion_config, n_robots=self.num_envs) if reward == "emotion" else None
@@ -94,7 +101,11 @@ class SurvivalVectorEnv(VectorEnv):
         for robot in robots:
             core.generators[robot] = task_lib.episode_generator(self._random_states[robot])
         # The same draws in the same order as SurvivalTask.initialize_episode: the pose, then the readings' noise.
-        self.world.place(robots, core.random_free_poses(robots), full=True)
+        poses = core.random_free_poses(robots)
+        recharged = self._died[robots] if self.keep_lamps else np.zeros(len(robots), dtype=bool)
+        for rows, full in ((recharged, False), (~recharged, True)):  # a death's recharge keeps the lamps
+            if rows.any():
+                self.world.place(robots[rows], poses[rows], full=full)
         fresh = core.look(np.asarray(self._qpos), robots)
         self._energy[robots] = fresh.energy
         if self._emotions is not None:
@@ -137,6 +148,7 @@ class SurvivalVectorEnv(VectorEnv):
                 raise ValueError(f"seed has {len(seeds)} entries: expected one per sub-environment ({self.num_envs})")
         if seeds is not None:
             self._random_states = [np.random.RandomState(s) for s in seeds]
+        self._died[:] = False  # a reset starts every episode afresh, lamps lit
         self._start_episodes(np.arange(self.num_envs))
         self._autoreset[:] = False
         self._started = True
@@ -171,6 +183,7 @@ class SurvivalVectorEnv(VectorEnv):
             terminated[resetting] = False
             truncated[resetting] = False
         self._autoreset = terminated | truncated
+        self._died = terminated.copy()
         return self._observations(), rewards, terminated, truncated, {}
 
     def _rewards(self, observation: world_lib.Observation) -> np.ndarray:
