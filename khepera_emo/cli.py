@@ -244,7 +244,13 @@ def baseline(
     trials: int = typer.Option(5, help="agents trained, each its own trial"),
     period: int = typer.Option(None, help="steps per statistics period (default: steps / 20, a multiple of 100)"),
     perception: str = typer.Option("feelings", help="Coordinate-v0's state: feelings | sensations"),
-    reinforcement: str = typer.Option("emotion", help="Coordinate-v0's reward: emotion (R_e) | sensation (R_s)"),
+    reinforcement: str = typer.Option(
+        "emotion", help="the reward: emotion (R_e) | sensation (R_s), and at the wheels also homeostatic (ΔE)"
+    ),
+    level: str = typer.Option(
+        "decisions", help="decisions (Coordinate-v0: a behaviour per emotion event) | wheels (PPO drives the wheels)"
+    ),
+    robots: int = typer.Option(None, help="at the wheels: robots per agent, stepped in one batched world (default 32)"),
     workers: int = typer.Option(0, help="worker processes (0: one per core)"),
     learner: str = typer.Option(
         DEFAULT_LEARNER, help=f"Coordinate-v0's triggering and behaviour memory: {' | '.join(LEARNERS)}"
@@ -277,6 +283,11 @@ def baseline(
     # The command that reproduces the run, every value resolved (for the manifest).
     options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
     options |= {"perception": perception, "reinforcement": reinforcement, "workers": workers, "out": directory}
+    if level != "decisions":  # a decisions run's command reads as it did
+        from khepera_emo.gym.wheels import ROBOTS
+
+        robots = ROBOTS if robots is None else robots
+        options |= {"level": level, "robots": robots}
     options |= {"learner": check_learner_option(learner), "world": check_world_option(world)}
     command = shlex.join(["khepera-emo", "baseline", *(f"--{k}={v}" for k, v in options.items())])
     _run_then_point_to_report(
@@ -296,6 +307,8 @@ def baseline(
             allow_code_change=allow_code_change,
             learner=learner,
             world=world,
+            level=level,
+            robots=robots,
         ),
         "/periods.csv",
         " --beside <an experiment run>",

@@ -39,13 +39,16 @@ from khepera_emo.runs.periods import check_period
 from khepera_emo.runs.wallclock import WallClock
 
 ALGORITHMS = ("dqn", "ppo")
+# What the agent chooses: a behaviour at each emotion event (Coordinate-v0, the paper's problem) or the wheel speeds
+# every step (Survival-v0 through the batched world, `gym.wheels`; PPO only).
+LEVELS = ("decisions", "wheels")
 DECISIONS_PER_STEP = 0.01  # expected decisions per simulator step (emotional controller: 0.8–1.3 % of steps)
 EXPLORATION_SHARE = 0.2  # DQN's ε falls from 1 to its final value over this share of the expected decisions
 
 
-def controller_name(algo: str) -> str:
-    """The controller column of a baseline's periods: "sb3-dqn" or "sb3-ppo"."""
-    return f"sb3-{algo}"
+def controller_name(algo: str, level: str = "decisions") -> str:
+    """The controller column of a baseline's periods: "sb3-dqn", "sb3-ppo" or, at the wheels, "sb3-ppo-wheels"."""
+    return f"sb3-{algo}" if level == "decisions" else f"sb3-{algo}-{level}"
 
 
 def _check_choice(name: str, value: Any, valid: tuple[str, ...]) -> None:
@@ -184,18 +187,37 @@ def _trial_job(run_dir: str, trial: int) -> int:
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
     settings = manifest["settings"]
-    periods = train_trial(
-        settings["algo"],
-        settings["steps"],
-        settings["period"],
-        settings["seed"],
-        trial,
-        settings["perception"],
-        settings["reinforcement"],
-        manifest["hyperparameters"],
-        model_path=run / "models" / f"trial-{trial}.zip",
-        configs=recorded_configs(manifest),  # the run's own configs, never today's defaults
-    )
+    configs = recorded_configs(manifest)  # the run's own configs, never today's defaults
+    model_path = run / "models" / f"trial-{trial}.zip"
+    if settings.get("level", "decisions") == "wheels":
+        from khepera_emo.gym.wheels import train_wheels_trial
+
+        periods = train_wheels_trial(
+            settings["reinforcement"],
+            settings["steps"],
+            settings["period"],
+            settings["seed"],
+            trial,
+            robots=settings["robots"],
+            hyperparameters=manifest["hyperparameters"],
+            model_path=model_path,
+            world=configs["world"],
+            emotion=configs["emotion"],
+            controller=controller_name(settings["algo"], "wheels"),
+        )
+    else:
+        periods = train_trial(
+            settings["algo"],
+            settings["steps"],
+            settings["period"],
+            settings["seed"],
+            trial,
+            settings["perception"],
+            settings["reinforcement"],
+            manifest["hyperparameters"],
+            model_path=model_path,
+            configs=configs,
+        )
     results.write_atomic(run / "parts" / f"trial-{trial}.csv", periods.to_csv(index=False).encode())
     return trial
 
@@ -217,6 +239,8 @@ def run_baseline(
     allow_code_change: bool = False,
     learner: str | None = None,
     world: str | None = None,
+    level: str = "decisions",
+    robots: int | None = None,
 ) -> pathlib.Path:
     """Trains `trials` agents (in worker processes) into a run directory; returns its path.
 
@@ -238,6 +262,9 @@ def run_baseline(
             learner's), recorded in the manifest's settings; a run that recorded none used the paper-literal's.
         world: the named world Coordinate-v0 runs in (`worlds.WORLDS`; default the default world), recorded in the
             manifest's settings and its resolved configs; a run that recorded none ran in the default world.
+        level: `LEVELS`: "decisions" (Coordinate-v0) or "wheels" (PPO driving the wheels every step, `gym.wheels`,
+            reinforcement one of `vector.REWARDS`, perception unused: the agent sees Survival-v0's observations).
+        robots: at the wheels, robots per agent (default `wheels.ROBOTS`); unused at the decisions.
 
     Raises:
         ValueError: a bad value (named, with what was expected).
@@ -262,12 +289,29 @@ def run_baseline(
         learner = check_learner(learner or DEFAULT_LEARNER)
         world = check_world(world or DEFAULT_WORLD)
         _check_choice("algo", algo, ALGORITHMS)
-        _check_choice("perception", perception, PERCEPTIONS)
-        _check_choice("reinforcement", reinforcement, REINFORCEMENTS)
-        for name, value in (("steps", steps), ("trials", trials), ("period", period)):
+        _check_choice("level", level, LEVELS)
+        wheels = level == "wheels"
+        if wheels:
+            from khepera_emo.gym import wheels as wheels_lib
+            from khepera_emo.gym.vector import REWARDS
+
+            if algo != "ppo":
+                raise ValueError(f"algo={algo!r} at level='wheels': expected 'ppo' (DQN chooses discrete actions)")
+            _check_choice("reinforcement", reinforcement, REWARDS)
+            robots = wheels_lib.ROBOTS if robots is None else robots
+            hyperparameters = wheels_lib.wheel_hyperparameters()
+        else:
+            _check_choice("perception", perception, PERCEPTIONS)
+            _check_choice("reinforcement", reinforcement, REINFORCEMENTS)
+            hyperparameters = scaled_hyperparameters(algo, steps)
+        counts = (("steps", steps), ("trials", trials), ("period", period), *((("robots", robots),) if wheels else ()))
+        for name, value in counts:
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name}={value!r}: expected an integer >= 1")
         check_period(period, steps)
+        if wheels and steps % hyperparameters["n_steps"]:
+            rollout = hyperparameters["n_steps"]
+            raise ValueError(f"steps={steps!r}: expected a multiple of PPO's rollout ({rollout} steps)")
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"seed={seed!r}: expected a non-negative integer")
         results.fresh_out(run, force)
@@ -282,11 +326,13 @@ def run_baseline(
             "learner": learner,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
             "world": world,  # its name; the values are in "resolved", which the trials run with
         }
+        if wheels:  # keys only a wheel-level run has: a decisions run's manifest is as it was
+            settings |= {"level": level, "robots": robots, "perception": None}
         manifest = {
             "kind": "baseline",
             "command": command,
             "settings": settings,
-            "hyperparameters": scaled_hyperparameters(algo, steps),
+            "hyperparameters": hyperparameters,
             "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
             "resolved": resolved_configs(learner=learner, world=world),
             "state": "running",

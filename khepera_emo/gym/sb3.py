@@ -14,12 +14,13 @@ is `SurvivalEnv` reset with seed k + i, episode after episode (tests/test_gym.py
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
+from khepera_emo.arena.world import Observation
 from khepera_emo.gym.vector import SurvivalVectorEnv
 
 
@@ -28,12 +29,15 @@ class BatchedVecEnv(VecEnv):
 
     Args:
         env: the batched vector env; its sub-environments are this VecEnv's.
+        on_step: called with the world's observation after every step, before the finished sub-environments
+            start their next episodes (a recorder's hook, `gym.wheels.WheelRecorder`); its arrays are reused.
     """
 
-    def __init__(self, env: SurvivalVectorEnv):
+    def __init__(self, env: SurvivalVectorEnv, on_step: Callable[[Observation], None] | None = None):
         if not isinstance(env, SurvivalVectorEnv):
             raise ValueError(f"env={env!r}: expected a SurvivalVectorEnv")
         self.env = env
+        self.on_step = on_step
         super().__init__(env.num_envs, env.single_observation_space, env.single_action_space)
         self._actions: np.ndarray | None = None
 
@@ -52,6 +56,8 @@ class BatchedVecEnv(VecEnv):
         """One control step of every robot; the finished ones start their next episodes at once (SB3's autoreset)."""
         observations, rewards, terminated, truncated, _ = self.env.step(self._actions)
         dones = terminated | truncated
+        if self.on_step is not None:
+            self.on_step(self.env.world.last)
         infos: list[dict[str, Any]] = [
             {"TimeLimit.truncated": bool(truncated[i] and not terminated[i])} for i in range(self.num_envs)
         ]

@@ -13,6 +13,7 @@ from gymnasium.vector.utils import batch_space
 
 from khepera_emo import task as task_lib
 from khepera_emo.arena import world as world_lib
+from khepera_emo.config import EmotionConfig
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.gym.common import check_option, survival_observation_space
 from khepera_emo.runs.overrides import section_configs
@@ -48,6 +49,7 @@ class SurvivalVectorEnv(VectorEnv):
         reward: one of `REWARDS`: "sensation" (R_s, Survival-v0's), "emotion" (R_e) or "homeostatic" (ΔE).
         keep_lamps: the episode after a death keeps the lamps as they were (a learning trial's recharge, SPEC §2),
             instead of relighting them all as a new episode does (Survival-v0's); a time limit's still relights.
+        emotion_config: the emotion model of the "emotion" reward (default: the named world's).
         **overrides: `WorldConfig` fields by name.
 
     Raises:
@@ -63,6 +65,7 @@ class SurvivalVectorEnv(VectorEnv):
         world: str = DEFAULT_WORLD,
         reward: str = "sensation",
         keep_lamps: bool = False,
+        emotion_config: EmotionConfig | None = None,
         **overrides: Any,
     ):
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
@@ -78,7 +81,7 @@ class SurvivalVectorEnv(VectorEnv):
         self.keep_lamps = keep_lamps
         self._died = np.zeros(int(num_envs), dtype=bool)  # the episode that just ended ended in a death
         self.world = world_lib.BatchedWorld(self.num_envs, config=task_lib.world_config(world, overrides))
-        emotion_config = section_configs((), world=world)["emotion"]
+        emotion_config = emotion_config or section_configs((), world=world)["emotion"]
         self._emotions = EmotionModel(emotion_config, n_robots=self.num_envs) if reward == "emotion" else None
         self._energy = np.ones(self.num_envs)  # E at the previous step, for the homeostatic reward
         self._time_limit = math.inf if time_limit is None else float(time_limit)
