@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import mujoco
 import mujoco.batch
@@ -116,6 +117,14 @@ class CoreState:
     selected: np.ndarray
 
 
+class _KernelParams(NamedTuple):
+    """The world's constants as the step's kernels read them, one record per kernel (`world_step`)."""
+
+    window: world_step.WindowParams
+    advance: world_step.AdvanceParams
+    sensation: world_step.SensationParams
+
+
 class WorldCore:
     """The task's logic over MuJoCo arrays for N robots; it does not step physics itself.
 
@@ -136,6 +145,7 @@ class WorldCore:
         if len(generators) != n_robots:
             raise ValueError(f"got {len(generators)} generators: expected one per robot ({n_robots})")
         self.config = config
+        self._params_of: tuple[WorldConfig, _KernelParams] | None = None  # the kernels' records of `config`
         self.n_robots = n_robots
         self.layout = model_lib.read_layout(model, model_lib.substeps(model.opt.timestep, config.control_dt))
         self.generators = list(generators)
@@ -297,6 +307,17 @@ class WorldCore:
             robots, xy, heading, proximity, light, nothing, none, np.zeros(n), open_now, none.copy(), nothing
         )
 
+    def _params(self) -> _KernelParams:
+        """The kernels' constant records of `config`, built once per config (building them every step cost about
+        as much as the step's sensors did)."""
+        if self._params_of is None or self._params_of[0] is not self.config:
+            cfg = self.config
+            records = _KernelParams(
+                world_step.WindowParams.of(cfg), world_step.AdvanceParams.of(cfg), world_step.SensationParams.of(cfg)
+            )
+            self._params_of = (cfg, records)
+        return self._params_of[1]
+
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.
 
@@ -304,7 +325,7 @@ class WorldCore:
             qpos: (N, nq) MjData.qpos after the substeps.
             history: (N, nhistory) MjData.history after the substeps.
         """
-        cfg, layout, s = self.config, self.layout, self.state
+        layout, s = self.layout, self.state
         n, n_lamps = self.n_robots, layout.n_lamps
         xy, heading = model_lib.pose_of(qpos, self.layout)
         collision, bumped = np.empty(n, dtype=bool), np.empty((n, n_lamps), dtype=bool)
@@ -319,7 +340,7 @@ class WorldCore:
             s.windows_left,
             s.left_lamp,
             s.eaten,
-            world_step.WindowParams.of(cfg),
+            self._params().window,
             collision,
             bumped,
             lit,
@@ -347,7 +368,7 @@ class WorldCore:
             s.energy,
             s.restlessness,
             s.temperature,
-            world_step.AdvanceParams.of(cfg),
+            self._params().advance,
             gained,
         )
         s.prev_xy = xy
@@ -375,7 +396,7 @@ class WorldCore:
         `window_open` is the windows open during this step (a window's W steps all show it, the last one
         included, as they all feed the robot). `robots` selects the rows of the world's state described.
         """
-        cfg, s = self.config, self.state
+        s = self.state
         energy, usage = s.energy[robots], self._usage[robots]
         sensations = np.empty((len(xy), N_SENSORS))
         world_step.sensations(
@@ -389,7 +410,7 @@ class WorldCore:
             self.layout.lamp_xy,
             light,
             proximity,
-            world_step.SensationParams.of(cfg),
+            self._params().sensation,
             sensations,
         )
         return Observation(
