@@ -11,7 +11,7 @@ import pytest
 from khepera_emo.analysis import learner_gap
 
 
-def _arm(directory, energy: dict[str, list[float]], deaths: float, period: int = 1000) -> None:
+def _arm(directory, energy: dict[str, list[float]], deaths: float, period: int = 1000, baseline: bool = False) -> None:
     """An arm's run directory: two periods per trial, the last half holding the given energies."""
     directory.mkdir(parents=True)
     rows = []
@@ -32,7 +32,8 @@ def _arm(directory, energy: dict[str, list[float]], deaths: float, period: int =
                     }
                 )
     pd.DataFrame(rows).to_csv(directory / "periods.csv", index=False)
-    (directory / "manifest.json").write_text(json.dumps({"config": {"period": period}}))
+    manifest = {"kind": "baseline", "settings": {"period": period}} if baseline else {"config": {"period": period}}
+    (directory / "manifest.json").write_text(json.dumps(manifest))
 
 
 def _oracle(directory, energy: float, deaths: float) -> None:
@@ -57,3 +58,16 @@ def test_each_arm_shows_its_statistics_and_its_share_of_todays_gap(tmp_path):
     assert np.isnan(learner["oracle_energy"])  # its own oracle has not run
     text = learner_gap.gap_markdown(table, "default")
     assert "| store | emotional | 2 | 0.700 ± " in text and "+0.50 / +0.50" in text
+
+
+def test_a_modern_learner_is_an_arm_with_its_share(tmp_path):
+    world = tmp_path / "default"
+    _arm(world / "today", {"emotional": [0.5, 0.6], "random": [0.4, 0.5]}, deaths=0.1)
+    _arm(world / "sb3-dqn", {"sb3-dqn": [0.6, 0.8]}, deaths=0.2, period=2000, baseline=True)
+    _oracle(world / "oracle-today", energy=0.85, deaths=0.0)
+    table = learner_gap.gap_table(world)
+    dqn = table[table["controller"] == "sb3-dqn"].iloc[0]
+    assert dqn["deaths_per_100k"] == pytest.approx(10.0)  # 0.2 a period of 2,000 steps
+    assert dqn["share_energy"] == pytest.approx((0.70 - 0.55) / (0.85 - 0.55))
+    assert np.isnan(table[table["controller"] == "random"].iloc[0].get("share_energy", np.nan))
+    assert "| sb3-dqn | sb3-dqn | 2 | 0.700 ± " in learner_gap.gap_markdown(table, "default")

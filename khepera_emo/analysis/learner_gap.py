@@ -5,7 +5,8 @@ world (`results/learner-gap/<world>/<arm>/`), with the pacing oracle's budget at
 (`<world>/oracle-<arm>/budget.json`). The table gives, per arm, the last half's energy, deaths per 100,000 steps,
 emotion statistic and collisions % with 95 % CIs over trials, and how much of today's learner-to-oracle gap the arm
 closes: share = (arm − today) / (today's oracle − today), in energy and in deaths, where "today" is the arm named
-`today` of the same world (no switch).
+`today` of the same world (no switch). An arm may also be a baseline run of a modern learner (`khepera-emo
+baseline`: SB3 DQN or PPO on Coordinate-v0, or PPO at the wheels), its controller in the learner's place.
 
     python -m khepera_emo.analysis.learner_gap results/learner-gap
 """
@@ -33,7 +34,8 @@ def arm_statistics(run: pathlib.Path) -> dict[str, dict[str, tuple[float, float,
     """{controller: {statistic: (mean, 95 % CI half-width, trials)}} over the last half of a finished arm's periods;
     deaths as deaths per 100,000 steps."""
     manifest = json.loads((run / "manifest.json").read_text())
-    period = manifest["config"]["period"]  # steps per period
+    # Steps per period: an experiment's config, or a baseline's settings (a modern learner's arm, `gym.baseline`).
+    period = (manifest.get("config") or manifest["settings"])["period"]
     per_trial = last_half(load_periods(run))
     per_trial["deaths_per_100k"] = per_trial["deaths"] / period * 100_000
     rows: dict[str, dict[str, tuple[float, float, int]]] = {}
@@ -80,7 +82,7 @@ def gap_table(world_dir: pathlib.Path) -> pd.DataFrame:
                 row[column], row[f"{column}_ci"] = values[column][:2]
             row["oracle_energy"] = oracle["energy"] if oracle else float("nan")
             row["oracle_deaths_per_100k"] = oracle["deaths_per_100k"] if oracle else float("nan")
-            if controller == LEARNER and today and today_oracle:
+            if controller != RANDOM and today and today_oracle:  # a learner: the paper's or a modern one
                 for column in ("energy", "deaths_per_100k"):
                     row[f"share_{column}"] = _share(values[column][0], today[column][0], today_oracle[column])
             rows.append(row)
@@ -100,7 +102,7 @@ def gap_markdown(table: pd.DataFrame, world: str) -> str:
     ]
     for _, row in table.iterrows():
         share = "—"
-        if row["controller"] == LEARNER and "share_energy" in row and math.isfinite(row.get("share_energy", math.nan)):
+        if row["controller"] != RANDOM and math.isfinite(row.get("share_energy", math.nan)):
             share = f"{row['share_energy']:+.2f} / {row['share_deaths_per_100k']:+.2f}"
         oracle = (
             "—"
