@@ -11,7 +11,19 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW wa
 import numpy as np  # noqa: E402
 import typer  # noqa: E402
 
-from khepera_emo.cli_options import check_learner_option, check_world_option  # noqa: E402
+from khepera_emo.cli_options import (  # noqa: E402
+    Address,
+    AllowCodeChange,
+    Backend,
+    ExperimentWorkers,
+    Force,
+    Resume,
+    Workers,
+    check_backend_option,
+    check_learner_option,
+    check_workers_option,
+    check_world_option,
+)
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
 from khepera_emo.controllers import CONTROLLERS  # noqa: E402
 from khepera_emo.usage import as_typed, fail  # noqa: E402
@@ -163,9 +175,9 @@ def experiment(
         None, help=f"the seed every robot's streams are spawned from (default: {PRESETS_HAVE['seed']})"
     ),
     out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
-    backend: str = typer.Option("local", help="local (worker processes) | ray"),
-    address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
-    workers: int = typer.Option(None, help="worker processes (default: one per core)"),
+    backend: Backend = "local",
+    address: Address = None,
+    workers: ExperimentWorkers = None,
     max_batch: int = typer.Option(
         None, help=f"the most robots stepped together in one batch (default: {PRESETS_HAVE['max_batch']})"
     ),
@@ -177,13 +189,9 @@ def experiment(
         help="override a config field: section.field=value, the value JSON (a field name unique among the sections "
         "may stand alone: c_idle=2e-4); repeat for several",
     ),
-    resume: str = typer.Option(None, help="continue the interrupted run in this directory"),
-    force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
-    allow_code_change: bool = typer.Option(
-        False,
-        "--allow-code-change",
-        help="--resume even though the code or the resolved configs changed since the run started",
-    ),
+    resume: Resume = None,
+    force: Force = False,
+    allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
     import dataclasses
@@ -193,8 +201,7 @@ def experiment(
     from khepera_emo.runs import overrides as overrides_lib
     from khepera_emo.runs.periods import default_period
 
-    if backend not in ("local", "ray"):
-        fail(f"--backend={backend!r}: expected local or ray")
+    check_backend_option(backend)
     if preset not in experiment_config_lib.PRESETS:
         fail(f"unknown preset {preset!r}: expected one of {', '.join(experiment_config_lib.PRESETS)}")
     try:
@@ -251,18 +258,14 @@ def baseline(
         "decisions", help="decisions (Coordinate-v0: a behaviour per emotion event) | wheels (PPO drives the wheels)"
     ),
     robots: int = typer.Option(None, help="at the wheels: robots per agent, stepped in one batched world (default 32)"),
-    workers: int = typer.Option(0, help="worker processes (0: one per core)"),
+    workers: Workers = 0,
     learner: str = typer.Option(
         DEFAULT_LEARNER, help=f"Coordinate-v0's triggering and behaviour memory: {' | '.join(LEARNERS)}"
     ),
     world: str = typer.Option(DEFAULT_WORLD, help=WORLD_HELP),
-    resume: str = typer.Option(None, help="continue the interrupted baseline run in this directory"),
-    force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
-    allow_code_change: bool = typer.Option(
-        False,
-        "--allow-code-change",
-        help="--resume even though the code or the resolved configs changed since the run started",
-    ),
+    resume: Resume = None,
+    force: Force = False,
+    allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
     import shlex
@@ -277,8 +280,7 @@ def baseline(
         fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
     if period is None:
         period = max(100, steps // 20 // 100 * 100)
-    if workers < 0:
-        fail(f"--workers={workers}: expected an integer >= 0 (0: one per core)")
+    check_workers_option(workers)
     directory = resume or out or f"runs/sb3-{algo}"
     # The command that reproduces the run, every value resolved (for the manifest).
     options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
@@ -355,16 +357,12 @@ def report(
 def sweep(
     sweep_file: str = typer.Argument(None, help="the sweep file (TOML; see khepera_emo/runs/sweep.py)"),
     out: str = typer.Option(None, help="the sweep directory (default: runs/sweep)"),
-    backend: str = typer.Option("local", help="local (worker processes) | ray"),
-    address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
-    workers: int = typer.Option(None, help="worker processes for all settings together (default: one per core)"),
-    resume: str = typer.Option(None, help="continue the interrupted sweep in this directory"),
-    force: bool = typer.Option(False, "--force", help="replace an existing --out (or rerun a finished --resume)"),
-    allow_code_change: bool = typer.Option(
-        False,
-        "--allow-code-change",
-        help="with --resume: go on although the code or the configs changed since the sweep started",
-    ),
+    backend: Backend = "local",
+    address: Address = None,
+    workers: ExperimentWorkers = None,
+    resume: Resume = None,
+    force: Force = False,
+    allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Runs every setting of a sweep file as an experiment, all in one worker pool; `report DIR` tabulates it."""
     import shlex
@@ -373,8 +371,8 @@ def sweep(
 
     if (sweep_file is None) == (resume is None):
         fail("expected a sweep file, or --resume DIR (not both)")
-    if workers is not None and workers < 0:
-        fail(f"--workers={workers}: expected an integer >= 0 (0: one per CPU)")
+    check_workers_option(workers)
+    check_backend_option(backend)
     try:
         spec = None if resume is not None else sweep_lib.load_sweep(sweep_file)
     except _RUN_ERRORS as error:
@@ -406,7 +404,7 @@ def screen(
     trials: int = typer.Option(4, help="trials of the emotional controller per point"),
     steps: int = typer.Option(500_000, help="control steps per trial (a multiple of 100)"),
     seed: int = typer.Option(1, help="the seed of every point's robots"),
-    workers: int = typer.Option(0, help="worker processes for the points (0: one per core)"),
+    workers: Workers = 0,
     report_only: bool = typer.Option(
         False, "--report", help="only analyse what OUT's sweep has finished (whole trajectories): screening.md"
     ),
@@ -420,6 +418,7 @@ def screen(
         from khepera_emo.runs import sweep as sweep_lib
     except ImportError:
         fail('khepera-emo screen needs the optional extra "fit": pip install "khepera-emo[fit]"')
+    check_workers_option(workers)
     study = pathlib.Path(out)
     if not report_only:
         try:
@@ -453,8 +452,8 @@ def fit(
     prune_at: int = typer.Option(500_000, help="the step at which a candidate reports and may be pruned"),
     seed: int = typer.Option(1, help="the seed of every candidate's robots"),
     workers: int = typer.Option(1, help="worker processes (local) or Ray tasks, each running candidates"),
-    backend: str = typer.Option("local", help="local (worker processes) | ray"),
-    address: str = typer.Option(None, help="Ray cluster address: auto or HOST:PORT (default: a local Ray)"),
+    backend: Backend = "local",
+    address: Address = None,
     start_from: str = typer.Option(
         None, help="a screening's directory: a new fit's first candidates are its points nearest the paper's row"
     ),
@@ -479,8 +478,7 @@ def fit(
         from khepera_emo.runs import fit as fit_lib
     except ImportError:
         fail('khepera-emo fit needs the optional extra "fit": pip install "khepera-emo[fit]"')
-    if backend not in ("local", "ray"):
-        fail(f"--backend={backend!r}: expected local or ray")
+    check_backend_option(backend)
     directory = pathlib.Path(out)
     fresh = not (directory / fit_lib.SETTINGS_FILE).exists()
     if predictions is not None:
@@ -520,7 +518,7 @@ def fit(
 
         text = write_fit_report(directory)
     except (FileNotFoundError, ValueError) as error:
-        fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed")))
+        fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed", "workers")))
     typer.echo(text)
     typer.echo(f"written: {directory}/fit.md, fit.csv")
     if (directory / fit_lib.PREDICTIONS_DIR / "sweep.json").is_file():

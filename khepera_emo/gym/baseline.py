@@ -22,10 +22,8 @@ not yet finished), `models/trial-K.zip` (the trained agents, SB3's format), and,
 
 from __future__ import annotations
 
-import concurrent.futures
 import json
 import math
-import multiprocessing
 import os
 import pathlib
 from typing import Any
@@ -34,9 +32,8 @@ import numpy as np
 import pandas as pd
 
 from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
-from khepera_emo.runs import results
+from khepera_emo.runs import pool, results
 from khepera_emo.runs.periods import check_period
-from khepera_emo.runs.wallclock import WallClock
 
 ALGORITHMS = ("dqn", "ppo")
 # What the agent chooses: a behaviour at each emotion event (Coordinate-v0, the paper's problem) or the wheel speeds
@@ -345,25 +342,14 @@ def run_baseline(
     n_trials = manifest["settings"]["trials"]
     pending = [k for k in range(n_trials) if not (run / "parts" / f"trial-{k}.csv").exists()]
     n_workers = max(1, min(workers or os.cpu_count() or 1, len(pending) or 1))
-    clock = WallClock()  # the manifest's wall_seconds, written every minute: a killed session loses at most that
-    clock.start(run)
-    try:
-        # Spawned workers: a fresh interpreter each, as the experiment's (no forked torch or MuJoCo state).
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(n_workers, mp_context=context) as pool:
-            waiting = {pool.submit(_trial_job, str(run), k) for k in pending}
-            while waiting:
-                done, waiting = concurrent.futures.wait(
-                    waiting, timeout=clock.every, return_when=concurrent.futures.FIRST_COMPLETED
-                )
-                for future in done:
-                    future.result()
-                clock.flush()
-    finally:
-        clock.close()
+    # Spawned workers even for one trial: a fresh interpreter each, as the experiment's (no forked torch or MuJoCo
+    # state, and torch's threads set in the worker, not in the caller). The manifest's wall_seconds is written every
+    # minute while a trial is in a worker: a killed session loses at most that.
+    pool.run_pool([pool.Job(_trial_job, (str(run), k), run) for k in pending], n_workers)
     parts = [pd.read_csv(run / "parts" / f"trial-{k}.csv") for k in range(n_trials)]
     periods = pd.concat(parts, ignore_index=True)
     results.write_atomic(run / "periods.csv", periods.to_csv(index=False).encode())
+    manifest = json.loads(manifest_path.read_text())  # as the pool left it: with the wall time it wrote
     manifest["state"] = "finished"
     results.write_atomic(manifest_path, json.dumps(manifest, indent=2).encode())
     return run

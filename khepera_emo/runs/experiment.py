@@ -17,29 +17,26 @@ Run directory layout:
 
 from __future__ import annotations
 
-import concurrent.futures
 import dataclasses
 import json
 import math
-import multiprocessing
 import os
 import pathlib
 import shutil
 import sys
 import time
 from collections.abc import Callable, Mapping
-from queue import Empty
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from khepera_emo.controllers import controller_spec
-from khepera_emo.runs import checkpoint, results
+from khepera_emo.runs import checkpoint, pool, results
 from khepera_emo.runs.experiment_config import ExperimentConfig, config_from_manifest
 from khepera_emo.runs.overrides import recorded_configs, resolved_configs
+from khepera_emo.runs.pool import check_backend
 from khepera_emo.runs.trial import TrialBatch
-from khepera_emo.runs.wallclock import WallClock
 
 ROBOTS_PER_CONTROLLER = 100_000  # robot id = the controller's stream id × this + trial
 
@@ -231,112 +228,13 @@ class _Progress:
             self.bar.close()
 
 
-class _InProcessProgress:
-    """A progress queue for batches run in this process: it also writes the wall time as it goes."""
-
-    def __init__(self, progress: _Progress, clock: WallClock):
-        self._progress, self._clock = progress, clock
-
-    def put(self, steps: int) -> None:
-        self._progress.add(steps)
-        self._clock.flush()
-
-
 Job = tuple[pathlib.Path, int]  # (run directory, batch index)
 
 
-_PROGRESS_QUEUE: Any = None  # in a pool worker: the queue its batches report progress to
-_POOL_OWNER: int | None = None  # in a pool worker: the process id of the run that started the pool
-
-
-def _start_pool_worker(queue: Any, pool_owner: int) -> None:
-    global _PROGRESS_QUEUE, _POOL_OWNER
-    _PROGRESS_QUEUE, _POOL_OWNER = queue, pool_owner
-
-
-def _pool_job(run_dir: str, index: int) -> int:
-    # The pool's owner charges the run's wall time from the job's start to its end (wallclock.WallClock).
-    _PROGRESS_QUEUE.put(("start", run_dir))
-    try:
-        return run_batch_job(run_dir, index, _PROGRESS_QUEUE, _POOL_OWNER)
-    finally:
-        _PROGRESS_QUEUE.put(("end", run_dir))
-
-
-def _take_message(message: int | tuple[str, str], progress: _Progress, clock: WallClock) -> None:
-    """A worker's message: robot-steps done, or ("start" | "end", run directory) of a job."""
-    if isinstance(message, tuple):
-        kind, run_dir = message
-        (clock.start if kind == "start" else clock.end)(pathlib.Path(run_dir))
-    else:
-        progress.add(message)
-
-
-def _run_local(jobs: list[Job], workers: int, progress: _Progress, clock: WallClock) -> None:
-    if workers == 1:  # one worker: this process, no start-up cost of another interpreter
-        for run_dir, index in jobs:
-            clock.start(run_dir)
-            try:
-                run_batch_job(str(run_dir), index, _InProcessProgress(progress, clock))
-            finally:
-                clock.end(run_dir)
-        return
-    context = multiprocessing.get_context("spawn")  # no fork of a process holding torch/MuJoCo threads
-    # The progress queue goes to each worker as it starts (no manager process that would outlive a killed run).
-    queue = context.Queue()
-    with concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=_start_pool_worker, initargs=(queue, os.getpid())
-    ) as pool:
-        futures = [pool.submit(_pool_job, str(run_dir), index) for run_dir, index in jobs]
-        while True:
-            done = all(f.done() for f in futures)
-            while True:
-                try:
-                    _take_message(queue.get_nowait(), progress, clock)
-                except Empty:
-                    break
-            clock.flush()
-            for future in futures:
-                if future.done() and future.exception() is not None:
-                    raise future.exception()
-            if done:
-                break
-            time.sleep(0.2)
-
-
-def _import_ray() -> Any:
-    try:
-        import ray
-    except ImportError as error:
-        raise RuntimeError(
-            "the Ray backend needs Ray: install the cluster extra, pip install 'khepera-emo[cluster]'"
-        ) from error
-    return ray
-
-
-def _run_ray(jobs: list[Job], address: str | None, progress: _Progress, clock: WallClock) -> None:
-    ray = _import_ray()
-    if not ray.is_initialized():
-        ray.init(address=address)
-    task = ray.remote(num_cpus=1)(run_batch_job)
-    # Ray does not say when a task leaves its queue: a run's time counts from its tasks' submission.
-    refs = {task.remote(str(run_dir), index): run_dir for run_dir, index in jobs}
-    for run_dir in refs.values():
-        clock.start(run_dir)
-    while refs:
-        ready, _ = ray.wait(list(refs), num_returns=1, timeout=max(clock.every, 1.0))
-        for ref in ready:
-            progress.add(ray.get(ref))
-            clock.end(refs.pop(ref))
-        clock.flush()
-
-
-def check_backend(backend: str) -> None:
-    """Raises a ValueError for an unknown backend, a RuntimeError when Ray is asked for but not installed."""
-    if backend not in ("local", "ray"):
-        raise ValueError(f"backend={backend!r}: expected 'local' or 'ray'")
-    if backend == "ray":
-        _import_ray()
+def _pool_batch_job(run_dir: str, index: int) -> int:
+    """A batch as a pool job (`pool.Job`): its robot-steps go to the pool's owner as they are done, and it stops if
+    that owner is gone (neither in a Ray task: its robot-steps are its result)."""
+    return run_batch_job(run_dir, index, pool.worker_messages(), pool.worker_owner())
 
 
 def open_run(
@@ -422,14 +320,18 @@ def run_jobs(
         backend: "local" or "ray".
         address: the Ray cluster's address (ray backend).
     """
-    clock = WallClock()
-    try:
-        if backend == "local":
-            _run_local(jobs, min(workers, max(len(jobs), 1)), progress, clock)
-        else:
-            _run_ray(jobs, address, progress, clock)
-    finally:
-        clock.close()
+    pool_jobs = [pool.Job(_pool_batch_job, (str(run), index), run) for run, index in jobs]
+    workers = min(workers, max(len(jobs), 1))
+    pool.run_pool(
+        pool_jobs,
+        workers,
+        backend=backend,
+        address=address,
+        inline=backend == "local" and workers == 1,  # one worker: this process, no start-up of another interpreter
+        on_message=progress.add,  # local workers tell their robot-steps as they go
+        # A Ray task tells nothing as it goes: its robot-steps count when it ends.
+        on_result=(lambda job, steps: progress.add(steps)) if backend == "ray" else None,
+    )
 
 
 def run_experiment(

@@ -19,7 +19,8 @@ with no value), TPE samples away from it, and the best fits reported are feasibl
 The study lives in an SQLite file (`study.db`) in the fit's directory, so that a killed fit resumes where it stopped:
 a candidate cut off mid-run is marked failed by Optuna's heartbeat and run again (`RetryHeartbeatStaleTrialCallback`).
 Workers are processes on this machine (each its own `study.optimize` on the shared storage) or Ray tasks doing the
-same on a cluster; Optuna's sampler makes every choice — there is no search of our own.
+same on a cluster, in the pool of every long run (`pool.run_pool`); Optuna's sampler makes every choice — there is
+no search of our own.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ import pandas as pd
 from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.controllers import random_baseline
 from khepera_emo.runs import paper_table as paper
-from khepera_emo.runs import results
+from khepera_emo.runs import pool, results
 from khepera_emo.runs.paper_table import PAPER_TABLE4
 from khepera_emo.runs.periods import STATISTICS, default_period, last_half
 from khepera_emo.runs.sweep import explicit_sweep_text
@@ -402,10 +403,18 @@ def run_fit(
 
     Returns:
         The study.
+
+    Raises:
+        ValueError: candidates or workers not an integer >= 1, an unknown backend, settings that differ from the
+            fit's (`open_study`).
+        RuntimeError: the Ray backend without Ray installed.
     """
 
     if not (isinstance(candidates, int) and candidates >= 1):
         raise ValueError(f"candidates={candidates!r}: expected an integer >= 1 (the candidates the fit should run)")
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ValueError(f"workers={workers!r}: expected an integer >= 1 (optimisers: processes or Ray tasks)")
+    pool.check_backend(backend)  # before a new fit's files are written
     directory = pathlib.Path(directory)
     study, settings = open_study(directory, settings, storage)
     reclaim_dead_candidates(study)
@@ -419,19 +428,9 @@ def run_fit(
     if _enough(counts, candidates):
         return study
     workers = min(workers, candidates - counts["ran"])
-    if backend == "ray":
-        import ray
-
-        ray.init(address=address, ignore_reinit_error=True)
-        task = ray.remote(_optimize)
-        ray.get([task.remote(str(directory), candidates, k) for k in range(workers)])
-    elif workers == 1:
-        _optimize(str(directory), candidates, 0)
-    else:
-        import multiprocessing
-
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
-            pool.starmap(_optimize, [(str(directory), candidates, k) for k in range(workers)])
+    # One job per worker, each an optimiser of its own on the shared study; one local worker runs in this process.
+    jobs = [pool.Job(_optimize, (str(directory), candidates, k)) for k in range(workers)]
+    pool.run_pool(jobs, workers, backend=backend, address=address, inline=backend == "local" and workers == 1)
     return open_study(directory)[0]
 
 

@@ -447,8 +447,9 @@ def run_sweep(
         RuntimeError, ValueError: as `experiment.run_experiment`.
     """
     from khepera_emo.runs import experiment as experiment_lib
+    from khepera_emo.runs.pool import check_backend
 
-    experiment_lib.check_backend(backend)
+    check_backend(backend)
     out = pathlib.Path(out)
     if resume:
         if not is_sweep(out):
