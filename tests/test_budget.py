@@ -70,9 +70,20 @@ def test_report_rewrites_budget_md_from_budget_json(tmp_path):
 
 def test_a_budget_changes_world_fields_only():
     assert budget.check_overrides([("world.c_motor", 1e-4)]) == (("world.c_motor", 1e-4),)
+    # A generator (the command line's parsed --set values) keeps its values through the check.
+    assert budget.check_overrides(pair for pair in [("world.c_motor", 1e-4)]) == (("world.c_motor", 1e-4),)
     with pytest.raises(ValueError, match=r"set=\['emotion.hunger_exponent'\]: expected world.<field> keys only"):
         budget.check_overrides([("world.c_motor", 1e-4), ("emotion.hunger_exponent", 2.0)])
     result = CliRunner().invoke(app, ["budget", "--out", "unused", "--set", "controller.event_tolerance=0.1"])
     assert (
         result.exit_code == 2 and "--set=['controller.event_tolerance']: expected world.<field> keys" in result.output
     )
+
+
+def test_the_command_lines_set_reaches_the_budgets_world(tmp_path):
+    """--set world.* changes the world the budget runs in, and its record says so."""
+    arguments = ["budget", "--oracle-robots", "1", "--random-robots", "0", "--steps", "1000", "--period", "500"]
+    result = CliRunner().invoke(app, [*arguments, "--set", "world.window_steps=30", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    record = json.loads((tmp_path / "budget.json").read_text())
+    assert record["world"]["window_steps"] == 30 and record["configs"]["world"]["window_steps"] == 30

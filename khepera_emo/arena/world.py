@@ -25,6 +25,7 @@ Order of a control step (SPEC §1–3), for every robot:
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -125,6 +126,15 @@ class _KernelParams(NamedTuple):
     sensation: world_step.SensationParams
 
 
+@functools.lru_cache(maxsize=64)
+def kernel_params(config: WorldConfig) -> _KernelParams:
+    """The kernels' constant records of a (frozen, hashable) world config, built once per config: building them every
+    step cost about as much as the step's sensors did. Kept out of the core's state, which checkpoints walk."""
+    return _KernelParams(
+        world_step.WindowParams.of(config), world_step.AdvanceParams.of(config), world_step.SensationParams.of(config)
+    )
+
+
 class WorldCore:
     """The task's logic over MuJoCo arrays for N robots; it does not step physics itself.
 
@@ -145,7 +155,6 @@ class WorldCore:
         if len(generators) != n_robots:
             raise ValueError(f"got {len(generators)} generators: expected one per robot ({n_robots})")
         self.config = config
-        self._params_of: tuple[WorldConfig, _KernelParams] | None = None  # the kernels' records of `config`
         self.n_robots = n_robots
         self.layout = model_lib.read_layout(model, model_lib.substeps(model.opt.timestep, config.control_dt))
         self.generators = list(generators)
@@ -308,15 +317,8 @@ class WorldCore:
         )
 
     def _params(self) -> _KernelParams:
-        """The kernels' constant records of `config`, built once per config (building them every step cost about
-        as much as the step's sensors did)."""
-        if self._params_of is None or self._params_of[0] is not self.config:
-            cfg = self.config
-            records = _KernelParams(
-                world_step.WindowParams.of(cfg), world_step.AdvanceParams.of(cfg), world_step.SensationParams.of(cfg)
-            )
-            self._params_of = (cfg, records)
-        return self._params_of[1]
+        """The kernels' constant records of `config` (`kernel_params`)."""
+        return kernel_params(self.config)
 
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.

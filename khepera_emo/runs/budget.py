@@ -68,10 +68,11 @@ class Budget:
 def check_overrides(overrides) -> tuple:
     """A budget's `--set` overrides, or a ValueError naming those that are not world fields: the budget measures a
     world's food (SPEC §2), at the triggers of a named learner and world, so only `world.*` keys may change."""
+    overrides = tuple(overrides)  # any iterable, a generator too: it is read twice
     others = [key for key, _ in overrides if not key.startswith("world.")]
     if others:
         raise ValueError(f"set={others}: expected world.<field> keys only (a budget measures the world's food)")
-    return tuple(overrides)
+    return overrides
 
 
 def run_at_triggers(
