@@ -28,10 +28,10 @@ import os
 import pathlib
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+from khepera_emo.gym.common import trial_seed
 from khepera_emo.runs import pool, results
 from khepera_emo.runs.periods import check_period
 
@@ -102,14 +102,6 @@ def scaled_hyperparameters(algo: str, steps: int) -> dict[str, Any]:
         "ent_coef": 0.01,
         "clip_range": 0.2,
     }
-
-
-def trial_seed(seed: int, trial: int) -> int:
-    """Trial `trial`'s seed: of the agent (torch, exploration) and of the world (robot 0's stream of it).
-
-    Spawned from (seed, trial) so that trials of one run, and runs of different seeds, never share a stream.
-    """
-    return int(np.random.SeedSequence([seed, trial]).generate_state(1)[0] >> 1)  # SB3 wants < 2**32
 
 
 def train_trial(

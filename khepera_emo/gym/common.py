@@ -1,4 +1,5 @@
-"""What the gymnasium environments share: the survival task's observation space and option checks."""
+"""What the gymnasium environments and their baselines share: the survival task's observation space, option checks,
+and a trial's seed."""
 
 from __future__ import annotations
 
@@ -57,3 +58,11 @@ def check_option(name: str, value: Any, valid: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in valid:
         raise ValueError(f"{name}={value!r}: expected one of {', '.join(repr(v) for v in valid)}")
     return value
+
+
+def trial_seed(seed: int, trial: int) -> int:
+    """Trial `trial`'s seed: of the agent (torch, exploration) and of the world (robot 0's stream of it).
+
+    Spawned from (seed, trial) so that trials of one run, and runs of different seeds, never share a stream.
+    """
+    return int(np.random.SeedSequence([seed, trial]).generate_state(1)[0] >> 1)  # SB3 wants < 2**32

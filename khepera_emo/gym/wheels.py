@@ -134,7 +134,7 @@ def train_wheels_trial(
         reward: `vector.REWARDS`: "emotion", "sensation" or "homeostatic".
         steps: control steps each robot lives (a multiple of `period` and of the rollout, `n_steps`).
         period: steps per statistics period (a multiple of 100).
-        seed, trial: the run's seed and this trial's number: the agent's seed is `baseline.trial_seed`, and robot
+        seed, trial: the run's seed and this trial's number: the agent's seed is `common.trial_seed`, and robot
             i's world stream is `RandomState(trial_seed + i)`'s (`SurvivalVectorEnv.reset`).
         robots: robots per agent.
         hyperparameters: SB3 PPO keyword arguments (default `wheel_hyperparameters()`).
@@ -150,7 +150,7 @@ def train_wheels_trial(
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from khepera_emo.gym.baseline import trial_seed
+    from khepera_emo.gym.common import trial_seed
     from khepera_emo.gym.sb3 import BatchedVecEnv
     from khepera_emo.gym.vector import SurvivalVectorEnv
     from khepera_emo.runs.overrides import section_configs
