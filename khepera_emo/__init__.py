@@ -35,7 +35,7 @@ _PUBLIC = {
     "EmotionModel": "khepera_emo.emotion",
     "EventDetector": "khepera_emo.triggering",
     "Coordinator": "khepera_emo.controller",
-    "CONTROLLERS": "khepera_emo.controllers",
+    "CONTROLLERS": "khepera_emo.compared_controllers",
     "ControllerAgent": "khepera_emo.agent",
     # running it
     "TrialBatch": "khepera_emo.runs.trial",

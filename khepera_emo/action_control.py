@@ -2,7 +2,7 @@
 step instead of a behaviour at its triggers.
 
 §3.7 recalls that in Gadanho & Hallam (1998) an action-based controller "that chooses between primitive actions
-instead of behaviors" did much worse with emotion-dependent than with sensation-dependent reinforcement, and that
+instead of behaviours" did much worse with emotion-dependent than with sensation-dependent reinforcement, and that
 the behaviour-based one of this paper did alike with both. To test that here, `ActionCoordinator` is the same
 learner (`Coordinator`: the same networks, Eq. 9–11, the same learner's choices, the same reinforcements R_e and
 R_s) with three changes, each stated in docs/departures.md, item 24:
@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from khepera_emo.behaviors import N_READINGS
+from khepera_emo.behaviours import N_READINGS
 from khepera_emo.config import ControllerConfig
 from khepera_emo.controller import Coordinator, Decision, Sensed
 from khepera_emo.emotion import EmotionState

@@ -26,7 +26,7 @@ class ControllerAgent:
 
     Args:
         env: an environment from `task.make_env` (the agent tells its task when it selects a behaviour).
-        controller: a name of `controllers.CONTROLLERS`.
+        controller: a name of `compared_controllers.CONTROLLERS`.
         seed: the seed of the robot's agent stream (use the env's seed for the runner's robot 0).
         controller_config, emotion_config, behaviour_config: the learner's, the emotion model's and the behaviours'
             parameters (default: config's).

@@ -11,6 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW wa
 import numpy as np  # noqa: E402
 import typer  # noqa: E402
 
+from khepera_emo.cli_errors import as_typed, fail  # noqa: E402
 from khepera_emo.cli_options import (  # noqa: E402
     Address,
     AllowCodeChange,
@@ -24,9 +25,8 @@ from khepera_emo.cli_options import (  # noqa: E402
     check_workers_option,
     check_world_option,
 )
+from khepera_emo.compared_controllers import CONTROLLERS  # noqa: E402
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
-from khepera_emo.controllers import CONTROLLERS  # noqa: E402
-from khepera_emo.usage import as_typed, fail  # noqa: E402
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS  # noqa: E402
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__, rich_markup_mode=None)
@@ -53,7 +53,7 @@ _RUN_ERRORS = (FileExistsError, FileNotFoundError, OSError, RuntimeError, ValueE
 
 
 def _run_then_point_to_report(start: Callable[[], Any], written: str = "", beside: str = "") -> None:
-    """The tail the run commands share: run, a failure as one line (`usage.fail`), then where the run went.
+    """The tail the run commands share: run, a failure as one line (`cli_errors.fail`), then where the run went.
 
     Args:
         start: starts the run and returns its directory.
@@ -131,7 +131,7 @@ def trial(
 def _presets_have(field: str) -> str:
     """Each preset's value of an ExperimentConfig field, for a help: "paper 30, quick 6, smoke 2, tiny 1", or the one
     value they share."""
-    from khepera_emo.controllers import PAPER_CONTROLLERS
+    from khepera_emo.compared_controllers import PAPER_CONTROLLERS
     from khepera_emo.runs.experiment_config import PRESETS, WITH_RANDOMS
 
     def shown(value: Any) -> str:

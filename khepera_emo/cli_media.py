@@ -13,10 +13,10 @@ import warnings
 
 import typer
 
+from khepera_emo.cli_errors import fail
 from khepera_emo.cli_options import check_learner_option, check_world_option
+from khepera_emo.compared_controllers import CONTROLLERS
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS
-from khepera_emo.controllers import CONTROLLERS
-from khepera_emo.usage import fail
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS
 
 

@@ -14,8 +14,8 @@ from typing import Annotated
 
 import typer
 
+from khepera_emo.cli_errors import as_typed, fail
 from khepera_emo.config import check_learner
-from khepera_emo.usage import as_typed, fail
 from khepera_emo.worlds import check_world
 
 Resume = Annotated[

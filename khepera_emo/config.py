@@ -509,7 +509,7 @@ def learner_config(name: str = DEFAULT_LEARNER, **fields: Any) -> ControllerConf
 class BehaviourConfig:
     """The three hand-made behaviours' thresholds and steering gains (SPEC §6; every value ours [chosen]).
 
-    `behaviors.py` compiles them into the kernels' arguments; why each has its value is in the README's departures
+    `behaviours.py` compiles them into the kernels' arguments; why each has its value is in the README's departures
     (item 13). Readings are normalised (proximity and light in [0, 1], SPEC §1); angles are degrees off the heading.
 
     Attributes:

@@ -18,9 +18,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
+from khepera_emo.compared_controllers import controller_spec
 from khepera_emo.config import N_LAMPS, BehaviourConfig, ControllerConfig, EmotionConfig, check_robot_emotions
-from khepera_emo.controllers import controller_spec
 from khepera_emo.emotion import (
     EmotionModel,
     EmotionState,
@@ -57,7 +57,7 @@ class Decision:
     """What the coordinator decided on one step, per robot (leading axis N).
 
     Attributes:
-        behaviour: (N,) index into `behaviors.BEHAVIOURS` of the behaviour that drives the robot this step.
+        behaviour: (N,) index into `behaviours.BEHAVIOURS` of the behaviour that drives the robot this step.
         triggered: (N,) the controller ran (a state transition) on this step.
         cause: (N,) `triggering.TriggerCause` of each trigger (0 where none).
         emotion_reward: (N,) R_e (Eq. 12–13).
@@ -120,7 +120,7 @@ class Coordinator:
     """The batched adaptive controller: emotion model, triggering, Q-networks, Boltzmann selection.
 
     Args:
-        controllers: one controller name per robot (see `controllers.CONTROLLERS`).
+        controllers: one controller name per robot (see `compared_controllers.CONTROLLERS`).
         seed: the experiment's seed.
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         controller_config: learning and triggering parameters.
@@ -132,7 +132,7 @@ class Coordinator:
             dependencies are not 4 × 8.
     """
 
-    CHOICES: tuple[str, ...] = behaviors.BEHAVIOURS  # what the networks choose among (one network each)
+    CHOICES: tuple[str, ...] = behaviours.BEHAVIOURS  # what the networks choose among (one network each)
     STATE_SIZE = N_STATE  # the networks' inputs besides the bias: the feelings or the sensations
     LEVEL = "behaviour"  # the controllers' `ControllerSpec.level` this coordinator runs
 
@@ -163,7 +163,7 @@ class Coordinator:
         self.behaviour_config = behaviour_config or BehaviourConfig()
         # This step's lamp inputs with config.lamp_inputs (`read_lamps`); None, not state, when it is off.
         self._lamps = np.zeros((n, LAMP_INPUTS)) if self.config.lamp_inputs else None
-        behaviors.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
+        behaviours.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
         self._feelings_in = np.array([s.perception == "feelings" for s in specs])
         self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
         self._all_emotions = np.array([s.reinforcement == "all-emotions" for s in specs])
@@ -177,7 +177,7 @@ class Coordinator:
             n, generators=self.generators, config=self.config, n_state=self.state_size, n_choices=len(self.CHOICES)
         )
         self.behaviour = np.zeros(n, dtype=int)
-        self.memory = behaviors.BehaviourMemory.fresh(n)
+        self.memory = behaviours.BehaviourMemory.fresh(n)
         self._prev_state = np.zeros((n, self.state_size))
         self._has_prev = np.zeros(n, dtype=bool)
         # SMDP targets (config.targets == "smdp"): the reinforcement of the running behaviour's steps so far,
@@ -283,7 +283,7 @@ class Coordinator:
         decision = self.decide(observation.sensations, choose, force)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
         resets = self.memory_resets(decision, running)
-        wheels = behaviors.act(decision.behaviour, readings, self.memory, resets, self.behaviour_config)
+        wheels = behaviours.act(decision.behaviour, readings, self.memory, resets, self.behaviour_config)
         return wheels, decision
 
     def memory_resets(self, decision: Decision, running: np.ndarray) -> np.ndarray:

@@ -262,12 +262,12 @@ class Oracle:
     search_below: float | None = None
 
     def choose(self, observation: world_lib.Observation, robots: np.ndarray) -> np.ndarray:
-        """(M,) behaviours (indices into behaviors.BEHAVIOURS) for the listed robots."""
+        """(M,) behaviours (indices into behaviours.BEHAVIOURS) for the listed robots."""
         return ORACLE_PICKS[situations(observation, robots, self.eat_below, self.search_below)]
 
 
 # The situations the oracle's rules tell apart, from privileged world state (for the oracle and for analysis, never
-# for a learner), and the behaviour it picks in each (indices into behaviors.BEHAVIOURS: avoid, seek, wall, avoid).
+# for a learner), and the behaviour it picks in each (indices into behaviours.BEHAVIOURS: avoid, seek, wall, avoid).
 SITUATIONS = ("smell", "hungry_light", "hungry_dark", "fed")
 ORACLE_PICKS = np.array([0, 1, 2, 0])
 
@@ -278,10 +278,10 @@ def situations(
     """(M,) the situation (index into SITUATIONS) of each listed robot, in the Oracle's order of rules: a window it
     can smell is open; else hungry (E ≤ eat_below) with a lamp's light seen; else hungry (E ≤ search_below, default
     eat_below) in the dark; else fed."""
-    from khepera_emo import behaviors  # the world's tools do not otherwise need the agent side
+    from khepera_emo import behaviours  # the world's tools do not otherwise need the agent side
 
     energy = observation.energy[robots]
     smell = observation.sensations[robots, 5] > 0
-    sees_light = observation.light[robots].max(axis=1) > behaviors.LIGHT_THRESHOLD
+    sees_light = observation.light[robots].max(axis=1) > behaviours.LIGHT_THRESHOLD
     search = energy <= (eat_below if search_below is None else search_below)
     return np.select([smell, (energy <= eat_below) & sees_light, search & ~sees_light], [0, 1, 2], 3)

@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from khepera_emo.action_control import ACTION_WHEELS, ACTIONS, ActionCoordinator
+from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, random_baseline
 from khepera_emo.controller import Coordinator, Sensed
-from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, random_baseline
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.runs.experiment import plan_batches, run_experiment
 from khepera_emo.runs.experiment_config import PRESETS, WITH_RANDOMS

@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from khepera_emo.compared_controllers import CONTROLLERS, random_baseline
 from khepera_emo.controller import Coordinator
-from khepera_emo.controllers import CONTROLLERS, random_baseline
 from khepera_emo.emotion import EmotionModel, EmotionState, all_emotions_reinforcement, emotion_reinforcement
 from khepera_emo.runs.experiment_config import PRESETS
 from khepera_emo.runs.trial import TrialBatch

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo.cli import app
 from khepera_emo.config import BehaviourConfig
 from khepera_emo.runs import checkpoint
@@ -82,7 +82,7 @@ def test_a_sweep_over_one_behaviour_value(tmp_path):
 
 
 def test_default_tuning_is_the_one_analyses_read():
-    assert behaviors.LIGHT_THRESHOLD == behaviors.DEFAULT_TUNING.light_threshold == BehaviourConfig().light_threshold
+    assert behaviours.LIGHT_THRESHOLD == behaviours.DEFAULT_TUNING.light_threshold == BehaviourConfig().light_threshold
 
 
 BATCH = dict(controllers=["emotional", "random"], steps=600, period=100, seed=4)

@@ -11,7 +11,7 @@ from scipy import stats
 
 from khepera_emo.analysis import ledger, significance
 from khepera_emo.analysis.claims import LEARN_PARTS, claim_lines, claim_verdicts, p_text
-from khepera_emo.controllers import CONTROLLERS
+from khepera_emo.compared_controllers import CONTROLLERS
 from khepera_emo.runs.sweep import Margins
 
 

@@ -9,9 +9,9 @@ from typer.testing import CliRunner
 from khepera_emo.agent import ControllerAgent
 from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.cli import app
+from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS
 from khepera_emo.config import EmotionConfig
 from khepera_emo.controller import Coordinator
-from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS
 from khepera_emo.runs.trial import control_step, run_batch
 from khepera_emo.task import make_env
 from khepera_emo.triggering import TriggerCause

@@ -22,7 +22,7 @@ import khepera_emo
 from khepera_emo.analysis.report import confidence_interval, table4, write_report
 from khepera_emo.arena import model as model_lib
 from khepera_emo.cli import app
-from khepera_emo.controllers import PAPER_CONTROLLERS
+from khepera_emo.compared_controllers import PAPER_CONTROLLERS
 from khepera_emo.runs import experiment as experiment_lib
 from khepera_emo.runs import results
 from khepera_emo.runs.experiment import plan_batches, run_experiment
@@ -329,7 +329,7 @@ def test_config_validation():
 @pytest.fixture
 def sixth_controller():
     """A sixth controller put first in CONTROLLERS (where a list position would shift every other one's seeds)."""
-    from khepera_emo.controllers import CONTROLLERS, ControllerSpec
+    from khepera_emo.compared_controllers import CONTROLLERS, ControllerSpec
 
     saved = dict(CONTROLLERS)
     sixth = ControllerSpec(6, "sensations", "emotion", "interval", paper=False)
@@ -344,7 +344,7 @@ def test_a_sixth_controller_changes_no_other_trajectory(tmp_path, sixth_controll
     """Adding a controller (first in the dict, run in the same batches) leaves every other trial as it was, and
     the report still finds the paper's event and interval controllers from their specs."""
     from khepera_emo.analysis.report import verdicts
-    from khepera_emo.controllers import CONTROLLERS, ControllerSpec
+    from khepera_emo.compared_controllers import CONTROLLERS, ControllerSpec
 
     base = dataclasses.replace(TINY, controllers=("emotional", "nonemotional"), steps=600)
     before = _periods(run_experiment(base, tmp_path / "before"))

@@ -16,7 +16,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from khepera_emo import gym as kgym  # noqa: E402
 from khepera_emo.arena.world import BatchedWorld  # noqa: E402
-from khepera_emo.behaviors import BEHAVIOURS  # noqa: E402
+from khepera_emo.behaviours import BEHAVIOURS  # noqa: E402
 from khepera_emo.config import WorldConfig  # noqa: E402
 from khepera_emo.runs.trial import TrialBatch  # noqa: E402
 

@@ -14,7 +14,7 @@ from conftest_media import trained_run  # noqa: F401  (a fixture)
 
 from khepera_emo import scripted
 from khepera_emo.analysis import inspection
-from khepera_emo.behaviors import BEHAVIOURS
+from khepera_emo.behaviours import BEHAVIOURS
 
 SMALL = dict(robots=4, steps=4000, seed=8)
 

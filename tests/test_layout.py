@@ -3,14 +3,14 @@ circle, the world knows no minds, replay needs no recorder, and the layout's pag
 
 The layers, from the ground up (a module may import its own layer and the ones listed for it, nothing else):
 
-    ground     config, seeding, usage, worlds           nothing of the package
+    ground     config, seeding, worlds                  nothing of the package
     arena/     the world core and its parts             ground
     the agent  the other top-level modules but cli*     ground, arena/ (task.py, the composer door, is one of them)
     runs/      trials, experiments, sweeps, run files   ground, arena/, the agent
     analysis/  claims, reports, inspection              ground, arena/, the agent, runs/
     media/     logs, recording, replay                  ground, arena/, the agent, runs/
     gym/       gymnasium and the SB3 baseline           ground, arena/, the agent, runs/
-    cli        cli, cli_media, cli_options              everything
+    cli        cli, cli_media, cli_options, cli_errors  everything
 
 Imports inside functions count: a lazy import is an arrow too. Imports are read with `ast`, so the rules judge the
 source, not what happens to be imported when the test runs.
@@ -28,8 +28,8 @@ PACKAGE = ROOT / "khepera_emo"
 LAYOUT_DOC = ROOT / "docs" / "architecture.md"
 FACE = ""  # the package itself, `khepera_emo/__init__.py`: the public face, for users only
 
-GROUND = ("config", "seeding", "usage", "worlds")
-CLI = ("cli", "cli_media", "cli_options")
+GROUND = ("config", "seeding", "worlds")
+CLI = ("cli", "cli_media", "cli_options", "cli_errors")
 SUBPACKAGES = ("arena", "runs", "analysis", "media", "gym")
 BELOW = {  # the layers each layer may import, besides its own
     "ground": (),

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo import gym as kgym
 from khepera_emo.agent import ControllerAgent
 from khepera_emo.arena.world import BatchedWorld
@@ -156,11 +156,11 @@ def test_test_b_waits_for_a_record_of_min_record_values():
 def test_keep_memory_keeps_a_reselected_behaviours_memory_only():
     for keep in (False, True):
         coordinator = Coordinator(["emotional"] * 3, seed=1, controller_config=ControllerConfig(keep_memory=keep))
-        coordinator.memory.phase[:] = behaviors.Phase.DONE
-        running = np.array([behaviors.AVOID_OBSTACLES, behaviors.SEEK_LIGHT, behaviors.AVOID_OBSTACLES])
+        coordinator.memory.phase[:] = behaviours.Phase.DONE
+        running = np.array([behaviours.AVOID_OBSTACLES, behaviours.SEEK_LIGHT, behaviours.AVOID_OBSTACLES])
         decision = dataclasses.replace(
             _blank_decision(3),
-            behaviour=np.array([behaviors.AVOID_OBSTACLES, behaviors.AVOID_OBSTACLES, behaviors.AVOID_OBSTACLES]),
+            behaviour=np.array([behaviours.AVOID_OBSTACLES, behaviours.AVOID_OBSTACLES, behaviours.AVOID_OBSTACLES]),
             triggered=np.array([True, True, False]),
         )
         resets = coordinator.memory_resets(decision, running)

@@ -98,7 +98,7 @@ def test_the_lamp_inputs_need_the_worlds_lamp_states():
 
 
 def test_seek_light_stops_at_a_lit_lamp_only_when_asked():
-    from khepera_emo import behaviors
+    from khepera_emo import behaviours
     from khepera_emo.config import BehaviourConfig
 
     rng = np.random.default_rng(2)
@@ -107,8 +107,8 @@ def test_seek_light_stops_at_a_lit_lamp_only_when_asked():
     at_lamp = np.arange(200) < 50
     readings[at_lamp, 3], readings[at_lamp, 8 + 3] = 0.95, 0.9  # touching a lit lamp with a front sensor
     readings[50:100, 3] = 0.95  # … an unlit obstacle that close: no stop
-    pushing = behaviors.seek_light(readings)
-    stopping = behaviors.seek_light(readings, BehaviourConfig(seek_lamp_stop=0.9))
+    pushing = behaviours.seek_light(readings)
+    stopping = behaviours.seek_light(readings, BehaviourConfig(seek_lamp_stop=0.9))
     assert np.abs(pushing[at_lamp]).sum() > 0
     np.testing.assert_array_equal(stopping[at_lamp], 0.0)
     np.testing.assert_array_equal(stopping[~at_lamp], pushing[~at_lamp])

@@ -17,13 +17,13 @@ from typer.testing import CliRunner
 
 from khepera_emo.analysis import claims, ledger
 from khepera_emo.cli import app
+from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, random_baseline
 from khepera_emo.config import (
     DEFAULT_LEARNER,
     LITERAL_LEARNER,
     ControllerConfig,
     learner_config,
 )
-from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, random_baseline
 from khepera_emo.runs import sweep
 from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig, config_from_manifest
 from khepera_emo.runs.overrides import recorded_configs, resolved_configs, run_configs, section_configs

@@ -1,9 +1,10 @@
 """Does the emotional controller learn its objective? Emotional against the random coordinator at the same triggers,
 on fixed seeds, at a scale CI affords (6 + 6 trials × 200,000 steps, one core for a few minutes each).
 
-The random coordinator (`controllers.CONTROLLERS["random"]`) selects at the same emotional triggers, uniformly at
-random. A controller that learned what the paper's reinforcement rewards is happier (the emotion statistic, the
-paper's "good measure of its overall performance", §3.5) and keeps more energy over the last half of its trials.
+The random coordinator (`compared_controllers.CONTROLLERS["random"]`) selects at the same emotional triggers,
+uniformly at random. A controller that learned what the paper's reinforcement rewards is happier (the emotion
+statistic, the paper's "good measure of its overall performance", §3.5) and keeps more energy over the last half
+of its trials.
 The default learner ("linear-replay") does; the paper-literal learner does not (docs/results.md: `results/paper/`,
 `results/quick-both/`), which the second test records as an expected failure with its measured numbers.
 

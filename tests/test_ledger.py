@@ -11,8 +11,8 @@ import pytest
 from scipy import stats
 
 from khepera_emo.analysis import evidence, ledger
-from khepera_emo.behaviors import BEHAVIOURS
-from khepera_emo.controllers import CONTROLLERS
+from khepera_emo.behaviours import BEHAVIOURS
+from khepera_emo.compared_controllers import CONTROLLERS
 from khepera_emo.runs.paper_table import FLOORS, PAPER_TABLE4
 from khepera_emo.runs.statistics import CAUSE_NAMES, trigger_kind_column
 from khepera_emo.runs.sweep import Margins

@@ -104,10 +104,10 @@ def test_arena_uses_its_own_options_not_composers():
 
 
 def test_the_behaviours_sensor_angles_are_the_models():
-    """behaviors.SENSOR_ANGLES is read from models/khepera.xml; the compiled model's axes agree to 1e-15 rad."""
-    from khepera_emo import behaviors
+    """behaviours.SENSOR_ANGLES is read from models/khepera.xml; the compiled model's axes agree to 1e-15 rad."""
+    from khepera_emo import behaviours
 
     model = model_lib.compile_mjcf(model_lib.build_world_mjcf(0.05))
     layout = model_lib.read_layout(model, 5)
-    np.testing.assert_allclose(behaviors.SENSOR_ANGLES, layout.sensor_yaw, rtol=0, atol=1e-15)
-    np.testing.assert_array_equal(np.degrees(behaviors.SENSOR_ANGLES)[[0, 2, 5, 6]], [90, 0, -90, 180])
+    np.testing.assert_allclose(behaviours.SENSOR_ANGLES, layout.sensor_yaw, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(np.degrees(behaviours.SENSOR_ANGLES)[[0, 2, 5, 6]], [90, 0, -90, 180])

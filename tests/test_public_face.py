@@ -42,7 +42,9 @@ def test_an_unknown_name_is_an_attribute_error():
         khepera_emo.make_envs  # noqa: B018
 
 
-@pytest.mark.parametrize("statement", ["import khepera_emo", "import khepera_emo.config", "import khepera_emo.usage"])
+@pytest.mark.parametrize(
+    "statement", ["import khepera_emo", "import khepera_emo.config", "import khepera_emo.cli_errors"]
+)
 def test_importing_the_package_or_its_ground_imports_neither_torch_nor_mujoco(statement):
     check = f"{statement}, sys; heavy = {{'torch', 'mujoco', 'dm_control'}} & set(sys.modules); assert not heavy, heavy"
     done = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True)

@@ -13,7 +13,7 @@ from conftest_media import LOG_STEPS, LOG_TRIAL, TRAINED_TRIALS, truncated_copy
 from mcap.reader import make_reader
 from typer.testing import CliRunner
 
-from khepera_emo import behaviors, cli_media
+from khepera_emo import behaviours, cli_media
 from khepera_emo import config as config_lib
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.media import log_reader, log_schemas, recording
@@ -104,7 +104,7 @@ def test_frame_has_named_columns_indexed_by_step(small_log):
         frame.columns
     )
     assert set(frame["dominant"].cat.categories) == set(config_lib.DOMINANT_NAMES)
-    assert set(frame["behaviour"].unique()) <= set(behaviors.BEHAVIOURS)
+    assert set(frame["behaviour"].unique()) <= set(behaviours.BEHAVIOURS)
     np.testing.assert_array_equal(frame["energy"].to_numpy(), log.energy)
 
 

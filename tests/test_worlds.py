@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from test_world_step import CONFIG, kernel_step, random_case, reference_step
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo.config import BehaviourConfig, EmotionConfig, WorldConfig
 from khepera_emo.emotion import FEELINGS, EmotionModel
 from khepera_emo.runs import screening, sweep
@@ -76,11 +76,11 @@ def _wall_readings() -> np.ndarray:
 
 
 def test_wall_following_goes_at_wall_speed_along_a_wall_and_at_full_speed_without_one():
-    full = behaviors.wall_following(_wall_readings())
-    slow = behaviors.wall_following(_wall_readings(), BehaviourConfig(wall_speed=0.4))
+    full = behaviours.wall_following(_wall_readings())
+    slow = behaviours.wall_following(_wall_readings(), BehaviourConfig(wall_speed=0.4))
     np.testing.assert_allclose(slow[0], 0.4 * full[0])
     np.testing.assert_array_equal(slow[1], [1.0, 1.0])  # no wall in sight: full speed ahead (§3.3)
-    np.testing.assert_array_equal(behaviors.wall_following(_wall_readings(), BehaviourConfig(wall_speed=1.0)), full)
+    np.testing.assert_array_equal(behaviours.wall_following(_wall_readings(), BehaviourConfig(wall_speed=1.0)), full)
     with pytest.raises(ValueError, match="wall_speed=0"):
         BehaviourConfig(wall_speed=0.0)
 

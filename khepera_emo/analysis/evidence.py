@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from khepera_emo.controllers import CONTROLLERS, random_baseline
+from khepera_emo.compared_controllers import CONTROLLERS, random_baseline
 from khepera_emo.runs.paper_table import FLOORS, PAPER_TABLE4
 from khepera_emo.runs.periods import STATISTICS, last_half
 

@@ -35,7 +35,7 @@ import pandas as pd
 
 from khepera_emo import scripted
 from khepera_emo.arena.world import BatchedWorld
-from khepera_emo.behaviors import BEHAVIOURS
+from khepera_emo.behaviours import BEHAVIOURS
 from khepera_emo.config import (
     DOMINANT_NAMES,
     FEELING_NAMES,

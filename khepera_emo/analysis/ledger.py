@@ -34,8 +34,8 @@ import pandas as pd
 from khepera_emo.analysis import evidence as evidence_lib
 from khepera_emo.analysis.evidence import Evidence, baseline_of
 from khepera_emo.analysis.significance import contrast, different, largest, paired, ratio_ci, tost, welch
+from khepera_emo.compared_controllers import CONTROLLERS
 from khepera_emo.config import BEHAVIOURS, DOMINANT_NAMES
-from khepera_emo.controllers import CONTROLLERS
 from khepera_emo.runs.statistics import CAUSE_NAMES
 from khepera_emo.runs.sweep import Margins
 

@@ -16,7 +16,7 @@ import pandas as pd
 
 from khepera_emo.analysis.report import closed_by_all, table4
 from khepera_emo.analysis.worlds_compared import compare, markdown
-from khepera_emo.controllers import CONTROLLERS, random_baseline
+from khepera_emo.compared_controllers import CONTROLLERS, random_baseline
 from khepera_emo.runs import results
 from khepera_emo.runs.periods import LABELS
 

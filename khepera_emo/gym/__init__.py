@@ -15,7 +15,7 @@ work (gymnasium imports the module named before the colon). It needs the optiona
   `SurvivalVectorEnv` is the same task for N robots in one `BatchedWorld` (also `gymnasium.make_vec(...,
   vectorization_mode="vector_entry_point")`).
 - `khepera-emo/Coordinate-v0` (`CoordinateEnv`): the paper's decision problem as a semi-MDP. The action is a
-  behaviour (`Discrete(3)`, `behaviors.BEHAVIOURS` order); the chosen behaviour drives the robot every control
+  behaviour (`Discrete(3)`, `behaviours.BEHAVIOURS` order); the chosen behaviour drives the robot every control
   step until the next trigger of the paper's event detector (SPEC §8, on the emotion model run as the
   controllers run it), and the step returns the state there (feelings or sensations) and the reinforcement at
   that step (R_e or R_s). With the same choices at the same triggers it follows robot 0 of the batched runner

@@ -8,7 +8,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from khepera_emo import behaviors, seeding
+from khepera_emo import behaviours, seeding
 from khepera_emo.arena import world as world_lib
 from khepera_emo.config import (
     DOMINANT_NAMES,
@@ -34,7 +34,7 @@ from khepera_emo.worlds import DEFAULT_WORLD, check_world
 class CoordinateEnv(gymnasium.Env):
     """`khepera-emo/Coordinate-v0`: choose a behaviour at each emotion event — the paper's semi-MDP (§3.4).
 
-    A step runs the chosen behaviour (`Discrete(3)`, `behaviors.BEHAVIOURS` order) every control step until the
+    A step runs the chosen behaviour (`Discrete(3)`, `behaviours.BEHAVIOURS` order) every control step until the
     paper's event detector triggers (SPEC §8: the dominant emotion changed, its intensity jumped, or 10,000
     steps passed), the robot dies, or `max_steps` steps of the episode have passed. Every control step, as the
     controllers do (`controller.Coordinator.decide`), the emotion model steps on the world's sensations and
@@ -125,12 +125,12 @@ class CoordinateEnv(gymnasium.Env):
         self.world = world_lib.BatchedWorld(1, config=config)
         self.emotions = EmotionModel(emotion_config, n_robots=1)
         self.detector = EventDetector(1, mode="event", config=controller_config)
-        self.memory = behaviors.BehaviourMemory.fresh(1)  # avoid obstacles' committed spin (SPEC §6)
+        self.memory = behaviours.BehaviourMemory.fresh(1)  # avoid obstacles' committed spin (SPEC §6)
         self.behaviour_config = behaviour_config or BehaviourConfig()
-        behaviors.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here
+        behaviours.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here
         self._keep_memory = (controller_config or ControllerConfig()).keep_memory
         self._running = -1  # the behaviour that drove the robot last (-1: none since a trial start or respawn)
-        self.action_space = spaces.Discrete(len(behaviors.BEHAVIOURS))
+        self.action_space = spaces.Discrete(len(behaviours.BEHAVIOURS))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(len(FEELING_NAMES),), dtype=np.float64)
         self._observation: world_lib.Observation | None = None  # the world's last observation
         self._statistics: PeriodStatistics | None = None
@@ -229,7 +229,7 @@ class CoordinateEnv(gymnasium.Env):
         This loop is the semi-MDP's only decide–act loop: one selection, then the behaviour every control step.
 
         Args:
-            action: a behaviour index 0 … 2 (`behaviors.BEHAVIOURS`).
+            action: a behaviour index 0 … 2 (`behaviours.BEHAVIOURS`).
 
         Returns:
             observation, reward, terminated, truncated, info (see the class).
@@ -240,8 +240,8 @@ class CoordinateEnv(gymnasium.Env):
         """
         if not self.action_space.contains(action):
             raise ValueError(
-                f"action={action!r}: expected a behaviour index 0 … {len(behaviors.BEHAVIOURS) - 1} "
-                f"({', '.join(behaviors.BEHAVIOURS)})"
+                f"action={action!r}: expected a behaviour index 0 … {len(behaviours.BEHAVIOURS) - 1} "
+                f"({', '.join(behaviours.BEHAVIOURS)})"
             )
         if self._observation is None:
             raise RuntimeError("step() before reset(): call reset() first")
@@ -259,7 +259,7 @@ class CoordinateEnv(gymnasium.Env):
             # The selection resets the behaviours' memory on the first step (SPEC §6), as the coordinator's does
             # (`Coordinator.memory_resets`: with keep_memory, only a selection that changes the behaviour).
             fresh = steps == 0 and not (self._keep_memory and behaviour[0] == self._running)
-            wheels = behaviors.act(
+            wheels = behaviours.act(
                 behaviour, readings, self.memory, selected=np.array([fresh]), tuning=self.behaviour_config
             )
             emotion_reward, dominant = self._rewards[0].copy(), self._dominant.copy()
@@ -298,5 +298,5 @@ class CoordinateEnv(gymnasium.Env):
         else:
             name = "time_limit"
         info = self._info(steps, name, self._statistics.close())
-        info["behaviour"] = behaviors.BEHAVIOURS[int(action)]
+        info["behaviour"] = behaviours.BEHAVIOURS[int(action)]
         return self._state.copy(), self._reward(), self._dead, bool(limit and not self._dead), info

@@ -17,7 +17,7 @@ import pandas as pd
 from mcap.records import Channel, Footer, Message, Metadata
 from mcap.stream_reader import StreamReader
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo.config import DOMINANT_NAMES, EMOTION_NAMES, FEELING_NAMES
 from khepera_emo.media.log_schemas import METADATA_NAME, STATISTICS_NAME, STEP_TOPICS, TOPICS
 from khepera_emo.media.scene import dominant_name
@@ -103,7 +103,7 @@ class Recording:
         columns["dominant"] = pd.Categorical([dominant_name(int(d)) for d in self.dominant], categories=DOMINANT_NAMES)
         columns["emotion_reward"], columns["reward"] = self.emotion_reward, self.reward
         columns["behaviour"] = pd.Categorical(
-            [behaviors.BEHAVIOURS[int(b)] for b in self.behaviour], categories=behaviors.BEHAVIOURS
+            [behaviours.BEHAVIOURS[int(b)] for b in self.behaviour], categories=behaviours.BEHAVIOURS
         )
         columns["triggered"] = self.triggered
         columns["energy"], columns["gained"], columns["dead"] = self.energy, self.gained, self.dead

@@ -44,8 +44,9 @@ import numpy as np
 import pandas as pd
 from mcap.writer import CompressionType, Writer
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo.arena import model as model_lib
+from khepera_emo.compared_controllers import controller_spec
 from khepera_emo.config import (
     EMOTION_NAMES,
     FEELING_NAMES,
@@ -54,7 +55,6 @@ from khepera_emo.config import (
     EmotionConfig,
     WorldConfig,
 )
-from khepera_emo.controllers import controller_spec
 from khepera_emo.media.log_schemas import (
     FORMAT_VERSION,
     METADATA_NAME,
@@ -145,7 +145,7 @@ class _StepWriter:
         self._robot = [g for g in geoms if g.part in ("robot", "chassis")]
         self._lamp_state: tuple[int, ...] | None = None
         self._dominant: int | None = None
-        self._behaviours = behaviors.BEHAVIOURS
+        self._behaviours = behaviours.BEHAVIOURS
         self._causes = {int(c): c.name.lower() for c in TriggerCause}
 
     def _write(self, topic: str, t_ns: int, message: dict[str, Any]) -> None:
@@ -249,7 +249,7 @@ def record(
 
     Args:
         out: the .mcap file to write (its directory is created).
-        controller: a name of `controllers.CONTROLLERS`.
+        controller: a name of `compared_controllers.CONTROLLERS`.
         steps: control steps (a multiple of 100).
         seed: the seed of the robot's random streams (it is robot 0 of that seed).
         initial_weights: networks to start from, one row (`trained_weights`); default fresh ones.

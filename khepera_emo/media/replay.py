@@ -244,7 +244,7 @@ def panel_data(log: log_reader.Recording, frames: np.ndarray, fps: float) -> dic
         A JSON-ready dict: steps, intensities (frames × 4), dominant (−1 for none), energy, behaviour, and the
         names and colours the panels use.
     """
-    from khepera_emo.behaviors import BEHAVIOURS
+    from khepera_emo.behaviours import BEHAVIOURS
 
     return {
         "fps": fps,

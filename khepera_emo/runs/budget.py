@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo.arena import world as world_lib
 from khepera_emo.arena import world_step
 from khepera_emo.controller import Coordinator
@@ -91,7 +91,8 @@ def run_at_triggers(
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
-    The random coordinator is the `random` controller (`controllers.CONTROLLERS`): the same triggers, uniform choices.
+    The random coordinator is the `random` controller (`compared_controllers.CONTROLLERS`): the same triggers,
+    uniform choices.
     A robot that dies is recharged and respawned as in a learning trial (SPEC §2), and the death counted.
 
     Args:
@@ -143,8 +144,8 @@ def run_at_triggers(
     windows_spent = np.zeros(n)
     usage = np.zeros(n)
     contact = np.zeros(n)
-    by_behaviour = np.zeros((n, len(behaviors.BEHAVIOURS)))
-    spent = np.zeros((n, len(behaviors.BEHAVIOURS)))
+    by_behaviour = np.zeros((n, len(behaviours.BEHAVIOURS)))
+    spent = np.zeros((n, len(behaviours.BEHAVIOURS)))
     observation = world.reset()
     rows = np.arange(n)
     for step in range(steps):
@@ -191,9 +192,9 @@ def run_at_triggers(
             yield_per_window=float(gained[mask].sum() / max(windows[mask].sum(), 1)),
             motor_usage=float(usage[mask].sum() / total),
             contact_pct=float(100 * contact[mask].sum() / total),
-            behaviour_share={b: float(driven[i] / total) for i, b in enumerate(behaviors.BEHAVIOURS)},
+            behaviour_share={b: float(driven[i] / total) for i, b in enumerate(behaviours.BEHAVIOURS)},
             spend_per_10k={
-                b: float(spent[mask, i].sum() / max(driven[i], 1) * 10_000) for i, b in enumerate(behaviors.BEHAVIOURS)
+                b: float(spent[mask, i].sum() / max(driven[i], 1) * 10_000) for i, b in enumerate(behaviours.BEHAVIOURS)
             },
             period=period,
             deaths_by_period=tuple(float(v) for v in deaths_in[mask].sum(axis=0) / (period * mask.sum()) * 100_000),

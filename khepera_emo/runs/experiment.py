@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from khepera_emo.controllers import controller_spec
+from khepera_emo.compared_controllers import controller_spec
 from khepera_emo.runs import checkpoint, pool, results
 from khepera_emo.runs.experiment_config import ExperimentConfig, config_from_manifest
 from khepera_emo.runs.overrides import recorded_configs, resolved_configs

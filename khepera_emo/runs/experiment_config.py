@@ -7,8 +7,8 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
+from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
-from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
 from khepera_emo.runs.overrides import as_field_value, section_configs
 from khepera_emo.runs.periods import check_period
 from khepera_emo.worlds import DEFAULT_WORLD, check_world
@@ -98,8 +98,8 @@ PRESETS: dict[str, ExperimentConfig] = {
     "quick": ExperimentConfig(
         controllers=QUICK_CONTROLLERS, trials=9, steps=300_000, period=5_000, checkpoint_periods=20
     ),
-    # Every controller at the scale the quick preset had until 2026-12-22 (results/quick-both/): too short for the
-    # default learner to have learned (the emotional controller +0.035 over random, p = 0.13).
+    # Every controller at a quick scale (that of results/quick-both/): too short for the default learner to have
+    # learned (the emotional controller +0.035 over random, p = 0.13).
     "quick-all": ExperimentConfig(
         controllers=WITH_RANDOMS, trials=4, steps=150_000, period=2_500, checkpoint_periods=6
     ),

@@ -37,8 +37,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from khepera_emo.compared_controllers import random_baseline
 from khepera_emo.config import DEFAULT_LEARNER
-from khepera_emo.controllers import random_baseline
 from khepera_emo.runs import paper_table as paper
 from khepera_emo.runs import pool, results
 from khepera_emo.runs.paper_table import PAPER_TABLE4
@@ -303,9 +303,9 @@ def sampler_seed_of(settings: FitSettings, worker: int, held: int) -> int:
     """A worker's sampler seed: drawn from the fit's `sampler_seed`, the worker's number and how many candidates the
     study held when it opened.
 
-    Workers seeded alike draw the same candidates while TPE still samples at random (its first ten): the first fit
-    of 2026-12-23 ran candidate 3's values again as candidate 5, on the other worker. Counting the candidates held
-    moves a resumed fit's workers on from the values they drew before.
+    Workers seeded alike draw the same candidates while TPE still samples at random (its first ten), so one
+    candidate's values would run twice, once on each worker. Counting the candidates held moves a resumed fit's
+    workers on from the values they drew before.
     """
     return int(np.random.SeedSequence([settings.sampler_seed, worker, held]).generate_state(1)[0])
 

@@ -105,9 +105,8 @@ def section_configs(
 
 # Fields added after runs were committed, with the value every earlier run ran with: a manifest that lacks one ran
 # with this, whatever today's default is (the learning issue's open choices, whose paper-literal values these are;
-# the behaviours' tuning, module constants of behaviors.py until the "behaviour" section existed, unchanged since
-# commit e74adfe of 2026-12-17, before every committed run: the smoke references, whose manifests lack the section,
-# recompute byte for byte with these).
+# the behaviours' tuning, module constants of behaviours.py before the "behaviour" section existed, the same in every
+# run made before it: the smoke references, whose manifests lack the section, recompute byte for byte with these).
 ADDED_LATER = {
     "controller": {
         "output_unit": "tanh",

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from khepera_emo.action_control import ACTIONS
-from khepera_emo.behaviors import BEHAVIOURS
+from khepera_emo.behaviours import BEHAVIOURS
 from khepera_emo.config import DOMINANT_NAMES
 from khepera_emo.runs.periods import DISTANCE_INTERVAL
 from khepera_emo.triggering import TriggerCause

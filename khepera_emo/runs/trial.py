@@ -16,6 +16,7 @@ import pandas as pd
 
 from khepera_emo.action_control import ActionCoordinator
 from khepera_emo.arena.world import BatchedWorld, Observation
+from khepera_emo.compared_controllers import controller_spec
 from khepera_emo.config import (
     DEFAULT_LEARNER,
     BehaviourConfig,
@@ -24,7 +25,6 @@ from khepera_emo.config import (
     WorldConfig,
 )
 from khepera_emo.controller import Coordinator, Decision
-from khepera_emo.controllers import controller_spec
 from khepera_emo.runs.statistics import ActionPeriodStatistics, PeriodStatistics
 from khepera_emo.worlds import DEFAULT_WORLD
 
@@ -92,7 +92,7 @@ class TrialBatch:
     same arguments continues bit for bit (the experiment's checkpoints).
 
     Args:
-        controllers: the controller of each robot (names of `controllers.CONTROLLERS`).
+        controllers: the controller of each robot (names of `compared_controllers.CONTROLLERS`).
         steps: control steps per trial (a multiple of `period`).
         period: steps per statistics period (a multiple of 100).
         seed: the experiment's seed.
@@ -220,7 +220,7 @@ def run_batch(
     """Runs one trial per robot, all stepped together, from a fresh start, to the end (see `TrialBatch`).
 
     Args:
-        controllers: one controller name per robot (`controllers.CONTROLLERS`).
+        controllers: one controller name per robot (`compared_controllers.CONTROLLERS`).
         steps: control steps per trial.
         period: steps per statistics period (`config.check_period`).
         seed: the seed every robot's streams are spawned from (SPEC §2).
@@ -268,7 +268,7 @@ def run_trials(
     (periods.csv, networks.npz, manifest.json), whole, at `out` (`results.write_trial`, published at once).
 
     Args:
-        controllers: controller names (`controllers.CONTROLLERS`), or ["all"] for the paper's five.
+        controllers: controller names (`compared_controllers.CONTROLLERS`), or ["all"] for the paper's five.
         steps: control steps per trial.
         trials: trials per controller.
         period: steps per statistics period (`periods.check_period`), or None for the one closest to 60 periods
@@ -286,7 +286,7 @@ def run_trials(
         ValueError: an unknown controller or learner or a bad count, naming the option (--steps=0: ...).
         OSError: `out` is not writable (named).
     """
-    from khepera_emo.controllers import CONTROLLERS, PAPER_CONTROLLERS
+    from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS
     from khepera_emo.runs import results
     from khepera_emo.runs.periods import check_period, default_period
 

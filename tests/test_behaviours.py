@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from khepera_emo import behaviors
+from khepera_emo import behaviours
 from khepera_emo.arena.sensors import LIGHT_DARK, LIGHT_DROP
 from khepera_emo.arena.world import BatchedWorld, Observation, obstacle_distance
-from khepera_emo.behaviors import BEHAVIOURS, act, avoid_obstacles, seek_light, wall_following
+from khepera_emo.behaviours import BEHAVIOURS, act, avoid_obstacles, seek_light, wall_following
 from khepera_emo.config import WorldConfig
 
 FUNCTIONS = (avoid_obstacles, seek_light, wall_following)
@@ -37,7 +37,7 @@ def drive(world: BatchedWorld, behaviour, steps: int) -> tuple[list[Observation]
     observations, commands = [], []
     obs = world.last
     index = np.full(world.n_robots, BEHAVIOURS.index(behaviour.__name__))
-    memory = behaviors.BehaviourMemory.fresh(world.n_robots)
+    memory = behaviours.BehaviourMemory.fresh(world.n_robots)
     for _ in range(steps):
         command = act(index, readings_of(obs), memory)
         obs = world.step(command)
@@ -132,7 +132,7 @@ def test_behaviour_out_of_range_is_refused(bad):
 
 def test_light_threshold_is_above_the_noise_in_the_dark():
     # SPEC §1: 500 in the dark, × U(1 − noise, 1 + noise), clipped at 500: normalised light up to 500 · noise / 450.
-    assert LIGHT_DARK * WorldConfig().light_noise / LIGHT_DROP < behaviors.LIGHT_THRESHOLD <= 0.1
+    assert LIGHT_DARK * WorldConfig().light_noise / LIGHT_DROP < behaviours.LIGHT_THRESHOLD <= 0.1
 
 
 def test_with_nothing_in_range_avoid_and_seek_stand_still_and_wall_following_goes_full_speed():
@@ -160,7 +160,7 @@ def test_avoid_turns_away_from_a_wall_ahead_and_moves_off():
     assert abs(angle(last.heading[3] - np.pi)) < np.radians(10)
     # … moved off, out of the sensors' range, and then stood still.
     assert np.all(WALL - RADIUS - last.xy[:, 0] > 0.03)
-    assert np.all(last.proximity <= behaviors.DEFAULT_TUNING.proximity_threshold)
+    assert np.all(last.proximity <= behaviours.DEFAULT_TUNING.proximity_threshold)
     np.testing.assert_array_equal(commands[-1], 0.0)
 
 
@@ -168,7 +168,7 @@ def test_avoid_stands_still_with_no_obstacle_in_range():
     world = placed([[0.0, 0.1, 0.3], [-0.1, 0.3, -2.0]])
     start = world.last.xy.copy()
     observations, commands = drive(world, avoid_obstacles, 20)
-    assert all(np.all(o.proximity <= behaviors.DEFAULT_TUNING.proximity_threshold) for o in observations)
+    assert all(np.all(o.proximity <= behaviours.DEFAULT_TUNING.proximity_threshold) for o in observations)
     np.testing.assert_array_equal(np.array(commands), 0.0)
     np.testing.assert_allclose(observations[-1].xy, start, atol=1e-4)
 
@@ -184,7 +184,7 @@ def test_seek_light_turns_towards_a_lit_lamp_it_sees_and_reaches_it():
         poses += [[*(centre + 0.09 * axis), towards + np.pi]]
         lamps += [lamp] * 4
     world = placed(poses)
-    assert np.all(world.last.light.max(axis=1) > behaviors.LIGHT_THRESHOLD)  # each sees its lamp
+    assert np.all(world.last.light.max(axis=1) > behaviours.LIGHT_THRESHOLD)  # each sees its lamp
     observations, _ = drive(world, seek_light, 150)
     bumped = np.array([o.bumped for o in observations])  # (steps, N, lamps)
     robots = np.arange(len(poses))
@@ -197,7 +197,7 @@ def test_seek_light_stands_still_in_the_dark():
     world = placed([[0.0, 0.1, 0.5], [0.36, -0.44, np.pi], [-0.3, -0.3, 2.0]])
     start = world.last.xy.copy()
     observations, commands = drive(world, seek_light, 20)
-    assert all(np.all(o.light < behaviors.LIGHT_THRESHOLD) for o in observations)
+    assert all(np.all(o.light < behaviours.LIGHT_THRESHOLD) for o in observations)
     np.testing.assert_array_equal(np.array(commands), 0.0)
     np.testing.assert_allclose(observations[-1].xy, start, atol=1e-4)
 
@@ -230,13 +230,13 @@ def test_wall_following_keeps_along_a_wall():
 
 
 def test_avoid_commits_to_a_spin_and_a_selection_resets_it():
-    memory = behaviors.BehaviourMemory.fresh(2)
+    memory = behaviours.BehaviourMemory.fresh(2)
     ahead = np.zeros((2, 16))
     ahead[:, 2:4] = 0.9  # an obstacle dead ahead: spin left, half a turn
     first = act(np.zeros(2, dtype=int), ahead, memory)
     np.testing.assert_array_equal(first, [[-1.0, 1.0], [-1.0, 1.0]])
     steps = int(memory.spin_steps[0]) + 1
-    tuning = behaviors.DEFAULT_TUNING
+    tuning = behaviours.DEFAULT_TUNING
     assert steps == round((np.pi + tuning.spin_lag) / tuning.spin_rate)
     nothing = np.zeros((2, 16))
     for _ in range(steps - 1):  # the spin goes on whatever it sees now
@@ -257,7 +257,7 @@ def test_avoid_with_memory_does_not_depend_on_the_robots_beside_it():
     behaviour = rng.integers(0, 3, 40)
 
     def run(rows):
-        memory = behaviors.BehaviourMemory.fresh(len(rows))
+        memory = behaviours.BehaviourMemory.fresh(len(rows))
         return np.array(
             [act(behaviour[rows], r[rows], memory, sel[rows]) for r, sel in zip(sequence, selected, strict=True)]
         )
@@ -269,7 +269,7 @@ def test_avoid_with_memory_does_not_depend_on_the_robots_beside_it():
 
 def test_memory_of_the_wrong_length_is_refused():
     with pytest.raises(ValueError, match=r"a behaviour memory of 3 robots: expected one row per robot \(2\)"):
-        act(np.zeros(2, dtype=int), np.zeros((2, 16)), behaviors.BehaviourMemory.fresh(3))
+        act(np.zeros(2, dtype=int), np.zeros((2, 16)), behaviours.BehaviourMemory.fresh(3))
     with pytest.raises(ValueError, match=r"selected of shape \(3,\): expected \(2,\) booleans"):
         act(np.zeros(2, dtype=int), np.zeros((2, 16)), selected=np.zeros(3, dtype=bool))
 
@@ -282,7 +282,7 @@ def test_avoid_next_to_a_wall_ends_facing_away_out_of_range_and_still():
     observations, commands = drive(world, avoid_obstacles, 50)
     last = observations[-1]
     assert np.all(np.abs(angle(last.heading - np.pi)) < np.radians(35))
-    assert np.all(last.proximity <= behaviors.DEFAULT_TUNING.proximity_threshold)
+    assert np.all(last.proximity <= behaviours.DEFAULT_TUNING.proximity_threshold)
     np.testing.assert_array_equal(commands[-1], 0.0)
     assert sum(o.collision.sum() for o in observations) == 0
 
@@ -303,7 +303,7 @@ def nest_bumps(n: int, seed: int):
     heading = np.arctan2(to_lamp[:, 1], to_lamp[:, 0]) + np.radians(rng.uniform(-35, 35, n))
     world.place(np.arange(n), np.c_[xy, heading])
     obs = world.observe_still()
-    memory = behaviors.BehaviourMemory.fresh(n)
+    memory = behaviours.BehaviourMemory.fresh(n)
     bumped_at = np.full(n, -1)
     wrong = np.zeros(n, dtype=bool)
     rear, contact = np.zeros((60, n)), np.zeros((60, n), dtype=bool)
@@ -349,7 +349,7 @@ def test_seek_light_from_random_poses_bumps_the_lamp_and_is_never_pinned_against
     free = (obstacle_distance(layout, xy) > 0.035) & (np.abs(xy) < 0.47).all(axis=1)
     world.place(np.arange(m), np.c_[xy, rng.uniform(-np.pi, np.pi, m)])
     obs = world.observe_still()
-    in_view = free & (obs.light.max(axis=1) > behaviors.LIGHT_THRESHOLD)
+    in_view = free & (obs.light.max(axis=1) > behaviours.LIGHT_THRESHOLD)
     assert in_view.sum() >= 50, "at least 50 random poses with a lit lamp in view"
     bumped = np.zeros(m, dtype=bool)
     run_length = np.zeros(m, dtype=int)

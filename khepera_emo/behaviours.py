@@ -45,7 +45,7 @@ SENSOR_ANGLES = model_lib.sensor_angles()
 # - spin_rate, spin_lag: turning by an angle φ takes round((|φ| + spin_lag) / spin_rate) steps with the wheels at
 #   full speed, opposite. Full speed spins 2 · 5 mm / 50 mm = 0.2 rad a step (SPEC §1); measured in the arena (the
 #   wheel servos of models/khepera.xml), n steps of spin turn the robot 0.2000 · n rad to 1e-4: the servos' lag on
-#   starting is made up by the coast after stopping (tests/test_behaviors.py checks a committed spin lands within 15°).
+#   starting is made up by the coast after stopping (tests/test_behaviours.py checks a committed spin lands within 15°).
 # - flee_stop: 0.5 is an obstacle about 32 mm ahead (Michel's table): it stands still rather than scrape a nest's brick.
 # - seek light's steering law, towards a direction (c, s) (cosine and sine of its angle off the heading, as averaged
 #   over the sensors):
@@ -263,7 +263,7 @@ class BehaviourMemory:
 
 
 # The behaviours are written out robot by robot in two compiled kernels, which do the same floating-point operations
-# in the same order for every robot whatever the batch (tests/test_behavior_kernels.py checks them against the numpy
+# in the same order for every robot whatever the batch (tests/test_behaviour_kernels.py checks them against the numpy
 # code they replaced, bit for bit). Between them, numpy's arctan2 takes the bearings avoid obstacles commits to:
 # numpy's SIMD arctan2 rounds differently from the C library's that a kernel would call.
 

@@ -1,6 +1,6 @@
-"""The compiled behaviours (`behaviors._avoid_looks`, `behaviors._act`) give what the numpy code they replaced gave.
+"""The compiled behaviours (`behaviours._avoid_looks`, `behaviours._act`) give what the numpy code they replaced gave.
 
-The functions below are that numpy code (behaviors.py before the kernels), kept as the oracle: over many steps of
+The functions below are that numpy code (behaviours.py before the kernels), kept as the oracle: over many steps of
 many robots with random readings, behaviours and memories, the wheel commands and the memory must match bit for bit.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from khepera_emo import behaviors as b
+from khepera_emo import behaviours as b
 from khepera_emo.config import BehaviourConfig
 
 # A tuning away from every default (each value still one the kernels take), so that a kernel reading a default where
@@ -154,7 +154,7 @@ def _wheels(plan: np.ndarray) -> np.ndarray:
 
 
 def reference_act(behaviour, readings, memory, t):
-    """`behaviors.act` before the kernels (no selection: the memory is reset by the caller), under tuning t."""
+    """`behaviours.act` before the kernels (no selection: the memory is reset by the caller), under tuning t."""
     n = len(readings)
     terms = _terms(readings, t)
     plan = _forward_and_turn(readings, terms, t).reshape(2, 2 * n)
