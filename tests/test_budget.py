@@ -87,3 +87,37 @@ def test_the_command_lines_set_reaches_the_budgets_world(tmp_path):
     assert result.exit_code == 0, result.output
     record = json.loads((tmp_path / "budget.json").read_text())
     assert record["world"]["window_steps"] == 30 and record["configs"]["world"]["window_steps"] == 30
+
+
+def test_a_budgets_emotion_is_the_emotion_statistic_of_a_trial_of_the_same_robots():
+    """Random at the triggers in a budget is the `random` controller of a trial with the same seed: its mean R_e is
+    the trial's emotion statistic, period by period."""
+    from khepera_emo.runs.overrides import section_configs
+    from khepera_emo.runs.trial import run_batch
+
+    configs = section_configs(())
+    budgets = budget.run_at_triggers(
+        0,
+        2,
+        2000,
+        seed=4,
+        period=1000,
+        world_config=configs["world"],
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
+    )
+    periods = run_batch(
+        ["random", "random"],
+        2000,
+        1000,
+        seed=4,
+        world_config=configs["world"],
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
+    ).periods
+    by_period = periods.groupby("period").emotion.mean().to_numpy()
+    assert budgets["random"].emotion_by_period == pytest.approx(tuple(by_period), rel=1e-9)
+    assert budgets["random"].emotion == pytest.approx(by_period.mean(), rel=1e-9)
+    assert budgets["random"].energy_by_period == pytest.approx(tuple(periods.groupby("period").energy.mean()))

@@ -36,9 +36,11 @@ def _arm(directory, energy: dict[str, list[float]], deaths: float, period: int =
     (directory / "manifest.json").write_text(json.dumps(manifest))
 
 
-def _oracle(directory, energy: float, deaths: float) -> None:
+def _oracle(directory, energy: float, deaths: float, emotion: float | None = None) -> None:
     directory.mkdir(parents=True)
     budget = {"robots": 30, "steps": 4000, "energy_by_period": [0.0, energy], "deaths_by_period": [9.0, deaths]}
+    if emotion is not None:
+        budget["emotion_by_period"] = [-1.0, emotion]
     (directory / "budget.json").write_text(json.dumps({"budgets": {"oracle": budget}}))
 
 
@@ -46,9 +48,10 @@ def test_each_arm_shows_its_statistics_and_its_share_of_todays_gap(tmp_path):
     world = tmp_path / "default"
     _arm(world / "today", {"emotional": [0.5, 0.6], "random": [0.4, 0.5]}, deaths=0.1)  # 10 per 100,000
     _arm(world / "store", {"emotional": [0.65, 0.75], "random": [0.4, 0.5]}, deaths=0.05)
-    _oracle(world / "oracle-today", energy=0.85, deaths=0.0)
+    _oracle(world / "oracle-today", energy=0.85, deaths=0.0, emotion=0.2)
     table = learner_gap.gap_table(world)
     assert list(table["arm"]) == ["today", "today", "store", "store"]
+    assert table.iloc[0]["oracle_emotion"] == pytest.approx(0.2)  # its last half
     learner = table[(table["arm"] == "store") & (table["controller"] == "emotional")].iloc[0]
     assert learner["energy"] == pytest.approx(0.70)
     assert learner["energy_ci"] == pytest.approx(12.706 * np.std([0.65, 0.75], ddof=1) / np.sqrt(2), rel=1e-3)

@@ -52,10 +52,12 @@ def oracle_statistics(directory: pathlib.Path) -> dict[str, float] | None:
         return None
     oracle = json.loads(path.read_text())["budgets"]["oracle"]
     energy, deaths = oracle["energy_by_period"], oracle["deaths_by_period"]
+    emotion = oracle.get("emotion_by_period")  # recorded since the study began: None in an older budget
     half = len(energy) // 2
     return {
         "energy": float(np.mean(energy[half:])),
         "deaths_per_100k": float(np.mean(deaths[half:])),
+        "emotion": float(np.mean(emotion[half:])) if emotion else float("nan"),
         "robots": oracle["robots"],
         "steps": oracle["steps"],
     }
@@ -82,6 +84,7 @@ def gap_table(world_dir: pathlib.Path) -> pd.DataFrame:
                 row[column], row[f"{column}_ci"] = values[column][:2]
             row["oracle_energy"] = oracle["energy"] if oracle else float("nan")
             row["oracle_deaths_per_100k"] = oracle["deaths_per_100k"] if oracle else float("nan")
+            row["oracle_emotion"] = oracle["emotion"] if oracle else float("nan")
             if controller != RANDOM and today and today_oracle:  # a learner: the paper's or a modern one
                 for column in ("energy", "deaths_per_100k"):
                     row[f"share_{column}"] = _share(values[column][0], today[column][0], today_oracle[column])
@@ -97,7 +100,7 @@ def gap_markdown(table: pd.DataFrame, world: str) -> str:
     """The README's table of one world's arms."""
     lines = [
         f"| arm ({world}) | controller | trials | energy | deaths per 100,000 | emotion | collisions % "
-        "| oracle energy / deaths | share of today's gap: energy / deaths |",
+        "| oracle energy / deaths / emotion | share of today's gap: energy / deaths |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for _, row in table.iterrows():
@@ -107,7 +110,10 @@ def gap_markdown(table: pd.DataFrame, world: str) -> str:
         oracle = (
             "—"
             if not math.isfinite(row["oracle_energy"])
-            else (f"{row['oracle_energy']:.3f} / {row['oracle_deaths_per_100k']:.2f}")
+            else (
+                f"{row['oracle_energy']:.3f} / {row['oracle_deaths_per_100k']:.2f} / "
+                + ("—" if not math.isfinite(row["oracle_emotion"]) else f"{row['oracle_emotion']:+.3f}")
+            )
         )
         lines.append(
             f"| {row['arm']} | {row['controller']} | {row['trials']} | {_cell(row['energy'], row['energy_ci'], 3)} "

@@ -47,6 +47,9 @@ class Budget:
         period: steps per period of `deaths_by_period`.
         deaths_by_period: deaths per robot per 100,000 steps in each period, in order.
         energy_by_period: mean E in each period.
+        emotion: mean R_e (Eq. 12–13) over all steps and robots, the learner's emotion statistic for this
+            coordinator (the emotions run whoever chooses); None in a budget.json written before it was recorded.
+        emotion_by_period: mean R_e in each period; None likewise.
     """
 
     robots: int
@@ -63,6 +66,8 @@ class Budget:
     deaths_by_period: tuple[float, ...] = ()
     energy_by_period: tuple[float, ...] = ()
     windows_spent: int | None = None
+    emotion: float | None = None
+    emotion_by_period: tuple[float, ...] | None = None
 
 
 def check_overrides(overrides) -> tuple:
@@ -126,6 +131,7 @@ def run_at_triggers(
     n_periods = steps // period
     deaths_in = np.zeros((n, n_periods))
     energy_in = np.zeros((n, n_periods))
+    emotion_in = np.zeros((n, n_periods))
     oracle_rows = np.flatnonzero(np.arange(n) < oracle_robots)
     world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
     coordinator = Coordinator(
@@ -172,6 +178,7 @@ def run_at_triggers(
         deaths += dead
         deaths_in[:, step // period] += dead
         energy_in[:, step // period] += observation.energy
+        emotion_in[:, step // period] += decision.emotion_reward
         if progress is not None and (step + 1) % 1000 == 0:
             progress(1000)
         if dead.any() and cfg.empty_battery == "recharge":
@@ -200,6 +207,8 @@ def run_at_triggers(
             deaths_by_period=tuple(float(v) for v in deaths_in[mask].sum(axis=0) / (period * mask.sum()) * 100_000),
             energy_by_period=tuple(float(v) for v in energy_in[mask].sum(axis=0) / (period * mask.sum())),
             windows_spent=int(windows_spent[mask].sum()),
+            emotion=float(emotion_in[mask].sum() / total),
+            emotion_by_period=tuple(float(v) for v in emotion_in[mask].sum(axis=0) / (period * mask.sum())),
         )
     return budgets
 
