@@ -470,7 +470,7 @@ LEARNERS: dict[str, dict[str, Any]] = {
         "min_record": 1,
         "keep_memory": False,
     },
-    # The learning study's learner (results/learning-study*/): a linear output, Lin's replay of 4 stored
+    # The learning study's learner (results/superseded/learning-study*/): a linear output, Lin's replay of 4 stored
     # transitions per trigger (2,000 kept), test (b) from a record of 10 values, a re-selected behaviour keeps its
     # memory. It learns what the paper's reinforcement rewards (docs/departures.md).
     "linear-replay": {

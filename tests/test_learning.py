@@ -6,7 +6,7 @@ uniformly at random. A controller that learned what the paper's reinforcement re
 statistic, the paper's "good measure of its overall performance", §3.5) and keeps more energy over the last half
 of its trials.
 The default learner ("linear-replay") does; the paper-literal learner does not (docs/results.md: `results/paper/`,
-`results/quick-both/`), which the second test records as an expected failure with its measured numbers.
+`results/superseded/quick-both/`), which the second test records as an expected failure with its measured numbers.
 
 Measured on these seeds on the 2-core AMD EPYC, 2026-12-18 (last half, mean over 6 trials; ≈ 170 s each on one core):
 

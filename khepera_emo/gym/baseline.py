@@ -12,7 +12,7 @@ most `max_interval` steps), and only the periods that closed within the budget a
 
 Hyper-parameters are scaled to the budget (`scaled_hyperparameters`): SB3's defaults are sized for millions
 of agent steps, and 500,000 simulator steps are only ≈ 5,000 decisions (≈ 1 % of steps trigger, as the
-emotional controller's `events_pct` in `results/learning-500k`). They are recorded in the run's manifest.
+emotional controller's `events_pct` in `results/superseded/learning-500k`). They are recorded in the run's manifest.
 
 Run directory: `manifest.json` (settings, the resolved hyper-parameters, each trial's seed, provenance, state),
 `parts/trial-K.csv` (each finished trial's periods, written atomically: a killed run resumes with the trials

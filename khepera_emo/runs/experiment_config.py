@@ -98,8 +98,8 @@ PRESETS: dict[str, ExperimentConfig] = {
     "quick": ExperimentConfig(
         controllers=QUICK_CONTROLLERS, trials=9, steps=300_000, period=5_000, checkpoint_periods=20
     ),
-    # Every controller at a quick scale (that of results/quick-both/): too short for the default learner to have
-    # learned (the emotional controller +0.035 over random, p = 0.13).
+    # Every controller at a quick scale (that of results/superseded/quick-both/): too short for the default learner to
+    # have learned (the emotional controller +0.035 over random, p = 0.13).
     "quick-all": ExperimentConfig(
         controllers=WITH_RANDOMS, trials=4, steps=150_000, period=2_500, checkpoint_periods=6
     ),

@@ -1,6 +1,6 @@
-"""One table of every round and every setting of the learning study (results/learning-study*/).
+"""One table of every round and every setting of the learning study (results/superseded/learning-study*/).
 
-    .venv/bin/python results/learning-study/summarise.py > results/learning-study/summary.md
+    .venv/bin/python results/superseded/learning-study/summarise.py > results/superseded/learning-study/summary.md
 
 Per setting: the last half's mean over trials (`periods.last_half`) of the emotion statistic, energy, deaths per
 period and collisions % for the emotional controller and for `random` at the same triggers (every setting ran both),

@@ -1,0 +1,52 @@
+"""results/ is the record of the reproduction (issue 51).
+
+The rule: every top-level directory of results/ except superseded/ is a run a current finding stands on, and holds
+a README.md and the run's record. The record is a manifest.json (what `experiment` and `trial` write) at the
+directory's root, or, at its root, the sweep.json of a sweep (each setting's manifest.json is under settings/); a
+directory of several runs (world-fit, quick-seeds, oracle-150k, drift-study, learner-gap) instead holds in each of
+its subdirectories, at any depth, such a record or the budget.json / fit.json that `budget` and the world fit write.
+No top-level results directory holds a Python file: report code lives in khepera_emo/analysis/. superseded/ has one
+README.md, and it names each of its directories.
+"""
+
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results"
+RECORDS = ("manifest.json", "sweep.json", "budget.json", "fit.json")
+# Scripts issue 51 has yet to turn into report code (khepera_emo/analysis/); this list may only shrink.
+SCRIPTS_TO_MOVE = {"drift-study/compare.py", "paper-v2/compare.py", "table4-gap/summarise.py"}
+
+
+def _top_level() -> list[pathlib.Path]:
+    return sorted(path for path in RESULTS.iterdir() if path.is_dir() and path.name != "superseded")
+
+
+def _has_record(directory: pathlib.Path) -> bool:
+    return any(next(directory.rglob(name), None) is not None for name in RECORDS)
+
+
+def test_every_top_level_run_has_a_readme_and_its_record():
+    for directory in _top_level():
+        assert (directory / "README.md").is_file(), f"{directory.name}/ has no README.md"
+        if (directory / "manifest.json").is_file() or (directory / "sweep.json").is_file():
+            continue
+        runs = [path for path in directory.iterdir() if path.is_dir()]
+        assert runs, f"{directory.name}/ has neither a manifest.json nor runs inside"
+        lacking = [path.name for path in runs if not _has_record(path)]
+        assert not lacking, f"{directory.name}/: runs without a manifest.json (or budget.json, fit.json): {lacking}"
+
+
+def test_no_top_level_results_directory_holds_python():
+    scripts = {path.relative_to(RESULTS).as_posix() for d in _top_level() for path in d.rglob("*.py")}
+    assert scripts <= SCRIPTS_TO_MOVE, (
+        f"Python files in results/ (report code goes in khepera_emo/analysis/): {scripts - SCRIPTS_TO_MOVE}"
+    )
+
+
+def test_the_superseded_readme_names_each_of_its_directories():
+    superseded = RESULTS / "superseded"
+    readme = (superseded / "README.md").read_text()
+    assert [path.name for path in superseded.glob("*.md")] == ["README.md"]
+    for directory in sorted(path for path in superseded.iterdir() if path.is_dir()):
+        assert f"`{directory.name}/`" in readme, f"superseded/README.md does not name {directory.name}/"
