@@ -14,8 +14,8 @@ import pathlib
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 RECORDS = ("manifest.json", "sweep.json", "budget.json", "fit.json")
-# Scripts issue 51 has yet to turn into report code (khepera_emo/analysis/); this list may only shrink.
-SCRIPTS_TO_MOVE = {"drift-study/compare.py", "paper-v2/compare.py", "table4-gap/summarise.py"}
+# Scripts issue 51 has yet to turn into report code (khepera_emo/analysis/): none left, so the rule is strict.
+SCRIPTS_TO_MOVE: set[str] = set()
 
 
 def _top_level() -> list[pathlib.Path]:
