@@ -227,13 +227,27 @@ def test_every_free_constant_is_listed_in_the_departures_with_its_range():
         assert (low, high) == (constant.low, constant.high), constant.key
 
 
-README_LEDGER_RUNS = {  # the README ledger's columns: its label → the run whose claims.csv it shows
-    "[paper-literal](results/paper/claims.csv)": "paper",
-    "[default](results/paper-v2/claims.csv)": "paper-v2",
-    "[fitted world](results/paper-fit/claims.csv)": "paper-fit",
-    "[beyond the five, default](results/claims/claims.csv)": "claims",
-    "[beyond the five, paper-literal](results/claims-paper-literal/claims.csv)": "claims-paper-literal",
+README_LEDGER_RUNS = {  # the README ledger's columns: its label (a reference link) → the run whose claims.csv it shows
+    "[literal][l]": "paper",
+    "[default][d]": "paper-v2",
+    "[paper-fit][f]": "paper-fit",
+    "[claims][c]": "claims",
+    "[claims, literal][cl]": "claims-paper-literal",
 }
+RESULTS_LEDGER_RUNS = {  # docs/results.md's ledger, with every p (the README's before issue 51)
+    "[paper-literal](../results/paper/claims.csv)": "paper",
+    "[default](../results/paper-v2/claims.csv)": "paper-v2",
+    "[fitted world](../results/paper-fit/claims.csv)": "paper-fit",
+    "[beyond the five, default](../results/claims/claims.csv)": "claims",
+    "[beyond the five, paper-literal](../results/claims-paper-literal/claims.csv)": "claims-paper-literal",
+}
+README_TABLE4 = "| controller | run | emotion | events % | energy | collisions % | distance |"
+README_LEDGER = "| # | claim | the paper's Table 4 |"
+
+
+def _references(text: str) -> dict[str, str]:
+    """A Markdown page's reference links: `[name]: target` lines, by name."""
+    return dict(re.findall(r"^\[([^\]]+)\]: (\S+)$", text, re.M))
 
 
 def _generated(text: str, name: str) -> str:
@@ -253,21 +267,38 @@ def test_section10s_table_renders_from_the_ledgers_registry():
 
 
 def test_the_readmes_ledger_says_what_the_runs_claims_say():
-    # Verdicts and p-values, every cell, rendered from each run's claims.csv and the paper's own Table 4.
+    # Verdicts in a word, every cell, rendered from each run's claims.csv and the paper's own Table 4; each column's
+    # reference link is that run's claims.csv.
     from khepera_emo.analysis import ledger
 
+    text = (ROOT / "README.md").read_text()
     runs = {label: ROOT / "results" / run for label, run in README_LEDGER_RUNS.items()}
-    table = _generated((ROOT / "README.md").read_text(), "ledger:readme")
-    assert table == ledger.runs_markdown(runs), "README's ledger is stale: see the command in its comment"
+    table = _generated(text, "ledger:readme")
+    assert table == ledger.runs_markdown(runs, words=True), "README's ledger is stale: see the command in its comment"
+    assert len([line for line in table.splitlines() if re.match(r"^\| \d+ \|", line)]) == 12
+    references = _references(text)
+    for label, run in README_LEDGER_RUNS.items():
+        name = label.rsplit("[", 1)[1].rstrip("]")
+        assert references[name] == f"results/{run}/claims.csv", f"README's ledger column {label} links its claims.csv"
+
+
+def test_the_results_pages_ledger_says_what_the_runs_claims_say():
+    # Verdicts and p-values, every cell (the README's ledger before issue 51).
+    from khepera_emo.analysis import ledger
+
+    runs = {label: ROOT / "results" / run for label, run in RESULTS_LEDGER_RUNS.items()}
+    table = _generated((ROOT / "docs" / "results.md").read_text(), "ledger:results")
+    assert table == ledger.runs_markdown(runs), "docs/results.md's ledger is stale: see the command in its comment"
     assert len([line for line in table.splitlines() if re.match(r"^\| \d+ \|", line)]) == 12
 
 
-def test_the_readmes_table_three_ways_says_what_the_fitted_worlds_run_measured():
+def test_the_results_pages_table_three_ways_says_what_the_fitted_worlds_run_measured():
+    # The README's table before issue 51, now in docs/results.md's findings in detail.
     import pandas as pd
 
     from khepera_emo.runs.periods import STATISTICS
 
-    section = (ROOT / "README.md").read_text().split("**The test on what was not fitted**")[1]
+    section = (ROOT / "docs" / "results.md").read_text().split("**The test on what was not fitted**")[1]
     table = section.split("| controller (the paper / paper-fit / today's world) |")[1].split("\n\n")[0]
     rows = [line for line in table.splitlines()[2:] if line.startswith("| ")]
     measured = pd.read_csv(ROOT / "results" / "paper-fit" / "worlds.csv").set_index(["controller", "statistic"])
@@ -278,4 +309,50 @@ def test_the_readmes_table_three_ways_says_what_the_fitted_worlds_run_measured()
         for statistic, cell in zip(STATISTICS, cells[1:], strict=True):
             entry = measured.loc[(controller, statistic)]
             expected = [f"{entry[c]:.2f}" for c in ("paper", "paper-fit (paper-fit)", "paper-v2 (default)")]
-            assert cell.replace("−", "-").split(" / ") == expected, f"README three ways, {controller} {statistic}"
+            assert cell.replace("−", "-").split(" / ") == expected, f"results.md three ways, {controller} {statistic}"
+
+
+def test_the_readmes_table4_says_what_the_paper_the_default_and_the_fitted_world_measured():
+    # One row per controller and source: the paper, the default world (results/paper-v2), paper-fit; each row's run
+    # is a reference link to that run's table4.md.
+    import pandas as pd
+
+    from khepera_emo.runs.periods import STATISTICS
+
+    text = (ROOT / "README.md").read_text()
+    table = text.split(README_TABLE4)[1].strip().split("\n\n")[0]
+    rows = [line for line in table.splitlines()[1:] if line.startswith("| ")]
+    measured = pd.read_csv(ROOT / "results" / "paper-fit" / "worlds.csv").set_index(["controller", "statistic"])
+    sources = {
+        "the paper": "paper",
+        "[default world][v2]": "paper-v2 (default)",
+        "[paper-fit][pf]": "paper-fit (paper-fit)",
+    }
+    references = _references(text)
+    assert references["v2"] == "results/paper-v2/table4.md" and references["pf"] == "results/paper-fit/table4.md"
+    assert len(rows) == 15, "the paper's five controllers, three sources each"
+    controller = ""
+    for row in rows:
+        cells = [cell.strip() for cell in row.split("|")[1:-1]]
+        if cells[0]:
+            controller = cells[0].removesuffix(" (fitted)").replace("non-emotional", "nonemotional").replace(" ", "-")
+        for statistic, cell in zip(STATISTICS, cells[2:], strict=True):
+            expected = f"{measured.loc[(controller, statistic)][sources[cells[1]]]:.2f}"
+            assert cell.replace("−", "-") == expected, f"README's Table 4, {controller} {cells[1]} {statistic}"
+
+
+def test_the_readme_is_one_screens_essentials():
+    # Issue 51: at most 150 lines, none over 120 characters, results within the first 40 lines, one Table 4 and one
+    # ledger. A Table 4 is a table whose header names the paper's statistics (emotion ... energy); a ledger is a table
+    # whose header starts `| # | claim |`. Counted by header rows, so a second copy of either is seen.
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 150, f"README has {len(lines)} lines"
+    assert not [n for n, line in enumerate(lines, 1) if len(line) > 120], "README lines over 120 characters"
+    headers = [line for line in lines if line.startswith("| ")]
+    table4s = [line for line in headers if "| emotion |" in line and "| energy |" in line]
+    ledgers = [line for line in headers if line.startswith("| # | claim |")]
+    assert table4s == [README_TABLE4] and len(ledgers) == 1 and ledgers[0].startswith(README_LEDGER)
+    assert lines.index(README_TABLE4) < 40 and lines.index("## Results") < 40, "results in the first 40 lines"
+    assert "make test" in "\n".join(lines) and "make run" in "\n".join(lines)
+    for name, target in _references("\n".join(lines)).items():
+        assert (ROOT / target).exists(), f"README's reference [{name}] points to nothing: {target}"

@@ -784,17 +784,24 @@ def section10_markdown(margins: Margins | None = None) -> str:
 MECHANISM_MARK = "†"  # a verdict the null control earns too (about the mechanism), in the README's ledger
 
 
-def _cell(verdict: str, p: float, about: bool = False) -> str:
+WORDS = {"holds": "holds", "does not hold": "fails", "undecided": "—"}  # the README's ledger, in a word (— undecided)
+
+
+def _cell(verdict: str, p: float, about: bool = False, words: bool = False) -> str:
     mark = f" {MECHANISM_MARK}" if about else ""
+    if words:
+        return f"{WORDS[verdict]}{mark}"
     return f"{verdict}{mark} ({p_text(p)})" if not math.isnan(p) else f"{verdict}{mark}"
 
 
-def runs_markdown(runs: Mapping[str, pathlib.Path], margins: Margins | None = None) -> str:
-    """The README's ledger: each claim's verdict and p on the paper's own Table 4 and in each run's claims.csv.
+def runs_markdown(runs: Mapping[str, pathlib.Path], margins: Margins | None = None, words: bool = False) -> str:
+    """The ledger: each claim's verdict and p on the paper's own Table 4 and in each run's claims.csv.
 
     Args:
         runs: a column label (a Markdown link, say) → the run directory whose claims.csv it shows.
         margins: the margins of the Table 4 column (the runs' are in their claims.csv).
+        words: each verdict in a word (holds, fails; — undecided) and † without its p: the README's ledger;
+            docs/results.md's gives each p.
 
     Raises:
         FileNotFoundError: a run without claims.csv (`khepera-emo report` writes it).
@@ -811,19 +818,20 @@ def runs_markdown(runs: Mapping[str, pathlib.Path], margins: Margins | None = No
         "|---|---|---|" + "---|" * len(tables),
     ]
     for spec in CLAIMS:
-        cells = [_cell(on_paper[spec.number].verdict, on_paper[spec.number].p)]
+        cells = [_cell(on_paper[spec.number].verdict, on_paper[spec.number].p, words=words)]
         for table in tables.values():
             row = table.loc[spec.number]
-            cells.append(_cell(row.verdict, float(row.p), isinstance(row.about, str) and bool(row.about)))
+            cells.append(_cell(row.verdict, float(row.p), isinstance(row.about, str) and bool(row.about), words))
         lines.append(f"| {spec.number} | {spec.name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """Prints docs/model.md §10's table (`--section10`) or the README's ledger over the named runs."""
+    """Prints docs/model.md §10's table (`--section10`) or the ledger over the named runs (`--words`: the README's)."""
     parser = argparse.ArgumentParser(prog="python -m khepera_emo.analysis.ledger", description=main.__doc__)
     parser.add_argument("--section10", action="store_true", help="docs/model.md §10's table of the claims")
-    parser.add_argument("runs", nargs="*", help="run directories, each as LABEL=PATH, for the README's ledger")
+    parser.add_argument("--words", action="store_true", help="each verdict in a word, without its p (the README's)")
+    parser.add_argument("runs", nargs="*", help="run directories, each as LABEL=PATH, for a ledger")
     args = parser.parse_args(argv)
     if args.section10:
         print(section10_markdown())
@@ -834,7 +842,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         if not sep:
             parser.error(f"run {item!r}: expected LABEL=PATH")
         runs[label] = pathlib.Path(path)
-    print(runs_markdown(runs))
+    print(runs_markdown(runs, words=args.words))
 
 
 if __name__ == "__main__":
