@@ -50,3 +50,74 @@ def test_the_superseded_readme_names_each_of_its_directories():
     assert [path.name for path in superseded.glob("*.md")] == ["README.md"]
     for directory in sorted(path for path in superseded.iterdir() if path.is_dir()):
         assert f"`{directory.name}/`" in readme, f"superseded/README.md does not name {directory.name}/"
+
+
+def _commands_in(text: str) -> list[str]:
+    """The `khepera-emo …` command lines of a README's indented code blocks, continuations joined, comments cut."""
+    commands, current = [], None
+    for line in text.splitlines():
+        stripped = line.strip()
+        if current is not None:
+            current += " " + stripped.rstrip("\\").strip()
+            if not stripped.endswith("\\"):
+                commands.append(current)
+                current = None
+        elif line.startswith("    khepera-emo "):
+            body = stripped.split("  #")[0].strip()
+            if body.endswith("\\"):
+                current = body.rstrip("\\").strip()
+            else:
+                commands.append(body)
+    return [c.split("  #")[0].strip() for c in commands]
+
+
+def test_the_records_commands_are_ones_todays_command_line_accepts():
+    """Every `khepera-emo …` line of a top-level record's README parses under today's CLI (options, types, required
+    values; nothing runs). A line with a placeholder (an upper-case word, `[...]` or `<...>`) is parsed with the
+    placeholders left out."""
+    import re
+    import shlex
+
+    import typer
+
+    from khepera_emo.cli import app
+
+    group = typer.main.get_command(app)
+    checked = 0
+    for readme in sorted(RESULTS.glob("*/README.md")):
+        if readme.parent.name == "superseded":
+            continue
+        for command in _commands_in(readme.read_text()):
+            command = re.sub(r"\[[^\]]*\]|<[^>]*>", "", command)
+            words = shlex.split(command)[1:]
+            name, args = words[0], words[1:]
+            # An option whose value is a placeholder (WORLD, ARM, DIR, …) gets a stand-in of the right kind.
+            args = ["x" if re.fullmatch(r"[A-Z_/.-]*[A-Z]{2,}[A-Z_/.-]*", a) else a for a in args]
+            args = [re.sub(r"\b[A-Z]{2,}\b", "x", a) if "/" in a else a for a in args]
+            sub = group.get_command(None, name)
+            assert sub is not None, f"{readme}: unknown command {name!r} in {command!r}"
+            sub.make_context(name, list(args))  # raises click's UsageError / BadParameter on a bad line
+            checked += 1
+    assert checked > 20
+
+
+def test_every_top_level_experiments_manifest_is_one_todays_code_reads():
+    """Each experiment manifest of the record (its own or its runs', one level down) gives today's `ExperimentConfig`
+    and today's configs of every section (`--resume` and `report` read them so)."""
+    import json
+
+    from khepera_emo.runs.experiment_config import config_from_manifest
+    from khepera_emo.runs.overrides import recorded_configs
+
+    read = 0
+    for directory in sorted(p for p in RESULTS.iterdir() if p.is_dir() and p.name != "superseded"):
+        for path in [directory / "manifest.json", *sorted(directory.glob("*/manifest.json"))]:
+            if not path.is_file():
+                continue
+            manifest = json.loads(path.read_text())
+            if "config" not in manifest or "resolved" not in manifest:  # a baseline's or another kind's
+                continue
+            config_from_manifest(manifest)
+            recorded_configs(manifest)
+            read += 1
+    assert read >= 10
