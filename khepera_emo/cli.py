@@ -554,15 +554,13 @@ def budget(
     ),
 ) -> None:
     """The food budget's conditions (4) and (5) (docs/model.md §2): the privileged oracle and the random coordinator."""
-    import pathlib
     import shlex
     import sys
 
     from tqdm import tqdm
 
-    from khepera_emo import scripted
     from khepera_emo.runs import budget as budget_lib
-    from khepera_emo.runs import overrides as overrides_lib
+    from khepera_emo.runs.overrides import parse_override
 
     if report_only:
         try:
@@ -570,47 +568,26 @@ def budget(
         except FileNotFoundError as error:
             fail(str(error))
         return
-
-    if oracle_robots < 0 or random_robots < 0 or steps < 1 or period < 1 or steps % period or seed < 0:
-        fail(
-            f"--oracle-robots={oracle_robots} --random-robots={random_robots} --steps={steps} --period={period} "
-            f"--seed={seed}: expected counts >= 0, steps >= 1, a period dividing steps and a seed >= 0"
-        )
     try:
-        overrides = budget_lib.check_overrides(overrides_lib.parse_override(text) for text in set_ or ())
-        configs = overrides_lib.section_configs(overrides, check_learner_option(learner), check_world_option(world))
-        world_config = configs["world"]
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
-            budgets = budget_lib.run_at_triggers(
-                oracle_robots,
-                random_robots,
-                steps,
-                seed,
-                world_config,
-                oracle=scripted.Oracle(eat_below, search_below),
-                every_step=every_step,
+            directory = budget_lib.measure_budget(
+                out,
+                oracle_robots=oracle_robots,
+                random_robots=random_robots,
+                steps=steps,
                 period=period,
+                seed=seed,
+                every_step=every_step,
+                eat_below=eat_below,
+                search_below=search_below,
+                overrides=tuple(parse_override(text) for text in set_ or ()),
+                learner=learner,
+                world=world,
+                command=shlex.join(["khepera-emo", "budget", *sys.argv[2:]]),
                 progress=bar.update,
-                controller_config=configs["controller"],
-                emotion_config=configs["emotion"],
-                behaviour_config=configs["behaviour"],
             )
     except ValueError as error:
-        fail(as_typed(error, ("set",)))
-    command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
-    directory = pathlib.Path(out)
-    oracle = {"eat_below": eat_below, "search_below": search_below, "every_step": every_step}
-    budget_lib.write_budget(
-        directory,
-        budgets,
-        command=command,
-        world=world_config,
-        oracle=oracle,
-        seed=seed,
-        learner=learner,
-        named_world=world,
-        configs=configs,
-    )
+        fail(as_typed(error, ("set", "oracle_robots", "random_robots", "steps", "period", "seed", "learner", "world")))
     typer.echo((directory / "budget.md").read_text())
 
 

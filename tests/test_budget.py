@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 
 import pytest
 from typer.testing import CliRunner
@@ -121,3 +122,19 @@ def test_a_budgets_emotion_is_the_emotion_statistic_of_a_trial_of_the_same_robot
     assert budgets["random"].emotion_by_period == pytest.approx(tuple(by_period), rel=1e-9)
     assert budgets["random"].emotion == pytest.approx(by_period.mean(), rel=1e-9)
     assert budgets["random"].energy_by_period == pytest.approx(tuple(periods.groupby("period").energy.mean()))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"oracle_robots": -1}, "oracle_robots=-1: expected an integer >= 0"),
+        ({"steps": 0}, "steps=0: expected an integer >= 1"),
+        ({"steps": 1000, "period": 300}, "period=300: expected a positive divisor of steps=1000"),
+        ({"world": "mars"}, "world='mars'"),
+        ({"overrides": [("emotion.bias", 0.0)]}, "expected world.<field> keys only"),
+    ],
+)
+def test_a_budgets_bad_settings_are_named_before_it_runs(kwargs, message, tmp_path):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        budget.measure_budget(tmp_path / "out", **kwargs)
+    assert not (tmp_path / "out").exists()

@@ -14,6 +14,7 @@ import dataclasses
 import json
 import pathlib
 import types
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -211,6 +212,84 @@ def run_at_triggers(
             emotion_by_period=tuple(float(v) for v in emotion_in[mask].sum(axis=0) / (period * mask.sum())),
         )
     return budgets
+
+
+def measure_budget(
+    out,
+    *,
+    oracle_robots: int = 30,
+    random_robots: int = 10,
+    steps: int = 150_000,
+    period: int = 25_000,
+    seed: int = 5,
+    every_step: bool = False,
+    eat_below: float = 0.9,
+    search_below: float | None = None,
+    overrides: Sequence[tuple[str, Any]] = (),
+    learner: str | None = None,
+    world: str | None = None,
+    command: str | None = None,
+    progress=None,
+) -> pathlib.Path:
+    """The `budget` command's run: the oracle and random at a learner's triggers in a named world (SPEC §2's
+    conditions (4) and (5)), written as `budget.json` and `budget.md` into `out` (`write_budget`).
+
+    Args:
+        out: the directory written.
+        oracle_robots, random_robots, steps, period, seed, every_step: as `run_at_triggers`.
+        eat_below, search_below: the oracle's rules (`scripted.Oracle`).
+        overrides: ("world.<field>", value) pairs (`check_overrides`: a budget changes world fields only).
+        learner, world: whose triggering and behaviour memory, and which named world (default: the defaults).
+        command: the command line, for the record.
+        progress: as `run_at_triggers`.
+
+    Returns:
+        `out` as a path.
+
+    Raises:
+        ValueError: a bad count, period, seed or override, an unknown learner or world (named).
+    """
+    from khepera_emo.config import DEFAULT_LEARNER, check_learner
+    from khepera_emo.runs.overrides import section_configs
+    from khepera_emo.worlds import DEFAULT_WORLD, check_world
+
+    counts = {"oracle_robots": oracle_robots, "random_robots": random_robots, "seed": seed}
+    for name, value in counts.items():
+        if not isinstance(value, int) or value < 0:
+            raise ValueError(f"{name}={value!r}: expected an integer >= 0")
+    if not isinstance(steps, int) or steps < 1:
+        raise ValueError(f"steps={steps!r}: expected an integer >= 1")
+    if not isinstance(period, int) or period < 1 or steps % period:
+        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+    learner, world = check_learner(learner or DEFAULT_LEARNER), check_world(world or DEFAULT_WORLD)
+    configs = section_configs(check_overrides(overrides), learner, world)
+    budgets = run_at_triggers(
+        oracle_robots,
+        random_robots,
+        steps,
+        seed,
+        configs["world"],
+        oracle=Oracle(eat_below, search_below),
+        every_step=every_step,
+        period=period,
+        progress=progress,
+        controller_config=configs["controller"],
+        emotion_config=configs["emotion"],
+        behaviour_config=configs["behaviour"],
+    )
+    directory = pathlib.Path(out)
+    write_budget(
+        directory,
+        budgets,
+        command=command,
+        world=configs["world"],
+        oracle={"eat_below": eat_below, "search_below": search_below, "every_step": every_step},
+        seed=seed,
+        learner=learner,
+        named_world=world,
+        configs=configs,
+    )
+    return directory
 
 
 def write_budget(
