@@ -268,8 +268,6 @@ def baseline(
     allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
-    import shlex
-
     try:  # the baseline is a door of gym/, which needs the extra (gymnasium, shimmy, stable-baselines3)
         import stable_baselines3  # noqa: F401
 
@@ -278,20 +276,10 @@ def baseline(
         fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
     if algo not in baseline_lib.ALGORITHMS:
         fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
-    if period is None:
-        period = max(100, steps // 20 // 100 * 100)
     check_workers_option(workers)
     directory = resume or out or f"runs/sb3-{algo}"
-    # The command that reproduces the run, every value resolved (for the manifest).
-    options = {"algo": algo, "steps": steps, "seed": seed, "trials": trials, "period": period}
-    options |= {"perception": perception, "reinforcement": reinforcement, "workers": workers, "out": directory}
-    if level != "decisions":  # a decisions run's command reads as it did
-        from khepera_emo.gym.wheels import ROBOTS
-
-        robots = ROBOTS if robots is None else robots
-        options |= {"level": level, "robots": robots}
-    options |= {"learner": check_learner_option(learner), "world": check_world_option(world)}
-    command = shlex.join(["khepera-emo", "baseline", *(f"--{k}={v}" for k, v in options.items())])
+    check_learner_option(learner)
+    check_world_option(world)
     _run_then_point_to_report(
         lambda: baseline_lib.run_baseline(
             algo,
@@ -305,7 +293,6 @@ def baseline(
             workers=workers,
             resume=resume is not None,
             force=force,
-            command=command,
             allow_code_change=allow_code_change,
             learner=learner,
             world=world,

@@ -104,6 +104,19 @@ def scaled_hyperparameters(algo: str, steps: int) -> dict[str, Any]:
     }
 
 
+def baseline_command(settings: dict[str, Any], workers: int, out: str | os.PathLike) -> str:
+    """The command line that makes a baseline run of these settings, every value written out (for its manifest)."""
+    import shlex
+
+    options = {k: settings[k] for k in ("algo", "steps", "seed", "trials", "period", "perception", "reinforcement")}
+    options |= {"workers": workers, "out": out}
+    if settings.get("level", "decisions") != "decisions":  # a decisions run's command reads as it did
+        options |= {"level": settings["level"], "robots": settings["robots"]}
+    options |= {"learner": settings["learner"], "world": settings["world"]}
+    words = (f"--{k}={v}" for k, v in options.items() if v is not None)
+    return shlex.join(["khepera-emo", "baseline", *words])
+
+
 def train_trial(
     algo: str,
     steps: int,
@@ -218,7 +231,7 @@ def run_baseline(
     out: str | os.PathLike,
     *,
     trials: int = 5,
-    period: int = 25_000,
+    period: int | None = None,
     perception: str = "feelings",
     reinforcement: str = "emotion",
     workers: int = 0,
@@ -239,12 +252,14 @@ def run_baseline(
         seed: the run's seed (`trial_seed`).
         out: the run directory.
         trials: agents trained, each its own trial.
-        period: steps per statistics period (a multiple of 100 dividing steps).
+        period: steps per statistics period (a multiple of 100 dividing steps; default steps / 20 rounded down to a
+            multiple of 100, at least 100).
         perception, reinforcement: Coordinate-v0's options.
         workers: processes (0: one per CPU, at most one per trial).
         resume: continue the unfinished run in `out` with its manifest's settings (the others are ignored).
         force: replace an existing `out`.
-        command: the command line that made the run, for the manifest.
+        command: the command line that made the run, for the manifest (default: `baseline_command` of the run's
+            settings, every value resolved).
         allow_code_change: resume although the code or today's configs differ from the manifest's (as
             `experiment.run_experiment`); the trials still use the manifest's configs.
         learner: whose triggering and behaviour memory Coordinate-v0 uses (`config.LEARNERS`; default the default
@@ -279,6 +294,8 @@ def run_baseline(
         world = check_world(world or DEFAULT_WORLD)
         _check_choice("algo", algo, ALGORITHMS)
         _check_choice("level", level, LEVELS)
+        if period is None:
+            period = max(100, steps // 20 // 100 * 100) if isinstance(steps, int) else period
         wheels = level == "wheels"
         if wheels:
             from khepera_emo.gym import wheels as wheels_lib
@@ -317,6 +334,7 @@ def run_baseline(
         }
         if wheels:  # keys only a wheel-level run has: a decisions run's manifest is as it was
             settings |= {"level": level, "robots": robots, "perception": None}
+        command = command or baseline_command(settings, workers, run)
         manifest = {
             "kind": "baseline",
             "command": command,
