@@ -259,8 +259,7 @@ def measure_budget(
             raise ValueError(f"{name}={value!r}: expected an integer >= 0")
     if not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps={steps!r}: expected an integer >= 1")
-    if not isinstance(period, int) or period < 1 or steps % period:
-        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+    # The period is checked by `run_at_triggers`, with the same message, before anything is written.
     learner, world = check_learner(learner or DEFAULT_LEARNER), check_world(world or DEFAULT_WORLD)
     configs = section_configs(check_overrides(overrides), learner, world)
     budgets = run_at_triggers(
