@@ -16,16 +16,11 @@ Run::
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import pathlib
-import shutil
-import subprocess
 import sys
-import tempfile
-import time
 
-from common import print_tables, set_thread_env
+from common import print_tables, serve_turns, set_thread_env, turns_across_commits
 
 BASELINE_COMMIT = "2bb293d"
 SECONDS = float(os.environ.get("BENCH_SECONDS", "3.0"))
@@ -37,8 +32,8 @@ PAPER_ROBOT_STEPS = 5 * 30 * 3_000_000
 REPO = pathlib.Path(__file__).resolve().parent.parent
 
 
-def _worker(root: str, with_raw: bool, connection) -> None:
-    """Serves turns: imports `khepera_emo` from `root`, builds the batch, runs each turn it is given."""
+def _worker(root: str, connection) -> None:
+    """Imports `khepera_emo` from `root`, builds the batch (and, today's, raw physics) and serves turns."""
     sys.path.insert(0, root)
     os.environ["MUJOCO_GL"] = "disable"
     import mujoco.batch
@@ -56,8 +51,8 @@ def _worker(root: str, with_raw: bool, connection) -> None:
 
     batch = TrialBatch(["emotional"] * N, 10_000_000, 50_000, 1)
     batch.run(until=WARMUP_STEPS)
-    steps = {"pipeline": lambda: batch.run(until=batch.step + CHUNK)}
-    if with_raw:
+    steps = {"pipeline": (lambda: batch.run(until=batch.step + CHUNK), N * CHUNK)}
+    if root == str(REPO):  # today's worker also times raw physics of today's model
         model = model_lib.compile_mjcf(model_lib.build_world_mjcf(0.05))
         raw = mujoco.batch.Batch(model, N, nthread=1)
         raw.bind("qpos")[...] = np.asarray(batch.world._qpos)
@@ -70,65 +65,19 @@ def _worker(root: str, with_raw: bool, connection) -> None:
             ctrl[:, layout.actuators] = rng.uniform(-v_max, v_max, (N, 2))  # m/s, as the world's command
             raw.step(nstep=substeps)
 
-        steps["raw physics"] = physics
-    for fn in steps.values():
-        fn()
-    connection.send(("ready", str(pathlib.Path(sys.modules["khepera_emo"].__file__).parent)))
-    while True:
-        message = connection.recv()
-        if message is None:
-            return
-        name, seconds = message
-        fn, calls = steps[name], 0
-        wall, cpu = time.perf_counter(), time.process_time()
-        while time.perf_counter() - wall < seconds:
-            fn()
-            calls += 1
-        robot_steps = calls * N * (CHUNK if name == "pipeline" else 1)
-        connection.send((robot_steps, time.perf_counter() - wall, time.process_time() - cpu))
+        steps["raw physics"] = (physics, N)
+    serve_turns(steps, connection)
 
 
 def run() -> list[dict]:
     """Interleaved robot-steps/s of 2bb293d's pipeline, today's, and today's raw physics; ratio; projection."""
-    tree = pathlib.Path(tempfile.mkdtemp(prefix="khepera-bench-"))
-    subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), BASELINE_COMMIT], check=True)
-    context = multiprocessing.get_context("spawn")
-    workers = {}
-    try:
-        for label, root, with_raw in ((BASELINE_COMMIT, tree, False), ("today", REPO, True)):
-            parent, child = context.Pipe()
-            process = context.Process(target=_worker, args=(str(root), with_raw, child), daemon=True)
-            process.start()
-            status, where = parent.recv()
-            if not where.startswith(str(root)):
-                raise RuntimeError(f"the {label} worker imported khepera_emo from {where}, not {root}")
-            workers[label] = (process, parent)
-        jobs = [(BASELINE_COMMIT, "pipeline"), ("today", "pipeline"), ("today", "raw physics")]
-        totals = {job: [0, 0.0, 0.0] for job in jobs}
-        for _ in range(max(1, round(SECONDS / SLICE))):
-            for job in jobs:
-                connection = workers[job[0]][1]
-                connection.send((job[1], SLICE))
-                for i, value in enumerate(connection.recv()):
-                    totals[job][i] += value
-    finally:
-        for process, connection in workers.values():
-            connection.send(None)
-            process.join(timeout=30)
-        subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=False)
-        shutil.rmtree(tree, ignore_errors=True)
-    rate = {job: steps / wall for job, (steps, wall, _) in totals.items()}
-    cpu = {job: 100 * used / wall for job, (_, wall, used) in totals.items()}
-    old, new, raw = rate[jobs[0]], rate[jobs[1]], rate[jobs[2]]
+    jobs = [("commit", "pipeline"), ("today", "pipeline"), ("today", "raw physics")]
+    measured = turns_across_commits(BASELINE_COMMIT, _worker, jobs, SECONDS, SLICE)
+    (old, old_cpu), (new, new_cpu), (raw, raw_cpu) = (measured[job] for job in jobs)
     rows = [
-        {
-            "code": f"{BASELINE_COMMIT} pipeline",
-            "N": N,
-            "robot-steps/s": round(old),
-            "CPU % of wall": round(cpu[jobs[0]]),
-        },
-        {"code": "today's pipeline", "N": N, "robot-steps/s": round(new), "CPU % of wall": round(cpu[jobs[1]])},
-        {"code": "today's raw physics", "N": N, "robot-steps/s": round(raw), "CPU % of wall": round(cpu[jobs[2]])},
+        {"code": f"{BASELINE_COMMIT} pipeline", "N": N, "robot-steps/s": round(old), "CPU % of wall": round(old_cpu)},
+        {"code": "today's pipeline", "N": N, "robot-steps/s": round(new), "CPU % of wall": round(new_cpu)},
+        {"code": "today's raw physics", "N": N, "robot-steps/s": round(raw), "CPU % of wall": round(raw_cpu)},
     ]
     rows += [
         {

@@ -286,3 +286,80 @@ def print_tables(rows: Sequence[dict]) -> None:
         tables.setdefault(row.get("table", "throughput"), []).append(row)
     for title, table in tables.items():
         print(f"\n{title}\n{format_table(table)}")
+
+
+def serve_turns(steps: dict[str, tuple[Callable[[], object], int]], connection) -> None:
+    """A worker's side of `turns_across_commits`: runs each turn it is sent, ``(name, seconds)``, and answers
+    ``(robot-steps, wall s, CPU s)``; returns on ``None``.
+
+    Args:
+        steps: name → (a step, the robot-steps one call of it does).
+        connection: the worker's end of its pipe.
+    """
+    for step, _ in steps.values():
+        step()  # warm up: compiled kernels, first allocations
+    connection.send(("ready", str(pathlib.Path(importlib.import_module("khepera_emo").__file__).parent)))
+    while True:
+        message = connection.recv()
+        if message is None:
+            return
+        name, seconds = message
+        step, robot_steps = steps[name]
+        calls, wall, cpu = time_for(step, seconds, warmup=0.0)
+        connection.send((calls * robot_steps, wall, cpu))
+
+
+def turns_across_commits(
+    commit: str, worker: Callable, jobs: Sequence[tuple[str, str]], seconds: float, slice_s: float
+) -> dict[tuple[str, str], tuple[float, float]]:
+    """Robot-steps/s of a commit's code against today's, timed in turns in one run.
+
+    The commit is checked out into a temporary git worktree. Two spawned workers, `worker(root, connection)`, import
+    `khepera_emo` from that tree ("commit") and from this one ("today") and serve turns (`serve_turns`). The parent
+    gives the jobs turns of ``slice_s`` seconds, one at a time, until each has run ``seconds``: a load coming and
+    going on a shared machine slows both alike and the ratio holds.
+
+    Args:
+        commit: the git commit to compare with.
+        worker: a module-level function (spawned), called with (the root to import from, its pipe's end).
+        jobs: ("commit" or "today", the name of one of that worker's steps), in turn order.
+
+    Returns:
+        Per job: (robot-steps/s, CPU % of wall).
+
+    Raises:
+        RuntimeError: a worker imported `khepera_emo` from elsewhere than its root.
+    """
+    import multiprocessing
+    import shutil
+    import subprocess
+    import tempfile
+
+    repo = pathlib.Path(__file__).resolve().parent.parent
+    tree = pathlib.Path(tempfile.mkdtemp(prefix="khepera-bench-"))
+    subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), commit], check=True)
+    context = multiprocessing.get_context("spawn")
+    workers = {}
+    try:
+        for label, root in (("commit", tree), ("today", repo)):
+            parent, child = context.Pipe()
+            process = context.Process(target=worker, args=(str(root), child), daemon=True)
+            process.start()
+            _, where = parent.recv()
+            if not where.startswith(str(root)):
+                raise RuntimeError(f"the {label} worker imported khepera_emo from {where}, not {root}")
+            workers[label] = (process, parent)
+        totals = {job: [0, 0.0, 0.0] for job in jobs}
+        for _ in range(max(1, round(seconds / slice_s))):
+            for job in jobs:
+                connection = workers[job[0]][1]
+                connection.send((job[1], slice_s))
+                for i, value in enumerate(connection.recv()):
+                    totals[job][i] += value
+    finally:
+        for process, connection in workers.values():
+            connection.send(None)
+            process.join(timeout=30)
+        subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)], check=False)
+        shutil.rmtree(tree, ignore_errors=True)
+    return {job: (steps / wall, 100.0 * cpu / wall) for job, (steps, wall, cpu) in totals.items()}

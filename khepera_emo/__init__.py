@@ -27,6 +27,7 @@ _PUBLIC = {
     "LEARNERS": "khepera_emo.config",
     "DEFAULT_LEARNER": "khepera_emo.config",
     "learner_config": "khepera_emo.config",
+    "Setup": "khepera_emo.run_setup",
     # the world's two doors
     "make_env": "khepera_emo.task",
     "BatchedWorld": "khepera_emo.arena.world",

@@ -17,8 +17,8 @@ import dm_env
 import numpy as np
 from dm_control import composer
 
-from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig
 from khepera_emo.controller import Coordinator, Decision, Sensed
+from khepera_emo.run_setup import Setup
 
 
 class ControllerAgent:
@@ -28,8 +28,8 @@ class ControllerAgent:
         env: an environment from `task.make_env` (the agent tells its task when it selects a behaviour).
         controller: a name of `compared_controllers.CONTROLLERS`.
         seed: the seed of the robot's agent stream (use the env's seed for the runner's robot 0).
-        controller_config, emotion_config, behaviour_config: the learner's, the emotion model's and the behaviours'
-            parameters (default: config's).
+        setup: the learner's, the emotion model's and the behaviours' configs (`run_setup.Setup`; its world config
+            is the env's business, `make_env`'s); default: each config's defaults.
     """
 
     def __init__(
@@ -37,18 +37,10 @@ class ControllerAgent:
         env: composer.Environment,
         controller: str = "emotional",
         seed: int | None = None,
-        controller_config: ControllerConfig | None = None,
-        emotion_config: EmotionConfig | None = None,
-        behaviour_config: BehaviourConfig | None = None,
+        setup: Setup | None = None,
     ):
         self.env = env
-        self.coordinator = Coordinator(
-            [controller],
-            seed=seed,
-            controller_config=controller_config,
-            emotion_config=emotion_config,
-            behaviour_config=behaviour_config,
-        )
+        self.coordinator = Coordinator([controller], seed=seed, setup=setup)
         self.last: Decision | None = None
 
     def step(self, timestep: dm_env.TimeStep) -> np.ndarray:

@@ -27,6 +27,7 @@ from khepera_emo.cli_options import (  # noqa: E402
 )
 from khepera_emo.compared_controllers import CONTROLLERS  # noqa: E402
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
+from khepera_emo.run_setup import Setup  # noqa: E402
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS  # noqa: E402
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__, rich_markup_mode=None)
@@ -282,22 +283,14 @@ def baseline(
     check_world_option(world)
     _run_then_point_to_report(
         lambda: baseline_lib.run_baseline(
-            algo,
-            steps,
-            seed,
+            baseline_lib.BaselineSettings(
+                algo, steps, seed, trials, period, perception, reinforcement, learner, world, level, robots
+            ),
             directory,
-            trials=trials,
-            period=period,
-            perception=perception,
-            reinforcement=reinforcement,
             workers=workers,
             resume=resume is not None,
             force=force,
             allow_code_change=allow_code_change,
-            learner=learner,
-            world=world,
-            level=level,
-            robots=robots,
         ),
         "/periods.csv",
         " --beside <an experiment run>",
@@ -557,22 +550,12 @@ def budget(
         return
     try:
         with tqdm(total=steps, unit="step", disable=not sys.stderr.isatty()) as bar:
-            directory = budget_lib.measure_budget(
-                out,
-                oracle_robots=oracle_robots,
-                random_robots=random_robots,
-                steps=steps,
-                period=period,
-                seed=seed,
-                every_step=every_step,
-                eat_below=eat_below,
-                search_below=search_below,
-                overrides=tuple(parse_override(text) for text in set_ or ()),
-                learner=learner,
-                world=world,
-                command=shlex.join(["khepera-emo", "budget", *sys.argv[2:]]),
-                progress=bar.update,
+            run = budget_lib.BudgetRun(
+                oracle_robots, random_robots, steps, period, seed, every_step, eat_below, search_below
             )
+            setup = budget_lib.budget_setup(tuple(parse_override(text) for text in set_ or ()), learner, world)
+            command = shlex.join(["khepera-emo", "budget", *sys.argv[2:]])
+            directory = budget_lib.measure_budget(out, run, setup, command, progress=bar.update)
     except ValueError as error:
         fail(as_typed(error, ("set", "oracle_robots", "random_robots", "steps", "period", "seed", "learner", "world")))
     typer.echo((directory / "budget.md").read_text())
@@ -634,7 +617,7 @@ def inspect(
 
     try:
         overrides = tuple(overrides_lib.parse_override(t) for t in set_ or ())
-        configs = overrides_lib.section_configs(overrides, learner, world)
+        setup = Setup.resolve(overrides, learner, world)
         bar = tqdm(total=steps, unit="step", desc=f"inspect {name}", disable=None)
         result = inspection.inspect_run(
             source if scripted_source else pathlib.Path(source),
@@ -644,10 +627,7 @@ def inspect(
             controller=controller,
             epsilon=epsilon,
             learn=not frozen,
-            world_config=configs["world"],
-            controller_config=configs["controller"],
-            emotion_config=configs["emotion"],
-            behaviour_config=configs["behaviour"],
+            setup=setup,
             progress=bar.update,
         )
         bar.close()

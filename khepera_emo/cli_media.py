@@ -17,6 +17,7 @@ from khepera_emo.cli_errors import fail
 from khepera_emo.cli_options import check_learner_option, check_world_option
 from khepera_emo.compared_controllers import CONTROLLERS
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS
+from khepera_emo.run_setup import Setup
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS
 
 
@@ -57,7 +58,8 @@ def record(
             fail("--learner, --world: with --from-run the run's own learner, world and configs are used")
         try:
             weights = results.trained_weights(from_run, controller, trial)
-            configs, learner = overrides.run_configs(from_run)
+            setup = overrides.directory_setup(from_run)
+            learner = setup.learner
         except (OSError, ValueError) as error:
             fail(str(error))
         source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
@@ -67,7 +69,7 @@ def record(
         fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
     else:
         learner = learner or DEFAULT_LEARNER
-        configs = overrides.section_configs((), learner, world or DEFAULT_WORLD)
+        setup = Setup.resolve((), learner, world or DEFAULT_WORLD)
         source = {"networks": "fresh", "world": world or DEFAULT_WORLD}
     from tqdm import tqdm
 
@@ -80,10 +82,7 @@ def record(
                 seed,
                 initial_weights=weights,
                 source={**source, "learner": learner},
-                world_config=configs["world"],
-                controller_config=configs["controller"],
-                emotion_config=configs["emotion"],
-                behaviour_config=configs["behaviour"],
+                setup=setup,
                 progress=bar.update,
             )
     except OSError as error:

@@ -20,7 +20,7 @@ import numpy as np
 
 from khepera_emo import behaviours
 from khepera_emo.compared_controllers import controller_spec
-from khepera_emo.config import N_LAMPS, BehaviourConfig, ControllerConfig, EmotionConfig, check_robot_emotions
+from khepera_emo.config import N_LAMPS, ControllerConfig
 from khepera_emo.emotion import (
     EmotionModel,
     EmotionState,
@@ -29,6 +29,7 @@ from khepera_emo.emotion import (
     sensation_reinforcement,
 )
 from khepera_emo.qnetworks import N_STATE, QNetworks
+from khepera_emo.run_setup import Setup
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
 
@@ -123,13 +124,12 @@ class Coordinator:
         controllers: one controller name per robot (see `compared_controllers.CONTROLLERS`).
         seed: the experiment's seed.
         robots: the robots' global indices (their random streams); default 0 … N − 1.
-        controller_config: learning and triggering parameters.
-        emotion_config: the emotion model's parameters (Table 2's 4 emotions × 8 feelings).
-        behaviour_config: the behaviours' thresholds and gains (SPEC §6).
+        setup: the configs it reads (`run_setup.Setup`): the controller's (learning and triggering), the emotion
+            model's (Table 2's 4 emotions × 8 feelings) and the behaviours' (SPEC §6); default: each config's
+            defaults.
 
     Raises:
-        ValueError: an unknown controller name, a robots list of the wrong length, or an emotion_config whose
-            dependencies are not 4 × 8.
+        ValueError: an unknown controller name or a robots list of the wrong length.
     """
 
     CHOICES: tuple[str, ...] = behaviours.BEHAVIOURS  # what the networks choose among (one network each)
@@ -141,9 +141,7 @@ class Coordinator:
         controllers: Sequence[str],
         seed: int | None = None,
         robots: Sequence[int] | None = None,
-        controller_config: ControllerConfig | None = None,
-        emotion_config: EmotionConfig | None = None,
-        behaviour_config: BehaviourConfig | None = None,
+        setup: Setup | None = None,
     ):
         specs = [controller_spec(name) for name in controllers]
         if any(s.level != self.LEVEL for s in specs):
@@ -159,8 +157,9 @@ class Coordinator:
             raise ValueError(f"robots has {len(robots)} indices: expected one per controller ({n})")
         self.names = list(controllers)
         self.n_robots = n
-        self.config = controller_config or ControllerConfig()
-        self.behaviour_config = behaviour_config or BehaviourConfig()
+        setup = setup or Setup()
+        self.config = setup.controller
+        self.behaviour_config = setup.behaviour
         # This step's lamp inputs with config.lamp_inputs (`read_lamps`); None, not state, when it is off.
         self._lamps = np.zeros((n, LAMP_INPUTS)) if self.config.lamp_inputs else None
         behaviours.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
@@ -169,8 +168,7 @@ class Coordinator:
         self._all_emotions = np.array([s.reinforcement == "all-emotions" for s in specs])
         self._learning = np.array([s.learning for s in specs])
         self.generators = agent_generators(seed, robots)
-        check_robot_emotions(emotion_config or EmotionConfig())
-        self.emotions = EmotionModel(emotion_config, n_robots=n)
+        self.emotions = EmotionModel(setup.emotion, n_robots=n)
         modes = ["event" if s.triggering == "event" else "interval" for s in specs]
         self.detector = EventDetector(n, mode=modes, config=self._detector_config())
         self.networks = QNetworks(

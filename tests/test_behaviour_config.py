@@ -14,16 +14,17 @@ from typer.testing import CliRunner
 from khepera_emo import behaviours
 from khepera_emo.cli import app
 from khepera_emo.config import BehaviourConfig
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import checkpoint
-from khepera_emo.runs.overrides import ADDED_LATER, parse_override, recorded_configs, resolved_configs, section_configs
+from khepera_emo.runs.overrides import ADDED_LATER, parse_override, recorded_setup, resolved_configs
 from khepera_emo.runs.trial import TrialBatch
 
 
 def test_the_section_is_set_by_full_or_short_key():
     assert parse_override("behaviour.wall_target=0.6") == ("behaviour.wall_target", 0.6)
     assert parse_override("seek_turn=3") == ("behaviour.seek_turn", 3)
-    configs = section_configs([("behaviour.wall_target", 0.6)])
-    assert configs["behaviour"] == BehaviourConfig(wall_target=0.6)
+    setup = Setup.resolve([("behaviour.wall_target", 0.6)])
+    assert setup.behaviour == BehaviourConfig(wall_target=0.6)
     assert resolved_configs([("behaviour.wall_target", 0.6)])["behaviour"]["wall_target"] == 0.6
 
 
@@ -39,26 +40,30 @@ def test_the_section_is_set_by_full_or_short_key():
 )
 def test_bad_values_are_named(field, value, message):
     with pytest.raises(ValueError, match=message):
-        section_configs([(f"behaviour.{field}", value)])
+        Setup.resolve([(f"behaviour.{field}", value)])
 
 
 def test_a_manifest_without_the_section_ran_with_the_behaviours_of_its_time():
     resolved = resolved_configs()
     del resolved["behaviour"]
-    assert recorded_configs({"resolved": resolved})["behaviour"] == BehaviourConfig(**ADDED_LATER["behaviour"])
+    assert recorded_setup({"resolved": resolved}).behaviour == BehaviourConfig(**ADDED_LATER["behaviour"])
     # Today's defaults are still those (when a default changes, ADDED_LATER keeps the old value and this changes).
     assert ADDED_LATER["behaviour"] == dataclasses.asdict(BehaviourConfig())
 
 
 def test_the_coordinator_drives_with_its_tuning():
     default = TrialBatch(["random"] * 2, steps=300, period=100, seed=5)
-    tuned = TrialBatch(["random"] * 2, steps=300, period=100, seed=5, behaviour_config=BehaviourConfig(wall_slow=0.5))
+    tuned = TrialBatch(
+        ["random"] * 2, steps=300, period=100, seed=5, setup=Setup(behaviour=BehaviourConfig(wall_slow=0.5))
+    )
     for batch in (default, tuned):
         batch.run()
     assert tuned.coordinator.behaviour_config.wall_slow == 0.5
     assert not np.array_equal(default.world.last.proximity, tuned.world.last.proximity)
     with pytest.raises(ValueError, match="steering weight"):
-        TrialBatch(["random"], steps=100, period=100, seed=5, behaviour_config=BehaviourConfig(seek_spin_angle=10.0))
+        TrialBatch(
+            ["random"], steps=100, period=100, seed=5, setup=Setup(behaviour=BehaviourConfig(seek_spin_angle=10.0))
+        )
 
 
 def test_a_sweep_over_one_behaviour_value(tmp_path):
@@ -107,7 +112,7 @@ def test_a_checkpoint_missing_state_or_of_another_tuning_does_not_fit(tmp_path):
     path = tmp_path / "000.npz"
     checkpoint.save(batch, path)
     with pytest.raises(checkpoint.CheckpointError, match="configuration .* differs from the run's"):
-        checkpoint.restore(path, TrialBatch(**BATCH, behaviour_config=BehaviourConfig(wall_target=0.6)))
+        checkpoint.restore(path, TrialBatch(**BATCH, setup=Setup(behaviour=BehaviourConfig(wall_target=0.6))))
     del batch.coordinator._run_return  # state, not configuration: never made up
     checkpoint.save(batch, path)
     with pytest.raises(checkpoint.CheckpointError, match=r"attributes \['_run_return'\] differ"):

@@ -93,30 +93,24 @@ def test_the_command_lines_set_reaches_the_budgets_world(tmp_path):
 def test_a_budgets_emotion_is_the_emotion_statistic_of_a_trial_of_the_same_robots():
     """Random at the triggers in a budget is the `random` controller of a trial with the same seed: its mean R_e is
     the trial's emotion statistic, period by period."""
-    from khepera_emo.runs.overrides import section_configs
+    from khepera_emo.run_setup import Setup
     from khepera_emo.runs.trial import run_batch
 
-    configs = section_configs(())
+    setup = Setup.resolve()
     budgets = budget.run_at_triggers(
         0,
         2,
         2000,
         seed=4,
         period=1000,
-        world_config=configs["world"],
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
+        setup=setup,
     )
     periods = run_batch(
         ["random", "random"],
         2000,
         1000,
         seed=4,
-        world_config=configs["world"],
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
+        setup=setup,
     ).periods
     by_period = periods.groupby("period").emotion.mean().to_numpy()
     assert budgets["random"].emotion_by_period == pytest.approx(tuple(by_period), rel=1e-9)
@@ -136,5 +130,6 @@ def test_a_budgets_emotion_is_the_emotion_statistic_of_a_trial_of_the_same_robot
 )
 def test_a_budgets_bad_settings_are_named_before_it_runs(kwargs, message, tmp_path):
     with pytest.raises(ValueError, match=re.escape(message)):
-        budget.measure_budget(tmp_path / "out", **kwargs)
+        setup_keys = {key: kwargs.pop(key) for key in ("overrides", "learner", "world") if key in kwargs}
+        budget.measure_budget(tmp_path / "out", budget.BudgetRun(**kwargs), budget.budget_setup(**setup_keys))
     assert not (tmp_path / "out").exists()

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import checkpoint
 from khepera_emo.runs.trial import TrialBatch
 
@@ -92,7 +93,7 @@ def test_a_checkpoint_of_other_configs_does_not_fit(saved):
     from khepera_emo.config import WorldConfig
 
     _, path = saved
-    other = TrialBatch(**BATCH, world_config=WorldConfig(c_idle=3e-4))
+    other = TrialBatch(**BATCH, setup=Setup(world=WorldConfig(c_idle=3e-4)))
     with pytest.raises(checkpoint.CheckpointError, match="configuration .* differs from the run's"):
         checkpoint.restore(path, other)
 

@@ -12,6 +12,7 @@ from khepera_emo.cli import app
 from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS
 from khepera_emo.config import EmotionConfig
 from khepera_emo.controller import Coordinator
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.trial import control_step, run_batch
 from khepera_emo.task import make_env
 from khepera_emo.triggering import TriggerCause
@@ -46,7 +47,7 @@ def test_an_emotion_model_the_robot_cannot_run_is_refused():
     # Fig. 2's one-emotion model is a valid EmotionModel, not a robot's (4 emotions × 8 feelings).
     one_emotion = EmotionConfig(dependencies=((0.8,),), bias=(0.0,), valence=(1,))
     with pytest.raises(ValueError, match=r"emotion.dependencies=\(\(0.8,\),\): expected a 4 × 8 matrix .* not 1 × 1"):
-        Coordinator(["emotional"], emotion_config=one_emotion)
+        Coordinator(["emotional"], setup=Setup(emotion=one_emotion))
 
 
 def test_interval_controllers_trigger_on_exactly_one_step_in_35():

@@ -13,8 +13,8 @@ import pytest
 from khepera_emo.config import EmotionConfig, learner_config
 from khepera_emo.controller import Coordinator
 from khepera_emo.emotion import FEELINGS, EmotionModel
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import checkpoint
-from khepera_emo.runs.overrides import section_configs
 from khepera_emo.triggering import EventDetector, TriggerCause
 
 HUNGER, SMELL = FEELINGS.index("hunger"), FEELINGS.index("smell")
@@ -51,13 +51,13 @@ def test_the_hunger_feeling_takes_its_shape(shape, energy, felt):
 
 def test_bad_switch_values_are_named():
     with pytest.raises(ValueError, match="smell_satiety='always'"):
-        section_configs([("emotion.smell_satiety", "always")])
+        Setup.resolve([("emotion.smell_satiety", "always")])
     with pytest.raises(ValueError, match="event_test='slope'"):
-        section_configs([("controller.event_test", "slope")])
+        Setup.resolve([("controller.event_test", "slope")])
     with pytest.raises(ValueError, match="death_penalty=-1"):
-        section_configs([("controller.death_penalty", -1)])
+        Setup.resolve([("controller.death_penalty", -1)])
     with pytest.raises(ValueError, match="hunger_battery=1.5"):
-        section_configs([("emotion.hunger_battery", 1.5)])
+        Setup.resolve([("emotion.hunger_battery", 1.5)])
 
 
 def _causes(test: str, values: list[float]) -> list[int]:
@@ -96,7 +96,7 @@ def test_a_switched_off_trend_record_is_not_state_and_an_old_checkpoint_restores
 def _trained(death_penalty: float) -> tuple[Coordinator, np.ndarray]:
     """A coordinator of two learning robots after a few triggers, and the Q-value of each robot's last choice."""
     config = dataclasses.replace(learner_config(), death_penalty=death_penalty)
-    coordinator = Coordinator(["emotional"] * 2, seed=3, controller_config=config)
+    coordinator = Coordinator(["emotional"] * 2, seed=3, setup=Setup(controller=config))
     rng = np.random.default_rng(0)
     for _ in range(50):
         coordinator.decide(rng.uniform(0, 1, (2, len(FEELINGS))), force=np.ones(2, dtype=bool))

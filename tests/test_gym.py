@@ -18,6 +18,7 @@ from khepera_emo import gym as kgym  # noqa: E402
 from khepera_emo.arena.world import BatchedWorld  # noqa: E402
 from khepera_emo.behaviours import BEHAVIOURS  # noqa: E402
 from khepera_emo.config import WorldConfig  # noqa: E402
+from khepera_emo.run_setup import Setup  # noqa: E402
 from khepera_emo.runs.trial import TrialBatch  # noqa: E402
 
 
@@ -104,12 +105,12 @@ def test_coordinate_follows_the_batched_runner_given_its_choices():
         if decision.triggered[0]:
             triggers.append((step, int(decision.behaviour[0]), decision.feelings[0].copy(), float(decision.reward[0])))
 
-    batch = TrialBatch(["emotional"], steps=1500, period=500, seed=5, world_config=config)
+    batch = TrialBatch(["emotional"], steps=1500, period=500, seed=5, setup=Setup(world=config))
     batch.run(on_step=hook)
     deaths = int(sum(table["deaths"].sum() for table in batch.tables))
     assert deaths >= 2 and len(triggers) > 20
 
-    env = kgym.CoordinateEnv(world_config=config, period=500)
+    env = kgym.CoordinateEnv(setup=Setup(world=config), period=500)
     state, info = env.reset(seed=5)
     assert info["cause"] == "start"
     np.testing.assert_array_equal(state, triggers[0][2])

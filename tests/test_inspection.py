@@ -15,6 +15,7 @@ from conftest_media import trained_run  # noqa: F401  (a fixture)
 from khepera_emo import scripted
 from khepera_emo.analysis import inspection
 from khepera_emo.behaviours import BEHAVIOURS
+from khepera_emo.run_setup import Setup
 
 SMALL = dict(robots=4, steps=4000, seed=8)
 
@@ -62,7 +63,7 @@ def test_the_starving_share_counts_the_steps_at_an_empty_battery():
     from khepera_emo.config import WorldConfig
 
     stay = inspection.inspect_run(
-        "random", robots=2, steps=12_000, seed=8, world_config=WorldConfig(empty_battery="stay")
+        "random", robots=2, steps=12_000, seed=8, setup=Setup(world=WorldConfig(empty_battery="stay"))
     )
     total = stay.robots * stay.steps
     assert stay.deaths >= 1  # random runs dry within ≈ 7,000 steps

@@ -17,8 +17,9 @@ from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.config import LITERAL_LEARNER, ControllerConfig, WorldConfig, learner_config
 from khepera_emo.controller import Coordinator
 from khepera_emo.qnetworks import N_INPUTS, QNetworks
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import checkpoint
-from khepera_emo.runs.overrides import parse_override, section_configs
+from khepera_emo.runs.overrides import parse_override
 from khepera_emo.runs.trial import TrialBatch, control_step, run_batch
 from khepera_emo.task import make_env
 from khepera_emo.triggering import EventDetector, TriggerCause
@@ -50,7 +51,7 @@ COLUMNS = ["emotion", "events_pct", "energy", "collisions_pct", "distance", "dea
 )
 def test_a_bad_choice_is_named(key, value, message):
     with pytest.raises(ValueError, match=message):
-        section_configs([(key, value)])
+        Setup.resolve([(key, value)])
 
 
 def test_the_literal_learner_is_the_papers_and_set_reaches_every_choice():
@@ -66,7 +67,7 @@ def test_the_literal_learner_is_the_papers_and_set_reaches_every_choice():
     assert QNetworks(2, seed=0, config=literal).replay is None
     assert QNetworks(2, seed=0).replay is not None  # the default learner replays
     overrides = [parse_override(text) for text in ("replay=2", "controller.keep_memory=false", "output_unit=tanh")]
-    configs = section_configs(overrides)["controller"]
+    configs = Setup.resolve(overrides).controller
     assert (configs.replay, configs.keep_memory, configs.output_unit) == (2, False, "tanh")
     assert configs.min_record == 10  # the default learner's, untouched by the overrides
 
@@ -98,7 +99,7 @@ def test_a_linear_output_unit_is_beta_w_h_and_its_gradient_is_autograd():
 def _transitions(config: ControllerConfig, steps: int = 3000):
     """Runs one emotional robot and returns its coordinator and, per trigger, (step, reward) of every step."""
     world = BatchedWorld(1, seed=3)
-    coordinator = Coordinator(["emotional"], seed=3, controller_config=config)
+    coordinator = Coordinator(["emotional"], seed=3, setup=Setup(controller=config))
     observation = world.reset()
     rewards, triggers = [], []
     for step in range(steps):
@@ -155,7 +156,7 @@ def test_test_b_waits_for_a_record_of_min_record_values():
 
 def test_keep_memory_keeps_a_reselected_behaviours_memory_only():
     for keep in (False, True):
-        coordinator = Coordinator(["emotional"] * 3, seed=1, controller_config=ControllerConfig(keep_memory=keep))
+        coordinator = Coordinator(["emotional"] * 3, seed=1, setup=Setup(controller=ControllerConfig(keep_memory=keep)))
         coordinator.memory.phase[:] = behaviours.Phase.DONE
         running = np.array([behaviours.AVOID_OBSTACLES, behaviours.SEEK_LIGHT, behaviours.AVOID_OBSTACLES])
         decision = dataclasses.replace(
@@ -185,7 +186,7 @@ def _blank_decision(n):
 
 
 def test_every_choice_keeps_a_robots_trajectory_independent_of_its_batch():
-    kwargs = dict(steps=2000, period=500, seed=4, controller_config=EVERY_CHOICE)
+    kwargs = dict(steps=2000, period=500, seed=4, setup=Setup(controller=EVERY_CHOICE))
     together = run_batch(["emotional", "nonemotional", "random"], robots=[0, 7, 9], **kwargs)
     alone = run_batch(["nonemotional"], robots=[7], **kwargs)
     np.testing.assert_array_equal(
@@ -203,8 +204,7 @@ def test_every_choice_resumes_bit_for_bit_with_its_replay_memory_and_run_sums(tm
         steps=2400,
         period=100,
         seed=6,
-        controller_config=EVERY_CHOICE,
-        world_config=world,
+        setup=Setup(controller=EVERY_CHOICE, world=world),
     )
     first = TrialBatch(**batch_args)
     first.run(until=1300)
@@ -224,7 +224,7 @@ def test_every_choice_resumes_bit_for_bit_with_its_replay_memory_and_run_sums(tm
 def test_an_empty_battery_that_stays_leaves_the_robot_at_zero_where_it_is():
     world = WorldConfig(c_idle=2e-3, empty_battery="stay")
     seen = []
-    batch = TrialBatch(["random"], steps=1500, period=500, seed=2, world_config=world)
+    batch = TrialBatch(["random"], steps=1500, period=500, seed=2, setup=Setup(world=world))
     batch.run(on_step=lambda step, obs, decision, actions: seen.append((obs.energy[0], obs.dead[0], obs.xy[0].copy())))
     energy = np.array([e for e, _, _ in seen])
     dead = np.array([d for _, d, _ in seen])
@@ -241,10 +241,10 @@ def test_keep_memory_and_min_record_keep_both_doors_together():
     every choice that changes what the robot does (the learning choices only change which behaviours it picks)."""
     seed = 5
     env = make_env(seed=seed)
-    agent = ControllerAgent(env, "emotional", seed=seed, controller_config=EVERY_CHOICE)
+    agent = ControllerAgent(env, "emotional", seed=seed, setup=Setup(controller=EVERY_CHOICE))
     timestep = env.reset()
     world = BatchedWorld(1, seed=seed)
-    coordinator = Coordinator(["emotional"], seed=seed, controller_config=EVERY_CHOICE)
+    coordinator = Coordinator(["emotional"], seed=seed, setup=Setup(controller=EVERY_CHOICE))
     observation = world.reset()
     triggers = []
     for step in range(1500):
@@ -256,7 +256,7 @@ def test_keep_memory_and_min_record_keep_both_doors_together():
             triggers.append((step, int(decision.behaviour[0]), decision.feelings[0].copy()))
     assert len(triggers) > 5 and len({b for _, b, _ in triggers}) > 1
 
-    coordinate = kgym.CoordinateEnv(controller_config=EVERY_CHOICE)
+    coordinate = kgym.CoordinateEnv(setup=Setup(controller=EVERY_CHOICE))
     state, _ = coordinate.reset(seed=seed)
     np.testing.assert_array_equal(state, triggers[0][2])
     for (previous, behaviour, _), (step, _, feelings) in zip(triggers, triggers[1:], strict=False):
@@ -267,4 +267,4 @@ def test_keep_memory_and_min_record_keep_both_doors_together():
 
 def test_coordinate_refuses_an_empty_battery_that_stays():
     with pytest.raises(ValueError, match="empty_battery='stay': expected 'recharge'"):
-        kgym.CoordinateEnv(world_config=WorldConfig(empty_battery="stay"))
+        kgym.CoordinateEnv(setup=Setup(world=WorldConfig(empty_battery="stay")))

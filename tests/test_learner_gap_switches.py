@@ -13,6 +13,7 @@ import pytest
 
 from khepera_emo.config import ControllerConfig
 from khepera_emo.controller import Coordinator, Sensed
+from khepera_emo.run_setup import Setup
 
 
 def _sensations(steps: int, robots: int, seed: int = 3) -> np.ndarray:
@@ -26,7 +27,7 @@ def _sensations(steps: int, robots: int, seed: int = 3) -> np.ndarray:
 
 
 def _decisions(config: ControllerConfig, steps: int = 400, robots: int = 3):
-    coordinator = Coordinator(["emotional"] * robots, seed=5, controller_config=config)
+    coordinator = Coordinator(["emotional"] * robots, seed=5, setup=Setup(controller=config))
     return [coordinator.decide(s) for s in _sensations(steps, robots)]
 
 
@@ -74,7 +75,7 @@ def test_the_lamp_inputs_join_the_state_the_networks_take_and_change_nothing_els
     runs = {}
     for lamp_inputs in (False, True):
         coordinator = Coordinator(
-            ["emotional"] * 2, seed=5, controller_config=ControllerConfig(lamp_inputs=lamp_inputs)
+            ["emotional"] * 2, seed=5, setup=Setup(controller=ControllerConfig(lamp_inputs=lamp_inputs))
         )
         runs[lamp_inputs] = coordinator, [coordinator.step(_observed(s, t))[1] for t, s in enumerate(sensations)]
     with_lamps, plain = runs[True], runs[False]
@@ -91,7 +92,7 @@ def test_the_lamp_inputs_join_the_state_the_networks_take_and_change_nothing_els
 
 
 def test_the_lamp_inputs_need_the_worlds_lamp_states():
-    coordinator = Coordinator(["emotional"], seed=5, controller_config=ControllerConfig(lamp_inputs=True))
+    coordinator = Coordinator(["emotional"], seed=5, setup=Setup(controller=ControllerConfig(lamp_inputs=True)))
     sensed = Sensed(sensations=np.zeros((1, 8)), proximity=np.zeros((1, 8)), light=np.zeros((1, 8)))
     with pytest.raises(ValueError, match="lamp_inputs"):
         coordinator.step(sensed)

@@ -24,9 +24,10 @@ from khepera_emo.config import (
     ControllerConfig,
     learner_config,
 )
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import sweep
 from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig, config_from_manifest
-from khepera_emo.runs.overrides import recorded_configs, resolved_configs, run_configs, section_configs
+from khepera_emo.runs.overrides import directory_setup, recorded_setup, resolved_configs
 
 DATA = pathlib.Path(__file__).parent / "data"
 
@@ -45,7 +46,7 @@ def test_the_default_controller_config_is_the_default_learner():
 
 
 def test_a_set_changes_one_field_on_top_of_the_learner():
-    configs = section_configs([("controller.replay", 2)], LITERAL_LEARNER)["controller"]
+    configs = Setup.resolve([("controller.replay", 2)], LITERAL_LEARNER).controller
     assert configs == learner_config(LITERAL_LEARNER, replay=2)
     assert configs.output_unit == "tanh"
 
@@ -68,7 +69,7 @@ def test_each_smoke_reference_reads_as_the_literal_learner(reference):
     assert config == dataclasses.replace(PRESETS["smoke"], learner=LITERAL_LEARNER, workers=1)
     # ... and the configs it resolves to are those the reference recorded, field by field: it resumes.
     now = resolved_configs(config.overrides, config.learner)
-    assert recorded_configs({"resolved": now}) == recorded_configs(manifest)
+    assert recorded_setup({"resolved": now}).sections() == recorded_setup(manifest).sections()
 
 
 def test_the_random_coordinators_have_their_own_streams_and_triggers():
@@ -100,7 +101,7 @@ def test_the_cli_records_the_learner_and_refuses_an_unknown_one(tmp_path):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["config"]["learner"] == LITERAL_LEARNER
     assert manifest["resolved"]["controller"]["output_unit"] == "tanh"
-    assert run_configs(out) == (recorded_configs(manifest), LITERAL_LEARNER)
+    assert directory_setup(out) == recorded_setup(manifest) and directory_setup(out).learner == LITERAL_LEARNER
     report = runner.invoke(app, ["report", str(out)])
     assert report.exit_code == 0 and "Learner: **paper-literal**" in report.output
 

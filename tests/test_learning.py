@@ -21,6 +21,7 @@ from __future__ import annotations
 import pytest
 
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, learner_config
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.periods import last_half
 from khepera_emo.runs.trial import run_batch
 
@@ -30,7 +31,7 @@ TRIALS, STEPS, PERIOD, SEED = 6, 200_000, 10_000, 21
 def _last_half(learner: str):
     controllers = ["emotional"] * TRIALS + ["random"] * TRIALS
     robots = [k for k in range(TRIALS)] + [500_000 + k for k in range(TRIALS)]  # random's stream block (id 5)
-    result = run_batch(controllers, STEPS, PERIOD, SEED, robots=robots, controller_config=learner_config(learner))
+    result = run_batch(controllers, STEPS, PERIOD, SEED, robots=robots, setup=Setup(controller=learner_config(learner)))
     return last_half(result.periods).groupby("controller")[["emotion", "energy", "deaths"]].mean()
 
 

@@ -14,9 +14,10 @@ from typer.testing import CliRunner
 
 from khepera_emo import worlds
 from khepera_emo.cli import app
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.experiment import run_experiment
 from khepera_emo.runs.experiment_config import PRESETS, config_from_manifest
-from khepera_emo.runs.overrides import run_configs, section_configs
+from khepera_emo.runs.overrides import directory_setup
 from khepera_emo.task import make_env
 
 TEST_WORLD = {"world.c_motor": 2e-4, "behaviour.wall_speed": 0.5, "emotion.hunger_shape": "power"}
@@ -30,21 +31,21 @@ def test_world(monkeypatch):
 
 
 def test_a_world_sets_its_values_and_overrides_come_after_it(test_world):
-    configs = section_configs((("world.c_motor", 3e-4),), world=test_world)
-    assert configs["world"].c_motor == 3e-4  # --set wins over the world
-    assert configs["behaviour"].wall_speed == 0.5 and configs["emotion"].hunger_shape == "power"
-    assert section_configs(()) == section_configs((), world="default")
+    setup = Setup.resolve((("world.c_motor", 3e-4),), world=test_world)
+    assert setup.world.c_motor == 3e-4  # --set wins over the world
+    assert setup.behaviour.wall_speed == 0.5 and setup.emotion.hunger_shape == "power"
+    assert Setup.resolve(()) == Setup.resolve((), world="default")
     with pytest.raises(ValueError, match="world='nope': expected one of default"):
-        section_configs((), world="nope")
+        Setup.resolve((), world="nope")
 
 
 def test_the_default_world_is_the_configs_defaults():
     from khepera_emo.config import BehaviourConfig, ControllerConfig, EmotionConfig, WorldConfig
 
     assert worlds.WORLDS["default"] == {}
-    configs = section_configs(())
-    assert configs["world"] == WorldConfig() and configs["emotion"] == EmotionConfig()
-    assert configs["behaviour"] == BehaviourConfig() and configs["controller"] == ControllerConfig()
+    setup = Setup.resolve(())
+    assert setup.world == WorldConfig() and setup.emotion == EmotionConfig()
+    assert setup.behaviour == BehaviourConfig() and setup.controller == ControllerConfig()
 
 
 def test_a_world_changes_nothing_unless_chosen(tmp_path, monkeypatch):
@@ -78,11 +79,11 @@ def test_a_run_in_a_named_world_records_it_differs_and_resumes_bit_for_bit(world
     whole = run_experiment(config, tmp_path / "whole")
     manifest = json.loads((whole / "manifest.json").read_text())
     assert config_from_manifest(manifest).world == world
-    expected = section_configs((), world=world)
-    assert run_configs(whole)[0] == expected  # the manifest's resolved configs are the world's
+    expected = Setup.resolve((), world=world)
+    assert directory_setup(whole) == expected  # the manifest's resolved configs are the world's
     for key, value in worlds.WORLDS[world].items():
         section, field = key.split(".")
-        assert getattr(expected[section], field) == value, key
+        assert getattr(getattr(expected, section), field) == value, key
     default = run_experiment(SMALL, tmp_path / "default")
     assert (whole / "periods.csv").read_bytes() != (default / "periods.csv").read_bytes()
     # Stopped after its first checkpoint, then resumed: the same bytes as the run that went through.
@@ -107,7 +108,7 @@ def test_every_door_takes_a_world(test_world, tmp_path):
     args = ["trial", "--steps", "200", "--period", "100", "--world", test_world, "--out", str(out)]
     assert runner.invoke(app, args).exit_code == 0
     assert json.loads((out / "manifest.json").read_text())["settings"]["world"] == test_world
-    assert run_configs(out)[0]["world"].c_motor == 2e-4
+    assert directory_setup(out).world.c_motor == 2e-4
     from khepera_emo.analysis.worlds_compared import run_world
 
     assert run_world(out) == test_world  # a trial's world, read from its settings as an experiment's from its config
@@ -136,14 +137,16 @@ def test_every_door_takes_a_world(test_world, tmp_path):
 
 @pytest.mark.slow  # ≈ 40 s: two baselines, each training in a spawned worker
 def test_a_baseline_runs_in_a_named_world(test_world, tmp_path):
-    from khepera_emo.gym.baseline import run_baseline
+    from khepera_emo.gym.baseline import BaselineSettings, run_baseline
 
-    tiny = {"trials": 1, "period": 100, "workers": 1, "command": "khepera-emo baseline (test)"}
-    named = run_baseline("dqn", 300, 2, tmp_path / "named", world=test_world, **tiny)
+    tiny = {"workers": 1, "command": "khepera-emo baseline (test)"}
+    named = run_baseline(
+        BaselineSettings("dqn", 300, 2, trials=1, period=100, world=test_world), tmp_path / "named", **tiny
+    )
     manifest = json.loads((named / "manifest.json").read_text())
     assert manifest["settings"]["world"] == test_world and manifest["resolved"]["world"]["c_motor"] == 2e-4
-    assert run_configs(named)[0]["behaviour"].wall_speed == 0.5
-    default = run_baseline("dqn", 300, 2, tmp_path / "default", **tiny)
+    assert directory_setup(named).behaviour.wall_speed == 0.5
+    default = run_baseline(BaselineSettings("dqn", 300, 2, trials=1, period=100), tmp_path / "default", **tiny)
     assert json.loads((default / "manifest.json").read_text())["settings"]["world"] == "default"
     # The trial ran in the world's configs (the spawned worker reads the manifest's), not today's defaults.
     assert (named / "periods.csv").read_bytes() != (default / "periods.csv").read_bytes()
@@ -201,7 +204,7 @@ world = "{test_world}"
     assert [entry["world"] for entry in manifest["settings"]] == ["default", test_world]
     fitted = out / manifest["settings"][1]["dir"]
     assert json.loads((fitted / "manifest.json").read_text())["config"]["world"] == test_world
-    assert run_configs(fitted)[0]["world"].c_motor == 2e-4
+    assert directory_setup(fitted).world.c_motor == 2e-4
     reread, _ = sweep.read_sweep_dir(out)  # as a resume reads it
     assert [sweep.setting_config(reread, s).world for s in reread.settings] == ["default", test_world]
 

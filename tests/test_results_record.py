@@ -107,7 +107,7 @@ def test_every_top_level_experiments_manifest_is_one_todays_code_reads():
     import json
 
     from khepera_emo.runs.experiment_config import config_from_manifest
-    from khepera_emo.runs.overrides import recorded_configs
+    from khepera_emo.runs.overrides import recorded_setup
 
     read = 0
     for directory in sorted(p for p in RESULTS.iterdir() if p.is_dir() and p.name != "superseded"):
@@ -118,6 +118,6 @@ def test_every_top_level_experiments_manifest_is_one_todays_code_reads():
             if "config" not in manifest or "resolved" not in manifest:  # a baseline's or another kind's
                 continue
             config_from_manifest(manifest)
-            recorded_configs(manifest)
+            recorded_setup(manifest)
             read += 1
     assert read >= 10

@@ -11,7 +11,7 @@ pytest.importorskip("stable_baselines3", reason="the gym extra is not installed"
 from khepera_emo.gym import baseline, wheels  # noqa: E402
 from khepera_emo.gym.sb3 import BatchedVecEnv  # noqa: E402
 from khepera_emo.gym.vector import SurvivalVectorEnv  # noqa: E402
-from khepera_emo.runs.overrides import section_configs  # noqa: E402
+from khepera_emo.run_setup import Setup  # noqa: E402
 
 TINY = {**wheels.wheel_hyperparameters(), "n_steps": 100, "batch_size": 100, "n_epochs": 1}
 
@@ -20,7 +20,7 @@ def test_the_recorder_sees_every_step_the_agent_is_rewarded_for():
     """R_e recorded per period is the emotion reward the environment paid; energy is the world's, step by step."""
     n, period = 3, 100
     env = SurvivalVectorEnv(n, None, reward="emotion", keep_lamps=True)
-    recorder = wheels.WheelRecorder(n, period, section_configs(())["emotion"])
+    recorder = wheels.WheelRecorder(n, period, Setup.resolve().emotion)
     energies: list[np.ndarray] = []
 
     def record(observation):
@@ -67,20 +67,21 @@ def test_a_tiny_wheel_trial_gives_the_baseline_columns_and_repeats_with_its_seed
 def test_bad_wheel_settings_are_named(kwargs, message, tmp_path):
     settings = {"algo": "ppo", "steps": 6400, "period": 3200, "reinforcement": "emotion", "level": "wheels"} | kwargs
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        baseline.run_baseline(settings.pop("algo"), settings.pop("steps"), 1, tmp_path / "run", **settings)
+        baseline.run_baseline(baseline.BaselineSettings(seed=1, **settings), tmp_path / "run")
 
 
 @pytest.mark.slow  # ≈ 1 min: 6,400 steps of 2 robots in a spawned worker, then a resume
 def test_a_wheel_baseline_run_writes_its_periods_and_resumes(tmp_path):
     out = tmp_path / "wheels"
-    run = baseline.run_baseline(
-        "ppo", 6400, 3, out, trials=1, period=3200, reinforcement="sensation", level="wheels", robots=2, workers=1
+    settings = baseline.BaselineSettings(
+        "ppo", 6400, 3, trials=1, period=3200, reinforcement="sensation", level="wheels", robots=2
     )
+    run = baseline.run_baseline(settings, out, workers=1)
     periods = pd.read_csv(run / "periods.csv")
     assert list(periods.period) == [1, 2] and set(periods.controller) == {"sb3-ppo-wheels"}
     assert (run / "models" / "trial-0.zip").stat().st_size > 0
     (run / "parts" / "trial-0.csv").unlink()
     manifest = (run / "manifest.json").read_text().replace('"state": "finished"', '"state": "running"')
     (run / "manifest.json").write_text(manifest)
-    baseline.run_baseline("ppo", 6400, 3, out, resume=True, workers=1)
+    baseline.run_baseline(None, out, resume=True, workers=1)
     pd.testing.assert_frame_equal(pd.read_csv(run / "periods.csv"), periods)

@@ -15,18 +15,18 @@ from test_world_step import CONFIG, kernel_step, random_case, reference_step
 from khepera_emo import behaviours
 from khepera_emo.config import BehaviourConfig, EmotionConfig, WorldConfig
 from khepera_emo.emotion import FEELINGS, EmotionModel
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import screening, sweep
-from khepera_emo.runs.overrides import section_configs
 from khepera_emo.worlds import FIT_BASE, FREE_CONSTANTS, WORLDS, FreeConstant, check_world, free_constant
 
 HUNGER = FEELINGS.index("hunger")
 
 
 def test_every_free_constant_is_a_config_field_whose_default_lies_in_its_range():
-    defaults = section_configs(tuple(FIT_BASE.items()))
+    defaults = Setup.resolve(tuple(FIT_BASE.items()))
     for constant in FREE_CONSTANTS:
         section, field = constant.key.split(".")
-        value = getattr(defaults[section], field)  # raises if the key is not a field
+        value = getattr(getattr(defaults, section), field)  # raises if the key is not a field
         assert constant.low <= value <= constant.high, constant.key  # today's world is a point the fit can reach
         assert constant.why, constant.key
     assert len({c.key for c in FREE_CONSTANTS}) == len(FREE_CONSTANTS)
@@ -38,7 +38,7 @@ def test_a_constant_maps_its_range_and_back(constant):
     assert constant.value(1.0) == pytest.approx(constant.high, rel=1e-5)
     if not constant.integer:
         assert constant.unit(constant.value(0.3)) == pytest.approx(0.3, abs=1e-5)
-    section_configs(((constant.key, constant.value(0.5)),))  # a valid value of its field
+    Setup.resolve(((constant.key, constant.value(0.5)),))  # a valid value of its field
 
 
 def test_bad_ranges_and_names_are_named():

@@ -36,17 +36,11 @@ import pandas as pd
 from khepera_emo import scripted
 from khepera_emo.arena.world import BatchedWorld
 from khepera_emo.behaviours import BEHAVIOURS
-from khepera_emo.config import (
-    DOMINANT_NAMES,
-    FEELING_NAMES,
-    BehaviourConfig,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-)
+from khepera_emo.config import DOMINANT_NAMES, FEELING_NAMES
 from khepera_emo.controller import Coordinator
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import results
-from khepera_emo.runs.overrides import recorded_configs
+from khepera_emo.runs.overrides import recorded_setup
 from khepera_emo.runs.trial import control_step
 from khepera_emo.triggering import TriggerCause
 
@@ -142,8 +136,8 @@ class Inspection:
         return f"Networks from the checkpoints at {at} of {self.planned_steps:,} (unfinished run{rest})."
 
 
-def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[str, np.ndarray], np.ndarray, int]:
-    """The run's configs (its manifest's, never today's defaults) and its controller's networks, one row per trial:
+def _load_run(run: pathlib.Path, controller: str) -> tuple[Setup, dict[str, np.ndarray], np.ndarray, int]:
+    """The run's setup (its manifest's, never today's defaults) and its controller's networks, one row per trial:
     the final ones from networks.npz, or, in a run not yet finished, those of its finished batches' parts (the same
     layout) and of its other batches' latest checkpoints (the networks as they were there).
 
@@ -165,7 +159,7 @@ def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[
             "or checkpoints)"
         )
     manifest = json.loads(manifest_path.read_text())
-    configs = recorded_configs(manifest)
+    setup = recorded_setup(manifest)
     tables = []
     planned = 0
     for path in sources:
@@ -190,7 +184,7 @@ def _load_run(run: pathlib.Path, controller: str) -> tuple[dict[str, Any], dict[
         raise ValueError(f"controller={controller!r}: {str(run)!r} holds networks of {found}")
     order = rows[np.argsort(joined["trial"][rows])]
     return (
-        configs,
+        setup,
         {"hidden": joined["hidden"][order], "output": joined["output"][order]},
         joined["step"][order],
         planned,
@@ -224,10 +218,7 @@ def inspect_run(
     controller: str = "emotional",
     epsilon: float = 0.25,
     learn: bool = True,
-    world_config: WorldConfig | None = None,
-    controller_config: ControllerConfig | None = None,
-    emotion_config: EmotionConfig | None = None,
-    behaviour_config: BehaviourConfig | None = None,
+    setup: Setup | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> Inspection:
     """Runs robots and measures every trigger (see the module docstring).
@@ -243,8 +234,8 @@ def inspect_run(
         controller: whose networks a run directory gives.
         epsilon: the ε-oracle's share of uniform choices, in [0, 1].
         learn: a run directory's networks go on learning (as in the run); False freezes them.
-        world_config, controller_config, emotion_config, behaviour_config: the configs of a scripted coordinator's
-            run (a run directory's own are always used for it).
+        setup: the configs of a scripted coordinator's run (`run_setup.Setup`; default each config's defaults); a
+            run directory's own are always used for it.
         progress: called with the steps done since its last call, every 1,000 steps (a progress bar's update).
 
     Returns:
@@ -262,19 +253,14 @@ def inspect_run(
     weights = None
     checkpoint_steps, planned_steps, finished_trials = (), 0, 0
     if scripted_source:
-        configs = {
-            "world": world_config or WorldConfig(),
-            "controller": controller_config or ControllerConfig(),
-            "emotion": emotion_config or EmotionConfig(),
-            "behaviour": behaviour_config or BehaviourConfig(),
-        }
+        setup = setup or Setup()
         label = f"eps-oracle({epsilon:g})" if name == "eps-oracle" else name
         controllers = ["random"] * robots
     else:
         run = pathlib.Path(source)
         if not run.is_dir():
             raise ValueError(f"source={name!r}: expected a run directory or one of {', '.join(COORDINATORS)}")
-        configs, trained, trial_steps, planned_steps = _load_run(run, controller)
+        setup, trained, trial_steps, planned_steps = _load_run(run, controller)
         checkpoint_steps = tuple(int(step) for step in np.unique(trial_steps[trial_steps >= 0]))
         finished_trials = int(np.count_nonzero(trial_steps < 0)) if checkpoint_steps else 0
         planned_steps = planned_steps if checkpoint_steps else 0
@@ -282,14 +268,8 @@ def inspect_run(
         weights = {key: value[picks] for key, value in trained.items()}
         label = f"{run} ({controller}, {len(trained['output'])} trials)"
         controllers = [controller if learn else "random"] * robots  # "random": the same networks, never learning
-    world = BatchedWorld(robots, seed=seed, config=configs["world"])
-    coordinator = Coordinator(
-        controllers,
-        seed=seed,
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
-    )
+    world = BatchedWorld(robots, seed=seed, config=setup.world)
+    coordinator = Coordinator(controllers, seed=seed, setup=setup)
     if weights is not None:
         coordinator.networks.set_weights(weights)
     coin = np.random.default_rng([seed, 0xE5])  # the ε-oracle's, apart from every robot's own streams
@@ -364,7 +344,7 @@ def inspect_run(
         if progress is not None and ((step + 1) % 1000 == 0 or step + 1 == steps):
             progress(step + 1 - reported)
             reported = step + 1
-    discount, step_discount = configs["controller"].discount, configs["controller"].step_discount
+    discount, step_discount = setup.controller.discount, setup.controller.step_discount
     table = pd.DataFrame(rows)
     if len(table):
         table = _with_returns(table, rewards, died, discount, step_discount)
@@ -383,7 +363,7 @@ def inspect_run(
         q_grid=q_grid,
         discount=discount,
         step_discount=step_discount,
-        ith_s=configs["emotion"].ith_s,
+        ith_s=setup.emotion.ith_s,
         emotion_sources=_emotion_sources(sources, n_steps),
         checkpoint_steps=checkpoint_steps,
         planned_steps=planned_steps,

@@ -126,7 +126,13 @@ def gap_markdown(table: pd.DataFrame, world: str) -> str:
 
 def main(argv: list[str]) -> None:
     """Prints the table of every world under the study's directory (default results/learner-gap)."""
-    root = pathlib.Path(argv[0] if argv else "results/learner-gap")
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m khepera_emo.analysis.learner_gap", description=main.__doc__)
+    parser.add_argument("root", nargs="?", default="results/learner-gap", help="the study's directory")
+    root = pathlib.Path(parser.parse_args(argv).root)
+    if not root.is_dir():
+        parser.error(f"root={str(root)!r}: expected the study's directory (one folder per world, its arms inside)")
     for world_dir in sorted(p for p in root.iterdir() if p.is_dir()):
         table = gap_table(world_dir)
         if len(table):

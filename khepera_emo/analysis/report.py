@@ -219,16 +219,16 @@ def learner_line(run: pathlib.Path) -> str:
     manifest_path = run / "manifest.json"
     if not manifest_path.exists():
         return ""
-    from khepera_emo.runs.overrides import run_configs
+    from khepera_emo.runs.overrides import directory_setup
 
     manifest = json.loads(manifest_path.read_text())
     if "algo" in manifest.get("settings", {}):
         return ""
-    configs, learner = run_configs(run)
-    controller = configs["controller"]
+    setup = directory_setup(run)
+    controller = setup.controller
     return (
-        f"Learner: **{learner}** (output {controller.output_unit}, replay {controller.replay} per trigger, test (b) "
-        f"from a record of {controller.min_record}, a re-selected behaviour keeps its memory: "
+        f"Learner: **{setup.learner}** (output {controller.output_unit}, replay {controller.replay} per trigger, "
+        f"test (b) from a record of {controller.min_record}, a re-selected behaviour keeps its memory: "
         f"{str(controller.keep_memory).lower()})."
     )
 

@@ -18,8 +18,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from khepera_emo.analysis.claims import LEARN_PARTS, claim_verdicts, p_text
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import sweep as sweep_lib
-from khepera_emo.runs.overrides import section_configs
 from khepera_emo.runs.periods import STATISTICS
 
 
@@ -124,7 +124,7 @@ def _base_value(sweep: sweep_lib.Sweep, key: str):
     field_key = key.split("[")[0]
     section, field = field_key.split(".")
     baseline = sweep_lib.setting_config(sweep, sweep.settings[0])
-    value = getattr(section_configs(baseline.overrides, baseline.learner, baseline.world)[section], field)
+    value = getattr(getattr(Setup.resolve(baseline.overrides, baseline.learner, baseline.world), section), field)
     for index in [int(i) for i in key[len(field_key) :].strip("[]").split("][") if i]:
         value = value[index]
     return value

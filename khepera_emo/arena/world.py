@@ -313,7 +313,7 @@ class WorldCore:
         none = np.zeros((n, n_lamps), dtype=bool)
         nothing = np.zeros(n, dtype=bool)
         return self._observation(
-            robots, xy, heading, proximity, light, nothing, none, np.zeros(n), open_now, none.copy(), nothing
+            robots, (xy, heading), proximity, light, nothing, none, np.zeros(n), open_now, none.copy(), nothing
         )
 
     def _params(self) -> _KernelParams:
@@ -376,14 +376,13 @@ class WorldCore:
         s.prev_xy = xy
         dead = alive & (s.energy <= 0.0)
         return self._observation(
-            everyone, xy, heading, proximity, light, collision, bumped, gained, window_open, opened, dead
+            everyone, (xy, heading), proximity, light, collision, bumped, gained, window_open, opened, dead
         )
 
     def _observation(
         self,
         robots: np.ndarray | slice,
-        xy: np.ndarray,
-        heading: np.ndarray,
+        pose: tuple[np.ndarray, np.ndarray],
         proximity: np.ndarray,
         light: np.ndarray,
         collision: np.ndarray,
@@ -396,8 +395,10 @@ class WorldCore:
         """The eight sensations (SPEC §3, in FEELING_NAMES order) and the rest of an Observation.
 
         `window_open` is the windows open during this step (a window's W steps all show it, the last one
-        included, as they all feed the robot). `robots` selects the rows of the world's state described.
+        included, as they all feed the robot). `robots` selects the rows of the world's state described; `pose` is
+        their (xy (n, 2) m, heading (n,) rad), as `model.pose_of` gives it.
         """
+        xy, heading = pose
         s = self.state
         energy, usage = s.energy[robots], self._usage[robots]
         sensations = np.empty((len(xy), N_SENSORS))

@@ -22,6 +22,7 @@ not yet finished), `models/trial-K.zip` (the trained agents, SB3's format), and,
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -30,10 +31,12 @@ from typing import Any
 
 import pandas as pd
 
-from khepera_emo.config import PERCEPTIONS, REINFORCEMENTS
+from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, PERCEPTIONS, REINFORCEMENTS, check_learner
 from khepera_emo.gym.common import trial_seed
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import pool, results
 from khepera_emo.runs.periods import check_period
+from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
 ALGORITHMS = ("dqn", "ppo")
 # What the agent chooses: a behaviour at each emotion event (Coordinate-v0, the paper's problem) or the wheel speeds
@@ -127,7 +130,7 @@ def train_trial(
     reinforcement: str = "emotion",
     hyperparameters: dict[str, Any] | None = None,
     model_path: str | os.PathLike | None = None,
-    configs: dict[str, Any] | None = None,
+    setup: Setup | None = None,
 ) -> pd.DataFrame:
     """Trains one agent for `steps` simulator steps and returns the trial's periods (the runner's columns).
 
@@ -139,8 +142,8 @@ def train_trial(
         perception, reinforcement: Coordinate-v0's options (the paper's emotional controller: feelings, R_e).
         hyperparameters: SB3 keyword arguments (default: `scaled_hyperparameters(algo, steps)`).
         model_path: where to save the trained agent (SB3's zip), or None.
-        configs: {"world", "emotion", "controller", "behaviour"} configs (`experiment.recorded_configs`); default
-            today's.
+        setup: the run's configs (`overrides.recorded_setup`); default today's default learner's in the default
+            world.
     """
     import torch
     from stable_baselines3 import DQN, PPO
@@ -149,16 +152,7 @@ def train_trial(
     from khepera_emo.gym import CoordinateEnv
 
     torch.set_num_threads(1)  # one trial per core: worker processes run side by side
-    configs = configs or {}
-    env = CoordinateEnv(
-        perception=perception,
-        reinforcement=reinforcement,
-        period=period,
-        world_config=configs.get("world"),
-        controller_config=configs.get("controller"),
-        emotion_config=configs.get("emotion"),
-        behaviour_config=configs.get("behaviour"),
-    )
+    env = CoordinateEnv(perception=perception, reinforcement=reinforcement, period=period, setup=setup)
 
     class StopAtBudget(BaseCallback):
         """Ends training once the trial has run its simulator steps."""
@@ -184,12 +178,12 @@ def train_trial(
 
 def _trial_job(run_dir: str, trial: int) -> int:
     """One trial of a run directory (a worker's job): trains it and writes its part and model."""
-    from khepera_emo.runs.overrides import recorded_configs
+    from khepera_emo.runs.overrides import recorded_setup
 
     run = pathlib.Path(run_dir)
     manifest = json.loads((run / "manifest.json").read_text())
     settings = manifest["settings"]
-    configs = recorded_configs(manifest)  # the run's own configs, never today's defaults
+    setup = recorded_setup(manifest)  # the run's own configs, never today's defaults
     model_path = run / "models" / f"trial-{trial}.zip"
     if settings.get("level", "decisions") == "wheels":
         from khepera_emo.gym.wheels import train_wheels_trial
@@ -203,8 +197,7 @@ def _trial_job(run_dir: str, trial: int) -> int:
             robots=settings["robots"],
             hyperparameters=manifest["hyperparameters"],
             model_path=model_path,
-            world=configs["world"],
-            emotion=configs["emotion"],
+            setup=setup,
             controller=controller_name(settings["algo"], "wheels"),
         )
     else:
@@ -218,57 +211,124 @@ def _trial_job(run_dir: str, trial: int) -> int:
             settings["reinforcement"],
             manifest["hyperparameters"],
             model_path=model_path,
-            configs=configs,
+            setup=setup,
         )
     results.write_atomic(run / "parts" / f"trial-{trial}.csv", periods.to_csv(index=False).encode())
     return trial
 
 
+@dataclasses.dataclass(frozen=True)
+class BaselineSettings:
+    """What a baseline run trains: its agent, its scale, and the problem it learns.
+
+    Attributes:
+        algo: "dqn" or "ppo".
+        steps: simulator steps per trial.
+        seed: the run's seed (`trial_seed`).
+        trials: agents trained, each its own trial.
+        period: steps per statistics period (a multiple of 100 dividing steps; default steps / 20 rounded down to a
+            multiple of 100, at least 100).
+        perception, reinforcement: Coordinate-v0's options.
+        learner: whose triggering and behaviour memory Coordinate-v0 uses (`config.LEARNERS`), recorded in the
+            manifest's settings; a run that recorded none used the paper-literal's.
+        world: the named world Coordinate-v0 runs in (`worlds.WORLDS`), recorded in the manifest's settings and its
+            resolved configs; a run that recorded none ran in the default world.
+        level: `LEVELS`: "decisions" (Coordinate-v0) or "wheels" (PPO driving the wheels every step, `gym.wheels`,
+            reinforcement one of `vector.REWARDS`, perception unused: the agent sees Survival-v0's observations).
+        robots: at the wheels, robots per agent (default `wheels.ROBOTS`); unused at the decisions.
+    """
+
+    algo: str
+    steps: int
+    seed: int
+    trials: int = 5
+    period: int | None = None
+    perception: str = "feelings"
+    reinforcement: str = "emotion"
+    learner: str = DEFAULT_LEARNER
+    world: str = DEFAULT_WORLD
+    level: str = "decisions"
+    robots: int | None = None
+
+    def manifest_settings(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        """The settings as a manifest records them (defaults resolved) and the agent's hyper-parameters.
+
+        Raises:
+            ValueError: a bad value (named, with what was expected).
+        """
+        learner, world = check_learner(self.learner), check_world(self.world)
+        algo, steps, period, robots, perception = self.algo, self.steps, self.period, self.robots, self.perception
+        _check_choice("algo", algo, ALGORITHMS)
+        _check_choice("level", self.level, LEVELS)
+        if period is None:
+            period = max(100, steps // 20 // 100 * 100) if isinstance(steps, int) else period
+        wheels = self.level == "wheels"
+        if wheels:
+            from khepera_emo.gym import wheels as wheels_lib
+            from khepera_emo.gym.vector import REWARDS
+
+            if algo != "ppo":
+                raise ValueError(f"algo={algo!r} at level='wheels': expected 'ppo' (DQN chooses discrete actions)")
+            _check_choice("reinforcement", self.reinforcement, REWARDS)
+            robots = wheels_lib.ROBOTS if robots is None else robots
+            hyperparameters = wheels_lib.wheel_hyperparameters()
+        else:
+            _check_choice("perception", perception, PERCEPTIONS)
+            _check_choice("reinforcement", self.reinforcement, REINFORCEMENTS)
+            hyperparameters = scaled_hyperparameters(algo, steps)
+        counts = (
+            ("steps", steps),
+            ("trials", self.trials),
+            ("period", period),
+            *((("robots", robots),) if wheels else ()),
+        )
+        for name, value in counts:
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
+        check_period(period, steps)
+        if wheels and steps % hyperparameters["n_steps"]:
+            rollout = hyperparameters["n_steps"]
+            raise ValueError(f"steps={steps!r}: expected a multiple of PPO's rollout ({rollout} steps)")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
+        settings = {
+            "algo": algo,
+            "steps": steps,
+            "seed": self.seed,
+            "trials": self.trials,
+            "period": period,
+            "perception": perception,
+            "reinforcement": self.reinforcement,
+            "learner": learner,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
+            "world": world,  # its name; the values are in "resolved", which the trials run with
+        }
+        if wheels:  # keys only a wheel-level run has: a decisions run's manifest is as it was
+            settings |= {"level": self.level, "robots": robots, "perception": None}
+        return settings, hyperparameters
+
+
 def run_baseline(
-    algo: str,
-    steps: int,
-    seed: int,
+    settings: BaselineSettings | None,
     out: str | os.PathLike,
     *,
-    trials: int = 5,
-    period: int | None = None,
-    perception: str = "feelings",
-    reinforcement: str = "emotion",
     workers: int = 0,
     resume: bool = False,
     force: bool = False,
     command: str | None = None,
     allow_code_change: bool = False,
-    learner: str | None = None,
-    world: str | None = None,
-    level: str = "decisions",
-    robots: int | None = None,
 ) -> pathlib.Path:
-    """Trains `trials` agents (in worker processes) into a run directory; returns its path.
+    """Trains `settings.trials` agents (in worker processes) into a run directory; returns its path.
 
     Args:
-        algo: "dqn" or "ppo".
-        steps: simulator steps per trial.
-        seed: the run's seed (`trial_seed`).
+        settings: what to train; ignored (may be None) with `resume`, which continues with the manifest's.
         out: the run directory.
-        trials: agents trained, each its own trial.
-        period: steps per statistics period (a multiple of 100 dividing steps; default steps / 20 rounded down to a
-            multiple of 100, at least 100).
-        perception, reinforcement: Coordinate-v0's options.
         workers: processes (0: one per CPU, at most one per trial).
-        resume: continue the unfinished run in `out` with its manifest's settings (the others are ignored).
+        resume: continue the unfinished run in `out` with its manifest's settings.
         force: replace an existing `out`.
         command: the command line that made the run, for the manifest (default: `baseline_command` of the run's
             settings, every value resolved).
         allow_code_change: resume although the code or today's configs differ from the manifest's (as
             `experiment.run_experiment`); the trials still use the manifest's configs.
-        learner: whose triggering and behaviour memory Coordinate-v0 uses (`config.LEARNERS`; default the default
-            learner's), recorded in the manifest's settings; a run that recorded none used the paper-literal's.
-        world: the named world Coordinate-v0 runs in (`worlds.WORLDS`; default the default world), recorded in the
-            manifest's settings and its resolved configs; a run that recorded none ran in the default world.
-        level: `LEVELS`: "decisions" (Coordinate-v0) or "wheels" (PPO driving the wheels every step, `gym.wheels`,
-            reinforcement one of `vector.REWARDS`, perception unused: the agent sees Survival-v0's observations).
-        robots: at the wheels, robots per agent (default `wheels.ROBOTS`); unused at the decisions.
 
     Raises:
         ValueError: a bad value (named, with what was expected).
@@ -276,9 +336,7 @@ def run_baseline(
         FileNotFoundError: resume without a run in `out`.
         RuntimeError: a resume whose code or configs changed (named), without allow_code_change.
     """
-    from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
     from khepera_emo.runs.overrides import resolved_configs
-    from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
     run = pathlib.Path(out)
     manifest_path = run / "manifest.json"
@@ -290,58 +348,17 @@ def run_baseline(
         world = manifest["settings"].get("world", DEFAULT_WORLD)
         results.check_resumable(run, manifest, resolved_configs(learner=learner, world=world), allow_code_change)
     else:
-        learner = check_learner(learner or DEFAULT_LEARNER)
-        world = check_world(world or DEFAULT_WORLD)
-        _check_choice("algo", algo, ALGORITHMS)
-        _check_choice("level", level, LEVELS)
-        if period is None:
-            period = max(100, steps // 20 // 100 * 100) if isinstance(steps, int) else period
-        wheels = level == "wheels"
-        if wheels:
-            from khepera_emo.gym import wheels as wheels_lib
-            from khepera_emo.gym.vector import REWARDS
-
-            if algo != "ppo":
-                raise ValueError(f"algo={algo!r} at level='wheels': expected 'ppo' (DQN chooses discrete actions)")
-            _check_choice("reinforcement", reinforcement, REWARDS)
-            robots = wheels_lib.ROBOTS if robots is None else robots
-            hyperparameters = wheels_lib.wheel_hyperparameters()
-        else:
-            _check_choice("perception", perception, PERCEPTIONS)
-            _check_choice("reinforcement", reinforcement, REINFORCEMENTS)
-            hyperparameters = scaled_hyperparameters(algo, steps)
-        counts = (("steps", steps), ("trials", trials), ("period", period), *((("robots", robots),) if wheels else ()))
-        for name, value in counts:
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name}={value!r}: expected an integer >= 1")
-        check_period(period, steps)
-        if wheels and steps % hyperparameters["n_steps"]:
-            rollout = hyperparameters["n_steps"]
-            raise ValueError(f"steps={steps!r}: expected a multiple of PPO's rollout ({rollout} steps)")
-        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-            raise ValueError(f"seed={seed!r}: expected a non-negative integer")
+        if settings is None:
+            raise ValueError("settings=None: expected BaselineSettings for a new run (None only with resume)")
+        recorded, hyperparameters = settings.manifest_settings()
         results.fresh_out(run, force)
-        settings = {
-            "algo": algo,
-            "steps": steps,
-            "seed": seed,
-            "trials": trials,
-            "period": period,
-            "perception": perception,
-            "reinforcement": reinforcement,
-            "learner": learner,  # Coordinate-v0's triggering (test (b)'s record) and behaviour memory
-            "world": world,  # its name; the values are in "resolved", which the trials run with
-        }
-        if wheels:  # keys only a wheel-level run has: a decisions run's manifest is as it was
-            settings |= {"level": level, "robots": robots, "perception": None}
-        command = command or baseline_command(settings, workers, run)
         manifest = {
             "kind": "baseline",
-            "command": command,
-            "settings": settings,
+            "command": command or baseline_command(recorded, workers, run),
+            "settings": recorded,
             "hyperparameters": hyperparameters,
-            "trial_seeds": [trial_seed(seed, k) for k in range(trials)],
-            "resolved": resolved_configs(learner=learner, world=world),
+            "trial_seeds": [trial_seed(recorded["seed"], k) for k in range(recorded["trials"])],
+            "resolved": resolved_configs(learner=recorded["learner"], world=recorded["world"]),
             "state": "running",
             "wall_seconds": 0.0,
             **results.provenance(),

@@ -11,20 +11,17 @@ from gymnasium import spaces
 from khepera_emo import behaviours, seeding
 from khepera_emo.arena import world as world_lib
 from khepera_emo.config import (
+    DEFAULT_LEARNER,
     DOMINANT_NAMES,
     FEELING_NAMES,
     PERCEPTIONS,
     REINFORCEMENTS,
-    BehaviourConfig,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
     replace_checked,
 )
 from khepera_emo.controller import perceive
 from khepera_emo.emotion import EmotionModel
 from khepera_emo.gym.common import check_option
-from khepera_emo.runs.overrides import section_configs
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.periods import DISTANCE_INTERVAL
 from khepera_emo.runs.statistics import PeriodStatistics
 from khepera_emo.triggering import EventDetector, TriggerCause
@@ -73,10 +70,11 @@ class CoordinateEnv(gymnasium.Env):
             the trial's SPEC §10 statistics as the batched runner does, one dict per period closed every
             `period` control steps across episodes (deaths and respawns included), in `trial_periods`; a
             reset with a seed starts a new trial and empties it. `trial_steps` counts the trial's control steps.
-        world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
-            ours); the detector's thresholds come from controller_config.
-        world: a named world (`worlds.WORLDS`): the configs not given outright are that world's.
-        **overrides: `WorldConfig` fields by name, e.g. `c_idle=1e-3`.
+        world: a named world (`worlds.WORLDS`), with `learner` the setup when none is given outright.
+        learner: a named learner (`config.LEARNERS`): its triggering (test (b)'s record) and behaviour memory.
+        setup: the configs outright (`run_setup.Setup`), instead of `world` and `learner`; the detector's thresholds
+            come from its controller config.
+        **overrides: `WorldConfig` fields by name, e.g. `c_idle=1e-3`, over the setup's.
 
     Raises:
         ValueError: an option value that does not exist (the message lists the valid ones), a bad max_steps or
@@ -90,20 +88,14 @@ class CoordinateEnv(gymnasium.Env):
         perception: str = "feelings",
         reinforcement: str = "emotion",
         max_steps: int | None = None,
-        world_config: WorldConfig | None = None,
-        controller_config: ControllerConfig | None = None,
-        emotion_config: EmotionConfig | None = None,
-        behaviour_config: BehaviourConfig | None = None,
         period: int | None = None,
         world: str = DEFAULT_WORLD,
+        learner: str = DEFAULT_LEARNER,
+        setup: Setup | None = None,
         **overrides: Any,
     ):
         self.perception = check_option("perception", perception, PERCEPTIONS)
-        named = section_configs((), world=check_world(world))  # a config given outright is used as given
-        world_config = world_config or named["world"]
-        emotion_config = emotion_config or named["emotion"]
-        behaviour_config = behaviour_config or named["behaviour"]
-        controller_config = controller_config or named["controller"]
+        setup = setup or Setup.resolve((), learner, check_world(world))
         self.reinforcement = check_option("reinforcement", reinforcement, REINFORCEMENTS)
         if max_steps is not None and (
             not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1
@@ -116,19 +108,19 @@ class CoordinateEnv(gymnasium.Env):
         self.trial_periods: list[dict[str, float]] = []  # the trial's closed periods (with `period`)
         self.trial_steps = 0  # control steps since the trial started
         self._trial_statistics: PeriodStatistics | None = None
-        config = replace_checked(world_config or WorldConfig(), overrides)
+        config = replace_checked(setup.world, overrides)
         if config.empty_battery != "recharge":
             raise ValueError(
                 f"empty_battery={config.empty_battery!r}: expected 'recharge' (in Coordinate-v0 a death ends the "
                 "episode, and the reset after it recharges the robot)"
             )
         self.world = world_lib.BatchedWorld(1, config=config)
-        self.emotions = EmotionModel(emotion_config, n_robots=1)
-        self.detector = EventDetector(1, mode="event", config=controller_config)
+        self.emotions = EmotionModel(setup.emotion, n_robots=1)
+        self.detector = EventDetector(1, mode="event", config=setup.controller)
         self.memory = behaviours.BehaviourMemory.fresh(1)  # avoid obstacles' committed spin (SPEC §6)
-        self.behaviour_config = behaviour_config or BehaviourConfig()
+        self.behaviour_config = setup.behaviour
         behaviours.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here
-        self._keep_memory = (controller_config or ControllerConfig()).keep_memory
+        self._keep_memory = setup.controller.keep_memory
         self._running = -1  # the behaviour that drove the robot last (-1: none since a trial start or respawn)
         self.action_space = spaces.Discrete(len(behaviours.BEHAVIOURS))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(len(FEELING_NAMES),), dtype=np.float64)

@@ -16,7 +16,7 @@ from khepera_emo.arena import world as world_lib
 from khepera_emo.config import EmotionConfig
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement, sensation_reinforcement
 from khepera_emo.gym.common import check_option, survival_observation_space
-from khepera_emo.runs.overrides import section_configs
+from khepera_emo.run_setup import Setup
 from khepera_emo.worlds import DEFAULT_WORLD
 
 # What a step rewards: R_s (Eq. 14, Survival-v0's), R_e (Eq. 12–13, of the emotion model run on the sensations; the
@@ -81,7 +81,7 @@ class SurvivalVectorEnv(VectorEnv):
         self.keep_lamps = keep_lamps
         self._died = np.zeros(int(num_envs), dtype=bool)  # the episode that just ended ended in a death
         self.world = world_lib.BatchedWorld(self.num_envs, config=task_lib.world_config(world, overrides))
-        emotion_config = emotion_config or section_configs((), world=world)["emotion"]
+        emotion_config = emotion_config or Setup.resolve((), world=world).emotion
         self._emotions = EmotionModel(emotion_config, n_robots=self.num_envs) if reward == "emotion" else None
         self._energy = np.ones(self.num_envs)  # E at the previous step, for the homeostatic reward
         self._time_limit = math.inf if time_limit is None else float(time_limit)

@@ -34,8 +34,9 @@ import numpy as np
 import pandas as pd
 
 from khepera_emo.arena.world import Observation
-from khepera_emo.config import EmotionConfig, WorldConfig
+from khepera_emo.config import EmotionConfig
 from khepera_emo.emotion import EmotionModel, emotion_reinforcement
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.statistics import PeriodStatistics
 from khepera_emo.triggering import TriggerCause
 
@@ -124,8 +125,7 @@ def train_wheels_trial(
     robots: int = ROBOTS,
     hyperparameters: dict[str, Any] | None = None,
     model_path: str | os.PathLike | None = None,
-    world: WorldConfig | None = None,
-    emotion: EmotionConfig | None = None,
+    setup: Setup | None = None,
     controller: str = "sb3-ppo-wheels",
 ) -> pd.DataFrame:
     """Trains one PPO agent on `robots` robots for `steps` control steps each; returns the trial's periods.
@@ -139,7 +139,7 @@ def train_wheels_trial(
         robots: robots per agent.
         hyperparameters: SB3 PPO keyword arguments (default `wheel_hyperparameters()`).
         model_path: where to save the trained agent (SB3's zip), or None.
-        world, emotion: the configs the robots live by (default: the default world's).
+        setup: the world and emotion configs the robots live by (`run_setup.Setup`; default: the default world's).
         controller: the periods' controller column.
 
     Raises:
@@ -153,7 +153,6 @@ def train_wheels_trial(
     from khepera_emo.gym.common import trial_seed
     from khepera_emo.gym.sb3 import BatchedVecEnv
     from khepera_emo.gym.vector import SurvivalVectorEnv
-    from khepera_emo.runs.overrides import section_configs
 
     kwargs = wheel_hyperparameters() if hyperparameters is None else hyperparameters
     if steps % period or steps % kwargs["n_steps"]:
@@ -161,12 +160,11 @@ def train_wheels_trial(
             f"steps={steps!r}: expected a multiple of the period ({period}) and of the rollout ({kwargs['n_steps']})"
         )
     torch.set_num_threads(1)  # one trial per core: worker processes run side by side
-    world = world or WorldConfig()
-    emotion = emotion or section_configs(())["emotion"]
+    setup = setup or Setup.resolve()
     env = SurvivalVectorEnv(
-        robots, None, reward=reward, keep_lamps=True, emotion_config=emotion, **dataclasses.asdict(world)
+        robots, None, reward=reward, keep_lamps=True, emotion_config=setup.emotion, **dataclasses.asdict(setup.world)
     )
-    recorder = WheelRecorder(robots, period, emotion)
+    recorder = WheelRecorder(robots, period, setup.emotion)
     agent_seed = trial_seed(seed, trial)
     vec = BatchedVecEnv(env, on_step=recorder)
     vec.seed(agent_seed)

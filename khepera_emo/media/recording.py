@@ -47,14 +47,7 @@ from mcap.writer import CompressionType, Writer
 from khepera_emo import behaviours
 from khepera_emo.arena import model as model_lib
 from khepera_emo.compared_controllers import controller_spec
-from khepera_emo.config import (
-    EMOTION_NAMES,
-    FEELING_NAMES,
-    BehaviourConfig,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-)
+from khepera_emo.config import EMOTION_NAMES, FEELING_NAMES
 from khepera_emo.media.log_schemas import (
     FORMAT_VERSION,
     METADATA_NAME,
@@ -73,6 +66,7 @@ from khepera_emo.media.scene import (
     lamp_states,
     scene_geoms,
 )
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import results, trial
 from khepera_emo.triggering import TriggerCause
 
@@ -234,10 +228,7 @@ def record(
     seed: int = 1,
     initial_weights: dict[str, np.ndarray] | None = None,
     source: dict[str, Any] | None = None,
-    world_config: WorldConfig | None = None,
-    controller_config: ControllerConfig | None = None,
-    emotion_config: EmotionConfig | None = None,
-    behaviour_config: BehaviourConfig | None = None,
+    setup: Setup | None = None,
     progress: Callable[[int], None] | None = None,
     on_step: Callable[[int, Any, Any, np.ndarray], None] | None = None,
     chunk_size: int = 1 << 20,
@@ -254,8 +245,7 @@ def record(
         seed: the seed of the robot's random streams (it is robot 0 of that seed).
         initial_weights: networks to start from, one row (`trained_weights`); default fresh ones.
         source: where the networks came from, for the metadata (e.g. {"from_run": DIR, "trial": K}).
-        world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
-            ours).
+        setup: the configs (`run_setup.Setup`; default each config's defaults).
         progress: called with the number of steps done since its last call (a progress bar's update).
         on_step: also called after each step, after the step was written (same arguments as run_batch's).
         chunk_size: uncompressed bytes per MCAP chunk.
@@ -268,10 +258,8 @@ def record(
         OSError: `out` cannot be written.
     """
     period = recording_period(steps)
-    world_config = world_config or WorldConfig()
-    controller_config = controller_config or ControllerConfig()
-    emotion_config = emotion_config or EmotionConfig()
-    behaviour_config = behaviour_config or BehaviourConfig()
+    setup = setup or Setup()
+    world_config = setup.world
     controller_spec(controller)  # fail before the file is created
     if initial_weights is not None:
         rows = {key: np.shape(initial_weights.get(key))[:1] for key in ("hidden", "output")}
@@ -296,9 +284,9 @@ def record(
     metadata = {
         "settings": json.dumps(settings),
         "world_config": _config_json(world_config),
-        "controller_config": _config_json(controller_config),
-        "emotion_config": _config_json(emotion_config),
-        "behaviour_config": _config_json(behaviour_config),
+        "controller_config": _config_json(setup.controller),
+        "emotion_config": _config_json(setup.emotion),
+        "behaviour_config": _config_json(setup.behaviour),
         **{key: json.dumps(value) for key, value in results.provenance().items()},
     }
     with open(out, "wb") as stream:
@@ -332,10 +320,7 @@ def record(
                 steps,
                 period,
                 seed,
-                world_config=world_config,
-                controller_config=controller_config,
-                emotion_config=emotion_config,
-                behaviour_config=behaviour_config,
+                setup=setup,
                 progress=progress,
                 initial_weights=initial_weights,
                 on_step=hook,

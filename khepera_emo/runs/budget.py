@@ -23,6 +23,7 @@ from khepera_emo import behaviours
 from khepera_emo.arena import world as world_lib
 from khepera_emo.arena import world_step
 from khepera_emo.controller import Coordinator
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.results import write_atomic
 from khepera_emo.runs.trial import control_step
 from khepera_emo.scripted import Oracle, spent_windows
@@ -86,14 +87,11 @@ def run_at_triggers(
     random_robots: int,
     steps: int,
     seed: int,
-    world_config=None,
+    setup: Setup | None = None,
     oracle: Oracle | None = None,
     every_step: bool = False,
     period: int | None = None,
     progress=None,
-    controller_config=None,
-    emotion_config=None,
-    behaviour_config=None,
 ) -> dict[str, Budget]:
     """Runs the oracle and a random coordinator at the emotional controller's triggers, in one batch (SPEC §2).
 
@@ -105,17 +103,15 @@ def run_at_triggers(
         oracle_robots, random_robots: how many robots each coordinator drives (robots 0 … are the oracle's).
         steps: control steps.
         seed: the seed of every robot's streams.
-        world_config: the task's parameters (default `WorldConfig()`).
+        setup: the configs (`run_setup.Setup`): the world's, the controller's (the triggering, test (b)'s record, and
+            the behaviours' memory: a learner's), the emotion model's (its events are the triggers) and the
+            behaviours' tuning (a world may set the last two: `worlds.WORLDS`); default each config's defaults.
         oracle: the oracle's rules (default `Oracle()`).
         every_step: the oracle also chooses on every step between triggers (its robots select whenever its choice
             differs from the running behaviour, so a run is never reset by a selection of itself), instead of only
             at the emotional controller's triggers; the random coordinator still chooses at triggers only.
         period: steps per period of the budgets' per-period deaths and energy (default: the whole run).
         progress: called with 1,000 after every 1,000 steps (a progress bar's update), or None.
-        controller_config: the triggering (test (b)'s record) and the behaviours' memory, a learner's
-            (`config.learner_config`); default the default learner's.
-        emotion_config, behaviour_config: the emotion model (its events are the triggers) and the behaviours'
-            tuning (a world may set them: `worlds.WORLDS`); default the configs' defaults.
 
     Returns:
         {"oracle": Budget, "random": Budget} (a coordinator with no robots is left out).
@@ -134,14 +130,9 @@ def run_at_triggers(
     energy_in = np.zeros((n, n_periods))
     emotion_in = np.zeros((n, n_periods))
     oracle_rows = np.flatnonzero(np.arange(n) < oracle_robots)
-    world = world_lib.BatchedWorld(n, seed=seed, config=world_config)
-    coordinator = Coordinator(
-        ["random"] * n,
-        seed=seed,
-        controller_config=controller_config,
-        emotion_config=emotion_config,
-        behaviour_config=behaviour_config,
-    )
+    setup = setup or Setup()
+    world = world_lib.BatchedWorld(n, seed=seed, config=setup.world)
+    coordinator = Coordinator(["random"] * n, seed=seed, setup=setup)
     is_oracle = np.arange(n) < oracle_robots
     cfg = world.config
     energy = np.zeros(n)
@@ -214,80 +205,86 @@ def run_at_triggers(
     return budgets
 
 
-def measure_budget(
-    out,
-    *,
-    oracle_robots: int = 30,
-    random_robots: int = 10,
-    steps: int = 150_000,
-    period: int = 25_000,
-    seed: int = 5,
-    every_step: bool = False,
-    eat_below: float = 0.9,
-    search_below: float | None = None,
-    overrides: Sequence[tuple[str, Any]] = (),
-    learner: str | None = None,
-    world: str | None = None,
-    command: str | None = None,
-    progress=None,
-) -> pathlib.Path:
+@dataclasses.dataclass(frozen=True)
+class BudgetRun:
+    """What a budget measures: the robots of each coordinator, for how long, and the oracle's rules.
+
+    Attributes:
+        oracle_robots, random_robots, steps, seed, every_step: as `run_at_triggers`.
+        period: steps per period of the budgets' per-period numbers (a positive divisor of steps).
+        eat_below, search_below: the oracle's rules (`scripted.Oracle`).
+
+    Raises:
+        ValueError: a bad count, period or seed (named).
+    """
+
+    oracle_robots: int = 30
+    random_robots: int = 10
+    steps: int = 150_000
+    period: int = 25_000
+    seed: int = 5
+    every_step: bool = False
+    eat_below: float = 0.9
+    search_below: float | None = None
+
+    def __post_init__(self) -> None:
+        counts = {"oracle_robots": self.oracle_robots, "random_robots": self.random_robots, "seed": self.seed}
+        for name, value in counts.items():
+            if not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name}={value!r}: expected an integer >= 0")
+        if not isinstance(self.steps, int) or self.steps < 1:
+            raise ValueError(f"steps={self.steps!r}: expected an integer >= 1")
+        if not isinstance(self.period, int) or self.period < 1 or self.steps % self.period:
+            raise ValueError(f"period={self.period!r}: expected a positive divisor of steps={self.steps}")
+
+    @property
+    def oracle(self) -> Oracle:
+        """The oracle's rules."""
+        return Oracle(self.eat_below, self.search_below)
+
+
+def budget_setup(overrides: Sequence[tuple[str, Any]] = (), learner: str | None = None, world: str | None = None):
+    """The setup a budget runs in: a named learner's triggers in a named world, with `world.*` overrides only
+    (`check_overrides`).
+
+    Raises:
+        ValueError: an override of another section, an unknown learner or world, a bad value (named).
+    """
+    from khepera_emo.config import DEFAULT_LEARNER, check_learner
+    from khepera_emo.worlds import DEFAULT_WORLD, check_world
+
+    overrides = check_overrides(overrides)
+    return Setup.resolve(overrides, check_learner(learner or DEFAULT_LEARNER), check_world(world or DEFAULT_WORLD))
+
+
+def measure_budget(out, run: BudgetRun, setup: Setup, command: str | None = None, progress=None) -> pathlib.Path:
     """The `budget` command's run: the oracle and random at a learner's triggers in a named world (SPEC §2's
     conditions (4) and (5)), written as `budget.json` and `budget.md` into `out` (`write_budget`).
 
     Args:
         out: the directory written.
-        oracle_robots, random_robots, steps, period, seed, every_step: as `run_at_triggers`.
-        eat_below, search_below: the oracle's rules (`scripted.Oracle`).
-        overrides: ("world.<field>", value) pairs (`check_overrides`: a budget changes world fields only).
-        learner, world: whose triggering and behaviour memory, and which named world (default: the defaults).
+        run: the robots, steps, period, seed and the oracle's rules.
+        setup: the configs (`budget_setup`).
         command: the command line, for the record.
         progress: as `run_at_triggers`.
 
     Returns:
         `out` as a path.
-
-    Raises:
-        ValueError: a bad count, period, seed or override, an unknown learner or world (named).
     """
-    from khepera_emo.config import DEFAULT_LEARNER, check_learner
-    from khepera_emo.runs.overrides import section_configs
-    from khepera_emo.worlds import DEFAULT_WORLD, check_world
-
-    counts = {"oracle_robots": oracle_robots, "random_robots": random_robots, "seed": seed}
-    for name, value in counts.items():
-        if not isinstance(value, int) or value < 0:
-            raise ValueError(f"{name}={value!r}: expected an integer >= 0")
-    if not isinstance(steps, int) or steps < 1:
-        raise ValueError(f"steps={steps!r}: expected an integer >= 1")
-    # The period is checked by `run_at_triggers`, with the same message, before anything is written.
-    learner, world = check_learner(learner or DEFAULT_LEARNER), check_world(world or DEFAULT_WORLD)
-    configs = section_configs(check_overrides(overrides), learner, world)
     budgets = run_at_triggers(
-        oracle_robots,
-        random_robots,
-        steps,
-        seed,
-        configs["world"],
-        oracle=Oracle(eat_below, search_below),
-        every_step=every_step,
-        period=period,
+        run.oracle_robots,
+        run.random_robots,
+        run.steps,
+        run.seed,
+        setup,
+        oracle=run.oracle,
+        every_step=run.every_step,
+        period=run.period,
         progress=progress,
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
     )
     directory = pathlib.Path(out)
-    write_budget(
-        directory,
-        budgets,
-        command=command,
-        world=configs["world"],
-        oracle={"eat_below": eat_below, "search_below": search_below, "every_step": every_step},
-        seed=seed,
-        learner=learner,
-        named_world=world,
-        configs=configs,
-    )
+    oracle = {"eat_below": run.eat_below, "search_below": run.search_below, "every_step": run.every_step}
+    write_budget(directory, budgets, command=command, oracle=oracle, seed=run.seed, setup=setup)
     return directory
 
 
@@ -295,18 +292,14 @@ def write_budget(
     directory,
     budgets: dict[str, Budget],
     command: str,
-    world,
     oracle: dict,
     seed: int,
-    learner: str,
-    named_world: str | None = None,
-    configs: dict[str, Any] | None = None,
+    setup: Setup,
 ) -> None:
     """Writes `budget.json` (every number, the world config, the oracle's rules {"eat_below", "search_below",
-    "every_step"}, the learner whose triggering it used and the command; with `named_world` and `configs`, the named
-    world and every section's config the triggers ran with) and `budget.md` (the tables) into `directory`,
-    atomically; SPEC §2's condition (4) is judged on the oracle's numbers. A budget.json without a learner was
-    measured at the paper-literal learner's triggers."""
+    "every_step"}, the learner whose triggering it used, the named world, every section's config the triggers ran with
+    and the command) and `budget.md` (the tables) into `directory`, atomically; SPEC §2's condition (4) is judged on
+    the oracle's numbers. A budget.json without a learner was measured at the paper-literal learner's triggers."""
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     data = {
@@ -314,10 +307,10 @@ def write_budget(
         "seed": seed,
         "oracle_chooses": "every step" if oracle["every_step"] else "at the emotional controller's triggers",
         "oracle": oracle,
-        "learner": learner,
-        "world": dataclasses.asdict(world),
-        **({"named_world": named_world} if named_world is not None else {}),
-        **({"configs": {name: dataclasses.asdict(c) for name, c in configs.items()}} if configs else {}),
+        "learner": setup.learner,
+        "world": dataclasses.asdict(setup.world),
+        "named_world": setup.world_name,
+        "configs": {name: dataclasses.asdict(c) for name, c in setup.sections().items()},
         "budgets": {name: dataclasses.asdict(b) for name, b in budgets.items()},
     }
     write_atomic(directory / "budget.json", json.dumps(data, indent=2).encode())

@@ -34,7 +34,7 @@ import pandas as pd
 from khepera_emo.compared_controllers import controller_spec
 from khepera_emo.runs import checkpoint, pool, results
 from khepera_emo.runs.experiment_config import ExperimentConfig, config_from_manifest
-from khepera_emo.runs.overrides import recorded_configs, resolved_configs
+from khepera_emo.runs.overrides import recorded_setup, resolved_configs
 from khepera_emo.runs.pool import check_backend
 from khepera_emo.runs.trial import TrialBatch
 
@@ -87,7 +87,6 @@ def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
     defaults)."""
     config = config_from_manifest(manifest)
     jobs = recorded_batches(manifest)[index]
-    configs = recorded_configs(manifest)
     return TrialBatch(
         [name for name, _ in jobs],
         config.steps,
@@ -95,10 +94,7 @@ def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
         config.seed,
         robots=[robot_id(name, trial) for name, trial in jobs],
         trials=[trial for _, trial in jobs],
-        world_config=configs["world"],
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
+        setup=recorded_setup(manifest),
     )
 
 

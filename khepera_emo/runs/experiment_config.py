@@ -9,7 +9,8 @@ from typing import Any
 
 from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
-from khepera_emo.runs.overrides import as_field_value, section_configs
+from khepera_emo.run_setup import Setup
+from khepera_emo.runs.overrides import as_field_value
 from khepera_emo.runs.periods import check_period
 from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
@@ -62,7 +63,7 @@ class ExperimentConfig:
             raise ValueError(f"seed={self.seed!r}: expected a non-negative integer")
         check_learner(self.learner)
         check_world(self.world)
-        section_configs(self.overrides, self.learner, self.world)  # validates the overrides
+        Setup.resolve(self.overrides, self.learner, self.world)  # validates the overrides
 
     @property
     def n_workers(self) -> int:

@@ -39,6 +39,7 @@ import pandas as pd
 
 from khepera_emo.compared_controllers import random_baseline
 from khepera_emo.config import DEFAULT_LEARNER
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import paper_table as paper
 from khepera_emo.runs import pool, results
 from khepera_emo.runs.paper_table import PAPER_TABLE4
@@ -126,6 +127,11 @@ def candidate_overrides(values: dict[str, float | int]) -> tuple[tuple[str, Any]
     return (*FIT_BASE.items(), *values.items())
 
 
+def candidate_setup(values: dict[str, float | int], settings: FitSettings) -> Setup:
+    """The setup a candidate runs in: the fit's learner in the default world, with the candidate's overrides."""
+    return Setup.resolve(candidate_overrides(values), settings.learner)
+
+
 def _suggest(trial: Any, constant: FreeConstant) -> float | int:
     """Optuna's choice for one constant, in its range and on its scale."""
     if constant.integer:
@@ -159,10 +165,8 @@ def evaluate(
             or pruned. None: no checkpoints.
     """
     from khepera_emo.runs import checkpoint
-    from khepera_emo.runs.overrides import section_configs
     from khepera_emo.runs.trial import TrialBatch
 
-    configs = section_configs(candidate_overrides(values), settings.learner)
     period = default_period(settings.steps)
     batch = TrialBatch(
         ["emotional"] * settings.trials,
@@ -171,10 +175,7 @@ def evaluate(
         settings.seed,
         robots=list(range(settings.trials)),  # the emotional controller's robots 0 … (its stream is 0)
         trials=list(range(settings.trials)),
-        world_config=configs["world"],
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
+        setup=candidate_setup(values, settings),
     )
     saved = None if checkpoint_to is None else pathlib.Path(checkpoint_to)
     if saved is not None and saved.exists():
@@ -217,20 +218,10 @@ def food_budget(values: dict[str, float | int], settings: FitSettings) -> dict[s
     """SPEC §2's margins of a candidate world (`budget.budget_margins`): one_lamp_short > 0 and three_lamps_over > 0
     are its two conditions."""
     from khepera_emo.runs import budget
-    from khepera_emo.runs.overrides import section_configs
 
-    configs = section_configs(candidate_overrides(values), settings.learner)
-    measured = budget.run_at_triggers(
-        settings.budget_robots,
-        settings.budget_robots,
-        settings.budget_steps,
-        5,
-        configs["world"],
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
-    )
-    return budget.budget_margins(measured, configs["world"])
+    setup = candidate_setup(values, settings)
+    measured = budget.run_at_triggers(settings.budget_robots, settings.budget_robots, settings.budget_steps, 5, setup)
+    return budget.budget_margins(measured, setup.world)
 
 
 def constraints(margins: dict[str, float]) -> dict[str, float]:

@@ -10,26 +10,9 @@ import pathlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from khepera_emo.config import (
-    DEFAULT_LEARNER,
-    LEARNERS,
-    LITERAL_LEARNER,
-    BehaviourConfig,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-    check_learner,
-    check_robot_emotions,
-    replace_checked,
-)
-from khepera_emo.worlds import DEFAULT_WORLD, world_overrides
-
-_SECTIONS = {
-    "world": WorldConfig,
-    "emotion": EmotionConfig,
-    "controller": ControllerConfig,
-    "behaviour": BehaviourConfig,
-}
+from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER
+from khepera_emo.run_setup import SECTION_CLASSES, Setup
+from khepera_emo.worlds import DEFAULT_WORLD
 
 
 def as_field_value(value: Any) -> Any:
@@ -60,47 +43,12 @@ def parse_override(text: str) -> tuple[str, Any]:
             raise ValueError(f"--set {key}={raw}: the value is not valid JSON ({error})") from error
         value = raw
     if "." not in key:
-        owners = [s for s, cls in _SECTIONS.items() if key in {f.name for f in dataclasses.fields(cls)}]
+        owners = [s for s, cls in SECTION_CLASSES.items() if key in {f.name for f in dataclasses.fields(cls)}]
         if len(owners) != 1:
-            fields = sorted(f"{s}.{f.name}" for s, cls in _SECTIONS.items() for f in dataclasses.fields(cls))
+            fields = sorted(f"{s}.{f.name}" for s, cls in SECTION_CLASSES.items() for f in dataclasses.fields(cls))
             raise ValueError(f"--set {key!r}: expected one of {', '.join(fields)}")
         key = f"{owners[0]}.{key}"
     return key, as_field_value(value)
-
-
-def section_configs(
-    overrides: Sequence[tuple[str, Any]], learner: str = DEFAULT_LEARNER, world: str = DEFAULT_WORLD
-) -> dict[str, Any]:
-    """The world, emotion, controller and behaviour configs with the overrides applied (validated).
-
-    Args:
-        overrides: ("section.field", value) pairs, applied in order.
-        learner: the named learner (`config.LEARNERS`) the controller config starts from; the overrides change
-            single fields on top of it.
-        world: the named world (`worlds.WORLDS`) whose values come next, before the overrides ("default": none).
-    """
-    grouped: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
-    grouped["controller"].update(LEARNERS[check_learner(learner)])
-    for key, value in world_overrides(world):
-        section, _, field = key.partition(".")
-        grouped[section][field] = value
-    for key, value in overrides:
-        section, _, field = key.partition(".")
-        if section not in _SECTIONS:
-            raise ValueError(f"--set {key!r}: expected a key starting with one of {', '.join(_SECTIONS)}")
-        grouped[section][field] = value
-    given = {key.partition(".")[2]: key for key, _ in overrides}
-    configs = {}
-    for name, cls in _SECTIONS.items():
-        try:
-            configs[name] = replace_checked(cls(), grouped[name])
-        except ValueError as error:  # a value the user set is named as they typed it: --set world.c_idle=-1
-            field = str(error).partition("=")[0]
-            if field in given and given[field].startswith(f"{name}."):
-                raise ValueError(f"--set {name}.{error}") from None
-            raise
-    check_robot_emotions(configs["emotion"])
-    return configs
 
 
 # Fields added after runs were committed, with the value every earlier run ran with: a manifest that lacks one ran
@@ -161,16 +109,23 @@ ADDED_LATER = {
 }
 
 
-def recorded_configs(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    """The world, emotion, controller and behaviour configs the run started with (its manifest's "resolved"; a field
-    or section added since it started has the value it ran with, `ADDED_LATER`)."""
+def recorded_setup(manifest: Mapping[str, Any]) -> Setup:
+    """The setup a run started with: its manifest's "resolved" configs (a field or section added since it started has
+    the value it ran with, `ADDED_LATER`), with the learner, world and overrides its "config" names."""
     resolved = manifest["resolved"]
-    return {
+    configs = {
         name: cls(
             **{**ADDED_LATER.get(name, {}), **{key: as_field_value(v) for key, v in resolved.get(name, {}).items()}}
         )
-        for name, cls in _SECTIONS.items()
+        for name, cls in SECTION_CLASSES.items()
     }
+    named = manifest.get("config") or manifest.get("settings") or {}
+    return Setup(
+        **configs,
+        learner=named.get("learner", LITERAL_LEARNER),
+        world_name=named.get("world", DEFAULT_WORLD),
+        overrides=tuple((key, as_field_value(value)) for key, value in named.get("overrides", ())),
+    )
 
 
 def resolved_configs(
@@ -178,15 +133,13 @@ def resolved_configs(
 ) -> dict[str, dict[str, Any]]:
     """The configs a learner, a world and the overrides resolve to with today's code, as a manifest records them
     ("resolved")."""
-    configs = section_configs(overrides, learner, world)
-    resolved = {name: dataclasses.asdict(value) for name, value in configs.items()}
-    return json.loads(json.dumps(resolved))  # tuples as JSON lists, as in a manifest
+    return Setup.resolve(overrides, learner, world).resolved()
 
 
-def run_configs(directory: str | os.PathLike) -> tuple[dict[str, Any], str]:
-    """The configs a run directory ran with and the name of its learner: an experiment's or a baseline's from its
-    manifest's "resolved" (`recorded_configs`), a `khepera-emo trial` directory's from the learner and the world it
-    recorded (a run that recorded none ran the paper-literal learner, in the default world).
+def directory_setup(directory: str | os.PathLike) -> Setup:
+    """The setup a run directory ran with: an experiment's or a baseline's from its manifest's "resolved"
+    (`recorded_setup`), a `khepera-emo trial` directory's from the learner and the world it recorded (a run that
+    recorded none ran the paper-literal learner, in the default world).
 
     Raises:
         FileNotFoundError: no manifest.json in `directory`.
@@ -196,7 +149,6 @@ def run_configs(directory: str | os.PathLike) -> tuple[dict[str, Any], str]:
         raise FileNotFoundError(f"{str(directory)!r}: expected a run directory with a manifest.json")
     manifest = json.loads(path.read_text())
     if "resolved" in manifest:
-        return recorded_configs(manifest), (manifest.get("config") or {}).get("learner", LITERAL_LEARNER)
+        return recorded_setup(manifest)
     settings = manifest.get("settings", {})
-    learner = settings.get("learner", LITERAL_LEARNER)
-    return section_configs((), learner, settings.get("world", DEFAULT_WORLD)), learner
+    return Setup.resolve((), settings.get("learner", LITERAL_LEARNER), settings.get("world", DEFAULT_WORLD))

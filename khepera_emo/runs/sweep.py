@@ -51,9 +51,10 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from khepera_emo.config import LITERAL_LEARNER, check_learner
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import paper_table, results
 from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
-from khepera_emo.runs.overrides import parse_override, section_configs
+from khepera_emo.runs.overrides import parse_override
 from khepera_emo.runs.periods import default_period
 from khepera_emo.worlds import check_world
 
@@ -142,8 +143,8 @@ def _element_override(key: str, value: Any, overrides: Sequence[tuple[str, Any]]
     match = _INDEXED.match(key)
     field_key = match["key"]
     section, field = field_key.split(".")
-    configs = section_configs([(k, v) for k, v in overrides if k == field_key] or [])
-    current = getattr(configs[section], field)
+    setup = Setup.resolve([(k, v) for k, v in overrides if k == field_key])
+    current = getattr(getattr(setup, section), field)
     indices = [int(i) for i in re.findall(r"\[(\d+)\]", match["index"])]
 
     def replaced(container: Any, path: list[int]) -> Any:
@@ -258,7 +259,7 @@ def parse_sweep(text: str) -> Sweep:
         setting_world = _checked_world(f"{where}.world", entry["world"]) if "world" in entry else None
         if setting_world is not None:  # its overrides must hold in its own world
             try:
-                section_configs(overrides, setting_learner or config.learner, setting_world)
+                Setup.resolve(overrides, setting_learner or config.learner, setting_world)
             except ValueError as error:
                 raise _fail(f"{where}.set", str(error)) from error
         settings.append(Setting(name, overrides, learner=setting_learner, world=setting_world))
@@ -289,7 +290,7 @@ def _checked_learner(where: str, name: Any) -> str:
 def _checked_override(where: str, key: Any, value: Any, base: Sequence[tuple[str, Any]]) -> tuple[str, Any]:
     if _INDEXED.match(str(key)):  # an element key: its section and field must exist
         section, _, field = str(key).split("[")[0].partition(".")
-        defaults = section_configs(())
+        defaults = Setup.resolve().sections()
         if section not in defaults:
             raise _fail(where, f"{key!r}: expected a key starting with one of {', '.join(defaults)}")
         fields = [f.name for f in dataclasses.fields(defaults[section])]
@@ -297,7 +298,7 @@ def _checked_override(where: str, key: Any, value: Any, base: Sequence[tuple[str
             raise _fail(where, f"{key!r}: expected one of {', '.join(f'{section}.{f}' for f in fields)}")
     try:
         override = _override(key, value, base)
-        section_configs(_with(base, override))  # the value's type and range
+        Setup.resolve(_with(base, override))  # the value's type and range
     except (ValueError, TypeError, AttributeError, KeyError) as error:
         raise _fail(where, f"{key}={value!r}: {error}") from error
     return override
@@ -552,11 +553,11 @@ def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
     scale = sweep.budget
     for setting in sweep.settings:
         experiment = setting_config(sweep, setting)
-        configs = section_configs(setting.overrides, experiment.learner, experiment.world)
-        world = configs["world"]
+        setup = Setup.resolve(setting.overrides, experiment.learner, experiment.world)
+        world = setup.world
         # The budget depends on the world and on what a world may set besides it: the triggers (the emotion
         # model's events) and the behaviours. A budget measured before they were part of the key keeps its key.
-        measured_by = {"emotion": configs["emotion"], "behaviour": configs["behaviour"]}
+        measured_by = {"emotion": setup.emotion, "behaviour": setup.behaviour}
         beyond = {name: c for name, c in measured_by.items() if c != type(c)()}
         key = json.dumps(
             {**dataclasses.asdict(world), **{n: dataclasses.asdict(c) for n, c in beyond.items()}}, sort_keys=True
@@ -565,16 +566,7 @@ def write_budgets(out: pathlib.Path, sweep: Sweep) -> dict[str, dict]:
             continue
         same = next((b for b in budgets.values() if b["world"] == key), None)
         if same is None:
-            measured = budget_lib.run_at_triggers(
-                scale.robots,
-                scale.robots,
-                scale.steps,
-                scale.seed,
-                world,
-                controller_config=configs["controller"],
-                emotion_config=configs["emotion"],
-                behaviour_config=configs["behaviour"],
-            )
+            measured = budget_lib.run_at_triggers(scale.robots, scale.robots, scale.steps, scale.seed, setup)
             same = {"world": key, **budget_lib.budget_margins(measured, world)}
         budgets[setting.name] = same
         results.write_atomic(path, json.dumps(budgets, indent=2).encode())

@@ -17,14 +17,9 @@ import pandas as pd
 from khepera_emo.action_control import ActionCoordinator
 from khepera_emo.arena.world import BatchedWorld, Observation
 from khepera_emo.compared_controllers import controller_spec
-from khepera_emo.config import (
-    DEFAULT_LEARNER,
-    BehaviourConfig,
-    ControllerConfig,
-    EmotionConfig,
-    WorldConfig,
-)
+from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.controller import Coordinator, Decision
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.statistics import ActionPeriodStatistics, PeriodStatistics
 from khepera_emo.worlds import DEFAULT_WORLD
 
@@ -98,8 +93,7 @@ class TrialBatch:
         seed: the experiment's seed.
         robots: each robot's global index (its random streams); default 0 … N − 1.
         trials: each robot's trial number within its controller, for the table; default = robots.
-        world_config, controller_config, emotion_config, behaviour_config: parameters (defaults: the paper's and
-            ours).
+        setup: the configs (`run_setup.Setup`; default: each config's defaults).
         initial_weights: networks to start from (`QNetworks.get_weights()` layout, one row per robot), e.g. a
             trained trial's; default fresh networks.
 
@@ -115,10 +109,7 @@ class TrialBatch:
         seed: int,
         robots: Sequence[int] | None = None,
         trials: Sequence[int] | None = None,
-        world_config: WorldConfig | None = None,
-        controller_config: ControllerConfig | None = None,
-        emotion_config: EmotionConfig | None = None,
-        behaviour_config: BehaviourConfig | None = None,
+        setup: Setup | None = None,
         initial_weights: dict[str, np.ndarray] | None = None,
     ):
         if not isinstance(steps, (int, np.integer)) or steps <= 0:
@@ -131,12 +122,11 @@ class TrialBatch:
         self.trials = self.robots if trials is None else [int(t) for t in trials]
         self.steps, self.period = int(steps), int(period)
         coordinator_class, statistics_class = level_classes(controllers)
-        self.coordinator = coordinator_class(
-            controllers, seed, self.robots, controller_config, emotion_config, behaviour_config
-        )
+        setup = setup or Setup()
+        self.coordinator = coordinator_class(controllers, seed, self.robots, setup)
         if initial_weights is not None:
             self.coordinator.networks.set_weights(initial_weights)
-        self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=world_config)
+        self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=setup.world)
         self.statistics = statistics_class(n, period)
         self.observation = self.world.reset()
         self.step = 0
@@ -209,10 +199,7 @@ def run_batch(
     seed: int,
     robots: Sequence[int] | None = None,
     trials: Sequence[int] | None = None,
-    world_config: WorldConfig | None = None,
-    controller_config: ControllerConfig | None = None,
-    emotion_config: EmotionConfig | None = None,
-    behaviour_config: BehaviourConfig | None = None,
+    setup: Setup | None = None,
     progress: Callable[[int], None] | None = None,
     initial_weights: dict[str, np.ndarray] | None = None,
     on_step: Callable[[int, Observation, Decision, np.ndarray], None] | None = None,
@@ -226,8 +213,7 @@ def run_batch(
         seed: the seed every robot's streams are spawned from (SPEC §2).
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         trials: each robot's trial number, for the statistics' rows; default 0 … N − 1.
-        world_config, controller_config, emotion_config, behaviour_config: the configs; the defaults of `config`
-            when None.
+        setup: the configs (`run_setup.Setup`); each config's defaults when None.
         progress: called with the steps done since its last call.
         initial_weights: networks to start from instead of fresh ones (`QNetworks.get_weights()` layout).
         on_step: called after every step with (step, observation, decision, the behaviours' (N, 2) wheel
@@ -236,19 +222,7 @@ def run_batch(
     Returns:
         The per-period statistics and final networks (`BatchResult`).
     """
-    batch = TrialBatch(
-        controllers,
-        steps,
-        period,
-        seed,
-        robots,
-        trials,
-        world_config,
-        controller_config,
-        emotion_config,
-        behaviour_config,
-        initial_weights,
-    )
+    batch = TrialBatch(controllers, steps, period, seed, robots, trials, setup, initial_weights)
     batch.run(progress=progress, on_step=on_step)
     return batch.result()
 
@@ -312,23 +286,10 @@ def run_trials(
         raise OSError(f"--out={str(out)!r} is not writable: {error}") from None
     robots_controllers = [name for name in names for _ in range(trials)]
     trial_numbers = [k for _ in names for k in range(trials)]
-    from khepera_emo.runs.overrides import section_configs
-
-    configs = section_configs((), learner, world)
-    result = run_batch(
-        robots_controllers,
-        steps,
-        period,
-        seed,
-        trials=trial_numbers,
-        world_config=configs["world"],
-        controller_config=configs["controller"],
-        emotion_config=configs["emotion"],
-        behaviour_config=configs["behaviour"],
-        progress=progress,
-    )
+    setup = Setup.resolve((), learner, world)
+    result = run_batch(robots_controllers, steps, period, seed, trials=trial_numbers, setup=setup, progress=progress)
     settings = {"controllers": names, "trials": trials, "steps": steps, "period": period, "seed": seed}
-    settings |= {"learner": learner, "controller_config": dataclasses.asdict(configs["controller"])}
+    settings |= {"learner": learner, "controller_config": dataclasses.asdict(setup.controller)}
     if world != DEFAULT_WORLD:  # a trial directory of the default world reads as it did before worlds had names
         settings["world"] = world
     results.write_trial(staging, result, settings, robots_controllers, trial_numbers)
