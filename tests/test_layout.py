@@ -249,3 +249,43 @@ def test_the_layout_page_has_a_line_for_every_module_and_folder():
         elif path.suffix == ".py" and path.name != "__init__.py":
             present.add(relative)
     assert listed == present, f"page only: {sorted(listed - present)}; tree only: {sorted(present - listed)}"
+
+
+def _parameters(function: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """A function's parameters, `self` and `cls` not counted, `*args` and `**kwargs` one each."""
+    arguments = function.args
+    names = [a.arg for a in (*arguments.posonlyargs, *arguments.args)]
+    count = len(names) + len(arguments.kwonlyargs) + (arguments.vararg is not None) + (arguments.kwarg is not None)
+    return count - (bool(names) and names[0] in ("self", "cls"))
+
+
+def _compiled(function: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """Whether a function is a numba kernel (`@numba.njit(...)`)."""
+    return any("njit" in ast.unparse(decorator) for decorator in function.decorator_list)
+
+
+def test_no_function_takes_more_than_ten_parameters():
+    """A function with more than 10 parameters is a setup or a record waiting to be named (`run_setup.Setup`,
+    `BaselineSettings`, the kernels' parameter records). The compiled kernels take their state arrays one by one, and
+    the CLI's command declarations take an option each: those are left out."""
+    offenders = []
+    for module in MODULES:
+        if layer(module) == "cli":
+            continue
+        for node in ast.walk(ast.parse(SOURCES[module].read_text())):
+            is_function = isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            if is_function and not _compiled(node) and _parameters(node) > 10:
+                offenders.append(f"{module}.{node.name} ({_parameters(node)})")
+    assert not offenders, f"more than 10 parameters: {offenders}"
+
+
+def test_the_four_configs_travel_as_one_setup():
+    """No call passes two or more of the four configs as keywords (`world_config=…, emotion_config=…`): the package
+    passes a `run_setup.Setup`, or the one config a callee needs."""
+    keywords = {"world_config", "emotion_config", "controller_config", "behaviour_config"}
+    offenders = []
+    for module in [*MODULES, FACE]:
+        for node in ast.walk(ast.parse(SOURCES[module].read_text())):
+            if isinstance(node, ast.Call) and len({k.arg for k in node.keywords} & keywords) >= 2:
+                offenders.append(f"{module}:{node.lineno}")
+    assert not offenders, f"configs passed as keywords: {offenders}"
