@@ -33,16 +33,19 @@ REPO = pathlib.Path(__file__).resolve().parent.parent
 
 def _setting_batches(root: str) -> list:
     """The sweep's 16 batches with the code imported from `root` (today's `Setup`, or the configs as keywords)."""
+    import inspect
+
     from khepera_emo.runs.trial import TrialBatch
 
     values = [C_MOTOR[0] + (C_MOTOR[1] - C_MOTOR[0]) * k / (SETTINGS - 1) for k in range(SETTINGS)]
-    try:
+    # Told apart by TrialBatch's signature: an editable install may lend today's modules to an older tree.
+    if "setup" in inspect.signature(TrialBatch).parameters:
         from khepera_emo.run_setup import Setup
 
         def batch(c_motor: float) -> TrialBatch:
             setup = Setup.resolve((("world.c_motor", c_motor),))
             return TrialBatch(list(ROBOTS), 10_000_000, 50_000, 1, setup=setup)
-    except ImportError:  # before the Setup: the four configs as keywords
+    else:  # before the Setup: the four configs as keywords
         from khepera_emo.runs.overrides import section_configs
 
         def batch(c_motor: float) -> TrialBatch:

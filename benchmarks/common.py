@@ -345,6 +345,9 @@ def turns_across_commits(
             parent, child = context.Pipe()
             process = context.Process(target=worker, args=(str(root), child), daemon=True)
             process.start()
+            while not parent.poll(1.0):  # a worker that fails while building has printed why: do not wait for it
+                if not process.is_alive():
+                    raise RuntimeError(f"the {label} worker (code of {root}) exited before it was ready")
             _, where = parent.recv()
             if not where.startswith(str(root)):
                 raise RuntimeError(f"the {label} worker imported khepera_emo from {where}, not {root}")
