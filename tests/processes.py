@@ -31,11 +31,30 @@ def running(pid: int) -> bool:
     return fields is not None and fields[0] != "Z"
 
 
+def still_running(pids: list[int], timeout: float) -> list[int]:
+    """Waits up to `timeout` seconds for the processes `pids` to exit (however slow the machine is); returns those
+    still running then."""
+    deadline = time.time() + timeout
+    while any(running(pid) for pid in pids) and time.time() < deadline:
+        time.sleep(0.2)
+    return [pid for pid in pids if running(pid)]
+
+
 def kill_when_written(
-    arguments: list[str], directory: pathlib.Path, pattern: str, timeout: float = 300.0
+    arguments: list[str],
+    directory: pathlib.Path,
+    pattern: str,
+    timeout: float = 300.0,
+    program: tuple[str, ...] = (sys.executable, "-m", "khepera_emo.cli"),
 ) -> tuple[float, list[int]]:
     """Runs `python -m khepera_emo.cli ARGUMENTS` and SIGKILLs it as soon as a file matching `pattern` (a glob
     under `directory`, e.g. "checkpoints/*.npz") exists: a run killed between two checkpoints.
+
+    Args:
+        arguments: the command line's arguments.
+        directory, pattern: the file awaited.
+        timeout: the longest wait for it (s).
+        program: what runs the arguments (another: `(sys.executable, "-c", SCRIPT)`, with no arguments).
 
     Returns:
         The time of the kill (s, `time.time()`) and the ids of the processes the run had started, which the kill
@@ -44,7 +63,7 @@ def kill_when_written(
     Raises:
         AssertionError: the command ended before such a file appeared.
     """
-    command = [sys.executable, "-m", "khepera_emo.cli", *arguments]
+    command = [*program, *arguments]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + timeout
     while not list(directory.glob(pattern)) and time.time() < deadline and process.poll() is None:

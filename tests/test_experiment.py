@@ -9,12 +9,11 @@ import pathlib
 import shutil
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pandas as pd
 import pytest
-from processes import kill_when_written, running
+from processes import kill_when_written, still_running
 from scipy import stats
 from typer.testing import CliRunner
 
@@ -383,10 +382,7 @@ def test_workers_stop_when_the_run_they_belong_to_is_killed(tmp_path):
     killed_at, workers = kill_when_written(["experiment", *arguments, "--out", str(run)], run, "checkpoints/*.npz")
     assert workers, "the run had started no worker processes"
     # A worker notices at its next checkpoint or within 1,000 steps; wait for that however slow the machine is.
-    deadline = time.time() + 240
-    while any(running(pid) for pid in workers) and time.time() < deadline:
-        time.sleep(0.2)
-    assert not [pid for pid in workers if running(pid)], "worker processes still run after the run was killed"
+    assert not still_running(workers, timeout=240), "worker processes still run after the run was killed"
     # A write that began just before the kill may end just after it; none may begin later.
     late = {path.name: path.stat().st_mtime - killed_at for path in run.glob("checkpoints/*.npz")}
     assert all(delay < 2.0 for delay in late.values()), f"checkpoints written after the kill (s after it): {late}"

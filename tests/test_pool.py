@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+from processes import kill_when_written, still_running
 
 from khepera_emo.runs import pool
 from khepera_emo.runs.wallclock import WallClock
@@ -124,3 +125,21 @@ def test_ray_tasks_return_each_result_and_a_tasks_exception():
             pool.run_pool([pool.Job(math.sqrt, (-1.0,))], backend="ray")
     finally:
         ray.shutdown()
+
+
+def test_the_workers_exit_when_the_pools_owner_is_killed(tmp_path):
+    """After a SIGKILL of the pool's owner, its workers exit by themselves: the busy one, which would run its job on
+    into a run believed stopped, and the idle one, which would wait forever for a job that never comes."""
+    started = tmp_path / "started"
+    script = "\n".join(
+        [
+            "import pathlib, time",
+            "from khepera_emo.runs import pool",
+            # Standard-library jobs: the workers import them by name, as they would a run's own.
+            f"jobs = [pool.Job(pathlib.Path.touch, (pathlib.Path({str(started)!r}),)), pool.Job(time.sleep, (600,))]",
+            "pool.run_pool(jobs, 2)",
+        ]
+    )
+    _, workers = kill_when_written([], tmp_path, started.name, program=(sys.executable, "-c", script))
+    assert len(workers) >= 2, "the pool had not started its two workers"
+    assert not still_running(workers, timeout=30), "workers still run after their pool's owner was killed"

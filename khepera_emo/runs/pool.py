@@ -15,7 +15,9 @@ while the pool waits and once more when it stops, also by an error: a killed ses
 A job can talk to the pool's owner while it runs: in the job, `worker_messages()` gives a sink whose
 `put(message)` reaches the owner's `on_message` callback (an experiment's robot-steps, for its progress bar), and
 `worker_owner()` the process id of the owner, so that a job whose owner was killed can stop instead of writing
-into a run believed stopped. A Ray task has neither (both None): its progress is its result.
+into a run believed stopped. A Ray task has neither (both None): its progress is its result. A local worker whose
+owner is gone exits by itself within `OWNER_POLL_SECONDS`, busy or idle, whatever its job does (a job that must
+write nothing at all after the kill checks `worker_owner()` before each write, as an experiment's batch does).
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ import dataclasses
 import multiprocessing
 import os
 import pathlib
+import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from queue import Empty
 from typing import Any
@@ -33,6 +38,7 @@ from khepera_emo.runs.wallclock import WallClock
 
 BACKENDS = ("local", "ray")
 POLL_SECONDS = 0.2  # the longest the owner of local workers waits for a message before it looks for finished jobs
+OWNER_POLL_SECONDS = 0.2  # how often a local worker looks whether the pool's owner is still its parent
 
 
 @dataclasses.dataclass(frozen=True)
@@ -130,6 +136,18 @@ def _start_worker(queue: Any, owner: int) -> None:
     # owner's id with it: a worker that takes a job only after the owner was killed would find init as its parent.
     global _MESSAGES, _OWNER, _QUEUE
     _QUEUE, _MESSAGES, _OWNER = queue, _QueueMessages(queue), owner
+    threading.Thread(target=_exit_when_orphaned, args=(owner,), name="owner-watch", daemon=True).start()
+
+
+def _exit_when_orphaned(owner: int) -> None:
+    # A worker outlives a SIGKILL of its owner: busy, it would run its job on and write into a run believed stopped,
+    # or that a --resume is running again (a baseline's trial trained twice); idle, it would wait forever for work
+    # that never comes. So it ends as the kill would have ended it: every run writes its files atomically, and a
+    # resume redoes the job that was cut off.
+    while os.getppid() == owner:
+        time.sleep(OWNER_POLL_SECONDS)
+    print(f"worker {os.getpid()}: the process that started it ({owner}) is gone; stopping", file=sys.stderr)
+    os._exit(1)  # at once, from this thread: the job's own thread may be deep in torch or MuJoCo
 
 
 def _worker_job(function: Callable[..., Any], args: tuple[Any, ...], run: str | None) -> Any:
