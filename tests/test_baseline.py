@@ -7,6 +7,7 @@ import sys
 
 import pandas as pd
 import pytest
+from processes import kill_when_written, still_running
 from typer.testing import CliRunner
 
 pytest.importorskip("stable_baselines3", reason="the gym extra is not installed")
@@ -141,3 +142,42 @@ def test_a_few_hundred_decisions_train_and_save_a_loadable_agent(algo, tmp_path)
     agent = (DQN if algo == "dqn" else PPO).load(out / "models" / "trial-0.zip", device="cpu")
     action, _ = agent.predict(periods.iloc[0][["energy"] * 8].to_numpy(dtype=float), deterministic=True)
     assert 0 <= int(action) < 3
+
+
+# The smallest run of each level the tests make (two periods a trial): DQN choosing behaviours, and PPO at the wheels,
+# whose steps must be a multiple of both its rollout (256) and a period (a multiple of 100).
+SMALLEST = {
+    "decisions": ["--algo", "dqn", "--steps", "2000", "--period", "1000"],
+    "wheels": ["--algo", "ppo", "--level", "wheels", "--steps", "6400", "--period", "3200", "--robots", "2"],
+}
+
+
+@pytest.mark.slow  # decisions ≈ 1 min, wheels ≈ 2.5 min on a busy core: three runs, each trial in a spawned worker
+@pytest.mark.parametrize("level", list(SMALLEST))
+def test_a_baseline_killed_after_its_first_trial_resumes_to_an_uninterrupted_runs_periods(level, tmp_path):
+    """SIGKILL once the first trial's part is written, while the second trains in the run's worker: the worker
+    stops, writing nothing more; the resume trains the second trial only; the periods are an uninterrupted run's.
+
+    Equal byte for byte, not within a tolerance: every trial trains in a freshly spawned worker on one torch thread
+    from its own seed (`trial_seed`), so SB3's training repeats exactly from one process to another (as the resumes
+    of `test_a_tiny_baseline_writes_the_runner_columns_resumes_exactly_and_reports_beside_a_trial` find too).
+    """
+    arguments = ["baseline", *SMALLEST[level], "--trials", "2", "--seed", "3", "--workers", "1"]
+    killed = tmp_path / "killed"
+    killed_at, workers = kill_when_written([*arguments, "--out", str(killed)], killed, "parts/trial-0.csv")
+    assert workers, "the run had started no worker processes"
+    assert not still_running(workers, timeout=60), "worker processes still run after the run was killed"
+    # A write that began just before the kill may end just after it; none may begin later.
+    late = {path.name: path.stat().st_mtime - killed_at for path in killed.glob("*/trial-1.*")}
+    assert all(delay < 2.0 for delay in late.values()), f"trial 1 written after the kill (s after it): {late}"
+    assert json.loads((killed / "manifest.json").read_text())["state"] == "running"
+    first = (killed / "parts" / "trial-0.csv").stat().st_mtime_ns
+    algo = SMALLEST[level][1]
+    result = runner.invoke(app, ["baseline", "--algo", algo, "--resume", str(killed), "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    assert (killed / "parts" / "trial-0.csv").stat().st_mtime_ns == first  # the finished trial is not trained again
+    whole = tmp_path / "whole"
+    result = runner.invoke(app, [*arguments, "--out", str(whole)])
+    assert result.exit_code == 0, result.output
+    assert json.loads((killed / "manifest.json").read_text())["state"] == "finished"
+    assert (killed / "periods.csv").read_bytes() == (whole / "periods.csv").read_bytes()
