@@ -3,12 +3,16 @@ study that resumes from its SQLite storage."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pandas as pd
 import pytest
+from processes import kill_when_written
+from typer.testing import CliRunner
 
 from khepera_emo.analysis import fit_report
+from khepera_emo.cli import app
 from khepera_emo.runs import fit
 from khepera_emo.runs import paper_table as the_paper
 from khepera_emo.runs.periods import default_period
@@ -106,6 +110,70 @@ def test_a_fit_resumed_at_once_after_its_process_died_reruns_the_candidate_it_le
     alive = _ask(resumed, distributions)
     alive.set_user_attr("runner", {"host": socket.gethostname(), "pid": os.getpid()})
     assert fit.reclaim_dead_candidates(resumed) == []
+
+
+# TINY at a scale where a candidate's second half (after its checkpoint at prune_at) outlasts the wait for a kill.
+KILLED = dataclasses.replace(TINY, steps=6_000, prune_at=3_000)
+STARTS = ({"behaviour.wall_speed": 0.5, "world.c_motor": 1e-4}, {"behaviour.wall_speed": 0.8, "world.c_motor": 5e-5})
+
+
+def _started_fit(directory):
+    """A new fit of KILLED in `directory` whose first two candidates wait, enqueued with their values (STARTS) and a
+    feasible food budget."""
+    study, _ = fit.open_study(directory, KILLED)
+    for values in STARTS:
+        study.enqueue_trial(values, user_attrs={"budget": {"one_lamp_short": 0.5, "three_lamps_over": 0.5}})
+
+
+def _candidate_periods(directory) -> dict[str, bytes]:
+    """Each finished candidate's candidates/NNNN.csv, by its values (a retried candidate has a number of its own)."""
+    import optuna
+
+    study, _ = fit.open_study(directory)
+    finished = study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))
+    return {
+        json.dumps(t.params, sort_keys=True): (directory / "candidates" / f"{t.number:04d}.csv").read_bytes()
+        for t in finished
+    }
+
+
+@pytest.mark.slow  # ≈ 40 s on a busy core: a fit in a process of its own, its resume, an uninterrupted fit
+def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(tmp_path):
+    """`khepera-emo fit` SIGKILLed at its second candidate's checkpoint, the first finished, and resumed at once (the
+    same command, within the heartbeat's grace): the cut-off candidate runs again as Optuna's retry of it (from its
+    checkpoint, which the retry shares: `candidate_key`), no other runs twice, the fit ends with the two candidates
+    wanted and none RUNNING, and each candidate's periods (candidates/NNNN.csv) are byte for byte those of an
+    uninterrupted fit's.
+
+    What is compared: each fit's finished candidates, by their values (the retry has a number of its own). Both fits
+    start from the same two candidates, enqueued with their values and a feasible food budget in their user
+    attributes, as a retried candidate carries its own: TINY's budget (1 robot, 300 steps) rejects every world, and
+    the `feasible` fixture cannot reach a process of its own. TPE then samples none, and the retry keeps its
+    candidate's values, so every candidate of one fit has its counterpart in the other.
+    """
+    import optuna
+
+    states = optuna.trial.TrialState
+    killed, whole = tmp_path / "killed", tmp_path / "whole"
+    for directory in (killed, whole):
+        _started_fit(directory)
+    cut_off = f"candidates/{fit.candidate_key(STARTS[1], KILLED)}.npz"
+    kill_when_written(["fit", "--out", str(killed), "--candidates", "2"], killed, cut_off)
+    study, _ = fit.open_study(killed)
+    assert [t.state for t in study.trials] == [states.COMPLETE, states.RUNNING]
+    first = (killed / "candidates" / "0000.csv").stat().st_mtime_ns
+
+    for directory in (killed, whole):
+        result = CliRunner().invoke(app, ["fit", "--out", str(directory), "--candidates", "2"])
+        assert result.exit_code == 0, result.output
+    study, _ = fit.open_study(killed)
+    assert [t.state for t in study.trials] == [states.COMPLETE, states.FAIL, states.COMPLETE]
+    assert study.trials[2].system_attrs["failed_trial"] == 1 and study.trials[2].params == STARTS[1]
+    assert fit.candidate_counts(study) == {"ran": 2, "rejected": 0, "running": 0}
+    assert (killed / "candidates" / "0000.csv").stat().st_mtime_ns == first  # the finished candidate did not run again
+    assert not list(killed.glob("candidates/*.npz"))  # the checkpoint is gone with its candidate's end
+    periods = _candidate_periods(killed)
+    assert len(periods) == 2 and periods == _candidate_periods(whole)
 
 
 def _ask(study, distributions):
