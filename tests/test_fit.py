@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import pathlib
 
 import pandas as pd
 import pytest
-from processes import kill_when_written
+from processes import kill_when_written, running, still_running
 from typer.testing import CliRunner
 
 from khepera_emo.analysis import fit_report
@@ -93,9 +94,7 @@ def test_a_fit_resumed_at_once_after_its_process_died_reruns_the_candidate_it_le
     study, _ = fit.open_study(tmp_path)
     gone = subprocess.Popen([sys.executable, "-c", "pass"])
     gone.wait()  # a process id that has exited: the killed fit's
-    distributions = {
-        c: optuna.distributions.FloatDistribution(*_range(c), log=c == "world.c_motor") for c in TINY.constants
-    }
+    distributions = _distributions()
     left = _ask(study, distributions)
     left.set_user_attr("runner", {"host": socket.gethostname(), "pid": gone.pid})
     assert fit.candidate_counts(study) == {"ran": 1, "rejected": 0, "running": 1}
@@ -137,18 +136,24 @@ def _candidate_periods(directory) -> dict[str, bytes]:
     }
 
 
-@pytest.mark.slow  # ≈ 40 s on a busy core: a fit in a process of its own, its resume, an uninterrupted fit
-def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(tmp_path):
-    """`khepera-emo fit` SIGKILLed at its second candidate's checkpoint, the first finished, and resumed at once (the
-    same command, within the heartbeat's grace): the cut-off candidate runs again as Optuna's retry of it (from its
-    checkpoint, which the retry shares: `candidate_key`), no other runs twice, the fit ends with the two candidates
-    wanted and none RUNNING, and each candidate's periods (candidates/NNNN.csv) are byte for byte those of an
-    uninterrupted fit's.
+@pytest.mark.slow  # ≈ 40 s (one worker) and ≈ 1 min (two) on a busy core: the killed fit, its resume, a whole fit
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(workers, tmp_path):
+    """`khepera-emo fit` SIGKILLed at a candidate's checkpoint and resumed at once (the same command, within the
+    heartbeat's grace): each candidate the kill cut off runs again as Optuna's retry of it (from its checkpoint,
+    which the retry shares: `candidate_key`), none that had finished runs again, the fit ends with the two
+    candidates wanted and none RUNNING, and each candidate's periods (candidates/NNNN.csv) are byte for byte those
+    of an uninterrupted fit's.
 
-    What is compared: each fit's finished candidates, by their values (the retry has a number of its own). Both fits
+    One worker runs the candidates in the fit's own process; it is killed at the second's checkpoint, the first
+    finished. Two are spawned workers, a candidate each, killed at the first checkpoint either writes: they must
+    stop by themselves (`pool`), and the candidates they leave RUNNING, their processes gone (zombies, maybe, until
+    init reaps them), must be reclaimed.
+
+    What is compared: each fit's finished candidates, by their values (a retry has a number of its own). Both fits
     start from the same two candidates, enqueued with their values and a feasible food budget in their user
     attributes, as a retried candidate carries its own: TINY's budget (1 robot, 300 steps) rejects every world, and
-    the `feasible` fixture cannot reach a process of its own. TPE then samples none, and the retry keeps its
+    the `feasible` fixture cannot reach a process of its own. TPE then samples none, and a retry keeps its
     candidate's values, so every candidate of one fit has its counterpart in the other.
     """
     import optuna
@@ -157,23 +162,62 @@ def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(
     killed, whole = tmp_path / "killed", tmp_path / "whole"
     for directory in (killed, whole):
         _started_fit(directory)
-    cut_off = f"candidates/{fit.candidate_key(STARTS[1], KILLED)}.npz"
-    kill_when_written(["fit", "--out", str(killed), "--candidates", "2"], killed, cut_off)
+    command = ["fit", "--candidates", "2", "--workers", str(workers), "--out"]
+    cut_off = f"candidates/{fit.candidate_key(STARTS[1], KILLED)}.npz" if workers == 1 else "candidates/*.npz"
+    _, started = kill_when_written([*command, str(killed)], killed, cut_off)
+    assert not still_running(started, timeout=60), "the fit's workers still run after it was killed"
     study, _ = fit.open_study(killed)
-    assert [t.state for t in study.trials] == [states.COMPLETE, states.RUNNING]
-    first = (killed / "candidates" / "0000.csv").stat().st_mtime_ns
+    at_kill = {t.number: t.state for t in study.trials}
+    if workers == 1:
+        assert list(at_kill.values()) == [states.COMPLETE, states.RUNNING]
+    cut = [number for number, state in at_kill.items() if state == states.RUNNING]
+    assert cut, "the kill cut off no candidate"
+    written = {
+        n: (killed / "candidates" / f"{n:04d}.csv").stat().st_mtime_ns for n, s in at_kill.items() if s.is_finished()
+    }
 
     for directory in (killed, whole):
-        result = CliRunner().invoke(app, ["fit", "--out", str(directory), "--candidates", "2"])
+        result = CliRunner().invoke(app, [*command, str(directory)])
         assert result.exit_code == 0, result.output
     study, _ = fit.open_study(killed)
-    assert [t.state for t in study.trials] == [states.COMPLETE, states.FAIL, states.COMPLETE]
-    assert study.trials[2].system_attrs["failed_trial"] == 1 and study.trials[2].params == STARTS[1]
     assert fit.candidate_counts(study) == {"ran": 2, "rejected": 0, "running": 0}
-    assert (killed / "candidates" / "0000.csv").stat().st_mtime_ns == first  # the finished candidate did not run again
-    assert not list(killed.glob("candidates/*.npz"))  # the checkpoint is gone with its candidate's end
+    assert [t.number for t in study.trials if t.state == states.FAIL] == cut
+    for number in cut:
+        retries = [t for t in study.trials if t.system_attrs.get("failed_trial") == number]
+        assert [(t.state, t.params) for t in retries] == [(states.COMPLETE, study.trials[number].params)]
+    # A candidate finished before the kill did not run again; no checkpoint outlives its candidate.
+    assert {n: (killed / "candidates" / f"{n:04d}.csv").stat().st_mtime_ns for n in written} == written
+    assert not list(killed.glob("candidates/*.npz"))
     periods = _candidate_periods(killed)
     assert len(periods) == 2 and periods == _candidate_periods(whole)
+
+
+def test_a_candidate_whose_process_exited_but_is_not_reaped_yet_is_reclaimed(tmp_path):
+    """A killed fit's spawned worker is a zombie until init reaps it, which some inits (a container's) do late or
+    never: its candidate is dead all the same, and a resume must reclaim it, not leave it to the heartbeat."""
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    study, _ = fit.open_study(tmp_path, TINY)
+    left = _ask(study, _distributions())
+    zombie = subprocess.Popen([sys.executable, "-c", "pass"])  # not waited for until the end: a zombie once it exits
+    try:
+        while running(zombie.pid):
+            time.sleep(0.05)
+        assert pathlib.Path(f"/proc/{zombie.pid}").exists(), "the exited process was reaped: no zombie to test"
+        left.set_user_attr("runner", {"host": socket.gethostname(), "pid": zombie.pid})
+        assert fit.reclaim_dead_candidates(study) == [left.number]
+    finally:
+        zombie.wait()
+
+
+def _distributions():
+    """TINY's constants as Optuna distributions, for candidates started by hand (`_ask`)."""
+    import optuna
+
+    return {c: optuna.distributions.FloatDistribution(*_range(c), log=c == "world.c_motor") for c in TINY.constants}
 
 
 def _ask(study, distributions):

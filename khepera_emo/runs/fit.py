@@ -440,13 +440,20 @@ def _runner() -> dict[str, Any]:
 
 
 def _alive(pid: int) -> bool:
+    """Whether process `pid` runs: it exists and, where /proc says so (Linux), is not a zombie."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:  # a process of another user holds the id: alive
         return True
-    return True
+    # A zombie has exited but is not reaped yet: a killed fit's worker, whose parent is gone, stays one until init
+    # reaps it, which some inits (a container's) do late or never; os.kill finds it all the same.
+    try:
+        # "pid (command) state ...": the command may hold spaces and parentheses, so split after the last ")".
+        return pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):  # no /proc (not Linux), or the process has just gone: os.kill's answer
+        return True
 
 
 def reclaim_dead_candidates(study: Any) -> list[int]:
