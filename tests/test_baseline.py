@@ -152,7 +152,7 @@ SMALLEST = {
 }
 
 
-@pytest.mark.slow  # decisions ≈ 1 min, wheels ≈ 2.5 min on a busy core: three runs, each trial in a spawned worker
+@pytest.mark.slow  # decisions ≈ 0.5–1 min, wheels 1–2.5 min on a busy core: three runs, each trial in a spawned worker
 @pytest.mark.parametrize("level", list(SMALLEST))
 def test_a_baseline_killed_after_its_first_trial_resumes_to_an_uninterrupted_runs_periods(level, tmp_path):
     """SIGKILL once the first trial's part is written, while the second trains in the run's worker: the worker

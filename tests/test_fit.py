@@ -136,7 +136,7 @@ def _candidate_periods(directory) -> dict[str, bytes]:
     }
 
 
-@pytest.mark.slow  # ≈ 40 s (one worker) and ≈ 1 min (two) on a busy core: the killed fit, its resume, a whole fit
+@pytest.mark.slow  # ≈ 20–40 s (one worker), ≈ 1 min (two) on a busy core: the killed fit, its resume, a whole fit
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(workers, tmp_path):
     """`khepera-emo fit` SIGKILLed at a candidate's checkpoint and resumed at once (the same command, within the
