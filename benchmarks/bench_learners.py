@@ -19,7 +19,8 @@ from collections.abc import Callable
 
 from common import interleaved_rates, print_tables, profile_step, set_thread_env
 
-from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, learner_config
+from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs.experiment_config import PRESETS
 from khepera_emo.runs.trial import TrialBatch
 
@@ -40,9 +41,8 @@ def _setup(learner: str, n: int) -> Callable[[], None]:
     import torch
 
     torch.set_num_threads(1)
-    batch = TrialBatch(
-        ["emotional"] * n, TRIAL_STEPS, PERIOD, SEED, robots=range(n), controller_config=learner_config(learner)
-    )
+    setup = Setup.resolve((), learner)  # the named learner in the default world
+    batch = TrialBatch(["emotional"] * n, TRIAL_STEPS, PERIOD, SEED, robots=range(n), setup=setup)
     batch.run(until=WARMUP_STEPS)
 
     def step() -> None:
