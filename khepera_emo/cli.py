@@ -129,27 +129,26 @@ def trial(
     typer.echo(f"written to {out}/")
 
 
-def _presets_have(field: str) -> str:
-    """Each preset's value of an ExperimentConfig field, for a help: "paper 30, quick 6, smoke 2, tiny 1", or the one
-    value they share."""
-    from khepera_emo.compared_controllers import PAPER_CONTROLLERS
-    from khepera_emo.runs.experiment_config import PRESETS, WITH_RANDOMS
+def _experiment_help() -> dict[str, str]:
+    """The helps of experiment's long options, each on one line of its declaration: those that name each preset's
+    value (`experiment_config.presets_have`), and --set's."""
+    from khepera_emo.runs.experiment_config import presets_have
 
-    def shown(value: Any) -> str:
-        if isinstance(value, int):
-            return f"{value:,}"
-        named = {PAPER_CONTROLLERS: "Table 3's five", WITH_RANDOMS: "Table 3's five and both randoms"}
-        return named.get(tuple(value), ", ".join(value))
+    return {
+        "controllers": f"controllers to compare, repeat for several: {CONTROLLER_NAMES} (default: the preset's: "
+        f"{presets_have('controllers')})",
+        "trials": f"trials per controller (default: the preset's: {presets_have('trials')})",
+        "steps": f"control steps per trial, a multiple of 100 (default: the preset's: {presets_have('steps')})",
+        "period": f"steps per statistics period, a multiple of 100 dividing the steps (default: the preset's: "
+        f"{presets_have('period')}; with --steps, the one closest to steps / 60: 20,000 for 1,000,000)",
+        "seed": f"the seed every robot's streams are spawned from (default: {presets_have('seed')})",
+        "max_batch": f"the most robots stepped together in one batch (default: {presets_have('max_batch')})",
+        "set": "override a config field: section.field=value, the value JSON (a field name unique among the sections "
+        "may stand alone: c_idle=2e-4); repeat for several",
+    }
 
-    values = {name: shown(getattr(config, field)) for name, config in PRESETS.items()}
-    if len(set(values.values())) == 1:
-        return next(iter(values.values()))
-    return "; ".join(f"{name} {value}" for name, value in values.items())
 
-
-PRESETS_HAVE = {
-    field: _presets_have(field) for field in ("controllers", "trials", "steps", "period", "seed", "max_batch")
-}
+EXPERIMENT_HELP = _experiment_help()
 # The fields of ExperimentConfig that experiment's options set: an error about one names the option (`--steps=-5`).
 EXPERIMENT_OPTIONS = ("controllers", "trials", "steps", "period", "seed", "workers", "max_batch", "learner", "world")
 
@@ -157,75 +156,42 @@ EXPERIMENT_OPTIONS = ("controllers", "trials", "steps", "period", "seed", "worke
 @app.command(short_help="The paper's experiment, or a preset of it; resumable.")
 def experiment(
     preset: str = typer.Option("quick", help="paper | quick | quick-all | claims | smoke | tiny"),
-    controllers: list[str] = typer.Option(  # noqa: B008
-        None,
-        "--controllers",
-        help=f"controllers to compare, repeat for several: {CONTROLLER_NAMES} (default: the preset's: "
-        f"{PRESETS_HAVE['controllers']})",
-    ),
-    trials: int = typer.Option(None, help=f"trials per controller (default: the preset's: {PRESETS_HAVE['trials']})"),
-    steps: int = typer.Option(
-        None, help=f"control steps per trial, a multiple of 100 (default: the preset's: {PRESETS_HAVE['steps']})"
-    ),
-    period: int = typer.Option(
-        None,
-        help=f"steps per statistics period, a multiple of 100 dividing the steps (default: the preset's: "
-        f"{PRESETS_HAVE['period']}; with --steps, the one closest to steps / 60: 20,000 for 1,000,000)",
-    ),
-    seed: int = typer.Option(
-        None, help=f"the seed every robot's streams are spawned from (default: {PRESETS_HAVE['seed']})"
-    ),
+    controllers: list[str] = typer.Option(None, "--controllers", help=EXPERIMENT_HELP["controllers"]),  # noqa: B008
+    trials: int = typer.Option(None, help=EXPERIMENT_HELP["trials"]),
+    steps: int = typer.Option(None, help=EXPERIMENT_HELP["steps"]),
+    period: int = typer.Option(None, help=EXPERIMENT_HELP["period"]),
+    seed: int = typer.Option(None, help=EXPERIMENT_HELP["seed"]),
     out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
     backend: Backend = "local",
     address: Address = None,
     workers: ExperimentWorkers = None,
-    max_batch: int = typer.Option(
-        None, help=f"the most robots stepped together in one batch (default: {PRESETS_HAVE['max_batch']})"
-    ),
+    max_batch: int = typer.Option(None, help=EXPERIMENT_HELP["max_batch"]),
     learner: str = typer.Option(None, help=LEARNER_HELP + f" (default: {DEFAULT_LEARNER})"),
     world: str = typer.Option(None, help=WORLD_HELP + f" (default: {DEFAULT_WORLD})"),
-    set_: list[str] = typer.Option(  # noqa: B008
-        None,
-        "--set",
-        help="override a config field: section.field=value, the value JSON (a field name unique among the sections "
-        "may stand alone: c_idle=2e-4); repeat for several",
-    ),
+    set_: list[str] = typer.Option(None, "--set", help=EXPERIMENT_HELP["set"]),  # noqa: B008
     resume: Resume = None,
     force: Force = False,
     allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
-    import dataclasses
-
     from khepera_emo.runs import experiment as experiment_lib
-    from khepera_emo.runs import experiment_config as experiment_config_lib
-    from khepera_emo.runs import overrides as overrides_lib
-    from khepera_emo.runs.periods import default_period
+    from khepera_emo.runs.experiment_config import preset_config
 
     check_backend_option(backend)
-    if preset not in experiment_config_lib.PRESETS:
-        fail(f"unknown preset {preset!r}: expected one of {', '.join(experiment_config_lib.PRESETS)}")
     try:
-        config = experiment_config_lib.PRESETS[preset]
-        changes = {
-            key: value
-            for key, value in {
-                "trials": trials,
-                "steps": steps,
-                "period": period,
-                "seed": seed,
-                "workers": workers,
-                "max_batch": max_batch,
-                "controllers": tuple(controllers) if controllers else None,
-                "learner": check_learner_option(learner) if learner is not None else None,
-                "world": check_world_option(world) if world is not None else None,
-                "overrides": tuple(overrides_lib.parse_override(text) for text in set_) if set_ else None,
-            }.items()
-            if value is not None
-        }
-        if "steps" in changes and "period" not in changes:
-            changes["period"] = default_period(changes["steps"])
-        config = dataclasses.replace(config, **changes)
+        config = preset_config(
+            preset,
+            controllers=controllers,
+            trials=trials,
+            steps=steps,
+            period=period,
+            seed=seed,
+            workers=workers,
+            max_batch=max_batch,
+            learner=learner,
+            world=world,
+            overrides=set_,
+        )
     except ValueError as error:
         fail(as_typed(error, EXPERIMENT_OPTIONS))
     directory = resume or out or f"runs/{preset}"

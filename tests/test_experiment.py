@@ -25,7 +25,7 @@ from khepera_emo.compared_controllers import PAPER_CONTROLLERS
 from khepera_emo.runs import experiment as experiment_lib
 from khepera_emo.runs import results
 from khepera_emo.runs.experiment import plan_batches, run_experiment
-from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig
+from khepera_emo.runs.experiment_config import PRESETS, ExperimentConfig, preset_config, presets_have
 from khepera_emo.runs.overrides import parse_override
 from khepera_emo.runs.statistics import PeriodStatistics
 
@@ -214,6 +214,61 @@ def test_experiment_bad_input_exits_2(tmp_path, arguments, message):
     result = CliRunner().invoke(app, ["experiment", *arguments, "--out", str(tmp_path / "x")])
     assert result.exit_code == 2
     assert message in result.output
+
+
+def test_a_preset_config_changes_the_values_given_and_keeps_the_presets_others():
+    """`preset_config`'s rules (the experiment command's options): None or nothing keeps the preset's value; steps
+    without a period take the period closest to steps / 60; the overrides parse; a bad value is named as its field."""
+    assert preset_config("tiny") == preset_config("tiny", controllers=[], overrides=[]) == PRESETS["tiny"]
+    changed = preset_config(
+        "tiny",
+        controllers=["emotional", "random"],
+        trials=2,
+        seed=5,
+        workers=1,
+        max_batch=3,
+        learner="paper-literal",
+        world="paper-fit",
+        overrides=["world.c_idle=0.002", "c_motor=1e-4"],
+    )
+    assert changed == dataclasses.replace(
+        PRESETS["tiny"],
+        controllers=("emotional", "random"),
+        trials=2,
+        seed=5,
+        workers=1,
+        max_batch=3,
+        learner="paper-literal",
+        world="paper-fit",
+        overrides=(("world.c_idle", 0.002), ("world.c_motor", 1e-4)),
+    )
+    assert preset_config("quick", steps=1_000_000).period == 20_000  # not the preset's 5,000
+    assert preset_config("quick", steps=1_000, period=500).period == 500
+    assert preset_config("quick", period=10_000).steps == PRESETS["quick"].steps
+    for kwargs, message in (
+        ({"learner": "nope"}, r"^learner='nope': expected one of"),
+        ({"world": "nope"}, r"^world='nope': expected one of default"),
+        ({"trials": 0}, r"^trials=0: expected an integer >= 1"),
+        ({"steps": 150}, r"^--steps=150: expected a positive multiple of 100"),
+        ({"steps": 1_000, "period": 300}, r"^period=300: expected a multiple of 100 that divides steps=1000"),
+        ({"overrides": ["nonsense"]}, r"^--set 'nonsense': expected key=value"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            preset_config("tiny", **kwargs)
+    with pytest.raises(ValueError, match=r"^unknown preset 'huge': expected one of paper, quick, quick-all"):
+        preset_config("huge")
+    with pytest.raises(TypeError, match="not checkpoint_periods"):
+        preset_config("tiny", checkpoint_periods=2)  # not one of the command's options
+
+
+def test_the_presets_values_are_named_for_the_commands_help():
+    assert presets_have("seed") == "1" and presets_have("max_batch") == "75"  # one value shared by every preset
+    assert presets_have("trials") == "; ".join(f"{name} {config.trials:,}" for name, config in PRESETS.items())
+    assert presets_have("steps").startswith("paper 3,000,000; quick 300,000")
+    assert presets_have("controllers").startswith(
+        "paper Table 3's five and both randoms; quick emotional, nonemotional-triggering, random; "
+    )
+    assert "smoke Table 3's five" in presets_have("controllers")
 
 
 def test_resuming_a_corrupt_manifest_names_the_file(tmp_path):

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from khepera_emo.compared_controllers import CONTROLLERS, PAPER_CONTROLLERS, RANDOM_CONTROLLERS, check_streams
 from khepera_emo.config import DEFAULT_LEARNER, LITERAL_LEARNER, check_learner
 from khepera_emo.run_setup import Setup
-from khepera_emo.runs.overrides import as_field_value
-from khepera_emo.runs.periods import check_period
+from khepera_emo.runs.overrides import as_field_value, parse_override
+from khepera_emo.runs.periods import check_period, default_period
 from khepera_emo.worlds import DEFAULT_WORLD, check_world
 
 
@@ -116,6 +116,77 @@ PRESETS: dict[str, ExperimentConfig] = {
     # A few seconds, for tests.
     "tiny": ExperimentConfig(trials=1, steps=1_200, period=100, checkpoint_periods=3),
 }
+
+
+def presets_have(field: str) -> str:
+    """Each preset's value of an ExperimentConfig field, as a command's help shows it: "paper 30; quick 9; ...", or
+    the one value they all share ("1"); counts with thousands separators, controller lists by name or as the paper's
+    ("Table 3's five", "Table 3's five and both randoms").
+
+    Args:
+        field: a field of ExperimentConfig (e.g. "trials", "controllers").
+
+    Returns:
+        The text, presets in the order of PRESETS.
+    """
+
+    def shown(value: Any) -> str:
+        if isinstance(value, int):
+            return f"{value:,}"
+        named = {PAPER_CONTROLLERS: "Table 3's five", WITH_RANDOMS: "Table 3's five and both randoms"}
+        return named.get(tuple(value), ", ".join(value))
+
+    values = {name: shown(getattr(config, field)) for name, config in PRESETS.items()}
+    if len(set(values.values())) == 1:
+        return next(iter(values.values()))
+    return "; ".join(f"{name} {value}" for name, value in values.items())
+
+
+# The fields of ExperimentConfig that `preset_config` changes: the `experiment` command's options.
+OPTION_FIELDS = ("controllers", "trials", "steps", "period", "seed", "workers", "max_batch", "learner", "world")
+
+
+def preset_config(preset: str, overrides: Sequence[str] | None = None, **values: Any) -> ExperimentConfig:
+    """A preset's ExperimentConfig with the values given changed (the `experiment` command's options); None (or no
+    controllers, no overrides) keeps the preset's.
+
+    Steps given without a period take the period closest to steps / 60 that divides them (`periods.default_period`),
+    not the preset's.
+
+    Args:
+        preset: a name of PRESETS.
+        overrides: "section.field=value" texts, the value JSON (`overrides.parse_override`).
+        **values: fields of OPTION_FIELDS: controllers (names of `compared_controllers.CONTROLLERS`), trials (per
+            controller), steps (control steps of 50 ms per trial), period (steps per statistics period), seed,
+            workers (0: one per CPU), max_batch (robots stepped together), learner (`config.LEARNERS`), world
+            (`worlds.WORLDS`).
+
+    Returns:
+        The validated config.
+
+    Raises:
+        ValueError: an unknown preset, learner or world, an override that does not parse, or a value the config
+            refuses (named as its field: `steps=-5: …`; a bad steps without a period as `--steps=…`).
+        TypeError: a value for a field not in OPTION_FIELDS.
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}: expected one of {', '.join(PRESETS)}")
+    unknown = sorted(set(values) - set(OPTION_FIELDS))
+    if unknown:
+        raise TypeError(f"preset_config() takes the fields {', '.join(OPTION_FIELDS)}, not {', '.join(unknown)}")
+    changes = {key: value for key, value in values.items() if value is not None}
+    if "controllers" in changes:
+        changes["controllers"] = tuple(changes["controllers"])
+        if not changes["controllers"]:
+            del changes["controllers"]  # none given: the preset's
+    for key, check in (("learner", check_learner), ("world", check_world)):
+        if key in changes:
+            check(changes[key])
+    if overrides:
+        changes["overrides"] = tuple(parse_override(text) for text in overrides)
+    if "steps" in changes and "period" not in changes:
+        changes["period"] = default_period(changes["steps"])
+    return dataclasses.replace(PRESETS[preset], **changes)
 
 
 def config_from_manifest(manifest: Mapping[str, Any]) -> ExperimentConfig:
