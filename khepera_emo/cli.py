@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW warning at import
@@ -51,6 +52,16 @@ LEARNER_HELP = (
 
 # What the library raises for bad input or a run that cannot go on: each becomes one named line and exit code 2.
 _RUN_ERRORS = (FileExistsError, FileNotFoundError, OSError, RuntimeError, ValueError)
+
+
+@contextlib.contextmanager
+def _needs_extra(command: str, extra: str) -> Iterator[None]:
+    """Around the imports of a command that needs an optional extra: without it, one line naming the extra to install
+    (`cli_errors.fail`, exit 2)."""
+    try:
+        yield
+    except ImportError:
+        fail(f'khepera-emo {command} needs the optional extra "{extra}": pip install "khepera-emo[{extra}]"')
 
 
 def _run_then_point_to_report(start: Callable[[], Any], written: str = "", beside: str = "") -> None:
@@ -235,12 +246,10 @@ def baseline(
     allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
-    try:  # the baseline is a door of gym/, which needs the extra (gymnasium, shimmy, stable-baselines3)
+    with _needs_extra("baseline", "gym"):  # the baseline is a door of gym/: gymnasium, shimmy, stable-baselines3
         import stable_baselines3  # noqa: F401
 
         from khepera_emo.gym import baseline as baseline_lib
-    except ImportError:
-        fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
     if algo not in baseline_lib.ALGORITHMS:
         fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
     check_workers_option(workers)
@@ -359,11 +368,9 @@ def screen(
     22): a Morris sample run as a sweep (resume: `khepera-emo sweep --resume OUT/sweep`), then SALib's indices."""
     import pathlib
 
-    try:
+    with _needs_extra("screen", "fit"):
         from khepera_emo.runs import screening
         from khepera_emo.runs import sweep as sweep_lib
-    except ImportError:
-        fail('khepera-emo screen needs the optional extra "fit": pip install "khepera-emo[fit]"')
     check_workers_option(workers)
     study = pathlib.Path(out)
     if not report_only:
@@ -382,6 +389,10 @@ def screen(
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     typer.echo(f"written: {study}/screening.md, screening.csv, points.csv")
+
+
+# The fields of a fit's settings and steps that fit's options set: an error about one names the option.
+FIT_OPTIONS = ("constants", "trials", "steps", "prune_at", "seed", "workers", "starts", "predictions")
 
 
 @app.command(short_help="The fit of the free constants to the paper's emotional row.")
@@ -418,63 +429,32 @@ def fit(
 ) -> None:
     """Fits the free constants (docs/departures.md, item 22) to the paper's emotional row of Table 4 with Optuna;
     resumable: the study is kept in OUT/study.db, and a rerun goes on to --candidates."""
-    import pathlib
-
-    try:
+    with _needs_extra("fit", "fit"):
+        from khepera_emo.analysis import fit_report
         from khepera_emo.runs import fit as fit_lib
-    except ImportError:
-        fail('khepera-emo fit needs the optional extra "fit": pip install "khepera-emo[fit]"')
     check_backend_option(backend)
-    directory = pathlib.Path(out)
-    fresh = not (directory / fit_lib.SETTINGS_FILE).exists()
-    if predictions is not None:
-        if predictions < 1:
-            fail(f"--predictions={predictions!r}: expected an integer >= 1 (how many of the best fits predict)")
-        try:
-            path = fit_lib.write_predictions_sweep(directory, predictions)
-        except (FileNotFoundError, ValueError) as error:
-            fail(str(error))
-        typer.echo(f"written: {path}; run it, then report it with:")
-        typer.echo(f"  khepera-emo sweep {path} --out {directory / fit_lib.PREDICTIONS_DIR} --workers 2")
-        typer.echo(f"  khepera-emo fit --out {directory} --report")
-        return
     try:
-        settings = None
-        if fresh and not report_only:
-            if not constants:
-                fail("--constants: a new fit needs the constants it fits (repeat the option)")
-            settings = fit_lib.FitSettings(tuple(constants), trials, steps, prune_at, seed)
-        first = []
-        if start_from is not None and fresh and not report_only:
-            if starts < 1:
-                fail(f"--starts={starts!r}: expected an integer >= 1")
-            first = fit_lib.screening_starts(start_from, settings.constants, starts)
+        if predictions is not None:
+            return typer.echo(fit_lib.prepare_predictions(out, predictions))
         if not report_only:
-            fit_lib.run_fit(
-                directory,
+            fit_lib.fit_from_options(
+                out,
                 candidates,
-                settings,
+                constants=constants,
+                trials=trials,
+                steps=steps,
+                prune_at=prune_at,
+                seed=seed,
                 workers=workers,
                 backend=backend,
                 address=address,
-                starts=first,
+                start_from=start_from,
+                starts=starts,
                 storage=storage,
             )
-        from khepera_emo.analysis.fit_report import write_fit_report
-
-        text = write_fit_report(directory)
+        fit_report.report_fit(out, say=typer.echo)
     except (FileNotFoundError, ValueError) as error:
-        fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed", "workers")))
-    typer.echo(text)
-    typer.echo(f"written: {directory}/fit.md, fit.csv")
-    if (directory / fit_lib.PREDICTIONS_DIR / "sweep.json").is_file():
-        from khepera_emo.analysis.predictions import write_predictions
-
-        try:
-            typer.echo("\n" + write_predictions(directory))
-        except ValueError as error:
-            fail(str(error))
-        typer.echo(f"written: {directory}/predictions.md, predictions.csv")
+        fail(as_typed(error, FIT_OPTIONS))
 
 
 @app.command(short_help="The food budget: the oracle and random at the triggers.")

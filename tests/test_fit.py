@@ -651,3 +651,73 @@ def test_the_report_says_which_constant_moves_a_missed_statistic_and_whether_its
     alike = feasible.assign(**{key: feasible.loc[0, key] for key in TINY.constants})
     assert fit_report.lever(alike, "collisions_pct", TINY.constants) is None
     assert "collisions_pct follows no fitted constant" in fit_report.lever_line(alike, TINY.constants)
+
+
+def test_a_new_fit_is_started_from_its_options_and_one_there_resumed_with_its_own(tmp_path, monkeypatch):
+    """`fit_from_options`'s rules: a new fit (no fit.json) needs its constants, takes its settings and, with a
+    screening, its starting points from the options; a fit there resumes with its own settings, the options unused."""
+    ran = []
+    monkeypatch.setattr(fit, "run_fit", lambda directory, candidates, settings, **given: ran.append((settings, given)))
+    with pytest.raises(ValueError, match=r"^--constants: a new fit needs the constants it fits \(repeat the option\)"):
+        fit.fit_from_options(tmp_path / "new", 2)
+    paper = {s: mean for s, (mean, _) in fit.PAPER_ROW.items()}
+    points = [
+        {"point": "p000", **paper, "energy": 0.40, "unit:behaviour.wall_speed": 0.0, "unit:world.c_motor": 0.0},
+        {"point": "p001", **paper, "energy": 0.62, "unit:behaviour.wall_speed": 0.5, "unit:world.c_motor": 1.0},
+    ]
+    pd.DataFrame(points).to_csv(tmp_path / "points.csv", index=False)
+    options = dict(constants=list(TINY.constants), trials=2, steps=1_000, prune_at=500, seed=3)
+    fit.fit_from_options(tmp_path / "new", 2, **options, workers=2, start_from=tmp_path, starts=1, storage="s")
+    settings, given = ran[-1]
+    assert settings == fit.FitSettings(TINY.constants, 2, 1_000, 500, 3)
+    assert [s["point"] for s in given["starts"]] == ["p001"]
+    assert (given["workers"], given["backend"], given["address"], given["storage"]) == (2, "local", None, "s")
+    with pytest.raises(ValueError, match=r"^starts=0: expected an integer >= 1"):
+        fit.fit_from_options(tmp_path / "new", 2, **options, start_from=tmp_path, starts=0)
+    with pytest.raises(ValueError, match=r"^trials=0: expected an integer >= 1"):
+        fit.fit_from_options(tmp_path / "new", 2, **{**options, "trials": 0})
+    with pytest.raises(TypeError, match="not budget_steps"):
+        fit.fit_from_options(tmp_path / "new", 2, **options, budget_steps=100)  # not one of the command's options
+    there = tmp_path / "there"
+    there.mkdir()
+    (there / fit.SETTINGS_FILE).write_text("{}")
+    fit.fit_from_options(there, 3, start_from=tmp_path / "none", starts=0)  # nothing of a new fit is read
+    assert ran[-1] == (None, {"workers": 1, "backend": "local", "address": None, "starts": [], "storage": None})
+
+
+def test_the_predictions_step_names_a_bad_count_and_says_what_to_run_next(tmp_path, monkeypatch):
+    with pytest.raises(ValueError, match=r"^predictions=0: expected an integer >= 1 \(how many of the best fits"):
+        fit.prepare_predictions(tmp_path, 0)
+    monkeypatch.setattr(fit, "predictions_sweep_text", lambda directory, count: f"# {count} fits\n")
+    said = fit.prepare_predictions(tmp_path, 2)
+    path = tmp_path / fit.PREDICTIONS_FILE
+    assert path.read_text() == "# 2 fits\n"
+    assert said.splitlines() == [
+        f"written: {path}; run it, then report it with:",
+        f"  khepera-emo sweep {path} --out {tmp_path / fit.PREDICTIONS_DIR} --workers 2",
+        f"  khepera-emo fit --out {tmp_path} --report",
+    ]
+
+
+def test_the_fits_report_says_fit_md_and_then_the_predictions_once_they_ran(tmp_path, monkeypatch):
+    from khepera_emo.analysis import predictions
+
+    monkeypatch.setattr(fit_report, "write_fit_report", lambda directory: "# The fit\n")
+    said: list[str] = []
+    fit_report.report_fit(tmp_path, say=said.append)
+    assert said == ["# The fit\n", f"written: {tmp_path}/fit.md, fit.csv"]
+    (tmp_path / fit.PREDICTIONS_DIR).mkdir()
+    (tmp_path / fit.PREDICTIONS_DIR / "sweep.json").write_text("{}")
+    monkeypatch.setattr(predictions, "write_predictions", lambda directory: "# The predictions")
+    said.clear()
+    fit_report.report_fit(tmp_path, say=said.append)
+    assert said[2:] == ["\n# The predictions", f"written: {tmp_path}/predictions.md, predictions.csv"]
+
+    def not_started(directory):
+        raise ValueError("no setting of the predictions has started")
+
+    monkeypatch.setattr(predictions, "write_predictions", not_started)
+    said.clear()
+    with pytest.raises(ValueError, match="has started"):
+        fit_report.report_fit(tmp_path, say=said.append)
+    assert said == ["# The fit\n", f"written: {tmp_path}/fit.md, fit.csv"]  # said before the predictions were read

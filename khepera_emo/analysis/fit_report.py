@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ import pandas as pd
 from khepera_emo.runs import results
 from khepera_emo.runs.fit import (
     PAPER_ROW,
+    PREDICTIONS_DIR,
     STUDY_STEPS,
     STUDY_TRIALS,
     WITHIN_CIS,
@@ -32,6 +34,30 @@ from khepera_emo.runs.fit import (
 )
 from khepera_emo.runs.periods import STATISTICS, default_period
 from khepera_emo.worlds import free_constant
+
+
+def report_fit(directory: str | os.PathLike, say: Callable[[str], None]) -> None:
+    """The `fit` command's report: fit.md and fit.csv (`write_fit_report`), then, once the best fits' predictions have
+    run (their sweep in `fit.PREDICTIONS_DIR`), predictions.md and predictions.csv (`predictions.write_predictions`).
+
+    Args:
+        directory: the fit's directory.
+        say: called with each text to print as soon as its files are written: fit.md's Markdown, the files written;
+            then predictions.md's Markdown (after a blank line) and its files.
+
+    Raises:
+        FileNotFoundError: no fit in `directory`.
+        ValueError: a fit.json today's validation refuses (named as its field), or predictions none of whose
+            settings has started.
+    """
+    directory = pathlib.Path(directory)
+    say(write_fit_report(directory))
+    say(f"written: {directory}/fit.md, fit.csv")
+    if (directory / PREDICTIONS_DIR / "sweep.json").is_file():
+        from khepera_emo.analysis.predictions import write_predictions
+
+        say("\n" + write_predictions(directory))
+        say(f"written: {directory}/predictions.md, predictions.csv")
 
 
 def write_fit_report(directory: str | os.PathLike, count: int = 5) -> str:

@@ -425,6 +425,78 @@ def run_fit(
     return open_study(directory)[0]
 
 
+# The fields of FitSettings a new fit takes from the `fit` command's options (`fit_from_options`).
+NEW_FIT_FIELDS = ("constants", "trials", "steps", "prune_at", "seed")
+
+
+def fit_from_options(
+    directory: str | os.PathLike,
+    candidates: int,
+    *,
+    workers: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+    start_from: str | os.PathLike | None = None,
+    starts: int = 3,
+    storage: str | None = None,
+    **new_fit: Any,
+) -> Any:
+    """The `fit` command's run: a new fit of the constants given when `directory` holds none (no fit.json), started
+    from a screening's nearest points with `start_from`; else the fit there resumed with its own settings (the new
+    fit's are then ignored). Either runs until the study holds `candidates` candidates that ran (`run_fit`).
+
+    Args:
+        directory: the fit's directory (study.db, fit.json, candidates/).
+        candidates: how many candidates that ran the study should hold (`run_fit`).
+        workers: processes (local) or Ray tasks, each running candidates.
+        backend: "local" or "ray".
+        address: the Ray cluster's address (ray only).
+        start_from: a screening's directory whose points nearest the paper's row are a new fit's first candidates
+            (`screening_starts`).
+        starts: how many of those points (with `start_from`).
+        storage: a new fit's Optuna storage URL (None: study.db in the directory).
+        **new_fit: a new fit's settings, fields of FitSettings (NEW_FIT_FIELDS): constants (the free constants,
+            "section.field", `worlds.FREE_CONSTANTS`), trials (robots of the emotional controller per candidate),
+            steps (control steps of 50 ms per candidate), prune_at (the step at which a candidate reports and may be
+            pruned), seed (of every candidate's robots); the others at FitSettings' defaults.
+
+    Returns:
+        The study.
+
+    Raises:
+        ValueError: a new fit without constants (named `--constants`, as the command line's user gives them),
+            `starts` below 1 with `start_from`, a bad setting (`FitSettings`, named as its field), and what
+            `run_fit` raises.
+        FileNotFoundError: `start_from` without a screening's points.csv.
+        RuntimeError: the Ray backend without Ray installed.
+        TypeError: a new fit's field not in NEW_FIT_FIELDS.
+    """
+    unknown = sorted(set(new_fit) - set(NEW_FIT_FIELDS))
+    if unknown:
+        raise TypeError(f"fit_from_options() takes a new fit's {', '.join(NEW_FIT_FIELDS)}, not {', '.join(unknown)}")
+    directory = pathlib.Path(directory)
+    settings, first = None, []
+    if not (directory / SETTINGS_FILE).exists():
+        constants = new_fit.pop("constants", None)
+        if not constants:
+            raise ValueError("--constants: a new fit needs the constants it fits (repeat the option)")
+        settings = FitSettings(tuple(constants), **new_fit)
+        if start_from is not None:
+            if not isinstance(starts, int) or starts < 1:
+                raise ValueError(f"starts={starts!r}: expected an integer >= 1")
+            first = screening_starts(start_from, settings.constants, starts)
+    return run_fit(
+        directory,
+        candidates,
+        settings,
+        workers=workers,
+        backend=backend,
+        address=address,
+        starts=first,
+        storage=storage,
+    )
+
+
 def _runner() -> dict[str, Any]:
     """This process, as a candidate's runner: its host and process id."""
     return {"host": socket.gethostname(), "pid": os.getpid()}
@@ -609,3 +681,31 @@ def write_predictions_sweep(directory: str | os.PathLike, count: int = 3) -> pat
     path = pathlib.Path(directory) / PREDICTIONS_FILE
     results.write_atomic(path, predictions_sweep_text(directory, count).encode())
     return path
+
+
+def prepare_predictions(directory: str | os.PathLike, predictions: int) -> str:
+    """The `fit --predictions` step: writes the sweep of the `predictions` best fits' predictions into the fit's
+    directory (`write_predictions_sweep`) and says what to run next.
+
+    Args:
+        directory: the fit's directory.
+        predictions: how many of the best feasible fits predict.
+
+    Returns:
+        The lines to print: the file written, the command that runs its sweep, the one that reports it.
+
+    Raises:
+        ValueError: `predictions` below 1, or no feasible finished candidate.
+        FileNotFoundError: no fit in `directory`.
+    """
+    if not isinstance(predictions, int) or predictions < 1:
+        raise ValueError(f"predictions={predictions!r}: expected an integer >= 1 (how many of the best fits predict)")
+    directory = pathlib.Path(directory)
+    path = write_predictions_sweep(directory, predictions)
+    return "\n".join(
+        [
+            f"written: {path}; run it, then report it with:",
+            f"  khepera-emo sweep {path} --out {directory / PREDICTIONS_DIR} --workers 2",
+            f"  khepera-emo fit --out {directory} --report",
+        ]
+    )
