@@ -28,7 +28,6 @@ from khepera_emo.cli_options import (  # noqa: E402
 )
 from khepera_emo.compared_controllers import CONTROLLERS  # noqa: E402
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
-from khepera_emo.run_setup import Setup  # noqa: E402
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS  # noqa: E402
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__, rich_markup_mode=None)
@@ -507,6 +506,10 @@ def budget(
     typer.echo((directory / "budget.md").read_text())
 
 
+# What inspect's options set: an error about one names the option (`--epsilon=2`, `--set, --learner: …`).
+INSPECT_OPTIONS = ("robots", "steps", "seed", "controller", "epsilon", "set", "learner", "world")
+
+
 @app.command(short_help="What a robot learned: choices and values per situation.")
 def inspect(
     source: str = typer.Argument(..., help="a run directory, or a scripted coordinator: oracle | random | eps-oracle"),
@@ -534,53 +537,36 @@ def inspect(
     force: bool = typer.Option(False, help="replace an existing --out"),
 ) -> None:
     """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
-    import pathlib
     import shlex
     import sys
 
-    from khepera_emo.analysis import inspection
-    from khepera_emo.runs import overrides as overrides_lib
-    from khepera_emo.runs import results
-
-    if robots < 1 or steps < 1 or seed < 0:
-        fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
-    try:
-        scripted_source = inspection.check_sources_options(source, bool(set_), learner is not None, world is not None)
-    except ValueError as error:
-        names, _, rest = str(error).partition(": ")  # "set, learner: …" → "--set, --learner: …"
-        fail(", ".join(f"--{name}" for name in names.split(", ")) + ": " + rest)
-    world = check_world_option(world or DEFAULT_WORLD)
-    learner = check_learner_option(learner or DEFAULT_LEARNER)
-    # Never into the source (a committed run directory): runs/inspect-NAME unless told, and never over what is there.
-    name = source if scripted_source else pathlib.Path(source).resolve().name
-    directory = pathlib.Path(out) if out is not None else pathlib.Path("runs") / f"inspect-{name}"
-    if directory.exists():  # refused, or with --force cleared, before the robots run
-        try:
-            results.fresh_out(directory, force, resumable=False)
-        except FileExistsError as error:
-            fail(str(error))
     from tqdm import tqdm
 
+    from khepera_emo.analysis import inspection
+
     try:
-        overrides = tuple(overrides_lib.parse_override(t) for t in set_ or ())
-        setup = Setup.resolve(overrides, learner, world)
-        bar = tqdm(total=steps, unit="step", desc=f"inspect {name}", disable=None)
-        result = inspection.inspect_run(
-            source if scripted_source else pathlib.Path(source),
+        plan = inspection.prepare_inspection(
+            source,
+            out,
             robots=robots,
             steps=steps,
             seed=seed,
-            controller=controller,
-            epsilon=epsilon,
-            learn=not frozen,
-            setup=setup,
-            progress=bar.update,
+            overrides=set_,
+            learner=learner,
+            world=world,
+            force=force,
         )
-        bar.close()
-    except (FileNotFoundError, ValueError) as error:
-        fail(as_typed(error, ("robots", "steps", "seed", "controller", "epsilon")))
-    command = shlex.join(["khepera-emo", "inspect", *sys.argv[2:]])
-    directory = inspection.write_inspection(result, directory, command)
+        with tqdm(total=steps, unit="step", desc=f"inspect {plan.name}", disable=None) as bar:
+            directory = inspection.run_inspection(
+                plan,
+                controller=controller,
+                epsilon=epsilon,
+                learn=not frozen,
+                command=shlex.join(["khepera-emo", "inspect", *sys.argv[2:]]),
+                progress=bar.update,
+            )
+    except (FileExistsError, FileNotFoundError, ValueError) as error:
+        fail(as_typed(error, INSPECT_OPTIONS, listed=True))
     typer.echo((directory / "inspect.md").read_text())
     typer.echo(f"written: {directory}/inspect.md and the tables and figures beside it")
 

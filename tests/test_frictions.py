@@ -44,6 +44,25 @@ def test_each_error_names_the_option_as_the_user_typed_it(args, message, tmp_pat
     assert result.exit_code == 2 and message in result.output, result.output
 
 
+def test_a_library_error_names_its_fields_as_the_options_the_user_typed():
+    """`cli_errors.as_typed`: a leading `field=` among the command's fields is written `--field=`; with `listed`, so
+    is a leading list of fields (`set, learner: …`); any other message is left as it is."""
+    from khepera_emo.cli_errors import as_typed
+
+    assert (
+        as_typed(ValueError("max_batch=0: expected an integer >= 1"), ("max_batch",))
+        == "--max-batch=0: expected an integer >= 1"
+    )
+    assert as_typed(ValueError("seed=-1: bad"), ("steps",)) == "seed=-1: bad"
+    listed = ValueError("set, learner: a run directory's own configs are used")
+    assert as_typed(listed, ("set", "learner")) == str(listed)  # not without `listed`
+    assert (
+        as_typed(listed, ("set", "learner"), listed=True) == "--set, --learner: a run directory's own configs are used"
+    )
+    assert as_typed(listed, ("set",), listed=True) == str(listed)  # every name listed must be one of the fields
+    assert as_typed(ValueError("'runs/x': no fit there"), ("set",), listed=True) == "'runs/x': no fit there"
+
+
 @pytest.mark.parametrize(
     ("steps", "period"),
     [(1_000_000, 20_000), (300_000, 5_000), (3_000_000, 50_000), (150_000, 2_500), (200_000, 4_000), (1_000, 100)],

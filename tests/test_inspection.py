@@ -4,6 +4,7 @@ hand."""
 from __future__ import annotations
 
 import dataclasses
+import pathlib
 import subprocess
 import sys
 
@@ -207,3 +208,48 @@ def test_a_run_directorys_inspection_takes_no_scripted_coordinators_options(tmp_
         inspection.check_sources_options(tmp_path, overrides=True, learner=False, world=True)
     result = CliRunner().invoke(app, ["inspect", str(tmp_path), "--learner", "paper-literal"])
     assert result.exit_code == 2 and "--learner: a run directory's own configs" in result.output
+
+
+def test_an_inspection_is_prepared_before_any_robot_runs(tmp_path, monkeypatch):
+    """`prepare_inspection`'s rules: the counts, the learner and the world checked, the options a source takes, the
+    directory (runs/inspect-NAME unless told; refused when it holds something, cleared with force), and a scripted
+    coordinator's configs from its learner, world and overrides."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match=r"^--robots=0 --steps=1 --seed=0: expected robots and steps >= 1, a seed"):
+        inspection.prepare_inspection("oracle", robots=0, steps=1, seed=0)
+    with pytest.raises(ValueError, match=r"^--robots=1 --steps=1 --seed=-1: "):
+        inspection.prepare_inspection("oracle", robots=1, steps=1, seed=-1)
+    with pytest.raises(ValueError, match=r"^set, learner: a run directory's own configs"):
+        inspection.prepare_inspection(tmp_path, overrides=["world.c_idle=0.001"], learner="paper-literal")
+    with pytest.raises(ValueError, match=r"^world='nope': expected one of default"):
+        inspection.prepare_inspection("oracle", world="nope")
+    with pytest.raises(ValueError, match=r"^learner='nope': expected one of"):
+        inspection.prepare_inspection("oracle", learner="nope")
+    plan = inspection.prepare_inspection(
+        "random", robots=2, steps=300, seed=4, overrides=["world.c_idle=0.001"], learner="paper-literal"
+    )
+    assert (plan.source, plan.name, plan.out) == ("random", "random", pathlib.Path("runs/inspect-random"))
+    assert (plan.robots, plan.steps, plan.seed) == (2, 300, 4)
+    assert plan.setup.world.c_idle == 0.001
+    assert plan.setup.controller == Setup.resolve((), "paper-literal", "default").controller
+    run = tmp_path / "some-run"
+    run.mkdir()
+    plan = inspection.prepare_inspection(str(run))
+    assert plan.source == run and plan.name == "some-run" and plan.out == pathlib.Path("runs/inspect-some-run")
+    held = tmp_path / "held"
+    held.mkdir()
+    (held / "inspect.md").write_text("kept")
+    with pytest.raises(FileExistsError, match=r"held' exists: use --force to replace it"):
+        inspection.prepare_inspection("oracle", held)
+    assert (held / "inspect.md").read_text() == "kept"
+    assert inspection.prepare_inspection("oracle", held, force=True).out == held and not any(held.iterdir())
+
+
+def test_a_prepared_inspection_runs_and_writes_its_directory(tmp_path):
+    plan = inspection.prepare_inspection("oracle", tmp_path / "out", robots=1, steps=300, seed=2)
+    done: list[int] = []
+    written = inspection.run_inspection(plan, command="khepera-emo inspect oracle", progress=done.append)
+    assert written == tmp_path / "out" and sum(done) == 300
+    assert "khepera-emo inspect oracle" in (written / "inspect.md").read_text()
+    with pytest.raises(ValueError, match=r"^epsilon=2: expected a share in \[0, 1\]"):
+        inspection.run_inspection(plan, epsilon=2)

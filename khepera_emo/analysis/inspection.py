@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import pathlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -44,7 +44,15 @@ from khepera_emo.runs.overrides import recorded_setup
 from khepera_emo.runs.trial import control_step
 from khepera_emo.triggering import TriggerCause
 
-__all__ = ["Inspection", "inspect_run", "write_inspection", "COORDINATORS"]
+__all__ = [
+    "Inspection",
+    "InspectionPlan",
+    "inspect_run",
+    "prepare_inspection",
+    "run_inspection",
+    "write_inspection",
+    "COORDINATORS",
+]
 
 COORDINATORS = ("oracle", "random", "eps-oracle")  # scripted coordinators `inspect` runs instead of a run directory
 WINDOW_TRACE = 60  # steps traced after a window opens
@@ -208,6 +216,123 @@ def check_sources_options(source: str | pathlib.Path, overrides: bool, learner: 
             f"scripted coordinator ({' | '.join(COORDINATORS)})"
         )
     return scripted
+
+
+@dataclasses.dataclass(frozen=True)
+class InspectionPlan:
+    """An inspection's source, robots and configs, checked, and the directory it writes (`prepare_inspection`).
+
+    Attributes:
+        source: a scripted coordinator's name (one of COORDINATORS), or a run directory's path.
+        name: the coordinator's name, or the run directory's own (resolved): NAME of runs/inspect-NAME.
+        out: the directory to write; empty or absent (what was there is gone, with force).
+        robots: robots run side by side.
+        steps: control steps (of 50 ms) each.
+        seed: the seed of every robot's streams.
+        setup: a scripted coordinator's setup (`run_setup.Setup.resolve`); a run directory's own is always used
+            for it.
+    """
+
+    source: str | pathlib.Path
+    name: str
+    out: pathlib.Path
+    robots: int
+    steps: int
+    seed: int
+    setup: Setup
+
+
+def prepare_inspection(
+    source: str | pathlib.Path,
+    out: str | pathlib.Path | None = None,
+    *,
+    robots: int = 20,
+    steps: int = 30_000,
+    seed: int = 77,
+    overrides: Sequence[str] | None = None,
+    learner: str | None = None,
+    world: str | None = None,
+    force: bool = False,
+) -> InspectionPlan:
+    """The `inspect` command's checks and choices, before any robot runs: the counts, which options the source takes
+    (`check_sources_options`), the learner and world, the directory written (never the source: a run directory is
+    committed work) and a scripted coordinator's configs.
+
+    Args:
+        source: a run directory, or a scripted coordinator's name (COORDINATORS).
+        out: the directory to write (default: runs/inspect-NAME, NAME the coordinator's or the run directory's).
+        robots: robots run side by side (at least 1).
+        steps: control steps (of 50 ms) each (at least 1).
+        seed: the seed of every robot's streams (at least 0).
+        overrides: a scripted coordinator's "section.field=value" texts (`overrides.parse_override`).
+        learner: a scripted coordinator's learner (`config.LEARNERS`; default the default learner).
+        world: a scripted coordinator's named world (`worlds.WORLDS`; default the default world).
+        force: replace what `out` holds.
+
+    Returns:
+        The plan, for `run_inspection`.
+
+    Raises:
+        ValueError: a bad count (named as the command line's options), a run directory given overrides, a learner
+            or a world (`check_sources_options`: `set, learner: …`), an unknown learner or world, an override that
+            does not parse.
+        FileExistsError: `out` holds something and `force` is False.
+    """
+    from khepera_emo.config import DEFAULT_LEARNER, check_learner
+    from khepera_emo.runs.overrides import parse_override
+    from khepera_emo.worlds import DEFAULT_WORLD, check_world
+
+    if robots < 1 or steps < 1 or seed < 0:
+        raise ValueError(
+            f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0"
+        )
+    scripted_source = check_sources_options(source, bool(overrides), learner is not None, world is not None)
+    world = check_world(world or DEFAULT_WORLD)
+    learner = check_learner(learner or DEFAULT_LEARNER)
+    name = str(source) if scripted_source else pathlib.Path(source).resolve().name
+    directory = pathlib.Path(out) if out is not None else pathlib.Path("runs") / f"inspect-{name}"
+    if directory.exists():  # refused, or with force cleared, before the robots run
+        results.fresh_out(directory, force, resumable=False)
+    setup = Setup.resolve(tuple(parse_override(text) for text in overrides or ()), learner, world)
+    return InspectionPlan(
+        source if scripted_source else pathlib.Path(source), name, directory, robots, steps, seed, setup
+    )
+
+
+def run_inspection(
+    plan: InspectionPlan,
+    *,
+    controller: str = "emotional",
+    epsilon: float = 0.25,
+    learn: bool = True,
+    command: str = "",
+    progress: Callable[[int], None] | None = None,
+) -> pathlib.Path:
+    """Runs a prepared inspection (`inspect_run`) and writes it into its directory (`write_inspection`).
+
+    Args:
+        plan: `prepare_inspection`'s.
+        controller, epsilon, learn, progress: as `inspect_run`.
+        command: the command line, for inspect.md.
+
+    Returns:
+        The directory written.
+
+    Raises:
+        ValueError: as `inspect_run` (a bad epsilon, a run directory without that controller).
+    """
+    result = inspect_run(
+        plan.source,
+        robots=plan.robots,
+        steps=plan.steps,
+        seed=plan.seed,
+        controller=controller,
+        epsilon=epsilon,
+        learn=learn,
+        setup=plan.setup,
+        progress=progress,
+    )
+    return write_inspection(result, plan.out, command)
 
 
 def inspect_run(
