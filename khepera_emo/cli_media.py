@@ -6,19 +6,19 @@ value out of range) prints one line naming the problem and exits with code 2, as
 
 from __future__ import annotations
 
-import pathlib
 import signal
 import time
 import warnings
 
 import typer
 
-from khepera_emo.cli_errors import fail
-from khepera_emo.cli_options import check_learner_option, check_world_option
+from khepera_emo.cli_errors import as_typed, fail
 from khepera_emo.compared_controllers import CONTROLLERS
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS
-from khepera_emo.run_setup import Setup
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS
+
+# What record's options set: an error about one names the option (`--steps=250`, `--learner, --world: …`).
+RECORD_OPTIONS = ("steps", "seed", "trial", "out", "learner", "world")
 
 
 def record(
@@ -38,61 +38,21 @@ def record(
     ),
 ) -> None:
     """Runs one robot and writes every step to an MCAP log that Foxglove opens (pose, lamps, emotions, ...)."""
-    from khepera_emo.analysis.worlds_compared import run_world
-    from khepera_emo.media import recording
-    from khepera_emo.runs import overrides, results
-
-    if controller not in CONTROLLERS:
-        fail(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
-    if steps <= 0 or steps % 100:
-        fail(f"--steps={steps}: expected a positive multiple of 100")
-    if seed < 0:
-        fail(f"--seed={seed}: expected a non-negative integer")
-    if learner is not None:
-        check_learner_option(learner)
-    if world is not None:
-        check_world_option(world)
-    weights = None
-    if from_run is not None:
-        if learner is not None or world is not None:
-            fail("--learner, --world: with --from-run the run's own learner, world and configs are used")
-        try:
-            weights = results.trained_weights(from_run, controller, trial)
-            setup = overrides.directory_setup(from_run)
-            learner = setup.learner
-        except (OSError, ValueError) as error:
-            fail(str(error))
-        source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
-        source["world"] = run_world(pathlib.Path(from_run))
-        typer.echo(f"networks of {controller!r} trial {trial} from {from_run} (learner {learner}, the run's configs)")
-    elif trial != 0:
-        fail(f"--trial={trial} needs --from-run DIR (the run whose trial K to replay)")
-    else:
-        learner = learner or DEFAULT_LEARNER
-        setup = Setup.resolve((), learner, world or DEFAULT_WORLD)
-        source = {"networks": "fresh", "world": world or DEFAULT_WORLD}
     from tqdm import tqdm
 
+    from khepera_emo.media import recording
+
     try:
+        plan = recording.prepare_recording(
+            out, controller, steps, seed, from_run=from_run, trial=trial, learner=learner, world=world
+        )
+        if plan.note:
+            typer.echo(plan.note)
         with tqdm(total=steps, unit="step", desc=f"recording {controller}", disable=None) as bar:
-            periods = recording.record(
-                out,
-                controller,
-                steps,
-                seed,
-                initial_weights=weights,
-                source={**source, "learner": learner},
-                setup=setup,
-                progress=bar.update,
-            )
-    except OSError as error:
-        fail(f"--out={out!r} cannot be written: {error}")
-    size = pathlib.Path(out).stat().st_size
-    last = periods.iloc[-1]
-    typer.echo(
-        f"{steps} steps of {controller!r} (seed {seed}) written to {out} ({size / 1e6:.1f} MB); last period: "
-        f"energy {last['energy']:.3f}, collisions {last['collisions_pct']:.1f} %, events {last['events_pct']:.2f} %"
-    )
+            written = recording.run_recording(plan, progress=bar.update)
+    except (OSError, ValueError) as error:
+        fail(as_typed(error, RECORD_OPTIONS, listed=True))
+    typer.echo(written)  # after the bar is closed
 
 
 def replay(

@@ -17,6 +17,7 @@ from khepera_emo import behaviours, cli_media
 from khepera_emo import config as config_lib
 from khepera_emo.config import ControllerConfig, EmotionConfig, WorldConfig
 from khepera_emo.media import log_reader, log_schemas, recording
+from khepera_emo.run_setup import Setup
 from khepera_emo.runs import results
 
 DT_NS = 50_000_000
@@ -344,3 +345,54 @@ def test_weights_for_several_robots_are_refused_before_writing(trained_run, tmp_
     with pytest.raises(ValueError, match="one robot's networks"):
         recording.record(tmp_path / "two.mcap", steps=100, initial_weights=doubled)
     assert not (tmp_path / "two.mcap").exists()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"controller": "calm"}, r"^unknown controller 'calm': expected one of emotional"),
+        ({"steps": 250}, r"^steps=250: expected a positive multiple of 100"),
+        ({"seed": -1}, r"^seed=-1: expected a non-negative integer"),
+        ({"learner": "nope"}, r"^learner='nope': expected one of"),
+        ({"world": "nope"}, r"^world='nope': expected one of default"),
+        ({"trial": 3}, r"^trial=3 needs --from-run DIR"),
+        ({"from_run": "/run", "world": "default"}, r"^learner, world: with --from-run the run's own learner, world"),
+    ],
+)
+def test_a_recording_is_checked_before_it_runs(kwargs, message, tmp_path):
+    with pytest.raises(ValueError, match=message):
+        recording.prepare_recording(tmp_path / "x.mcap", **{"steps": 100, **kwargs})
+
+
+def test_a_recording_prepared_from_a_trained_run_takes_its_networks_and_configs(trained_run, tmp_path):
+    from khepera_emo.runs import overrides
+
+    plan = recording.prepare_recording(tmp_path / "x.mcap", steps=200, from_run=trained_run, trial=1)
+    assert plan.setup == overrides.directory_setup(trained_run) and plan.source["learner"] == "linear-replay"
+    assert plan.source == {
+        "from_run": str(trained_run.resolve()),
+        "controller": "emotional",
+        "trial": 1,
+        "world": "default",
+        "learner": "linear-replay",
+    }
+    expected = results.trained_weights(trained_run, "emotional", 1)
+    assert all(np.array_equal(plan.weights[key], expected[key]) for key in expected)
+    assert plan.note == f"networks of 'emotional' trial 1 from {trained_run} (learner linear-replay, the run's configs)"
+    fresh = recording.prepare_recording(tmp_path / "y.mcap", world="paper-fit", learner="paper-literal")
+    assert fresh.weights is None and fresh.note is None
+    assert fresh.source == {"networks": "fresh", "world": "paper-fit", "learner": "paper-literal"}
+    assert fresh.setup == Setup.resolve((), "paper-literal", "paper-fit")
+
+
+def test_a_prepared_recording_runs_and_says_what_it_wrote(tmp_path):
+    plan = recording.prepare_recording(tmp_path / "run.mcap", steps=200, seed=3)
+    done: list[int] = []
+    said = recording.run_recording(plan, progress=done.append)
+    assert sum(done) == 200 and said.startswith(f"200 steps of 'emotional' (seed 3) written to {tmp_path}/run.mcap (")
+    assert "last period: energy " in said and log_reader.read_recording(tmp_path / "run.mcap").metadata
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    blocked = recording.prepare_recording(blocker / "run.mcap", steps=100)
+    with pytest.raises(OSError, match=r"^out='.*file/run.mcap' cannot be written: "):
+        recording.run_recording(blocked)

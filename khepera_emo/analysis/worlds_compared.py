@@ -15,25 +15,16 @@ contrasts; their RMS says how far a run's differences between controllers lie fr
 
 from __future__ import annotations
 
-import json
 import math
-import pathlib
 from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
 
+from khepera_emo.runs.overrides import run_world  # noqa: F401 (the named world a run ran in; it lived here)
 from khepera_emo.runs.paper_table import PAPER_TABLE4, scales
 from khepera_emo.runs.periods import LABELS, STATISTICS
-from khepera_emo.worlds import DEFAULT_WORLD, FITTED_ROWS
-
-
-def run_world(run: pathlib.Path) -> str:
-    """The named world a run ran in (its manifest's: an experiment's config or a trial's settings; a run from before
-    worlds had names ran the default)."""
-    path = run / "manifest.json"
-    manifest = json.loads(path.read_text()) if path.exists() else {}
-    return str((manifest.get("config") or manifest.get("settings") or {}).get("world", DEFAULT_WORLD))
+from khepera_emo.worlds import FITTED_ROWS
 
 
 def compare(tables: Sequence[pd.DataFrame], labels: Sequence[str], fitted: Sequence[str] = ()) -> pd.DataFrame:

@@ -329,3 +329,130 @@ def record(
         finally:
             writer.finish()  # an interrupted run still leaves a valid file of the steps done
     return result.periods
+
+
+@dataclasses.dataclass(frozen=True)
+class RecordingPlan:
+    """A recording's robot, networks and configs, checked (`prepare_recording`), for `run_recording`.
+
+    Attributes:
+        out: the .mcap file to write.
+        controller: a name of `compared_controllers.CONTROLLERS`.
+        steps: control steps (of 50 ms; a multiple of 100).
+        seed: the seed of the robot's random streams.
+        weights: a trained trial's networks (one row), or None: fresh ones.
+        setup: the configs the robot runs with (a trained run's own, or the learner's in the world).
+        source: where the networks came from, with the learner and world, for the log's metadata.
+        note: a line saying whose networks and configs a trained run gives, or None for fresh networks.
+    """
+
+    out: str | os.PathLike
+    controller: str
+    steps: int
+    seed: int
+    weights: dict[str, np.ndarray] | None
+    setup: Setup
+    source: dict[str, Any]
+    note: str | None
+
+
+def prepare_recording(
+    out: str | os.PathLike,
+    controller: str = "emotional",
+    steps: int = 10_000,
+    seed: int = 1,
+    *,
+    from_run: str | os.PathLike | None = None,
+    trial: int = 0,
+    learner: str | None = None,
+    world: str | None = None,
+) -> RecordingPlan:
+    """The `record` command's checks and choices, before the robot runs: the controller, steps and seed; with
+    `from_run`, a trained trial's networks and the run's own configs, learner and world; else fresh networks in the
+    learner's and world's configs.
+
+    Args:
+        out: the .mcap file to write.
+        controller: a name of `compared_controllers.CONTROLLERS`.
+        steps: control steps (of 50 ms; a positive multiple of 100).
+        seed: the seed of the robot's random streams (at least 0).
+        from_run: a run directory whose trial `trial` of `controller` gives the networks.
+        trial: with `from_run`, the trial K whose networks to use (else 0).
+        learner: without `from_run`, a name of `config.LEARNERS` (default the default learner).
+        world: without `from_run`, a name of `worlds.WORLDS` (default the default world).
+
+    Returns:
+        The plan.
+
+    Raises:
+        ValueError: an unknown controller, learner or world, bad steps or seed (named as their fields), a learner
+            or world given with `from_run` (`learner, world: …`), a trial other than 0 without it, a trial the
+            run does not hold.
+        OSError: `from_run` cannot be read.
+    """
+    from khepera_emo.compared_controllers import CONTROLLERS
+    from khepera_emo.config import DEFAULT_LEARNER, check_learner
+    from khepera_emo.runs import overrides
+    from khepera_emo.worlds import DEFAULT_WORLD, check_world
+
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
+    recording_period(steps)  # steps=…: expected a positive multiple of 100
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r}: expected a non-negative integer")
+    if learner is not None:
+        check_learner(learner)
+    if world is not None:
+        check_world(world)
+    weights, note = None, None
+    if from_run is not None:
+        if learner is not None or world is not None:
+            raise ValueError("learner, world: with --from-run the run's own learner, world and configs are used")
+        weights = results.trained_weights(from_run, controller, trial)
+        setup = overrides.directory_setup(from_run)
+        learner = setup.learner
+        source = {"from_run": str(pathlib.Path(from_run).resolve()), "controller": controller, "trial": trial}
+        source["world"] = overrides.run_world(from_run)
+        note = f"networks of {controller!r} trial {trial} from {from_run} (learner {learner}, the run's configs)"
+    elif trial != 0:
+        raise ValueError(f"trial={trial} needs --from-run DIR (the run whose trial K to replay)")
+    else:
+        learner = learner or DEFAULT_LEARNER
+        setup = Setup.resolve((), learner, world or DEFAULT_WORLD)
+        source = {"networks": "fresh", "world": world or DEFAULT_WORLD}
+    return RecordingPlan(out, controller, steps, seed, weights, setup, {**source, "learner": learner}, note)
+
+
+def run_recording(plan: RecordingPlan, progress: Callable[[int], None] | None = None) -> str:
+    """Runs a prepared recording (`record`) and says what it wrote.
+
+    Args:
+        plan: `prepare_recording`'s.
+        progress: as `record`.
+
+    Returns:
+        A line to print: the steps, the file and its size (MB), the last period's energy, collisions and events.
+
+    Raises:
+        OSError: the file cannot be written (`out='…' cannot be written: …`).
+    """
+    try:
+        periods = record(
+            plan.out,
+            plan.controller,
+            plan.steps,
+            plan.seed,
+            initial_weights=plan.weights,
+            source=plan.source,
+            setup=plan.setup,
+            progress=progress,
+        )
+    except OSError as error:
+        raise OSError(f"out={str(plan.out)!r} cannot be written: {error}") from error
+    size = pathlib.Path(plan.out).stat().st_size
+    last = periods.iloc[-1]
+    return (
+        f"{plan.steps} steps of {plan.controller!r} (seed {plan.seed}) written to {plan.out} ({size / 1e6:.1f} MB); "
+        f"last period: energy {last['energy']:.3f}, collisions {last['collisions_pct']:.1f} %, events "
+        f"{last['events_pct']:.2f} %"
+    )

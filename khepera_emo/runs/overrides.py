@@ -152,3 +152,11 @@ def directory_setup(directory: str | os.PathLike) -> Setup:
         return recorded_setup(manifest)
     settings = manifest.get("settings", {})
     return Setup.resolve((), settings.get("learner", LITERAL_LEARNER), settings.get("world", DEFAULT_WORLD))
+
+
+def run_world(run: str | os.PathLike) -> str:
+    """The named world a run ran in (its manifest's: an experiment's config or a trial's settings; a run from before
+    worlds had names ran the default)."""
+    path = pathlib.Path(run) / "manifest.json"
+    manifest = json.loads(path.read_text()) if path.exists() else {}
+    return str((manifest.get("config") or manifest.get("settings") or {}).get("world", DEFAULT_WORLD))
