@@ -14,6 +14,10 @@ The layers, from the ground up (a module may import its own layer and the ones l
 
 Imports inside functions count: a lazy import is an arrow too. Imports are read with `ast`, so the rules judge the
 source, not what happens to be imported when the test runs.
+
+The command line is declarations that call the library: every command of every cli*.py (a function decorated
+`@app.command(...)`, or registered with `app.command(...)(function)` as cli_media's are) is at most
+`COMMAND_LINES` lines long, from its first decorator to its last line; its rules live in the library's modules.
 """
 
 from __future__ import annotations
@@ -144,6 +148,38 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
+COMMAND_LINES = 60  # the most lines a command may take, from its first decorator to its last line
+
+
+def _is_command(node: ast.expr) -> bool:
+    """Whether an expression is `<app>.command` or `<app>.command(...)`."""
+    if isinstance(node, ast.Call):
+        node = node.func
+    return isinstance(node, ast.Attribute) and node.attr == "command"
+
+
+def command_lines(source: str) -> dict[str, int]:
+    """The commands a cli module's source declares, each with its length in lines (from its first decorator to its
+    last line): the functions decorated `@<app>.command(...)` (or `@<app>.command`) and those registered with
+    `<app>.command(...)(function)`."""
+    tree = ast.parse(source)
+    registered = {
+        argument.id
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Call) and _is_command(node.func)
+        for argument in node.args
+        if isinstance(argument, ast.Name)
+    }
+    found = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and (
+            node.name in registered or any(_is_command(d) for d in node.decorator_list)
+        ):
+            first = min([d.lineno for d in node.decorator_list] + [node.lineno])
+            found[node.name] = node.end_lineno - first + 1
+    return found
+
+
 # --- the rule checker can fail ------------------------------------------------------------------------------------
 
 
@@ -169,6 +205,17 @@ def test_the_checker_flags_a_bad_import_and_a_circle():
     assert violations("runs.trial", imports("from khepera_emo.arena.world import BatchedWorld\n", MODULES)) == []
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"d"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b", "a"}, "b": set()}) is None
+
+
+def test_the_command_counter_finds_every_way_of_declaring_a_command():
+    """Decorated with or without a call, or registered by a call: each is found, and counted from its first
+    decorator; a function that is neither is not a command."""
+    source = (
+        "@app.command(short_help='a')\n@other\ndef a(\n    n: int = 1,\n) -> None:\n    pass\n\n\n"
+        "@app.command\ndef b():\n    pass\n\n\ndef c():\n    pass\n\n\ndef helper():\n    pass\n\n\n"
+        "app.command(short_help='c')(c)\n"
+    )
+    assert command_lines(source) == {"a": 6, "b": 3, "c": 2}
 
 
 # --- the rules ----------------------------------------------------------------------------------------------------
@@ -289,3 +336,18 @@ def test_the_four_configs_travel_as_one_setup():
             if isinstance(node, ast.Call) and len({k.arg for k in node.keywords} & keywords) >= 2:
                 offenders.append(f"{module}:{node.lineno}")
     assert not offenders, f"configs passed as keywords: {offenders}"
+
+
+def test_every_command_is_declarations_that_call_the_library():
+    """No command of the command line is over COMMAND_LINES lines: what is longer holds rules that belong in the
+    library. The count covers every command the app registers (cli_media's too), so none escapes it."""
+    lengths = {
+        f"{path.name}: {name}": count
+        for path in sorted(PACKAGE.glob("cli*.py"))
+        for name, count in command_lines(path.read_text()).items()
+    }
+    from khepera_emo.cli import app
+
+    assert {key.split(": ")[1] for key in lengths} == {info.callback.__name__ for info in app.registered_commands}
+    over = {key: count for key, count in lengths.items() if count > COMMAND_LINES}
+    assert not over, f"over {COMMAND_LINES} lines: " + ", ".join(f"{key} ({count})" for key, count in over.items())
