@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "disable")  # headless by default: no GLFW warning at import
@@ -27,7 +28,6 @@ from khepera_emo.cli_options import (  # noqa: E402
 )
 from khepera_emo.compared_controllers import CONTROLLERS  # noqa: E402
 from khepera_emo.config import DEFAULT_LEARNER, LEARNERS  # noqa: E402
-from khepera_emo.run_setup import Setup  # noqa: E402
 from khepera_emo.worlds import DEFAULT_WORLD, WORLDS  # noqa: E402
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__, rich_markup_mode=None)
@@ -51,6 +51,16 @@ LEARNER_HELP = (
 
 # What the library raises for bad input or a run that cannot go on: each becomes one named line and exit code 2.
 _RUN_ERRORS = (FileExistsError, FileNotFoundError, OSError, RuntimeError, ValueError)
+
+
+@contextlib.contextmanager
+def _needs_extra(command: str, extra: str) -> Iterator[None]:
+    """Around the imports of a command that needs an optional extra: without it, one line naming the extra to install
+    (`cli_errors.fail`, exit 2)."""
+    try:
+        yield
+    except ImportError:
+        fail(f'khepera-emo {command} needs the optional extra "{extra}": pip install "khepera-emo[{extra}]"')
 
 
 def _run_then_point_to_report(start: Callable[[], Any], written: str = "", beside: str = "") -> None:
@@ -129,27 +139,26 @@ def trial(
     typer.echo(f"written to {out}/")
 
 
-def _presets_have(field: str) -> str:
-    """Each preset's value of an ExperimentConfig field, for a help: "paper 30, quick 6, smoke 2, tiny 1", or the one
-    value they share."""
-    from khepera_emo.compared_controllers import PAPER_CONTROLLERS
-    from khepera_emo.runs.experiment_config import PRESETS, WITH_RANDOMS
+def _experiment_help() -> dict[str, str]:
+    """The helps of experiment's long options, each on one line of its declaration: those that name each preset's
+    value (`experiment_config.presets_have`), and --set's."""
+    from khepera_emo.runs.experiment_config import presets_have
 
-    def shown(value: Any) -> str:
-        if isinstance(value, int):
-            return f"{value:,}"
-        named = {PAPER_CONTROLLERS: "Table 3's five", WITH_RANDOMS: "Table 3's five and both randoms"}
-        return named.get(tuple(value), ", ".join(value))
+    return {
+        "controllers": f"controllers to compare, repeat for several: {CONTROLLER_NAMES} (default: the preset's: "
+        f"{presets_have('controllers')})",
+        "trials": f"trials per controller (default: the preset's: {presets_have('trials')})",
+        "steps": f"control steps per trial, a multiple of 100 (default: the preset's: {presets_have('steps')})",
+        "period": f"steps per statistics period, a multiple of 100 dividing the steps (default: the preset's: "
+        f"{presets_have('period')}; with --steps, the one closest to steps / 60: 20,000 for 1,000,000)",
+        "seed": f"the seed every robot's streams are spawned from (default: {presets_have('seed')})",
+        "max_batch": f"the most robots stepped together in one batch (default: {presets_have('max_batch')})",
+        "set": "override a config field: section.field=value, the value JSON (a field name unique among the sections "
+        "may stand alone: c_idle=2e-4); repeat for several",
+    }
 
-    values = {name: shown(getattr(config, field)) for name, config in PRESETS.items()}
-    if len(set(values.values())) == 1:
-        return next(iter(values.values()))
-    return "; ".join(f"{name} {value}" for name, value in values.items())
 
-
-PRESETS_HAVE = {
-    field: _presets_have(field) for field in ("controllers", "trials", "steps", "period", "seed", "max_batch")
-}
+EXPERIMENT_HELP = _experiment_help()
 # The fields of ExperimentConfig that experiment's options set: an error about one names the option (`--steps=-5`).
 EXPERIMENT_OPTIONS = ("controllers", "trials", "steps", "period", "seed", "workers", "max_batch", "learner", "world")
 
@@ -157,75 +166,42 @@ EXPERIMENT_OPTIONS = ("controllers", "trials", "steps", "period", "seed", "worke
 @app.command(short_help="The paper's experiment, or a preset of it; resumable.")
 def experiment(
     preset: str = typer.Option("quick", help="paper | quick | quick-all | claims | smoke | tiny"),
-    controllers: list[str] = typer.Option(  # noqa: B008
-        None,
-        "--controllers",
-        help=f"controllers to compare, repeat for several: {CONTROLLER_NAMES} (default: the preset's: "
-        f"{PRESETS_HAVE['controllers']})",
-    ),
-    trials: int = typer.Option(None, help=f"trials per controller (default: the preset's: {PRESETS_HAVE['trials']})"),
-    steps: int = typer.Option(
-        None, help=f"control steps per trial, a multiple of 100 (default: the preset's: {PRESETS_HAVE['steps']})"
-    ),
-    period: int = typer.Option(
-        None,
-        help=f"steps per statistics period, a multiple of 100 dividing the steps (default: the preset's: "
-        f"{PRESETS_HAVE['period']}; with --steps, the one closest to steps / 60: 20,000 for 1,000,000)",
-    ),
-    seed: int = typer.Option(
-        None, help=f"the seed every robot's streams are spawned from (default: {PRESETS_HAVE['seed']})"
-    ),
+    controllers: list[str] = typer.Option(None, "--controllers", help=EXPERIMENT_HELP["controllers"]),  # noqa: B008
+    trials: int = typer.Option(None, help=EXPERIMENT_HELP["trials"]),
+    steps: int = typer.Option(None, help=EXPERIMENT_HELP["steps"]),
+    period: int = typer.Option(None, help=EXPERIMENT_HELP["period"]),
+    seed: int = typer.Option(None, help=EXPERIMENT_HELP["seed"]),
     out: str = typer.Option(None, help="run directory (default: runs/<preset>)"),
     backend: Backend = "local",
     address: Address = None,
     workers: ExperimentWorkers = None,
-    max_batch: int = typer.Option(
-        None, help=f"the most robots stepped together in one batch (default: {PRESETS_HAVE['max_batch']})"
-    ),
+    max_batch: int = typer.Option(None, help=EXPERIMENT_HELP["max_batch"]),
     learner: str = typer.Option(None, help=LEARNER_HELP + f" (default: {DEFAULT_LEARNER})"),
     world: str = typer.Option(None, help=WORLD_HELP + f" (default: {DEFAULT_WORLD})"),
-    set_: list[str] = typer.Option(  # noqa: B008
-        None,
-        "--set",
-        help="override a config field: section.field=value, the value JSON (a field name unique among the sections "
-        "may stand alone: c_idle=2e-4); repeat for several",
-    ),
+    set_: list[str] = typer.Option(None, "--set", help=EXPERIMENT_HELP["set"]),  # noqa: B008
     resume: Resume = None,
     force: Force = False,
     allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Runs the paper's experiment (or a preset of it): every controller × trial, checkpointed, resumable."""
-    import dataclasses
-
     from khepera_emo.runs import experiment as experiment_lib
-    from khepera_emo.runs import experiment_config as experiment_config_lib
-    from khepera_emo.runs import overrides as overrides_lib
-    from khepera_emo.runs.periods import default_period
+    from khepera_emo.runs.experiment_config import preset_config
 
     check_backend_option(backend)
-    if preset not in experiment_config_lib.PRESETS:
-        fail(f"unknown preset {preset!r}: expected one of {', '.join(experiment_config_lib.PRESETS)}")
     try:
-        config = experiment_config_lib.PRESETS[preset]
-        changes = {
-            key: value
-            for key, value in {
-                "trials": trials,
-                "steps": steps,
-                "period": period,
-                "seed": seed,
-                "workers": workers,
-                "max_batch": max_batch,
-                "controllers": tuple(controllers) if controllers else None,
-                "learner": check_learner_option(learner) if learner is not None else None,
-                "world": check_world_option(world) if world is not None else None,
-                "overrides": tuple(overrides_lib.parse_override(text) for text in set_) if set_ else None,
-            }.items()
-            if value is not None
-        }
-        if "steps" in changes and "period" not in changes:
-            changes["period"] = default_period(changes["steps"])
-        config = dataclasses.replace(config, **changes)
+        config = preset_config(
+            preset,
+            controllers=controllers,
+            trials=trials,
+            steps=steps,
+            period=period,
+            seed=seed,
+            workers=workers,
+            max_batch=max_batch,
+            learner=learner,
+            world=world,
+            overrides=set_,
+        )
     except ValueError as error:
         fail(as_typed(error, EXPERIMENT_OPTIONS))
     directory = resume or out or f"runs/{preset}"
@@ -269,12 +245,10 @@ def baseline(
     allow_code_change: AllowCodeChange = False,
 ) -> None:
     """Trains a Stable-Baselines3 agent on Coordinate-v0 (the paper's decision problem), per-period statistics."""
-    try:  # the baseline is a door of gym/, which needs the extra (gymnasium, shimmy, stable-baselines3)
+    with _needs_extra("baseline", "gym"):  # the baseline is a door of gym/: gymnasium, shimmy, stable-baselines3
         import stable_baselines3  # noqa: F401
 
         from khepera_emo.gym import baseline as baseline_lib
-    except ImportError:
-        fail('khepera-emo baseline needs the optional extra "gym": pip install "khepera-emo[gym]"')
     if algo not in baseline_lib.ALGORITHMS:
         fail(f"--algo={algo!r}: expected one of {', '.join(baseline_lib.ALGORITHMS)}")
     check_workers_option(workers)
@@ -393,11 +367,9 @@ def screen(
     22): a Morris sample run as a sweep (resume: `khepera-emo sweep --resume OUT/sweep`), then SALib's indices."""
     import pathlib
 
-    try:
+    with _needs_extra("screen", "fit"):
         from khepera_emo.runs import screening
         from khepera_emo.runs import sweep as sweep_lib
-    except ImportError:
-        fail('khepera-emo screen needs the optional extra "fit": pip install "khepera-emo[fit]"')
     check_workers_option(workers)
     study = pathlib.Path(out)
     if not report_only:
@@ -416,6 +388,10 @@ def screen(
     except (FileNotFoundError, ValueError) as error:
         fail(str(error))
     typer.echo(f"written: {study}/screening.md, screening.csv, points.csv")
+
+
+# The fields of a fit's settings and steps that fit's options set: an error about one names the option.
+FIT_OPTIONS = ("constants", "trials", "steps", "prune_at", "seed", "workers", "starts", "predictions")
 
 
 @app.command(short_help="The fit of the free constants to the paper's emotional row.")
@@ -452,63 +428,32 @@ def fit(
 ) -> None:
     """Fits the free constants (docs/departures.md, item 22) to the paper's emotional row of Table 4 with Optuna;
     resumable: the study is kept in OUT/study.db, and a rerun goes on to --candidates."""
-    import pathlib
-
-    try:
+    with _needs_extra("fit", "fit"):
+        from khepera_emo.analysis import fit_report
         from khepera_emo.runs import fit as fit_lib
-    except ImportError:
-        fail('khepera-emo fit needs the optional extra "fit": pip install "khepera-emo[fit]"')
     check_backend_option(backend)
-    directory = pathlib.Path(out)
-    fresh = not (directory / fit_lib.SETTINGS_FILE).exists()
-    if predictions is not None:
-        if predictions < 1:
-            fail(f"--predictions={predictions!r}: expected an integer >= 1 (how many of the best fits predict)")
-        try:
-            path = fit_lib.write_predictions_sweep(directory, predictions)
-        except (FileNotFoundError, ValueError) as error:
-            fail(str(error))
-        typer.echo(f"written: {path}; run it, then report it with:")
-        typer.echo(f"  khepera-emo sweep {path} --out {directory / fit_lib.PREDICTIONS_DIR} --workers 2")
-        typer.echo(f"  khepera-emo fit --out {directory} --report")
-        return
     try:
-        settings = None
-        if fresh and not report_only:
-            if not constants:
-                fail("--constants: a new fit needs the constants it fits (repeat the option)")
-            settings = fit_lib.FitSettings(tuple(constants), trials, steps, prune_at, seed)
-        first = []
-        if start_from is not None and fresh and not report_only:
-            if starts < 1:
-                fail(f"--starts={starts!r}: expected an integer >= 1")
-            first = fit_lib.screening_starts(start_from, settings.constants, starts)
+        if predictions is not None:
+            return typer.echo(fit_lib.prepare_predictions(out, predictions))
         if not report_only:
-            fit_lib.run_fit(
-                directory,
+            fit_lib.fit_from_options(
+                out,
                 candidates,
-                settings,
+                constants=constants,
+                trials=trials,
+                steps=steps,
+                prune_at=prune_at,
+                seed=seed,
                 workers=workers,
                 backend=backend,
                 address=address,
-                starts=first,
+                start_from=start_from,
+                starts=starts,
                 storage=storage,
             )
-        from khepera_emo.analysis.fit_report import write_fit_report
-
-        text = write_fit_report(directory)
+        fit_report.report_fit(out, say=typer.echo)
     except (FileNotFoundError, ValueError) as error:
-        fail(as_typed(error, ("constants", "trials", "steps", "prune_at", "seed", "workers")))
-    typer.echo(text)
-    typer.echo(f"written: {directory}/fit.md, fit.csv")
-    if (directory / fit_lib.PREDICTIONS_DIR / "sweep.json").is_file():
-        from khepera_emo.analysis.predictions import write_predictions
-
-        try:
-            typer.echo("\n" + write_predictions(directory))
-        except ValueError as error:
-            fail(str(error))
-        typer.echo(f"written: {directory}/predictions.md, predictions.csv")
+        fail(as_typed(error, FIT_OPTIONS))
 
 
 @app.command(short_help="The food budget: the oracle and random at the triggers.")
@@ -561,6 +506,10 @@ def budget(
     typer.echo((directory / "budget.md").read_text())
 
 
+# What inspect's options set: an error about one names the option (`--epsilon=2`, `--set, --learner: …`).
+INSPECT_OPTIONS = ("robots", "steps", "seed", "controller", "epsilon", "set", "learner", "world")
+
+
 @app.command(short_help="What a robot learned: choices and values per situation.")
 def inspect(
     source: str = typer.Argument(..., help="a run directory, or a scripted coordinator: oracle | random | eps-oracle"),
@@ -588,53 +537,36 @@ def inspect(
     force: bool = typer.Option(False, help="replace an existing --out"),
 ) -> None:
     """What the robot learned and why: per situation its choices, Q-values, triggers and returns (inspect.md)."""
-    import pathlib
     import shlex
     import sys
 
-    from khepera_emo.analysis import inspection
-    from khepera_emo.runs import overrides as overrides_lib
-    from khepera_emo.runs import results
-
-    if robots < 1 or steps < 1 or seed < 0:
-        fail(f"--robots={robots} --steps={steps} --seed={seed}: expected robots and steps >= 1, a seed >= 0")
-    try:
-        scripted_source = inspection.check_sources_options(source, bool(set_), learner is not None, world is not None)
-    except ValueError as error:
-        names, _, rest = str(error).partition(": ")  # "set, learner: …" → "--set, --learner: …"
-        fail(", ".join(f"--{name}" for name in names.split(", ")) + ": " + rest)
-    world = check_world_option(world or DEFAULT_WORLD)
-    learner = check_learner_option(learner or DEFAULT_LEARNER)
-    # Never into the source (a committed run directory): runs/inspect-NAME unless told, and never over what is there.
-    name = source if scripted_source else pathlib.Path(source).resolve().name
-    directory = pathlib.Path(out) if out is not None else pathlib.Path("runs") / f"inspect-{name}"
-    if directory.exists():  # refused, or with --force cleared, before the robots run
-        try:
-            results.fresh_out(directory, force, resumable=False)
-        except FileExistsError as error:
-            fail(str(error))
     from tqdm import tqdm
 
+    from khepera_emo.analysis import inspection
+
     try:
-        overrides = tuple(overrides_lib.parse_override(t) for t in set_ or ())
-        setup = Setup.resolve(overrides, learner, world)
-        bar = tqdm(total=steps, unit="step", desc=f"inspect {name}", disable=None)
-        result = inspection.inspect_run(
-            source if scripted_source else pathlib.Path(source),
+        plan = inspection.prepare_inspection(
+            source,
+            out,
             robots=robots,
             steps=steps,
             seed=seed,
-            controller=controller,
-            epsilon=epsilon,
-            learn=not frozen,
-            setup=setup,
-            progress=bar.update,
+            overrides=set_,
+            learner=learner,
+            world=world,
+            force=force,
         )
-        bar.close()
-    except (FileNotFoundError, ValueError) as error:
-        fail(as_typed(error, ("robots", "steps", "seed", "controller", "epsilon")))
-    command = shlex.join(["khepera-emo", "inspect", *sys.argv[2:]])
-    directory = inspection.write_inspection(result, directory, command)
+        with tqdm(total=steps, unit="step", desc=f"inspect {plan.name}", disable=None) as bar:
+            directory = inspection.run_inspection(
+                plan,
+                controller=controller,
+                epsilon=epsilon,
+                learn=not frozen,
+                command=shlex.join(["khepera-emo", "inspect", *sys.argv[2:]]),
+                progress=bar.update,
+            )
+    except (FileExistsError, FileNotFoundError, ValueError) as error:
+        fail(as_typed(error, INSPECT_OPTIONS, listed=True))
     typer.echo((directory / "inspect.md").read_text())
     typer.echo(f"written: {directory}/inspect.md and the tables and figures beside it")
 
