@@ -293,7 +293,7 @@ def test_the_results_pages_ledger_says_what_the_runs_claims_say():
 
 
 def test_the_results_pages_table_three_ways_says_what_the_fitted_worlds_run_measured():
-    # The README's table before issue 51, now in docs/results.md's findings in detail.
+    # The README's table before issue 51, now in docs/results.md's paper-fit section (the Table 4 question).
     import pandas as pd
 
     from khepera_emo.runs.periods import STATISTICS
