@@ -35,3 +35,10 @@ def test_drift_compared_rewrites_both_of_the_drift_studys_files(tmp_path):
 def test_table4_gap_summary_rewrites_the_sweeps_summary_md(tmp_path):
     table4_gap_summary.main(["results/table4-gap", "--out", str(tmp_path / "summary.md")])
     assert (tmp_path / "summary.md").read_bytes() == (ROOT / "results/table4-gap/summary.md").read_bytes()
+
+
+def test_learner_gap_rewrites_the_studys_table_of_arms(tmp_path):
+    from khepera_emo.analysis import learner_gap
+
+    learner_gap.main(["results/learner-gap", "--out", str(tmp_path / "table.md")])
+    assert (tmp_path / "table.md").read_bytes() == (ROOT / "results/learner-gap/table.md").read_bytes()

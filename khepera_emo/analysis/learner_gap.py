@@ -25,6 +25,7 @@ from khepera_emo.analysis.report import confidence_interval
 from khepera_emo.runs.experiment import load_periods
 from khepera_emo.runs.periods import last_half
 
+COMMAND = "python -m khepera_emo.analysis.learner_gap results/learner-gap --out results/learner-gap/table.md"
 BASELINE = "today"  # the arm with no switch, against which each arm's share of the gap is measured
 LEARNER, RANDOM = "emotional", "random"
 COLUMNS = ("energy", "deaths_per_100k", "emotion", "collisions_pct")
@@ -71,7 +72,8 @@ def _share(value: float, today: float, bound: float) -> float:
 def gap_table(world_dir: pathlib.Path) -> pd.DataFrame:
     """One row per finished arm of a world (and per controller: the learner and random), with the statistics, their
     CIs, the arm's own pacing oracle, and the learner's share of today's gap in energy and in deaths."""
-    arms = sorted((p for p in world_dir.iterdir() if (p / "periods.csv").is_file()), key=lambda p: p.name != BASELINE)
+    finished = (p for p in world_dir.iterdir() if (p / "periods.csv").is_file())
+    arms = sorted(finished, key=lambda p: (p.name != BASELINE, p.name))  # today first, then by name
     today_oracle = oracle_statistics(world_dir / f"oracle-{BASELINE}")
     stats = {arm.name: arm_statistics(arm) for arm in arms}
     today = stats.get(BASELINE, {}).get(LEARNER)
@@ -124,19 +126,34 @@ def gap_markdown(table: pd.DataFrame, world: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def study_markdown(root: pathlib.Path) -> str:
+    """Every world's table under the study's directory, each under a heading naming its world."""
+    parts = ["# learner-gap: the table of arms", "", f"Written by `{COMMAND}`.", ""]
+    for world_dir in sorted(p for p in root.iterdir() if p.is_dir()):
+        table = gap_table(world_dir)
+        if len(table):
+            parts += [f"## {world_dir.name}", "", gap_markdown(table, world_dir.name)]
+    return "\n".join(parts)
+
+
 def main(argv: list[str]) -> None:
-    """Prints the table of every world under the study's directory (default results/learner-gap)."""
+    """Prints every world's table under the study's directory (default results/learner-gap), or writes it (--out)."""
     import argparse
 
     parser = argparse.ArgumentParser(prog="python -m khepera_emo.analysis.learner_gap", description=main.__doc__)
     parser.add_argument("root", nargs="?", default="results/learner-gap", help="the study's directory")
-    root = pathlib.Path(parser.parse_args(argv).root)
+    parser.add_argument("--out", help="the Markdown file to write (e.g. results/learner-gap/table.md)")
+    arguments = parser.parse_args(argv)
+    root = pathlib.Path(arguments.root)
     if not root.is_dir():
         parser.error(f"root={str(root)!r}: expected the study's directory (one folder per world, its arms inside)")
-    for world_dir in sorted(p for p in root.iterdir() if p.is_dir()):
-        table = gap_table(world_dir)
-        if len(table):
-            print(gap_markdown(table, world_dir.name))
+    text = study_markdown(root)
+    if arguments.out is None:
+        print(text)
+    else:
+        from khepera_emo.runs.results import write_atomic
+
+        write_atomic(pathlib.Path(arguments.out), text.encode())
 
 
 if __name__ == "__main__":
