@@ -192,6 +192,26 @@ def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(
     assert len(periods) == 2 and periods == _candidate_periods(whole)
 
 
+def test_the_workers_of_a_fit_take_a_waiting_candidate_one_at_a_time(tmp_path):
+    """A worker takes a waiting candidate (an enqueued start, or a retry) only while it holds the fit's lock, so two
+    workers never both take it (on SQLite they could: optuna/optuna#4621). While another holder keeps the lock, a
+    worker's take (what `Study.ask` calls first) waits; once it is released, the worker takes the candidate."""
+    import fcntl
+    import threading
+
+    _started_fit(tmp_path)
+    study, _ = fit.open_study(tmp_path, worker=0)
+    taken = []
+    with open(tmp_path / fit.POP_LOCK, "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)  # another worker, taking a candidate
+        asking = threading.Thread(target=lambda: taken.append(study._pop_waiting_trial_id()))
+        asking.start()
+        asking.join(timeout=1.0)
+        assert asking.is_alive() and not taken, "the worker took a candidate while another held the lock"
+    asking.join(timeout=30)
+    assert len(taken) == 1 and study._storage.get_trial(taken[0]).system_attrs["fixed_params"] == STARTS[0]
+
+
 def test_a_candidate_whose_process_exited_but_is_not_reaped_yet_is_reclaimed(tmp_path):
     """A killed fit's spawned worker is a zombie until init reaps it, which some inits (a container's) do late or
     never: its candidate is dead all the same, and a resume must reclaim it, not leave it to the heartbeat."""

@@ -58,6 +58,7 @@ PREDICTIONS_DIR = "predictions"  # where that sweep runs, beside the study
 PREDICTED_CONTROLLERS = (*PAPER_TABLE4, *dict.fromkeys(random_baseline(name) for name in PAPER_TABLE4))
 STUDY_TRIALS, STUDY_STEPS = 6, 1_000_000  # issue 36's least scale of a candidate (a smaller fit is a trial one)
 WITHIN_CIS = 2.0  # the issue's test of the fit: each statistic within twice the paper's 95 % CI (or floor)
+POP_LOCK = "study.lock"  # the file the workers of one host lock to take a waiting candidate (`_pop_one_at_a_time`)
 HEARTBEAT_S = 60  # a candidate's heartbeat; one silent for 4 of them was cut off, and runs again
 # A fit stops at this many candidates the food budget rejected per candidate wanted: a sampler that keeps proposing
 # worlds SPEC §2 rejects (its feasible region too small to find) would otherwise never end.
@@ -287,7 +288,29 @@ def open_study(
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             seed = sampler_seed_of(settings, worker, len(study.trials))
             study.sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True)
+        _pop_one_at_a_time(study, directory / POP_LOCK)
     return study, settings
+
+
+def _pop_one_at_a_time(study: Any, lock: pathlib.Path) -> None:
+    """Makes the study's workers on this host take a waiting candidate (an enqueued start, or the retry of one cut
+    off) one at a time, under an exclusive lock on `lock`.
+
+    Optuna takes one by reading it WAITING and setting it RUNNING; on SQLite, whose transactions take no row lock
+    (`SELECT ... FOR UPDATE` does nothing there), two workers can both read it WAITING and both run it, and the
+    second to finish fails with "Cannot tell a COMPLETE trial" (optuna/optuna#4621). A fit killed mid-candidate and
+    resumed with two workers met it: both took the one retry.
+    """
+    import fcntl
+
+    take = study._pop_waiting_trial_id  # what Study.ask calls first (Optuna 5.1)
+
+    def take_locked() -> int | None:
+        with open(lock, "a") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)  # released when the file closes
+            return take()
+
+    study._pop_waiting_trial_id = take_locked
 
 
 def sampler_seed_of(settings: FitSettings, worker: int, held: int) -> int:
