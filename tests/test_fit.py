@@ -60,6 +60,8 @@ def test_bad_settings_are_named():
         fit.FitSettings(constants=("world.c_motor",), steps=1_000, prune_at=1_000)
     with pytest.raises(ValueError, match="constants=()"):
         fit.FitSettings(constants=())
+    with pytest.raises(ValueError, match="seed=-1: expected a non-negative integer"):
+        fit.FitSettings(constants=("world.c_motor",), seed=-1)
 
 
 def test_a_fit_runs_its_candidates_keeps_them_and_resumes_from_its_storage(tmp_path, feasible):

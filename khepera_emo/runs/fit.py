@@ -121,6 +121,9 @@ class FitSettings:
         for name in ("trials", "budget_robots", "budget_steps"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
                 raise ValueError(f"{name}={getattr(self, name)!r}: expected an integer >= 1")
+        for name in ("seed", "sampler_seed"):  # a negative seed failed inside the first candidate's run
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 0:
+                raise ValueError(f"{name}={getattr(self, name)!r}: expected a non-negative integer")
 
 
 def candidate_overrides(values: dict[str, float | int]) -> tuple[tuple[str, Any], ...]:
