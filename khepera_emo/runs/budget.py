@@ -82,6 +82,12 @@ def check_overrides(overrides) -> tuple:
     return overrides
 
 
+def _check_period(period: int, steps: int) -> None:
+    """A budget's period: a positive divisor of its steps, or a ValueError naming it."""
+    if not isinstance(period, int) or period < 1 or steps % period:
+        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+
+
 def run_at_triggers(
     oracle_robots: int,
     random_robots: int,
@@ -123,8 +129,7 @@ def run_at_triggers(
         )
     oracle = oracle or Oracle()
     period = steps if period is None else int(period)
-    if period < 1 or steps % period:
-        raise ValueError(f"period={period!r}: expected a positive divisor of steps={steps}")
+    _check_period(period, steps)
     n_periods = steps // period
     deaths_in = np.zeros((n, n_periods))
     energy_in = np.zeros((n, n_periods))
@@ -234,8 +239,7 @@ class BudgetRun:
                 raise ValueError(f"{name}={value!r}: expected an integer >= 0")
         if not isinstance(self.steps, int) or self.steps < 1:
             raise ValueError(f"steps={self.steps!r}: expected an integer >= 1")
-        if not isinstance(self.period, int) or self.period < 1 or self.steps % self.period:
-            raise ValueError(f"period={self.period!r}: expected a positive divisor of steps={self.steps}")
+        _check_period(self.period, self.steps)
 
     @property
     def oracle(self) -> Oracle:
@@ -250,11 +254,11 @@ def budget_setup(overrides: Sequence[tuple[str, Any]] = (), learner: str | None 
     Raises:
         ValueError: an override of another section, an unknown learner or world, a bad value (named).
     """
-    from khepera_emo.config import DEFAULT_LEARNER, check_learner
-    from khepera_emo.worlds import DEFAULT_WORLD, check_world
+    from khepera_emo.config import DEFAULT_LEARNER
+    from khepera_emo.worlds import DEFAULT_WORLD
 
-    overrides = check_overrides(overrides)
-    return Setup.resolve(overrides, check_learner(learner or DEFAULT_LEARNER), check_world(world or DEFAULT_WORLD))
+    # Setup.resolve checks the learner's and the world's names (config.check_learner, worlds.check_world).
+    return Setup.resolve(check_overrides(overrides), learner or DEFAULT_LEARNER, world or DEFAULT_WORLD)
 
 
 def measure_budget(out, run: BudgetRun, setup: Setup, command: str | None = None, progress=None) -> pathlib.Path:
