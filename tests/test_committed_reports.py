@@ -42,3 +42,25 @@ def test_learner_gap_rewrites_the_studys_table_of_arms(tmp_path):
 
     learner_gap.main(["results/learner-gap", "--out", str(tmp_path / "table.md")])
     assert (tmp_path / "table.md").read_bytes() == (ROOT / "results/learner-gap/table.md").read_bytes()
+
+
+def test_every_arm_of_the_learner_gap_study_runs_at_the_issues_scale():
+    """Issue 52's scale: each arm's learner and random ≥ 6 trials × 1,000,000 steps; Stable-Baselines3 on
+    Coordinate-v0 ≥ 10 × 1,000,000 in both worlds; PPO at the wheels ≥ 5 trials, each of the three rewards."""
+    import json
+
+    arms = sorted(p.parent for p in (ROOT / "results/learner-gap").glob("*/*/periods.csv"))
+    wheels = set()
+    for arm in arms:
+        manifest = json.loads((arm / "manifest.json").read_text())
+        settings = manifest.get("config") or manifest["settings"]
+        if settings.get("level") == "wheels":
+            assert settings["trials"] >= 5, arm
+            wheels.add(settings["reinforcement"])
+        elif "algo" in settings:
+            assert settings["trials"] >= 10 and settings["steps"] >= 1_000_000, arm
+        else:
+            assert settings["trials"] >= 6 and settings["steps"] >= 1_000_000, arm
+    assert wheels == {"emotion", "sensation", "homeostatic"}
+    for world in ("default", "paper-fit"):
+        assert {"sb3-dqn", "sb3-ppo", "today"} <= {a.name for a in arms if a.parent.name == world}, world

@@ -351,3 +351,17 @@ def test_every_command_is_declarations_that_call_the_library():
     assert {key.split(": ")[1] for key in lengths} == {info.callback.__name__ for info in app.registered_commands}
     over = {key: count for key, count in lengths.items() if count > COMMAND_LINES}
     assert not over, f"over {COMMAND_LINES} lines: " + ", ".join(f"{key} ({count})" for key, count in over.items())
+
+
+def test_the_old_names_are_gone():
+    """Issue 51's renames: behaviors.py → behaviours.py (one spelling of behaviour), controllers.py →
+    compared_controllers.py, usage.py → cli_errors.py. No module has an old name, and no code or doc names one
+    (the CHANGELOG and the superseded runs keep their history)."""
+    import re
+
+    assert not {"behaviors", "controllers", "usage"} & set(SOURCES), "a module with an old name"
+    old = re.compile(r"behavior|khepera_emo[./](?:controllers|usage)\b")
+    texts = [*PACKAGE.rglob("*.py"), *(ROOT / "tests").glob("*.py"), *(ROOT / "docs").glob("*.md"), ROOT / "README.md"]
+    texts += [p for p in (ROOT / "results").rglob("README.md") if "superseded" not in p.parts]
+    named = [str(p.relative_to(ROOT)) for p in texts if p.name != "test_layout.py" and old.search(p.read_text())]
+    assert not named, f"old names in {named}"
