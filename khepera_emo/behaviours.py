@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from khepera_emo.arena import model as model_lib
-from khepera_emo.config import BEHAVIOURS, N_SENSORS, BehaviourConfig
+from khepera_emo.config import BEHAVIOURS, N_SENSORS, BehaviourConfig, RobotConfigs
 
 AVOID_OBSTACLES, SEEK_LIGHT, WALL_FOLLOWING = range(len(BEHAVIOURS))
 N_READINGS = 2 * N_SENSORS  # 8 proximity readings, then 8 light readings
@@ -203,6 +203,36 @@ def _compile(config: BehaviourConfig) -> Tuning:
     return Tuning(config, *arrays)
 
 
+def robot_tunings(tuning: BehaviourConfig | RobotConfigs, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each robot's `Tuning` arrays, stacked on a leading robot axis, as the kernels take them: weights (n, 8, 16),
+    floor (n, 16) and scalars (n, len(_SCALARS)).
+
+    Args:
+        tuning: one tuning for every robot (read-only views of its arrays, nothing copied), or one per robot
+            (`config.RobotConfigs`, stacked once per batch).
+        n: the number of robots.
+
+    Raises:
+        ValueError: as `compile_tuning`; one tuning per robot for another number of robots than n.
+    """
+    if not isinstance(tuning, RobotConfigs):
+        one = compile_tuning(tuning)
+        return tuple(np.broadcast_to(a, (n, *a.shape)) for a in (one.weights, one.floor, one.scalars))
+    if len(tuning) != n:
+        raise ValueError(f"{len(tuning)} behaviour tunings: expected one per robot ({n})")
+
+    def stack() -> tuple[np.ndarray, ...]:
+        if tuning.uniform:
+            return robot_tunings(tuning.first, n)
+        compiled = [compile_tuning(config) for config in tuning.configs]
+        arrays = tuple(np.stack([getattr(c, name) for c in compiled]) for name in ("weights", "floor", "scalars"))
+        for array in arrays:
+            array.flags.writeable = False
+        return arrays
+
+    return tuning.derived("tunings", stack)
+
+
 def _check_readings(readings: np.ndarray) -> np.ndarray:
     readings = np.asarray(readings, dtype=float)
     if readings.ndim != 2 or readings.shape[1] != N_READINGS:
@@ -271,7 +301,8 @@ class BehaviourMemory:
 @numba.njit(cache=True, nogil=True)
 def _avoid_looks(readings, behaviour, phase, c, s, p):  # pragma: no cover - compiled
     """Marks the robots whose avoid obstacles takes a bearing this step (LOOK with an obstacle in range) and writes
-    the weighted sums (c, s) of their nearest obstacle's direction; returns the mask. `p`: `Tuning.scalars`.
+    the weighted sums (c, s) of their nearest obstacle's direction; returns the mask. `p`: (N, ·) each robot's
+    `Tuning.scalars`.
 
     The bearing is that of the readings of at least nearest_share of the highest one, each on its sensor's axis,
     averaged by weight: the nearest obstacle's direction, not that of everything in range. Where two obstacles are
@@ -286,15 +317,15 @@ def _avoid_looks(readings, behaviour, phase, c, s, p):  # pragma: no cover - com
             continue
         highest = 0.0
         for i in range(N_SENSORS):
-            weight[i] = max(readings[r, i] - p[_P_PROXIMITY], 0.0)
+            weight[i] = max(readings[r, i] - p[r, _P_PROXIMITY], 0.0)
             highest = max(highest, weight[i])
         if highest == 0.0:  # nothing in range: it looks again on the next step
             continue
         looks[r] = True
         c[r], s[r] = 0.0, 0.0
         for i in range(N_SENSORS):
-            w = weight[i] if weight[i] >= p[_P_NEAREST] * highest else 0.0
-            w = w * (1.0 + p[_P_LIT_WEIGHT] * max(readings[r, N_SENSORS + i] - p[_P_LIGHT], 0.0))
+            w = weight[i] if weight[i] >= p[r, _P_NEAREST] * highest else 0.0
+            w = w * (1.0 + p[r, _P_LIT_WEIGHT] * max(readings[r, N_SENSORS + i] - p[r, _P_LIGHT], 0.0))
             c[r] += w * _COS[i]
             s[r] += w * _SIN[i]
     return looks
@@ -307,23 +338,25 @@ def _act(
     """Every robot's wheel commands under its behaviour (see the module docstring), advancing avoid obstacles'
     memory (phase, spin_steps, spin_direction: changed in place) of the robots it drives. `bearing` is the bearing
     of the nearest obstacle (rad off the heading, + left) where `_avoid_looks` marked a robot. `weights`, `floor`,
-    `p`: a `Tuning`'s."""
+    `p`: each robot's `Tuning`'s, stacked on a leading robot axis (`robot_tunings`)."""
     units = np.empty(N_READINGS)
-    terms = np.empty(weights.shape[0])
+    terms = np.empty(weights.shape[1])
     for r in range(readings.shape[0]):
         if behaviour[r] == AVOID_OBSTACLES:
             in_range, blocked = False, False
             for i in range(N_SENSORS):
-                in_range = in_range or readings[r, i] > p[_P_PROXIMITY]
+                in_range = in_range or readings[r, i] > p[r, _P_PROXIMITY]
             for i in _FLEE_STOP_SENSORS:
-                blocked = blocked or readings[r, i] >= p[_P_FLEE_STOP]
+                blocked = blocked or readings[r, i] >= p[r, _P_FLEE_STOP]
             now = phase[r]
             # LOOK with an obstacle in range: commit to the spin that puts its bearing straight behind (the shorter
             # way; left from dead ahead, where the bearing's angle is 0 and the spin ±π).
             if now == _LOOK and in_range:
                 spin = bearing[r] - np.pi if bearing[r] > 0.0 else bearing[r] + np.pi  # in (−π, π]: left when > 0
-                steps = np.int64(np.rint((abs(spin) + p[_P_SPIN_LAG]) / p[_P_SPIN_RATE]))
-                spin_steps[r] = 0 if abs(spin) * 2.0 < p[_P_SPIN_RATE] else steps  # already behind, within half a step
+                steps = np.int64(np.rint((abs(spin) + p[r, _P_SPIN_LAG]) / p[r, _P_SPIN_RATE]))
+                spin_steps[r] = (
+                    0 if abs(spin) * 2.0 < p[r, _P_SPIN_RATE] else steps
+                )  # already behind, within half a step
                 spin_direction[r] = 1 if spin >= 0.0 else -1
                 now = _SPIN
             # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
@@ -343,11 +376,11 @@ def _act(
         # The linear terms of `_build_weights`, exact in any order (see _READING_QUANTUM): the readings less their
         # thresholds, floored at 0, in units of _READING_QUANTUM (whole numbers), times the weights.
         for j in range(N_READINGS):
-            units[j] = np.rint(max(readings[r, j] - floor[j], 0.0) * (1.0 / _READING_QUANTUM))
+            units[j] = np.rint(max(readings[r, j] - floor[r, j], 0.0) * (1.0 / _READING_QUANTUM))
         for k in range(terms.shape[0]):
             total = 0.0
             for j in range(N_READINGS):
-                total += weights[k, j] * units[j]
+                total += weights[r, k, j] * units[j]
             terms[k] = total * _READING_QUANTUM
         speed = 1.0  # the share of its commands a behaviour drives at (wall following along a wall: wall_speed)
         if behaviour[r] == SEEK_LIGHT:
@@ -362,27 +395,27 @@ def _act(
             # turns).
             sideways = 0.0
             for i in range(N_SENSORS):
-                unlit = max(readings[r, i] - p[_P_PROXIMITY], 0.0) * max(
-                    1.0 - readings[r, N_SENSORS + i] / p[_P_SEEK_LIT], 0.0
+                unlit = max(readings[r, i] - p[r, _P_PROXIMITY], 0.0) * max(
+                    1.0 - readings[r, N_SENSORS + i] / p[r, _P_SEEK_LIT], 0.0
                 )
                 sideways += unlit * _SIN[i]
-            turn -= p[_P_SEEK_AVOID] * sideways * forward
+            turn -= p[r, _P_SEEK_AVOID] * sideways * forward
             # With seek_lamp_stop > 0 (beyond the paper): at a lit lamp (a front sensor reading that close and that
             # lit) it stops instead of pushing on.
-            if p[_P_SEEK_LAMP_STOP] > 0.0:
+            if p[r, _P_SEEK_LAMP_STOP] > 0.0:
                 for i in _FRONT_SENSORS:
-                    if readings[r, i] >= p[_P_SEEK_LAMP_STOP] and readings[r, N_SENSORS + i] >= p[_P_SEEK_LIT]:
+                    if readings[r, i] >= p[r, _P_SEEK_LAMP_STOP] and readings[r, N_SENSORS + i] >= p[r, _P_SEEK_LIT]:
                         forward, turn = 0.0, 0.0
         else:
             # Wall following: side = +1 for a wall on the left, −1 on the right, 0 for none seen by the six front
             # sensors (then the turn is 0 and the forward speed 1: full speed ahead on open floor).
             side = np.sign(terms[_WALL_SIDE_SEEN])  # the turn below holds u_left or u_right at the target
             turn = side * (
-                p[_P_WALL_SIDE] * p[_P_WALL_TARGET] - (terms[_WALL_MEAN] + side * terms[_WALL_DIFFERENCE])
+                p[r, _P_WALL_SIDE] * p[r, _P_WALL_TARGET] - (terms[_WALL_MEAN] + side * terms[_WALL_DIFFERENCE])
             )  # u_left/right
             forward = max(1.0 - terms[_WALL_SLOWING], 0.0)
             if side != 0.0:
-                speed = p[_P_WALL_SPEED]
+                speed = p[r, _P_WALL_SPEED]
         # Both wheels divided by max(1, |fwd| + |turn|), which keeps them in [−1, 1] and their ratio (the curve).
         # The sum and difference come first, then one division each: rounding cannot then take a wheel past ±1.
         size = max(abs(forward) + abs(turn), 1.0)
@@ -469,7 +502,9 @@ def act(
         memory: the robots' behaviour memory, advanced by this step (changed in place); default a fresh one, as
             if every robot had just selected its behaviour.
         selected: (N,) bool, the robots that selected a behaviour this step: their memory is reset first.
-        tuning: the behaviours' thresholds and gains (the run's "behaviour" section); default `DEFAULT_TUNING`.
+        tuning: the behaviours' thresholds and gains (the run's "behaviour" section); default `DEFAULT_TUNING`. One
+            per robot (`config.RobotConfigs`) mixes tunings in one batch: each robot acts as it would alone with its
+            own.
 
     Returns:
         (N, 2) left and right wheel commands in [−1, 1]; row i is `BEHAVIOURS[behaviour[i]]` of row i of readings.
@@ -497,9 +532,9 @@ def act(
         if selected.shape != (n,):
             raise ValueError(f"selected of shape {selected.shape}: expected ({n},) booleans")
         memory.reset(selected)
-    compiled = compile_tuning(DEFAULT_TUNING if tuning is None else tuning)
+    weights, floor, scalars = robot_tunings(DEFAULT_TUNING if tuning is None else tuning, n)
     c, s = np.zeros(n), np.zeros(n)
-    looks = _avoid_looks(readings, behaviour, memory.phase, c, s, compiled.scalars)
+    looks = _avoid_looks(readings, behaviour, memory.phase, c, s, scalars)
     bearing = np.zeros(n)
     if looks.any():
         bearing[looks] = np.arctan2(s[looks], c[looks])
@@ -512,8 +547,8 @@ def act(
         memory.spin_steps,
         memory.spin_direction,
         wheels,
-        compiled.weights,
-        compiled.floor,
-        compiled.scalars,
+        weights,
+        floor,
+        scalars,
     )
     return wheels

@@ -19,6 +19,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 # Table 2 of the paper (signs restored, SPEC §4): rows are emotions, columns the eight feelings.
 EMOTION_NAMES = ("happiness", "sadness", "fear", "anger")
 DOMINANT_NAMES = (*EMOTION_NAMES, "neutral")  # a dominant-emotion index, −1 (none) naming the last, "neutral"
@@ -607,3 +609,105 @@ def replace_checked(config: Any, overrides: Mapping[str, Any]) -> Any:
     if unknown:
         raise ValueError(f"unknown {type(config).__name__} parameter(s) {unknown}: expected one of {sorted(fields)}")
     return dataclasses.replace(config, **dict(overrides))
+
+
+# Fields a batch's robots must share: each shapes what every robot of the batch runs (the physics model's substeps,
+# the loop's respawn, the emotion model's number of emotions and their signs), so robots that differ in one run in
+# batches of their own. Every other field of the world, emotion and behaviour configs may differ robot by robot.
+BATCH_FIELDS = {
+    WorldConfig: ("control_dt", "empty_battery"),
+    EmotionConfig: ("valence",),
+    BehaviourConfig: (),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotConfigs:
+    """One config per robot of a batch, all of one class: the values a batch that mixes settings differs in.
+
+    The world's kernels read a field per robot as a column (`column`); the emotion model steps each group of robots
+    that share a config (`groups`). Fields that shape the whole batch (`BATCH_FIELDS`) must be equal.
+
+    Attributes:
+        configs: each robot's config, in the batch's row order.
+
+    Raises:
+        ValueError: no config, configs of several classes, or robots that differ in a field of `BATCH_FIELDS`.
+    """
+
+    configs: tuple
+
+    def __post_init__(self) -> None:
+        configs = tuple(self.configs)
+        object.__setattr__(self, "configs", configs)
+        if not configs:
+            raise ValueError("configs=(): expected one config per robot")
+        kinds = {type(c) for c in configs}
+        if len(kinds) > 1 or not dataclasses.is_dataclass(configs[0]):
+            raise ValueError(f"configs of {sorted(k.__name__ for k in kinds)}: expected one config class")
+        for name in BATCH_FIELDS.get(type(configs[0]), ()):
+            values = list(dict.fromkeys(getattr(c, name) for c in configs))
+            if len(values) > 1:
+                raise ValueError(
+                    f"{type(configs[0]).__name__}.{name} of {values}: expected one value in a batch (robots that "
+                    "differ in it run in batches of their own)"
+                )
+        # Derived values, built once per batch (not fields: checkpoints and equality see the configs alone).
+        object.__setattr__(self, "_derived", {})
+
+    @classmethod
+    def of(cls, config: Any, n: int) -> RobotConfigs:
+        """Each robot's config from one config (every robot's), a sequence of n configs, or a RobotConfigs of n.
+
+        Raises:
+            ValueError: a sequence or RobotConfigs of another length than n.
+        """
+        if isinstance(config, RobotConfigs):
+            configs = config.configs
+        elif isinstance(config, (list, tuple)):
+            configs = tuple(config)
+        else:
+            configs = (config,) * n
+        if len(configs) != n:
+            raise ValueError(f"{len(configs)} configs: expected one per robot ({n})")
+        return cls(configs)
+
+    def __len__(self) -> int:
+        return len(self.configs)
+
+    @property
+    def first(self) -> Any:
+        """The first robot's config: every robot's where the batch is `uniform`, and the batch's `BATCH_FIELDS`."""
+        return self.configs[0]
+
+    @property
+    def uniform(self) -> bool:
+        """Whether every robot has the same config."""
+        return self.derived("uniform", lambda: len(set(self.configs)) == 1)
+
+    def derived(self, key: str, build: Any) -> Any:
+        """`build()`, made once per batch and kept under `key` (the kernels' records, the behaviours' weights)."""
+        if key not in self._derived:
+            self._derived[key] = build()
+        return self._derived[key]
+
+    def column(self, name: str, dtype: Any = float) -> np.ndarray:
+        """(N,) each robot's value of a field (or property) as `dtype`, read-only."""
+
+        def build() -> np.ndarray:
+            values = np.array([dtype(getattr(c, name)) for c in self.configs], dtype=dtype)
+            values.flags.writeable = False
+            return values
+
+        return self.derived(f"column:{name}:{np.dtype(dtype).name}", build)
+
+    def groups(self) -> tuple[tuple[Any, np.ndarray], ...]:
+        """(config, the rows of the robots that have it), one per distinct config, in order of first appearance."""
+
+        def build() -> tuple:
+            rows: dict[Any, list[int]] = {}
+            for row, config in enumerate(self.configs):
+                rows.setdefault(config, []).append(row)
+            return tuple((config, np.array(r, dtype=np.intp)) for config, r in rows.items())
+
+        return self.derived("groups", build)

@@ -24,12 +24,14 @@ from khepera_emo.config import N_LAMPS, ControllerConfig
 from khepera_emo.emotion import (
     EmotionModel,
     EmotionState,
+    RobotEmotionModels,
     all_emotions_reinforcement,
+    emotion_model,
     emotion_reinforcement,
     sensation_reinforcement,
 )
 from khepera_emo.qnetworks import N_STATE, QNetworks
-from khepera_emo.run_setup import Setup
+from khepera_emo.run_setup import RobotSetups, Setup
 from khepera_emo.seeding import agent_generators
 from khepera_emo.triggering import EventDetector
 
@@ -100,7 +102,10 @@ class Perception:
 
 
 def perceive(
-    emotions: EmotionModel, detector: EventDetector, sensations: np.ndarray, force: np.ndarray | None = None
+    emotions: EmotionModel | RobotEmotionModels,
+    detector: EventDetector,
+    sensations: np.ndarray,
+    force: np.ndarray | None = None,
 ) -> Perception:
     """The perception steps every decision starts with — the coordinator's and Coordinate-v0's alike: the emotion
     model on the sensations, both reinforcements, then the detector on the dominant emotion.
@@ -126,7 +131,9 @@ class Coordinator:
         robots: the robots' global indices (their random streams); default 0 … N − 1.
         setup: the configs it reads (`run_setup.Setup`): the controller's (learning and triggering), the emotion
             model's (Table 2's 4 emotions × 8 feelings) and the behaviours' (SPEC §6); default: each config's
-            defaults.
+            defaults. One setup per robot (a sequence, or `run_setup.RobotSetups`) mixes settings in one batch: the
+            robots share the controller config, and each decides as it would alone with its own emotion and
+            behaviour configs.
 
     Raises:
         ValueError: an unknown controller name or a robots list of the wrong length.
@@ -141,7 +148,7 @@ class Coordinator:
         controllers: Sequence[str],
         seed: int | None = None,
         robots: Sequence[int] | None = None,
-        setup: Setup | None = None,
+        setup: Setup | Sequence[Setup] | RobotSetups | None = None,
     ):
         specs = [controller_spec(name) for name in controllers]
         if any(s.level != self.LEVEL for s in specs):
@@ -157,18 +164,19 @@ class Coordinator:
             raise ValueError(f"robots has {len(robots)} indices: expected one per controller ({n})")
         self.names = list(controllers)
         self.n_robots = n
-        setup = setup or Setup()
-        self.config = setup.controller
-        self.behaviour_config = setup.behaviour
+        setups = RobotSetups.of(setup, n)
+        self.config = setups.controller
+        self.behaviour_config = setups.first.behaviour  # the first robot's; each robot's is behaviour_configs'
+        self.behaviour_configs = setups.behaviour
         # This step's lamp inputs with config.lamp_inputs (`read_lamps`); None, not state, when it is off.
         self._lamps = np.zeros((n, LAMP_INPUTS)) if self.config.lamp_inputs else None
-        behaviours.compile_tuning(self.behaviour_config)  # a tuning the kernels cannot take fails here, not mid-run
+        behaviours.robot_tunings(self.behaviour_configs, n)  # a tuning the kernels cannot take fails here, not mid-run
         self._feelings_in = np.array([s.perception == "feelings" for s in specs])
         self._emotion_reward = np.array([s.reinforcement == "emotion" for s in specs])
         self._all_emotions = np.array([s.reinforcement == "all-emotions" for s in specs])
         self._learning = np.array([s.learning for s in specs])
         self.generators = agent_generators(seed, robots)
-        self.emotions = EmotionModel(setup.emotion, n_robots=n)
+        self.emotions = emotion_model(setups.emotion)
         modes = ["event" if s.triggering == "event" else "interval" for s in specs]
         self.detector = EventDetector(n, mode=modes, config=self._detector_config())
         self.networks = QNetworks(
@@ -218,7 +226,7 @@ class Coordinator:
                 "controller.lamp_inputs=True: expected observations with the world's lamp_lit and window_open "
                 f"({N_LAMPS} lamps; `world.Observation`), got {type(observation).__name__}"
             )
-        in_sight = observation.light.max(axis=1) > self.behaviour_config.light_threshold
+        in_sight = observation.light.max(axis=1) > self.behaviour_configs.column("light_threshold")
         self._lamps = np.concatenate([lit, window, in_sight[:, None]], axis=1).astype(float)
 
     @property
@@ -281,7 +289,7 @@ class Coordinator:
         decision = self.decide(observation.sensations, choose, force)
         readings = np.concatenate([observation.proximity, observation.light], axis=1)
         resets = self.memory_resets(decision, running)
-        wheels = behaviours.act(decision.behaviour, readings, self.memory, resets, self.behaviour_config)
+        wheels = behaviours.act(decision.behaviour, readings, self.memory, resets, self.behaviour_configs)
         return wheels, decision
 
     def memory_resets(self, decision: Decision, running: np.ndarray) -> np.ndarray:

@@ -24,13 +24,15 @@ from typing import Any
 import numpy as np
 
 from khepera_emo import config as _config
-from khepera_emo.config import EmotionConfig
+from khepera_emo.config import EmotionConfig, RobotConfigs
 
 __all__ = [
     "EMOTIONS",
     "FEELINGS",
     "EmotionModel",
     "EmotionState",
+    "RobotEmotionModels",
+    "emotion_model",
     "emotion_reinforcement",
     "emotion_values",
     "sensation_reinforcement",
@@ -398,6 +400,59 @@ class EmotionModel:
     def sensation_reinforcement(self, S: Any, *, validate: bool = True) -> np.ndarray:
         """Eq. 14 with this model's C, B and valence; see the module function."""
         return sensation_reinforcement(S, self, validate=validate)
+
+
+class RobotEmotionModels:
+    """The emotion model of a batch whose robots differ in its config: one `EmotionModel` per group of robots that
+    share a config (`RobotConfigs.groups`), each stepped on its own rows. A row's values do not depend on the rows
+    beside it (the module's einsum), so each robot steps bit for bit as it would in a batch of its own setting.
+
+    It steps, resets and returns states as an `EmotionModel` of N robots does; `emotion_model` makes one where the
+    configs differ. The robots share the emotions' valence (`config.BATCH_FIELDS`).
+
+    Args:
+        configs: each robot's emotion config (`config.RobotConfigs`).
+    """
+
+    def __init__(self, configs: RobotConfigs):
+        groups = configs.groups()
+        self.models = [EmotionModel(config, n_robots=len(rows)) for config, rows in groups]
+        self.rows = [rows for _, rows in groups]
+        self.n = len(configs)
+
+    @property
+    def n_robots(self) -> int:
+        """The batch size N."""
+        return self.n
+
+    def reset(self, mask: Any = None) -> None:
+        """Sends the masked robots (None: every robot) back to step 1 (`EmotionModel.reset`)."""
+        for model, rows in zip(self.models, self.rows, strict=True):
+            model.reset(None if mask is None else np.asarray(mask)[rows])
+
+    def step(self, S: Any, *, validate: bool = True) -> EmotionState:
+        """Advances every robot by one step of its own model (`EmotionModel.step`), S of shape (N, n_feelings)."""
+        S = np.asarray(S, dtype=np.float64)
+        if S.ndim != 2 or S.shape[0] != self.n:
+            raise ValueError(f"sensations of shape {S.shape}: expected ({self.n}, n_feelings) for {self.n} robots")
+        states = [model.step(S[rows], validate=validate) for model, rows in zip(self.models, self.rows, strict=True)]
+        joined = {}
+        for field in ("feelings", "hormones", "intensities", "dominant", "drive", "gain", "step"):
+            first = getattr(states[0], field)
+            values = np.empty((self.n, *first.shape[1:]), dtype=first.dtype)
+            for state, rows in zip(states, self.rows, strict=True):
+                values[rows] = getattr(state, field)
+            joined[field] = values
+        _readonly(joined["hormones"], joined["intensities"], joined["step"])
+        return EmotionState(**joined, valence=states[0].valence)
+
+
+def emotion_model(configs: RobotConfigs) -> EmotionModel | RobotEmotionModels:
+    """The emotion model of a batch's robots: an `EmotionModel` where they share one config, else a
+    `RobotEmotionModels`."""
+    if configs.uniform:
+        return EmotionModel(configs.first, n_robots=len(configs))
+    return RobotEmotionModels(configs)
 
 
 def _check_unit_interval(name: str, x: np.ndarray) -> None:

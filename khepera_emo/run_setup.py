@@ -19,6 +19,7 @@ from khepera_emo.config import (
     BehaviourConfig,
     ControllerConfig,
     EmotionConfig,
+    RobotConfigs,
     WorldConfig,
     check_learner,
     check_robot_emotions,
@@ -113,3 +114,77 @@ class Setup:
     def resolved(self) -> dict[str, dict[str, Any]]:
         """The four configs as a manifest records them ("resolved"): JSON values, tuples as lists."""
         return json.loads(json.dumps({name: dataclasses.asdict(value) for name, value in self.sections().items()}))
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotSetups:
+    """Each robot's setup in a batch, which may mix settings: robot by robot, any value of the world, the emotion model
+    and the behaviours; the learner's (the controller config) and `config.BATCH_FIELDS` are the batch's.
+
+    Each robot steps bit for bit as it would in a batch of its own setting: the world's and the behaviours' kernels
+    read each robot's values (`config.RobotConfigs`), the emotion model steps each group of robots that share a config.
+
+    Attributes:
+        setups: each robot's setup, in the batch's row order.
+
+    Raises:
+        ValueError: no setup, robots of different learners' configs, or of different `config.BATCH_FIELDS` (named).
+    """
+
+    setups: tuple[Setup, ...]
+
+    def __post_init__(self) -> None:
+        setups = tuple(self.setups)
+        object.__setattr__(self, "setups", setups)
+        if not setups or not all(isinstance(s, Setup) for s in setups):
+            raise ValueError(f"setups={setups!r}: expected one Setup per robot")
+        controllers = list(dict.fromkeys(s.controller for s in setups))
+        if len(controllers) > 1:
+            raise ValueError(
+                f"{len(controllers)} controller configs in one batch: expected one (robots of different learners' "
+                "settings run in batches of their own)"
+            )
+        for name in ("world", "emotion", "behaviour"):  # checks each section's BATCH_FIELDS
+            object.__setattr__(self, f"_{name}", RobotConfigs(tuple(getattr(s, name) for s in setups)))
+
+    @classmethod
+    def of(cls, setup: Setup | Sequence[Setup] | RobotSetups | None, n: int) -> RobotSetups:
+        """Each of n robots' setup from one setup (every robot's; None: the defaults) or one per robot.
+
+        Raises:
+            ValueError: a sequence of another length than n.
+        """
+        if isinstance(setup, RobotSetups):
+            setups = setup.setups
+        elif setup is None or isinstance(setup, Setup):
+            setups = (setup or Setup(),) * n
+        else:
+            setups = tuple(setup)
+        if len(setups) != n:
+            raise ValueError(f"{len(setups)} setups: expected one per robot ({n})")
+        return cls(setups)
+
+    @property
+    def first(self) -> Setup:
+        """The first robot's setup: every robot's in a batch of one setting."""
+        return self.setups[0]
+
+    @property
+    def controller(self) -> ControllerConfig:
+        """The batch's controller config (every robot's)."""
+        return self.setups[0].controller
+
+    @property
+    def world(self) -> RobotConfigs:
+        """Each robot's world config."""
+        return self._world
+
+    @property
+    def emotion(self) -> RobotConfigs:
+        """Each robot's emotion config."""
+        return self._emotion
+
+    @property
+    def behaviour(self) -> RobotConfigs:
+        """Each robot's behaviour config."""
+        return self._behaviour

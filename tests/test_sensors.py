@@ -14,7 +14,7 @@ from khepera_emo.arena import model as model_lib
 from khepera_emo.arena import raycast, sensors
 from khepera_emo.arena.sensors import IR_PROBE_VALUES, LIGHT_BRIGHTEST, LIGHT_DARK, LIGHT_DROP, PROXIMITY_MAX
 from khepera_emo.arena.world import BatchedWorld, obstacle_distance
-from khepera_emo.config import N_SENSORS, WorldConfig
+from khepera_emo.config import N_SENSORS, RobotConfigs, WorldConfig
 
 
 def reference_read(world: BatchedWorld, xy, heading, lit, window_open, noise):
@@ -88,7 +88,8 @@ def test_the_kernel_reads_what_the_numpy_code_read(config):
     noise[::5, :N_SENSORS] = 0.0  # the ends of the noise draws' range
     noise[1::5] = np.nextafter(1.0, 0.0)
     xy, heading = poses[:, :2], poses[:, 2]
-    got = world.core._read(xy, heading, lit, window_open, noise)
+    params = sensors.SensorParams.of(RobotConfigs.of(config, n), world.core._ir_reach)  # one setting, n robots
+    got = sensors.read(world.layout, params, world.core._probes, xy, heading, lit, window_open, noise)
     expected = reference_read(world, xy, heading, lit, window_open, noise)
     for name, a, b in zip(("proximity", "light", "window light"), got, expected, strict=True):
         np.testing.assert_array_equal(a, b, err_msg=name)
@@ -125,6 +126,5 @@ def test_too_many_lamps_for_the_kernel_are_refused():
     many = type(layout)(**{**layout.__dict__, "lamp_geoms": np.arange(8)})
     one = np.zeros((1, 8), dtype=bool)
     with pytest.raises(ValueError, match="8 lamps: expected at most 7"):
-        sensors.read(
-            many, WorldConfig(), world.core._probes, 0.06, np.zeros((1, 2)), np.zeros(1), one, one, np.zeros((1, 16))
-        )
+        params = sensors.SensorParams.of(RobotConfigs.of(WorldConfig(), 1), 0.06)
+        sensors.read(many, params, world.core._probes, np.zeros((1, 2)), np.zeros(1), one, one, np.zeros((1, 16)))

@@ -147,14 +147,14 @@ def kernel_step(case: dict, cfg: WorldConfig) -> dict:
         c["windows_left"],
         c["left_lamp"],
         c["eaten"],
-        world_step.WindowParams.of(cfg),
+        world_step.WindowParams.of(cfg, N),
         out["collision"],
         out["bumped"],
         out["lit"],
         out["window_open"],
         out["opened"],
     )
-    params = world_step.AdvanceParams.of(cfg)
+    params = world_step.AdvanceParams.of(cfg, N)
     gained = np.empty(N)
     world_step.advance(
         c["window_light"],
@@ -187,7 +187,7 @@ def kernel_step(case: dict, cfg: WorldConfig) -> dict:
         c["lamp_xy"],
         c["light"],
         c["proximity"],
-        world_step.SensationParams.of(cfg),
+        world_step.SensationParams.of(cfg, N),
         sensations,
     )
     lamps = ("window_steps_left", "windows_left", "recovery_steps_left", "left_lamp", "eaten", "lamp_store")

@@ -22,7 +22,7 @@ import numpy as np
 
 from khepera_emo.arena import model as model_lib
 from khepera_emo.arena import raycast
-from khepera_emo.config import N_SENSORS, WorldConfig
+from khepera_emo.config import N_SENSORS, RobotConfigs
 
 # Readings of Michel's Khepera simulator (SPEC §1).
 PROXIMITY_MAX = 1023.0  # IR reading when touching
@@ -75,14 +75,31 @@ class IRProbeRays:
 
 
 class SensorParams(NamedTuple):
-    """The world's constants the sensors' kernel reads: an IR ray's length (m), the IR and light noise levels, the
-    light sensors' range (m) and half angle (rad)."""
+    """The world's constants the sensors' kernel reads, each an (N,) array of every robot's value: an IR ray's
+    length (m), the IR and light noise levels, the light sensors' range (m) and half angle (rad)."""
 
-    ir_reach: float
-    proximity_noise: float
-    light_range: float
-    half_angle: float
-    light_noise: float
+    ir_reach: np.ndarray
+    proximity_noise: np.ndarray
+    light_range: np.ndarray
+    half_angle: np.ndarray
+    light_noise: np.ndarray
+
+    @classmethod
+    def of(cls, configs: RobotConfigs, ir_reach: float) -> SensorParams:
+        """The record of each robot's world config (`config.RobotConfigs`), with the IR rays' length (m)."""
+
+        def build() -> SensorParams:
+            column = configs.column
+            reach = np.full(len(configs), float(ir_reach))
+            return cls(
+                reach,
+                column("proximity_noise"),
+                column("light_range"),
+                np.radians(column("light_half_angle")),
+                column("light_noise"),
+            )
+
+        return configs.derived(f"sensors:{float(ir_reach)!r}", build)
 
 
 def ir_probe_rays() -> IRProbeRays:
@@ -96,9 +113,8 @@ def ir_probe_rays() -> IRProbeRays:
 
 def read(
     layout: model_lib.Layout,
-    config: WorldConfig,
+    params: SensorParams,
     probes: IRProbeRays,
-    ir_reach: float,
     xy: np.ndarray,
     heading: np.ndarray,
     lit: np.ndarray,
@@ -109,9 +125,9 @@ def read(
 
     Args:
         layout: the model's layout (sensor poses, lamps, obstacle boxes).
-        config: the world parameters (light range and angle, noise levels).
+        params: the n robots' constants (`SensorParams`: IR rays' length, light range and angle, noise levels); an
+            IR ray's length is at least `probes.reach` (a hit beyond it reads nothing).
         probes: the IR probe rays (`ir_probe_rays`).
-        ir_reach: an IR ray's length, m (a hit beyond it reads nothing): at least `probes.reach`.
         xy: (n, 2) robot centres, m.
         heading: (n,) yaws, rad.
         lit: (n, n_lamps) the lamp is lit.
@@ -123,11 +139,13 @@ def read(
         light of the lamps whose window is open (what the rear sensors feed on).
 
     Raises:
-        ValueError: the model has more lamps than the kernel sums in numpy's order (7).
+        ValueError: the model has more lamps than the kernel sums in numpy's order (7), or params of another number
+            of robots than xy.
     """
     if layout.n_lamps > _MAX_LAMPS:
         raise ValueError(f"the model has {layout.n_lamps} lamps: expected at most {_MAX_LAMPS}")
-    cfg = config
+    if any(len(values) != len(xy) for values in params):
+        raise ValueError(f"params of {len(params.light_range)} robots: expected one value per robot ({len(xy)})")
     n, n_lamps = len(xy), layout.n_lamps
     sensor_xy, sensor_yaw = np.empty((n, N_SENSORS, 2)), np.empty((n, N_SENSORS))
     lamp_dist, los_x, los_y = (np.empty((n, N_SENSORS, n_lamps)) for _ in range(3))
@@ -147,8 +165,9 @@ def read(
     angle = np.arctan2(los_y, los_x) - sensor_yaw[:, :, None]
 
     proximity, light, window_light = np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS)), np.empty((n, N_SENSORS))
-    # The farthest any sensor can see an obstacle or a lamp from the robot's centre, m (1 mm spare against rounding).
-    robot_reach = float(np.hypot(*layout.sensor_xy.T).max()) + max(ir_reach, float(cfg.light_range)) + 0.001
+    # The farthest each robot's sensors can see an obstacle or a lamp from its centre, m (1 mm spare against
+    # rounding).
+    robot_reach = float(np.hypot(*layout.sensor_xy.T).max()) + np.maximum(params.ir_reach, params.light_range) + 0.001
     _read(
         np.ascontiguousarray(xy, dtype=float),
         robot_reach,
@@ -165,13 +184,7 @@ def read(
         probes.ray,
         probes.distance,
         IR_PROBE_VALUES,
-        SensorParams(
-            float(ir_reach),
-            float(cfg.proximity_noise),
-            float(cfg.light_range),
-            float(np.radians(cfg.light_half_angle)),
-            float(cfg.light_noise),
-        ),
+        params,
         layout.obstacle_center,
         layout.obstacle_rot,
         layout.obstacle_half,
@@ -234,17 +247,20 @@ def _read(  # pragma: no cover - compiled
     light,
     window_light,
 ):
-    ir_reach, proximity_noise, light_range, half_angle, light_noise = params
     n_boxes, n_rays, n_lamps = center.shape[0], probe_angle.shape[0], lamp_geoms.shape[0]
     near = np.empty(n_boxes, dtype=np.int64)
     every_box = np.arange(n_boxes)
     robot_near = np.empty(n_boxes, dtype=np.int64)
     ray_dist = np.empty(n_rays)
     for r in range(sensor_xy.shape[0]):
+        ir_reach, proximity_noise, light_range = params.ir_reach[r], params.proximity_noise[r], params.light_range[r]
+        half_angle, light_noise = params.half_angle[r], params.light_noise[r]
         # The boxes within `robot_reach` of the robot's centre: every box an IR ray or a line of sight to a lamp in
         # range can hit first (a box farther from every sensor than the lamp cannot be hit before it), in model
         # order, so that the sensors below test only these and find what testing every box would find.
-        n_robot = raycast.near_boxes(xy[r, 0], xy[r, 1], robot_reach, every_box, n_boxes, center, rot, half, robot_near)
+        n_robot = raycast.near_boxes(
+            xy[r, 0], xy[r, 1], robot_reach[r], every_box, n_boxes, center, rot, half, robot_near
+        )
         for s in range(sensor_xy.shape[1]):
             px, py = sensor_xy[r, s, 0], sensor_xy[r, s, 1]
 

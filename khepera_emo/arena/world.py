@@ -25,7 +25,6 @@ Order of a control step (SPEC §1–3), for every robot:
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -38,7 +37,7 @@ from khepera_emo.arena import sensors as sensors_lib
 from khepera_emo.arena import world_step
 from khepera_emo.arena.raycast import obstacle_distance
 from khepera_emo.arena.sensors import REAR_SENSORS
-from khepera_emo.config import N_SENSORS, WorldConfig
+from khepera_emo.config import N_SENSORS, RobotConfigs, WorldConfig
 from khepera_emo.seeding import fill_uniform, world_generators
 
 # Noise draws per robot per step, in this order: 2 wheels, 8 IR readings, 8 light readings.
@@ -126,12 +125,17 @@ class _KernelParams(NamedTuple):
     sensation: world_step.SensationParams
 
 
-@functools.lru_cache(maxsize=64)
-def kernel_params(config: WorldConfig) -> _KernelParams:
-    """The kernels' constant records of a (frozen, hashable) world config, built once per config: building them every
-    step cost about as much as the step's sensors did. Kept out of the core's state, which checkpoints walk."""
-    return _KernelParams(
-        world_step.WindowParams.of(config), world_step.AdvanceParams.of(config), world_step.SensationParams.of(config)
+def kernel_params(configs: RobotConfigs) -> _KernelParams:
+    """The kernels' constant records of the robots' world configs, each field an (N,) array of every robot's value,
+    built once per batch (`RobotConfigs.derived`): building them every step cost about as much as the step's sensors
+    did. Kept with the configs, out of the core's state, which checkpoints walk."""
+    return configs.derived(
+        "kernel_params",
+        lambda: _KernelParams(
+            world_step.WindowParams.of(configs),
+            world_step.AdvanceParams.of(configs),
+            world_step.SensationParams.of(configs),
+        ),
     )
 
 
@@ -141,20 +145,26 @@ class WorldCore:
     Args:
         model: the compiled world model (`model.build_world_mjcf` + `model.compile_mjcf`).
         n_robots: N.
-        config: the world parameters.
+        config: the world parameters: one config for every robot, or one per robot (a sequence or
+            `config.RobotConfigs`: a batch of robots of different settings, which share `config.BATCH_FIELDS`).
         generators: one numpy Generator per robot (see `seeding.world_generators`).
+
+    Attributes:
+        configs: each robot's world config (`config.RobotConfigs`); the kernels read each robot's values.
+        config: the first robot's: every robot's in a batch of one setting, and the fields the batch shares.
     """
 
     def __init__(
         self,
         model: mujoco.MjModel,
         n_robots: int,
-        config: WorldConfig,
+        config: WorldConfig | RobotConfigs | Sequence[WorldConfig],
         generators: Sequence[np.random.Generator],
     ):
         if len(generators) != n_robots:
             raise ValueError(f"got {len(generators)} generators: expected one per robot ({n_robots})")
-        self.config = config
+        self.configs = RobotConfigs.of(config, n_robots)
+        self.config = config = self.configs.first
         self.n_robots = n_robots
         self.layout = model_lib.read_layout(model, model_lib.substeps(model.opt.timestep, config.control_dt))
         self.generators = list(generators)
@@ -165,12 +175,12 @@ class WorldCore:
             energy=np.ones(n_robots),
             restlessness=np.zeros(n_robots),
             temperature=np.zeros(n_robots),
-            windows_left=np.full((n_robots, n_lamps), config.windows_per_lamp),
+            windows_left=np.repeat(self._column("windows_per_lamp", int)[:, None], n_lamps, axis=1),
             window_steps_left=np.zeros((n_robots, n_lamps), dtype=int),
             recovery_steps_left=np.zeros((n_robots, n_lamps), dtype=int),
             left_lamp=np.ones((n_robots, n_lamps), dtype=bool),
             eaten=np.zeros((n_robots, n_lamps), dtype=bool),
-            lamp_store=np.full((n_robots, n_lamps), config.lamp_energy),
+            lamp_store=np.repeat(self._column("lamp_energy")[:, None], n_lamps, axis=1),
             prev_xy=np.zeros((n_robots, 2)),
             selected=np.zeros(n_robots, dtype=bool),
         )
@@ -189,12 +199,12 @@ class WorldCore:
         Returns:
             (len(robots), 3) poses (x, y, yaw), m and rad.
         """
-        layout, clearance = self.layout, self.config.start_clearance
+        layout, clearances = self.layout, self._column("start_clearance")
         low = layout.obstacle_center.min(axis=0)
         high = layout.obstacle_center.max(axis=0)
         poses = np.empty((len(robots), 3))
         for row, robot in enumerate(robots):
-            rng = self.generators[robot]
+            rng, clearance = self.generators[robot], float(clearances[robot])
             for _ in range(10_000):
                 xy = rng.uniform(low, high)
                 if obstacle_distance(layout, xy[None])[0] >= clearance:
@@ -220,12 +230,12 @@ class WorldCore:
         s.prev_xy[robots] = xy
         s.selected[robots] = False
         if full:
-            s.windows_left[robots] = self.config.windows_per_lamp
+            s.windows_left[robots] = self._column("windows_per_lamp", int)[robots, None]
             s.window_steps_left[robots] = 0
             s.recovery_steps_left[robots] = 0
             s.left_lamp[robots] = True
             s.eaten[robots] = False
-            s.lamp_store[robots] = self.config.lamp_energy
+            s.lamp_store[robots] = self._column("lamp_energy")[robots, None]
 
     def behaviour_selected(self, robots: np.ndarray | slice) -> None:
         """The agent selected a behaviour for these robots: restlessness restarts from 0 (SPEC §3).
@@ -258,8 +268,8 @@ class WorldCore:
         clipped = np.clip(actions, -1.0, 1.0)
         # SPEC §2: u = (|v_left| + |v_right|) / (2 v_max), from the commands after clipping.
         self._usage = 0.5 * np.abs(clipped).sum(axis=1)
-        noise = 1.0 + self.config.motor_noise * (2.0 * self._noise[:, :2] - 1.0)
-        return clipped * noise * self.config.v_max
+        noise = 1.0 + self._column("motor_noise")[:, None] * (2.0 * self._noise[:, :2] - 1.0)
+        return clipped * noise * self._column("v_max")[:, None]
 
     def _draw_noise(self, robots: np.ndarray | None = None) -> None:
         """Draws the next step's noise of each robot (all by default) from its own generator."""
@@ -287,9 +297,18 @@ class WorldCore:
             dead=zeros(n, dtype=bool),
         )
 
-    def _read(self, *args: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """`sensors.read` with this world's layout, config and IR probes."""
-        return sensors_lib.read(self.layout, self.config, self._probes, self._ir_reach, *args)
+    def _column(self, name: str, dtype: type = float) -> np.ndarray:
+        """(N,) each robot's value of a world config field (`RobotConfigs.column`)."""
+        return self.configs.column(name, dtype)
+
+    def _read(
+        self, *args: np.ndarray, rows: np.ndarray | slice = slice(None)
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`sensors.read` of some robots (`rows`, default all) with this world's layout, their constants and the IR
+        probes."""
+        params = sensors_lib.SensorParams.of(self.configs, self._ir_reach)
+        params = params if isinstance(rows, slice) else world_step.rows_of(params, rows)
+        return sensors_lib.read(self.layout, params, self._probes, *args)
 
     def look(self, qpos: np.ndarray, robots: np.ndarray | None = None) -> Observation:
         """Readings and sensations at the current poses without a step: a reset's first observation.
@@ -309,7 +328,7 @@ class WorldCore:
         n, n_lamps = len(robots), self.layout.n_lamps
         lit = s.recovery_steps_left[robots] == 0
         open_now = s.window_steps_left[robots] > 0
-        proximity, light, _ = self._read(xy, heading, lit, open_now, self._noise[robots, 2:])
+        proximity, light, _ = self._read(xy, heading, lit, open_now, self._noise[robots, 2:], rows=robots)
         none = np.zeros((n, n_lamps), dtype=bool)
         nothing = np.zeros(n, dtype=bool)
         return self._observation(
@@ -317,8 +336,8 @@ class WorldCore:
         )
 
     def _params(self) -> _KernelParams:
-        """The kernels' constant records of `config` (`kernel_params`)."""
-        return kernel_params(self.config)
+        """The kernels' constant records of the robots' configs (`kernel_params`)."""
+        return kernel_params(self.configs)
 
     def observe(self, qpos: np.ndarray, history: np.ndarray) -> Observation:
         """Completes a step after its physics substeps: readings, lamps, energy, sensations.
@@ -401,6 +420,7 @@ class WorldCore:
         xy, heading = pose
         s = self.state
         energy, usage = s.energy[robots], self._usage[robots]
+        sensation = self._params().sensation
         sensations = np.empty((len(xy), N_SENSORS))
         world_step.sensations(
             energy,
@@ -413,7 +433,7 @@ class WorldCore:
             self.layout.lamp_xy,
             light,
             proximity,
-            self._params().sensation,
+            sensation if isinstance(robots, slice) else world_step.rows_of(sensation, robots),
             sensations,
         )
         return Observation(
@@ -441,7 +461,8 @@ class BatchedWorld:
         n_robots: N.
         seed: the experiment's seed (int ≥ 0) or None.
         robots: the global indices of these robots (their random streams, SPEC §2); default 0 … N − 1.
-        config: world parameters; default `WorldConfig()`.
+        config: world parameters; default `WorldConfig()`. One config per robot (a sequence, or
+            `config.RobotConfigs`) mixes settings in one batch: each robot steps as it would alone with its own.
         nthread: threads for the physics batch (1 per worker process is best; 0 means all CPUs).
 
     Example:
@@ -455,7 +476,7 @@ class BatchedWorld:
         n_robots: int,
         seed: int | None = None,
         robots: Sequence[int] | None = None,
-        config: WorldConfig | None = None,
+        config: WorldConfig | RobotConfigs | Sequence[WorldConfig] | None = None,
         nthread: int = 1,
     ):
         if not isinstance(n_robots, (int, np.integer)) or n_robots < 1:
@@ -463,14 +484,15 @@ class BatchedWorld:
         robots = list(range(n_robots)) if robots is None else [int(r) for r in robots]
         if len(robots) != n_robots:
             raise ValueError(f"robots has {len(robots)} indices: expected n_robots={n_robots}")
-        self.config = config or WorldConfig()
+        configs = RobotConfigs.of(config or WorldConfig(), n_robots)
+        self.config = configs.first  # the first robot's (`WorldCore.config`)
         self.robots = robots
         self.model = model_lib.compile_mjcf(model_lib.build_world_mjcf(self.config.control_dt))
         self.physics = mujoco.batch.Batch(self.model, n_robots, nthread=nthread)
         self._qpos = self.physics.bind("qpos")
         self._ctrl = self.physics.bind("ctrl")
         self._history = self.physics.bind("history")
-        self.core = WorldCore(self.model, n_robots, self.config, world_generators(seed, robots))
+        self.core = WorldCore(self.model, n_robots, configs, world_generators(seed, robots))
         self.n_robots = n_robots
         self.last: Observation | None = None
 

@@ -14,17 +14,39 @@ import typing
 from typing import NamedTuple
 
 import numba
+import numpy as np
+
+from khepera_emo.config import RobotConfigs, WorldConfig
 
 
-def _record_of(record: type, config):
-    """A kernel's record of a `config.WorldConfig`: each field of the same name, as the record's type (int or float):
-    numba compiles a kernel for its record's types, so they must not follow the config's."""
+def _record_of(record: type, configs: RobotConfigs | WorldConfig, n: int | None = None):
+    """A kernel's record of the robots' world configs: each field of the same name, one value per robot as an (N,)
+    array of the record's type (int64 or float64): numba compiles a kernel for its record's types, so they must not
+    follow the config's. A robot's value is its own, so robots of different settings share a batch.
+
+    Args:
+        configs: each robot's config (`config.RobotConfigs`), or one config for n robots.
+        n: the number of robots, with one config.
+    """
+    configs = configs if isinstance(configs, RobotConfigs) else RobotConfigs.of(configs, 1 if n is None else n)
     kinds = typing.get_type_hints(record)  # int or float
-    return record(*(kinds[name](getattr(config, name)) for name in record._fields))
+    return configs.derived(
+        f"record:{record.__name__}",
+        lambda: record(*(configs.column(name, _DTYPES[kinds[name]]) for name in record._fields)),
+    )
+
+
+_DTYPES = {int: np.int64, float: np.float64}
+
+
+def rows_of(record, rows):
+    """The record of some of a batch's robots (`rows`: indices or a slice into its robots)."""
+    return type(record)(*(values[rows] for values in record))
 
 
 class WindowParams(NamedTuple):
-    """The world's constants that `open_windows` reads (WorldConfig's fields and properties of the same names)."""
+    """The world's constants that `open_windows` reads (WorldConfig's fields and properties of the same names), each
+    an (N,) array of every robot's value (`_record_of`); so are the other records'."""
 
     window_steps: int
     reopen_after_leaving: int  # 1: a new window needs a new hit (world.window_reopens "after-leaving")
@@ -117,14 +139,14 @@ def open_windows(  # pragma: no cover - compiled
             # A bump on a lit lamp with no open window opens one; counting windows, it needs one of the K left.
             lit[r, lamp] = recovery_steps_left[r, lamp] == 0
             opens = touched and lit[r, lamp] and window_steps_left[r, lamp] == 0
-            if not params.lamp_holds_energy:
+            if not params.lamp_holds_energy[r]:
                 opens = opens and windows_left[r, lamp] > 0
-            if params.reopen_after_leaving:  # "hitting the light again" (§3.1): contact broke since the last window
+            if params.reopen_after_leaving[r]:  # "hitting the light again" (§3.1): contact broke since the last window
                 opens = opens and left_lamp[r, lamp]
             opened[r, lamp] = opens
             if opens:
-                window_steps_left[r, lamp] = params.window_steps
-                if not (params.lamp_holds_energy or params.spend_eaten_windows_only):
+                window_steps_left[r, lamp] = params.window_steps[r]
+                if not (params.lamp_holds_energy[r] or params.spend_eaten_windows_only[r]):
                     windows_left[r, lamp] -= 1  # the paper's "a few times", read as windows opened (the default)
                 eaten[r, lamp] = False
                 left_lamp[r, lamp] = False
@@ -169,18 +191,22 @@ def advance(  # pragma: no cover - compiled
         params: the world's constants (`AdvanceParams`), K and R among them.
         gained: (N,) out: energy gained this step.
     """
-    gain, still_threshold, temperature_rate = params.energy_gain, params.still_threshold, params.temperature_rate
-    up, down = params.restlessness_up, params.restlessness_down
     for r in range(energy.shape[0]):
+        gain, still_threshold, temperature_rate = (
+            params.energy_gain[r],
+            params.still_threshold[r],
+            params.temperature_rate[r],
+        )
+        up, down = params.restlessness_up[r], params.restlessness_down[r]
         # Energy (SPEC §2): gained through the two rear light sensors from lamps with an open window.
         gained[r] = gain * ((window_light[r, rear_sensors[0]] + window_light[r, rear_sensors[1]]) / 2.0)
-        if params.lamp_holds_energy:  # a lamp gives no more than it holds
+        if params.lamp_holds_energy[r]:  # a lamp gives no more than it holds
             held = 0.0
             for lamp in range(window_open.shape[1]):
                 if window_open[r, lamp]:
                     held += lamp_store[r, lamp]
             gained[r] = min(gained[r], held)
-        spent = energy_spent(params.c_idle, params.c_motor, usage[r])
+        spent = energy_spent(params.c_idle[r], params.c_motor[r], usage[r])
         energy[r] = min(max(energy[r] - spent + gained[r], 0.0), 1.0)
 
         # Window countdown; a lamp whose last window closes (or whose energy runs out) is exhausted, dark for R steps.
@@ -190,7 +216,7 @@ def advance(  # pragma: no cover - compiled
                 window_steps_left[r, lamp] -= 1
                 if gained[r] > 0.0:  # lamps are farther apart than the light's range: only the open one feeds
                     eaten[r, lamp] = True
-            if params.lamp_holds_energy:
+            if params.lamp_holds_energy[r]:
                 if window_open[r, lamp]:
                     taken = min(lamp_store[r, lamp], to_take)
                     lamp_store[r, lamp] -= taken
@@ -200,16 +226,16 @@ def advance(  # pragma: no cover - compiled
                     window_steps_left[r, lamp] = 0
             else:
                 closes = window_open[r, lamp] and window_steps_left[r, lamp] == 0
-                if closes and params.spend_eaten_windows_only and eaten[r, lamp]:
+                if closes and params.spend_eaten_windows_only[r] and eaten[r, lamp]:
                     windows_left[r, lamp] -= 1  # "eaten-windows": a window is spent when it closes, if eaten from
                 exhausted = closes and windows_left[r, lamp] == 0
             if recovery_steps_left[r, lamp] > 0:
                 recovery_steps_left[r, lamp] -= 1
                 if recovery_steps_left[r, lamp] == 0:  # relit
-                    windows_left[r, lamp] = params.windows_per_lamp
-                    lamp_store[r, lamp] = params.lamp_energy
+                    windows_left[r, lamp] = params.windows_per_lamp[r]
+                    lamp_store[r, lamp] = params.lamp_energy[r]
             if exhausted:
-                recovery_steps_left[r, lamp] = params.recovery_steps
+                recovery_steps_left[r, lamp] = params.recovery_steps[r]
 
         # Restlessness (SPEC §3): reset by a selection, then up while standing still, down while moving.
         if selected[r]:
@@ -218,7 +244,7 @@ def advance(  # pragma: no cover - compiled
         still = math.hypot(xy[r, 0] - prev_xy[r, 0], xy[r, 1] - prev_xy[r, 1]) < still_threshold
         restlessness[r] = min(max(restlessness[r] + (up if still else -down), 0.0), 1.0)
         # Temperature (SPEC §3) towards min(1, gain · u): with the default gain 1 that is u itself, bit for bit.
-        heat = min(1.0, params.temperature_gain * usage[r])
+        heat = min(1.0, params.temperature_gain[r] * usage[r])
         temperature[r] = temperature[r] + temperature_rate * (heat - temperature[r])
 
 
@@ -246,7 +272,7 @@ def sensations(  # pragma: no cover - compiled
         smell = False
         for lamp in range(lamp_xy.shape[0]):
             dx, dy = xy[r, 0] - lamp_xy[lamp, 0], xy[r, 1] - lamp_xy[lamp, 1]
-            smell = smell or (window_open[r, lamp] and math.sqrt(dx * dx + dy * dy) < params.odour_radius)
+            smell = smell or (window_open[r, lamp] and math.sqrt(dx * dx + dy * dy) < params.odour_radius[r])
         warmth, near = light[r, 0], proximity[r, 0]
         for i in range(1, light.shape[1]):
             warmth, near = max(warmth, light[r, i]), max(near, proximity[r, i])
@@ -254,7 +280,7 @@ def sensations(  # pragma: no cover - compiled
         out[r, 1] = 1.0 if collision[r] else 0.0
         out[r, 2] = restlessness[r]
         out[r, 3] = temperature[r]
-        out[r, 4] = gained[r] / params.energy_gain if params.energy_gain > 0 else 0.0
+        out[r, 4] = gained[r] / params.energy_gain[r] if params.energy_gain[r] > 0 else 0.0
         out[r, 5] = 1.0 if smell else 0.0
         out[r, 6] = warmth
         out[r, 7] = near

@@ -19,7 +19,7 @@ from khepera_emo.arena.world import BatchedWorld, Observation
 from khepera_emo.compared_controllers import controller_spec
 from khepera_emo.config import DEFAULT_LEARNER
 from khepera_emo.controller import Coordinator, Decision
-from khepera_emo.run_setup import Setup
+from khepera_emo.run_setup import RobotSetups, Setup
 from khepera_emo.runs.statistics import ActionPeriodStatistics, PeriodStatistics
 from khepera_emo.worlds import DEFAULT_WORLD
 
@@ -93,7 +93,9 @@ class TrialBatch:
         seed: the experiment's seed.
         robots: each robot's global index (its random streams); default 0 … N − 1.
         trials: each robot's trial number within its controller, for the table; default = robots.
-        setup: the configs (`run_setup.Setup`; default: each config's defaults).
+        setup: the configs (`run_setup.Setup`; default: each config's defaults), or one setup per robot (a sequence,
+            or `run_setup.RobotSetups`): a batch that mixes settings, each robot's trial bit for bit what it is in a
+            batch of its own setting (the robots share the learner's config and `config.BATCH_FIELDS`).
         initial_weights: networks to start from (`QNetworks.get_weights()` layout, one row per robot), e.g. a
             trained trial's; default fresh networks.
 
@@ -109,7 +111,7 @@ class TrialBatch:
         seed: int,
         robots: Sequence[int] | None = None,
         trials: Sequence[int] | None = None,
-        setup: Setup | None = None,
+        setup: Setup | Sequence[Setup] | RobotSetups | None = None,
         initial_weights: dict[str, np.ndarray] | None = None,
     ):
         if not isinstance(steps, (int, np.integer)) or steps <= 0:
@@ -122,11 +124,11 @@ class TrialBatch:
         self.trials = self.robots if trials is None else [int(t) for t in trials]
         self.steps, self.period = int(steps), int(period)
         coordinator_class, statistics_class = level_classes(controllers)
-        setup = setup or Setup()
-        self.coordinator = coordinator_class(controllers, seed, self.robots, setup)
+        setups = RobotSetups.of(setup, n)
+        self.coordinator = coordinator_class(controllers, seed, self.robots, setups)
         if initial_weights is not None:
             self.coordinator.networks.set_weights(initial_weights)
-        self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=setup.world)
+        self.world = BatchedWorld(n, seed=seed, robots=self.robots, config=setups.world)
         self.statistics = statistics_class(n, period)
         self.observation = self.world.reset()
         self.step = 0
