@@ -141,7 +141,7 @@ def test_a_killed_sweep_resumes_to_the_same_numbers(tmp_path):
     (tmp_path / "sweep.toml").write_text(longer)
     killed = tmp_path / "killed"
     arguments = ["sweep", str(tmp_path / "sweep.toml"), "--out", str(killed)]
-    kill_when_written(arguments, killed, "settings/*/checkpoints/*.npz")
+    kill_when_written(arguments, killed, "packs/*.npz")  # a pack of the settings' batches has checkpointed
     assert json.loads((killed / "sweep.json").read_text())["state"] == "running"
     result = CliRunner().invoke(app, ["sweep", "--resume", str(killed)])
     assert result.exit_code == 0, result.output
@@ -195,5 +195,55 @@ def test_a_sweep_killed_while_setting_up_resumes_and_reports_partially(tiny_swee
     assert "| baseline | not started |" in write_sweep_report(out)  # a report before any period closes
     sweep_lib.run_sweep(None, out, resume=True)
     for setting in json.loads((out / "sweep.json").read_text())["settings"]:
+        periods = (directory / setting["dir"] / "periods.csv" for directory in (out, tiny_sweep))
+        assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]
+
+
+MIXED_SWEEP = """
+[experiment]
+preset = "tiny"
+controllers = ["emotional", "random"]
+trials = 2
+steps = 600
+period = 100
+workers = 1
+
+[vary]
+"world.c_motor" = [4e-4]
+"emotion.c_h" = [0.5]
+"behaviour.light_threshold" = [0.12]
+"""
+
+
+def test_a_sweep_packs_its_settings_into_one_batch_and_each_holds_what_it_holds_alone(tmp_path):
+    """Settings that differ in world, emotion and behaviour values share one pack (issue 50); each setting's periods
+    and networks are byte for byte those of the same experiment run by itself."""
+    from khepera_emo.runs import experiment as experiment_lib
+
+    sweep = sweep_lib.parse_sweep(MIXED_SWEEP)
+    out = sweep_lib.run_sweep(sweep, tmp_path / "sweep")
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert len(manifest["packs"]) == 1 and len(manifest["packs"][0]) == 4  # the four settings' batches, one pack
+    assert not (out / "packs").exists()  # the packs' checkpoints are gone once the sweep is finished
+    for setting, entry in zip(sweep.settings, manifest["settings"], strict=True):
+        alone = experiment_lib.run_experiment(sweep_lib.setting_config(sweep, setting), tmp_path / entry["dir"])
+        for name in ("periods.csv", "networks.npz"):
+            packed = (out / entry["dir"] / name).read_bytes()
+            assert packed == (alone / name).read_bytes(), f"{setting.name}: {name}"
+
+
+def test_a_sweep_started_before_packs_resumes_with_its_settings_batches_apart(tiny_sweep, tmp_path):
+    """A sweep.json without "packing" (a sweep started before packs) runs each setting's batches apart, as it began,
+    to the same numbers."""
+    out = tmp_path / "sweep"
+    with pytest.raises(_AbortError):
+        sweep_lib.run_sweep(sweep_lib.load_sweep(TINY_SWEEP), out, on_start=_abort)
+    manifest = json.loads((out / "sweep.json").read_text())
+    del manifest["packing"]
+    (out / "sweep.json").write_text(json.dumps(manifest))
+    sweep_lib.run_sweep(None, out, resume=True)
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert "packs" not in manifest and manifest["state"] == "finished"
+    for setting in manifest["settings"]:
         periods = (directory / setting["dir"] / "periods.csv" for directory in (out, tiny_sweep))
         assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]

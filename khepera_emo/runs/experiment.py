@@ -82,20 +82,25 @@ def recorded_batches(manifest: Mapping[str, Any]) -> list[list[tuple[str, int]]]
     return [[(str(name), int(trial)) for name, trial in batch] for batch in manifest["batches"]]
 
 
-def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
-    """Batch `index` of a run at its start, built from the manifest alone (its resolved configs, never today's
-    defaults)."""
+def batch_arguments(manifest: Mapping[str, Any], index: int) -> dict[str, Any]:
+    """`TrialBatch`'s arguments for batch `index` of a run, from its manifest alone (its resolved configs, never
+    today's defaults): controllers, steps, period, seed, robots, trials and setup."""
     config = config_from_manifest(manifest)
     jobs = recorded_batches(manifest)[index]
-    return TrialBatch(
-        [name for name, _ in jobs],
-        config.steps,
-        config.period,
-        config.seed,
-        robots=[robot_id(name, trial) for name, trial in jobs],
-        trials=[trial for _, trial in jobs],
-        setup=recorded_setup(manifest),
-    )
+    return {
+        "controllers": [name for name, _ in jobs],
+        "steps": config.steps,
+        "period": config.period,
+        "seed": config.seed,
+        "robots": [robot_id(name, trial) for name, trial in jobs],
+        "trials": [trial for _, trial in jobs],
+        "setup": recorded_setup(manifest),
+    }
+
+
+def fresh_batch(manifest: Mapping[str, Any], index: int) -> TrialBatch:
+    """Batch `index` of a run at its start, built from the manifest alone (`batch_arguments`)."""
+    return TrialBatch(**batch_arguments(manifest, index))
 
 
 def load_batch(run: pathlib.Path, manifest: Mapping[str, Any], index: int) -> TrialBatch:
@@ -117,6 +122,65 @@ def load_batch(run: pathlib.Path, manifest: Mapping[str, Any], index: int) -> Tr
     return batch
 
 
+def orphan_guard(pool_owner: int | None, what: str) -> Callable[[], None]:
+    """A check that exits this process at once when it is a pool worker whose owner is gone (see `run_batch_job`).
+
+    Args:
+        pool_owner: the process id of the run that started the pool, or None (not a pool worker: never exits).
+        what: the work it stops, for the message (`batch 3 of results/x`).
+    """
+
+    def stop_if_orphaned() -> None:
+        # A worker whose pool owner was killed stops rather than run on and write checkpoints into a run that is
+        # believed stopped, or that a --resume is already running again. Checked before every write, so no file is
+        # written once the owner is gone, and every 1,000 steps, so the worker exits soon after. The owner's id
+        # comes from the owner itself: a worker that takes its job only after the kill (still importing when
+        # another worker's checkpoint was written) would find init as its parent.
+        if pool_owner is not None and os.getppid() != pool_owner:
+            print(f"{what}: the process that started it is gone; stopping", file=sys.stderr)
+            os._exit(1)  # at once: a pool worker that raised would wait for work that never comes
+
+    return stop_if_orphaned
+
+
+def drive_batch(
+    batch: TrialBatch,
+    path: pathlib.Path,
+    every: int,
+    report: Callable[[int], None],
+    stop_if_orphaned: Callable[[], None],
+) -> None:
+    """Runs a batch to its end, saving its checkpoint at `path` every `every` steps (and at its end).
+
+    Args:
+        batch: the batch, where its checkpoint left it.
+        path: its checkpoint's path.
+        every: steps between checkpoints (a multiple of its period).
+        report: told the steps done (`TrialBatch.run`'s progress).
+        stop_if_orphaned: called before each write (`orphan_guard`).
+    """
+    while not batch.done:
+        batch.run(until=(batch.step // every + 1) * every, progress=report)
+        stop_if_orphaned()
+        checkpoint.save(batch, path)
+
+
+def write_part(run: pathlib.Path, index: int, result: Any, controllers: list[str], trials: list[int]) -> None:
+    """Writes a finished batch's parts/NNN.npz (networks) and then parts/NNN.csv (periods; it marks the batch done).
+
+    Args:
+        run: the run directory.
+        index: the batch's index in its plan.
+        result: its `trial.BatchResult` (its periods and networks).
+        controllers, trials: each robot's controller and trial, in the batch's order.
+    """
+    part = run / "parts" / f"{index:03d}.csv"
+    buffer = pathlib.Path(str(part) + ".tmp")
+    result.periods.to_csv(buffer, index=False)
+    results.write_networks(run / "parts" / f"{index:03d}.npz", result.weights, controllers, trials)
+    os.replace(buffer, part)
+
+
 def run_batch_job(run_dir: str, index: int, progress: Any = None, pool_owner: int | None = None) -> int:
     """Runs (or resumes) batch `index` of the run in `run_dir` to its end; returns the robot-steps done now.
 
@@ -134,23 +198,12 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None, pool_owner: in
 
     torch.set_num_threads(1)  # one core per worker: the networks are tiny
     run = pathlib.Path(run_dir)
-
-    def stop_if_orphaned() -> None:
-        # A worker whose pool owner was killed stops rather than run on and write checkpoints into a run that is
-        # believed stopped, or that a --resume is already running again. Checked before every write, so no file is
-        # written once the owner is gone, and every 1,000 steps, so the worker exits soon after. The owner's id
-        # comes from the owner itself: a worker that takes its job only after the kill (still importing when
-        # another worker's checkpoint was written) would find init as its parent.
-        if pool_owner is not None and os.getppid() != pool_owner:
-            print(f"batch {index} of {run}: the process that started it is gone; stopping", file=sys.stderr)
-            os._exit(1)  # at once: a pool worker that raised would wait for work that never comes
-
+    stop_if_orphaned = orphan_guard(pool_owner, f"batch {index} of {run}")
     stop_if_orphaned()
     manifest = json.loads((run / "manifest.json").read_text())
     config = config_from_manifest(manifest)
     n = len(recorded_batches(manifest)[index])
-    part = run / "parts" / f"{index:03d}.csv"
-    if part.exists():
+    if (run / "parts" / f"{index:03d}.csv").exists():
         return 0
     batch = load_batch(run, manifest, index)
     start = batch.step
@@ -160,17 +213,10 @@ def run_batch_job(run_dir: str, index: int, progress: Any = None, pool_owner: in
         if progress is not None:
             progress.put(steps * n)
 
-    every = config.period * config.checkpoint_periods
-    while not batch.done:
-        batch.run(until=(batch.step // every + 1) * every, progress=report)
-        stop_if_orphaned()
-        checkpoint.save(batch, checkpoint_path(run, index))
+    drive_batch(batch, checkpoint_path(run, index), config.period * config.checkpoint_periods, report, stop_if_orphaned)
     result = batch.result()
     stop_if_orphaned()
-    buffer = pathlib.Path(str(part) + ".tmp")
-    result.periods.to_csv(buffer, index=False)
-    results.write_networks(run / "parts" / f"{index:03d}.npz", result.weights, batch.controllers, batch.trials)
-    os.replace(buffer, part)
+    write_part(run, index, result, batch.controllers, batch.trials)
     return (batch.step - start) * n
 
 
@@ -297,7 +343,7 @@ def pending_jobs(run: pathlib.Path, manifest: Mapping[str, Any]) -> tuple[list[J
 
 
 def run_jobs(
-    jobs: list[Job],
+    jobs: list[Job | pool.Job],
     workers: int,
     progress: _Progress,
     backend: str = "local",
@@ -310,13 +356,16 @@ def run_jobs(
     (`wallclock.WallClock`): a killed session loses at most a minute of it.
 
     Args:
-        jobs: (run directory, batch index) pairs, in the order to start them.
+        jobs: (run directory, batch index) pairs, in the order to start them, or pool jobs as they are (a sweep's
+            packs, `packs.run_pack_job`).
         workers: worker processes (local backend).
         progress: told of the robot-steps done.
         backend: "local" or "ray".
         address: the Ray cluster's address (ray backend).
     """
-    pool_jobs = [pool.Job(_pool_batch_job, (str(run), index), run) for run, index in jobs]
+    pool_jobs = [
+        job if isinstance(job, pool.Job) else pool.Job(_pool_batch_job, (str(job[0]), job[1]), job[0]) for job in jobs
+    ]
     workers = min(workers, max(len(jobs), 1))
     pool.run_pool(
         pool_jobs,

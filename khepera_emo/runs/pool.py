@@ -48,12 +48,13 @@ class Job:
     Attributes:
         function: a module-level function (a spawned worker or a Ray task imports it by its name).
         args: its positional arguments, picklable.
-        run: the run directory whose manifest is charged the wall time of this job, or None (nothing charged).
+        run: the run directory whose manifest is charged the wall time of this job, a tuple of them (a sweep's pack of
+            several settings' batches: each is charged), or None (nothing charged).
     """
 
     function: Callable[..., Any]
     args: tuple[Any, ...] = ()
-    run: pathlib.Path | None = None
+    run: pathlib.Path | tuple[pathlib.Path, ...] | None = None
 
     def __post_init__(self) -> None:
         name = getattr(self.function, "__qualname__", None)
@@ -66,9 +67,20 @@ class Job:
         if not isinstance(self.args, tuple):
             raise ValueError(f"args={self.args!r}: expected a tuple of the function's positional arguments")
         if self.run is not None:
-            if not isinstance(self.run, str | os.PathLike):
-                raise ValueError(f"run={self.run!r}: expected a run directory (a path) or None")
-            object.__setattr__(self, "run", pathlib.Path(self.run))
+            paths = self.run if isinstance(self.run, tuple) else (self.run,)
+            if not paths or not all(isinstance(path, str | os.PathLike) for path in paths):
+                raise ValueError(
+                    f"run={self.run!r}: expected a run directory (a path) or None (or a tuple of run directories)"
+                )
+            runs = tuple(pathlib.Path(path) for path in paths)
+            object.__setattr__(self, "run", runs if isinstance(self.run, tuple) else runs[0])
+
+    @property
+    def runs(self) -> tuple[pathlib.Path, ...]:
+        """The run directories charged this job's wall time (none, one or several)."""
+        if self.run is None:
+            return ()
+        return self.run if isinstance(self.run, tuple) else (self.run,)
 
 
 def _import_ray() -> Any:
@@ -150,15 +162,15 @@ def _exit_when_orphaned(owner: int) -> None:
     os._exit(1)  # at once, from this thread: the job's own thread may be deep in torch or MuJoCo
 
 
-def _worker_job(function: Callable[..., Any], args: tuple[Any, ...], run: str | None) -> Any:
-    # The owner charges the run's wall time from the job's start in a worker to its end, not from its submission:
+def _worker_job(function: Callable[..., Any], args: tuple[Any, ...], runs: list[str]) -> Any:
+    # The owner charges the runs' wall time from the job's start in a worker to its end, not from its submission:
     # a job waiting for a free worker is not being worked on.
-    if run is not None:
+    for run in runs:
         _QUEUE.put(("start", run))
     try:
         return function(*args)
     finally:
-        if run is not None:
+        for run in runs:
             _QUEUE.put(("end", run))
 
 
@@ -246,13 +258,13 @@ def _run_inline(
     _MESSAGES, _OWNER = _InlineMessages(on_message, clock), None
     try:
         for index, job in enumerate(jobs):
-            if job.run is not None:
-                clock.start(job.run)
+            for run in job.runs:
+                clock.start(run)
             try:
                 result = job.function(*job.args)
             finally:
-                if job.run is not None:
-                    clock.end(job.run)
+                for run in job.runs:
+                    clock.end(run)
             clock.flush()
             finished(index, result)
     finally:
@@ -288,9 +300,7 @@ def _run_spawned(
     with concurrent.futures.ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(queue, os.getpid())
     ) as pool:
-        futures = [
-            pool.submit(_worker_job, job.function, job.args, None if job.run is None else str(job.run)) for job in jobs
-        ]
+        futures = [pool.submit(_worker_job, job.function, job.args, [str(run) for run in job.runs]) for job in jobs]
         waiting = dict(enumerate(futures))  # job index → its future, those not yet handed to `finished`
         while waiting:
             take_messages(wait=POLL_SECONDS)
@@ -308,14 +318,14 @@ def _run_ray(jobs: list[Job], address: str | None, finished: Callable[[int, Any]
     refs = {task.remote(job.function, job.args): index for index, job in enumerate(jobs)}
     # Ray does not say when a task leaves its queue: a run's time counts from its tasks' submission.
     for index in refs.values():
-        if jobs[index].run is not None:
-            clock.start(jobs[index].run)
+        for run in jobs[index].runs:
+            clock.start(run)
     while refs:
         ready, _ = ray.wait(list(refs), num_returns=1, timeout=max(clock.every, 1.0))
         for ref in ready:
             index = refs.pop(ref)
             result = ray.get(ref)  # a task's exception is raised here
-            if jobs[index].run is not None:
-                clock.end(jobs[index].run)
+            for run in jobs[index].runs:
+                clock.end(run)
             finished(index, result)
         clock.flush()

@@ -45,6 +45,7 @@ import numbers
 import os
 import pathlib
 import re
+import shutil
 import time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -483,6 +484,7 @@ def run_sweep(
                 for s, d in zip(sweep.settings, setting_dirs(sweep), strict=True)
             ],
             "state": "running",
+            "packing": True,  # the settings' batches run in packs (`packs`), planned once every run directory is set up
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             **({"command": command} if command else {}),
             **results.provenance(),
@@ -509,15 +511,18 @@ def run_sweep(
         on_start(out)
     n_workers = sweep.experiment.workers if workers is None else workers
     n_workers = n_workers or os.cpu_count() or 1  # 0: one per CPU
+    if manifest.get("packing"):  # a sweep started before packs runs its settings' batches apart, as it began
+        jobs, done, total = _pack_jobs(out, manifest, n_workers, sweep.experiment.max_batch)
+    else:
+        jobs.sort(key=lambda job: -_batch_size(job))  # the longest batches first, so that no core idles at the end
     progress = experiment_lib._Progress(total, done)
     try:
-        # Every setting's batches in one pool: the longest batches first, so that no core idles at the end.
-        jobs.sort(key=lambda job: -_batch_size(job))
-        experiment_lib.run_jobs(jobs, n_workers, progress, backend, address)
+        experiment_lib.run_jobs(jobs, n_workers, progress, backend, address)  # every setting's batches in one pool
     finally:
         progress.close()
     for run in runs:
         experiment_lib.finish_run(run)
+    shutil.rmtree(out / "packs", ignore_errors=True)  # the packs' checkpoints (`packs.PACKS_DIR`)
     if sweep.budget is not None:
         write_budgets(out, sweep)
     manifest = json.loads((out / "sweep.json").read_text())
@@ -525,6 +530,26 @@ def run_sweep(
     manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
     return out
+
+
+def _pack_jobs(out: pathlib.Path, manifest: dict, workers: int, max_batch: int) -> tuple[list, int, int]:
+    """The pool jobs of a packed sweep's unfinished packs (largest first), the robot-steps done and those of all; the
+    packs are planned and recorded in sweep.json the first time (`packs.plan_packs`), and kept as recorded after."""
+    from khepera_emo.runs import packs as packs_lib  # the runner: not needed to read a sweep file
+    from khepera_emo.runs import pool
+
+    if "packs" not in manifest:
+        directories = [entry["dir"] for entry in manifest["settings"]]
+        packs = packs_lib.plan_packs(out, directories, workers, max_batch)
+        manifest["packs"] = [[[directory, index] for directory, index in pack] for pack in packs]
+        results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
+    packs = packs_lib.recorded_packs(out)
+    pending, done, total = packs_lib.pending_packs(out, packs)
+    runs = [tuple(out / directory for directory in dict.fromkeys(d for d, _ in packs[k])) for k in pending]
+    jobs = [pool.Job(packs_lib.run_pack_job, (str(out), k), r) for k, r in zip(pending, runs, strict=True)]
+    robots = [packs_lib.pack_robots(out, packs[k]) for k in pending]
+    order = sorted(range(len(jobs)), key=lambda j: -robots[j])  # the largest first, so that no core idles at the end
+    return [jobs[j] for j in order], done, total
 
 
 def _batch_size(job: tuple[pathlib.Path, int]) -> int:
