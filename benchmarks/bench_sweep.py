@@ -1,19 +1,22 @@
 """A sweep's batches at the commit before issue 50 and today's, side by side in one run (issue 50, item 5).
 
 The sweep: 16 world settings (`world.c_motor` at 16 values in its free range), each with 2 emotional and 2 random
-robots, as `khepera-emo sweep` runs them: the robots of one setting form one batch (a sweep file's `workers = 1`),
-so each step runs 16 batches of 4 robots. Both workers build the same 16 batches (trials of 10,000,000 steps, so
-that no period closes while timing; 200 warm-up steps) and a turn steps each batch by `CHUNK` steps in turn, as the
-sweep's pool does with its settings; the parent gives the two workers turns of 0.25 s, one at a time, for
+robots, as `khepera-emo sweep` runs them. At the commit before issue 50 the robots of one setting formed one batch (a
+sweep file's `workers = 1`), so each step ran 16 batches of 4 robots; today the sweep packs its settings' batches
+(`runs.packs`): 2 batches (one per worker) of 32 robots of 8 settings each, planned and built here from a real sweep
+directory. Each worker builds its sweep's batches (trials of 10,000,000 steps, so that no period closes while timing;
+200 warm-up steps) and a turn steps each batch by `CHUNK` steps in turn (a batch's rate does not depend on whether
+the pool runs it alone or in turns); the parent gives the two workers turns of 0.25 s, one at a time, for
 ``BENCH_SECONDS`` (default 3 s) each (`common.turns_across_commits`). Today's worker also times one batch of the
-same 64 robots in one setting: what the sweep would run at if its settings shared a batch (the aim of issue 50's
-mixed batches: ≥ 2× the sweep of the commit before it). Run::
+same 64 robots in one setting, the bound of what packing can gain. Issue 50's aim: today's sweep ≥ 2× the commit's.
+Run::
 
     .venv/bin/python benchmarks/bench_sweep.py
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pathlib
 import sys
@@ -28,32 +31,94 @@ ROBOTS = ("emotional", "emotional", "random", "random")  # one setting's robots:
 C_MOTOR = (1e-4, 4e-4)  # m/s⁻¹ per step: the range the settings spread over (worlds.FREE_CONSTANTS' c_motor)
 WARMUP_STEPS = 200
 CHUNK = 5  # control steps per batch in a turn
+WORKERS = 2  # the sweep's pool: its packs (at least one per worker)
 REPO = pathlib.Path(__file__).resolve().parent.parent
 
 
+def _sweep_text(values: list[float]) -> str:
+    """The sweep file of the 16 settings at the bench's scale (trials of 10,000,000 steps, `WORKERS` workers): the
+    baseline (c_motor's default, the first value) and c_motor at each other value."""
+    controllers = ", ".join(f'"{name}"' for name in dict.fromkeys(ROBOTS))
+    lines = [
+        "[experiment]",
+        'preset = "tiny"',
+        f"controllers = [{controllers}]",
+        f"trials = {ROBOTS.count(ROBOTS[0])}",
+        "steps = 10000000",
+        "period = 50000",
+        "seed = 1",
+        f"workers = {WORKERS}",
+        "[vary]",
+        '"world.c_motor" = [' + ", ".join(repr(value) for value in values[1:]) + "]",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def _setting_batches(root: str) -> list:
-    """The sweep's 16 batches with the code imported from `root` (today's `Setup`, or the configs as keywords)."""
+    """The sweep's batches with the code imported from `root`: today's as the sweep packs them (`packs.plan_packs` and
+    `packs.pack_batch` on the sweep's run directories, set up in a temporary folder), the commit's one batch per setting
+    (the configs as keywords)."""
     import inspect
 
     from khepera_emo.runs.trial import TrialBatch
 
-    values = [C_MOTOR[0] + (C_MOTOR[1] - C_MOTOR[0]) * k / (SETTINGS - 1) for k in range(SETTINGS)]
+    values = _values()
     # Told apart by TrialBatch's signature: an editable install may lend today's modules to an older tree.
     if "setup" in inspect.signature(TrialBatch).parameters:
-        from khepera_emo.run_setup import Setup
+        return _packed_batches(values)
+    from khepera_emo.runs.overrides import section_configs  # before the Setup: the four configs as keywords
 
-        def batch(c_motor: float) -> TrialBatch:
-            setup = Setup.resolve((("world.c_motor", c_motor),))
-            return TrialBatch(list(ROBOTS), 10_000_000, 50_000, 1, setup=setup)
-    else:  # before the Setup: the four configs as keywords
-        from khepera_emo.runs.overrides import section_configs
-
-        def batch(c_motor: float) -> TrialBatch:
-            configs = section_configs((("world.c_motor", c_motor),))
-            keywords = {f"{name}_config": config for name, config in configs.items()}
-            return TrialBatch(list(ROBOTS), 10_000_000, 50_000, 1, **keywords)
+    def batch(c_motor: float) -> TrialBatch:
+        configs = section_configs((("world.c_motor", c_motor),))
+        keywords = {f"{name}_config": config for name, config in configs.items()}
+        return TrialBatch(list(ROBOTS), 10_000_000, 50_000, 1, **keywords)
 
     return [batch(value) for value in values]
+
+
+class _SetUpError(Exception):
+    """Stops a sweep once its run directories are set up."""
+
+
+def _stop(out) -> None:
+    raise _SetUpError
+
+
+def _packed_plan(values: list[float]) -> tuple[pathlib.Path, list]:
+    """Today's sweep of the 16 settings, set up in a temporary folder (its run directories, no step run), and its packs
+    as `khepera-emo sweep` plans them (`packs.plan_packs`): the sweep directory and each pack's members."""
+    import tempfile
+
+    from khepera_emo.runs import packs
+    from khepera_emo.runs import sweep as sweep_lib
+
+    out = pathlib.Path(tempfile.mkdtemp()) / "sweep"
+    sweep = sweep_lib.parse_sweep(_sweep_text(values))
+    with contextlib.suppress(_SetUpError):
+        sweep_lib.run_sweep(sweep, out, on_start=_stop)
+    return out, packs.plan_packs(out, sweep_lib.setting_dirs(sweep), WORKERS, sweep.experiment.max_batch)
+
+
+def _packed_batches(values: list[float]) -> list:
+    """Today's sweep's batches: its packs (`_packed_plan`), each one `TrialBatch` of mixed settings."""
+    from khepera_emo.runs import packs
+
+    out, planned = _packed_plan(values)
+    return [packs.pack_batch(out, members)[0] for members in planned]
+
+
+def _values() -> list[float]:
+    """The 16 values of c_motor, evenly spread over `C_MOTOR`."""
+    return [C_MOTOR[0] + (C_MOTOR[1] - C_MOTOR[0]) * k / (SETTINGS - 1) for k in range(SETTINGS)]
+
+
+def _todays_batches_label() -> str:
+    """How today's sweep batches the robots, as its plan says: "2 packs of 32"."""
+    from khepera_emo.runs import packs
+
+    out, planned = _packed_plan(_values())
+    sizes = sorted({packs.pack_robots(out, members) for members in planned})
+    return f"{len(planned)} packs of {'/'.join(str(size) for size in sizes)}"
 
 
 def _worker(root: str, connection) -> None:
@@ -95,7 +160,7 @@ def run() -> list[dict]:
             "CPU % of wall": round(old_cpu),
         },
         {
-            "code": f"today: {SETTINGS} batches of {len(ROBOTS)}",
+            "code": f"today: {_todays_batches_label()} (mixed settings)",
             "robots": robots,
             "robot-steps/s": round(new),
             "CPU % of wall": round(new_cpu),
@@ -111,7 +176,7 @@ def run() -> list[dict]:
         {"table": "ratios", "measure": f"today's sweep / {BASELINE_COMMIT}'s (aim ≥ 2)", "value": round(new / old, 2)},
         {
             "table": "ratios",
-            "measure": "one full batch / today's sweep (what mixed batches could gain)",
+            "measure": "one batch of one setting / today's sweep (what packing leaves)",
             "value": round(full / new, 2),
         },
     ]

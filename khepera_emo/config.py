@@ -685,21 +685,22 @@ class RobotConfigs:
         """Whether every robot has the same config."""
         return self.derived("uniform", lambda: len(set(self.configs)) == 1)
 
-    def derived(self, key: str, build: Any) -> Any:
-        """`build()`, made once per batch and kept under `key` (the kernels' records, the behaviours' weights)."""
-        if key not in self._derived:
-            self._derived[key] = build()
-        return self._derived[key]
+    def derived(self, key: Any, build: Any) -> Any:
+        """`build()`, made once per batch and kept under `key` (hashable: the kernels' records, the behaviours'
+        weights). Looked up every step, so the lookup is one dict access."""
+        value = self._derived.get(key)
+        if value is None:
+            value = self._derived[key] = build()
+        return value
 
     def column(self, name: str, dtype: Any = float) -> np.ndarray:
-        """(N,) each robot's value of a field (or property) as `dtype`, read-only."""
-
-        def build() -> np.ndarray:
+        """(N,) each robot's value of a field (or property) as `dtype` (a Python or numpy type), read-only."""
+        values = self._derived.get((name, dtype))
+        if values is None:
             values = np.array([dtype(getattr(c, name)) for c in self.configs], dtype=dtype)
             values.flags.writeable = False
-            return values
-
-        return self.derived(f"column:{name}:{np.dtype(dtype).name}", build)
+            self._derived[(name, dtype)] = values
+        return values
 
     def groups(self) -> tuple[tuple[Any, np.ndarray], ...]:
         """(config, the rows of the robots that have it), one per distinct config, in order of first appearance."""

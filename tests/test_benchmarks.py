@@ -38,6 +38,9 @@ def test_the_sweep_benchmark_builds_todays_sixteen_settings():
     import bench_sweep
 
     batches = bench_sweep._setting_batches(str(bench_sweep.REPO))
-    assert len(batches) == bench_sweep.SETTINGS
-    assert len({batch.world.config.c_motor for batch in batches}) == bench_sweep.SETTINGS
+    # Packed as the sweep packs them: one batch per worker, 32 robots of 8 settings each.
+    assert [len(batch.controllers) for batch in batches] == [32, 32]
+    configs = [config for batch in batches for config in batch.world.core.configs.configs]
+    assert len({config.c_motor for config in configs}) == bench_sweep.SETTINGS
+    assert bench_sweep._todays_batches_label() == "2 packs of 32"
     batches[0].run(until=1)

@@ -99,7 +99,7 @@ class SensorParams(NamedTuple):
                 column("light_noise"),
             )
 
-        return configs.derived(f"sensors:{float(ir_reach)!r}", build)
+        return configs.derived(("sensors", float(ir_reach)), build)
 
 
 def ir_probe_rays() -> IRProbeRays:

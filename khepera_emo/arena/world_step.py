@@ -31,7 +31,7 @@ def _record_of(record: type, configs: RobotConfigs | WorldConfig, n: int | None 
     configs = configs if isinstance(configs, RobotConfigs) else RobotConfigs.of(configs, 1 if n is None else n)
     kinds = typing.get_type_hints(record)  # int or float
     return configs.derived(
-        f"record:{record.__name__}",
+        record,
         lambda: record(*(configs.column(name, _DTYPES[kinds[name]]) for name in record._fields)),
     )
 
