@@ -8,7 +8,8 @@ directory. Each worker builds its sweep's batches (trials of 10,000,000 steps, s
 200 warm-up steps) and a turn steps each batch by `CHUNK` steps in turn (a batch's rate does not depend on whether
 the pool runs it alone or in turns); the parent gives the two workers turns of 0.25 s, one at a time, for
 ``BENCH_SECONDS`` (default 3 s) each (`common.turns_across_commits`). Today's worker also times one batch of the
-same 64 robots in one setting, the bound of what packing can gain. Issue 50's aim: today's sweep ≥ 2× the commit's.
+same 64 robots in one setting, the bound of what packing can gain; and both time the full pipeline in one setting (75
+emotional robots, the experiment's batch). Issue 50's aims: today's sweep ≥ 2× the commit's, its pipeline no slower.
 Run::
 
     .venv/bin/python benchmarks/bench_sweep.py
@@ -32,6 +33,7 @@ C_MOTOR = (1e-4, 4e-4)  # m/s⁻¹ per step: the range the settings spread over 
 WARMUP_STEPS = 200
 CHUNK = 5  # control steps per batch in a turn
 WORKERS = 2  # the sweep's pool: its packs (at least one per worker)
+PIPELINE_N = 75  # the full pipeline's batch in one setting (bench_versus's N)
 REPO = pathlib.Path(__file__).resolve().parent.parent
 
 
@@ -139,6 +141,10 @@ def _worker(root: str, connection) -> None:
             batch.run(until=batch.step + CHUNK)
 
     steps = {"sweep": (sweep_turn, SETTINGS * len(ROBOTS) * CHUNK)}
+    # The full pipeline in one setting (the experiment's batches): issue 50 must leave it no slower.
+    pipeline = TrialBatch(["emotional"] * PIPELINE_N, 10_000_000, 50_000, 1)
+    pipeline.run(until=WARMUP_STEPS)
+    steps["pipeline"] = (lambda: pipeline.run(until=pipeline.step + CHUNK), PIPELINE_N * CHUNK)
     if root == str(REPO):
         full = TrialBatch(list(ROBOTS) * SETTINGS, 10_000_000, 50_000, 1)
         full.run(until=WARMUP_STEPS)
@@ -147,10 +153,14 @@ def _worker(root: str, connection) -> None:
 
 
 def run() -> list[dict]:
-    """Interleaved robot-steps/s of the sweep at the commit before issue 50 and today, and of one full batch."""
+    """Interleaved robot-steps/s of the sweep and of the pipeline at the commit before issue 50 and today, and of one
+    full batch."""
     jobs = [("commit", "sweep"), ("today", "sweep"), ("today", "one batch")]
+    jobs += [("commit", "pipeline"), ("today", "pipeline")]
     measured = turns_across_commits(BASELINE_COMMIT, _worker, jobs, SECONDS, SLICE)
-    (old, old_cpu), (new, new_cpu), (full, full_cpu) = (measured[job] for job in jobs)
+    (old, old_cpu), (new, new_cpu), (full, full_cpu), (old_pipe, old_pipe_cpu), (pipe, pipe_cpu) = (
+        measured[job] for job in jobs
+    )
     robots = SETTINGS * len(ROBOTS)
     rows = [
         {
@@ -171,9 +181,26 @@ def run() -> list[dict]:
             "robot-steps/s": round(full),
             "CPU % of wall": round(full_cpu),
         },
+        {
+            "code": f"{BASELINE_COMMIT}: the pipeline, one setting",
+            "robots": PIPELINE_N,
+            "robot-steps/s": round(old_pipe),
+            "CPU % of wall": round(old_pipe_cpu),
+        },
+        {
+            "code": "today: the pipeline, one setting",
+            "robots": PIPELINE_N,
+            "robot-steps/s": round(pipe),
+            "CPU % of wall": round(pipe_cpu),
+        },
     ]
     rows += [
         {"table": "ratios", "measure": f"today's sweep / {BASELINE_COMMIT}'s (aim ≥ 2)", "value": round(new / old, 2)},
+        {
+            "table": "ratios",
+            "measure": f"today's pipeline / {BASELINE_COMMIT}'s, one setting (aim ≥ 1)",
+            "value": round(pipe / old_pipe, 2),
+        },
         {
             "table": "ratios",
             "measure": "one batch of one setting / today's sweep (what packing leaves)",
