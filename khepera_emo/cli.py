@@ -391,7 +391,7 @@ def screen(
 
 
 # The fields of a fit's settings and steps that fit's options set: an error about one names the option.
-FIT_OPTIONS = ("constants", "trials", "steps", "prune_at", "seed", "workers", "starts", "predictions")
+FIT_OPTIONS = ("constants", "trials", "steps", "prune_at", "seed", "pack", "workers", "starts", "predictions")
 
 
 @app.command(short_help="The fit of the free constants to the paper's emotional row.")
@@ -407,6 +407,7 @@ def fit(
     steps: int = typer.Option(1_000_000, help="control steps per candidate"),
     prune_at: int = typer.Option(500_000, help="the step at which a candidate reports and may be pruned"),
     seed: int = typer.Option(1, help="the seed of every candidate's robots"),
+    pack: int = typer.Option(1, help="candidates a worker runs together in one batch (a new fit; 1: one at a time)"),
     workers: int = typer.Option(1, help="worker processes (local) or Ray tasks, each running candidates"),
     backend: Backend = "local",
     address: Address = None,
@@ -414,9 +415,7 @@ def fit(
         None, help="a screening's directory: a new fit's first candidates are its points nearest the paper's row"
     ),
     starts: int = typer.Option(3, help="how many of the screening's points start a new fit (with --start-from)"),
-    storage: str = typer.Option(
-        None, help="a new fit's Optuna storage URL, for a Ray cluster (e.g. postgresql://…; default: OUT/study.db)"
-    ),
+    storage: str = typer.Option(None, help="a new fit's Optuna storage URL, for a Ray cluster (default: OUT/study.db)"),
     report_only: bool = typer.Option(
         False, "--report", help="only write fit.md (the best feasible candidates), and predictions.md once they ran"
     ),
@@ -444,6 +443,7 @@ def fit(
                 steps=steps,
                 prune_at=prune_at,
                 seed=seed,
+                pack=pack,
                 workers=workers,
                 backend=backend,
                 address=address,

@@ -194,6 +194,42 @@ def test_a_fit_killed_mid_candidate_resumes_to_an_uninterrupted_fits_candidates(
     assert len(periods) == 2 and periods == _candidate_periods(whole)
 
 
+@pytest.mark.slow  # ≈ 30 s: the killed packed fit, its resume, a whole one
+def test_a_packed_fit_killed_mid_pack_resumes_to_an_uninterrupted_fits_candidates(tmp_path, monkeypatch):
+    """A fit that runs its two candidates as one pack (pack = 2), SIGKILLed at the pack's checkpoint and resumed at
+    once: both candidates are reclaimed and retried with their values, asked again together, and their pack resumes
+    from its checkpoint (keyed by the candidates' values); the fit ends with the two candidates, none RUNNING, each
+    one's periods byte for byte those of an uninterrupted packed fit's."""
+    import optuna
+
+    states = optuna.trial.TrialState
+    killed, whole = tmp_path / "killed", tmp_path / "whole"
+    for directory in (killed, whole):
+        study, _ = fit.open_study(directory, dataclasses.replace(KILLED, pack=2))
+        for values in STARTS:
+            study.enqueue_trial(values, user_attrs={"budget": {"one_lamp_short": 0.5, "three_lamps_over": 0.5}})
+    command = ["fit", "--candidates", "2", "--out"]
+    _, started = kill_when_written([*command, str(killed)], killed, "candidates/pack-*.npz")
+    assert not still_running(started, timeout=60), "the fit still runs after it was killed"
+    study, _ = fit.open_study(killed)
+    assert [t.state for t in study.trials] == [states.RUNNING, states.RUNNING]
+    checkpoint = next(killed.glob("candidates/pack-*.npz"))
+    from khepera_emo.runs import checkpoint as checkpoints
+
+    restored, restore = [], checkpoints.restore
+    monkeypatch.setattr(checkpoints, "restore", lambda path, fresh: restored.append(path) or restore(path, fresh))
+    for directory in (killed, whole):
+        result = CliRunner().invoke(app, [*command, str(directory)])
+        assert result.exit_code == 0, result.output
+    assert restored == [checkpoint], "the resumed pack did not start from its checkpoint"
+    study, _ = fit.open_study(killed)
+    assert fit.candidate_counts(study) == {"ran": 2, "rejected": 0, "running": 0}
+    assert [t.state for t in study.trials[:2]] == [states.FAIL, states.FAIL]
+    assert not checkpoint.exists() and not list(killed.glob("candidates/*.npz"))
+    periods = _candidate_periods(killed)
+    assert len(periods) == 2 and periods == _candidate_periods(whole)
+
+
 def test_the_workers_of_a_fit_take_a_waiting_candidate_one_at_a_time(tmp_path):
     """A worker takes a waiting candidate (an enqueued start, or a retry) only while it holds the fit's lock, so two
     workers never both take it (on SQLite they could: optuna/optuna#4621). While another holder keeps the lock, a
@@ -743,3 +779,34 @@ def test_the_fits_report_says_fit_md_and_then_the_predictions_once_they_ran(tmp_
     with pytest.raises(ValueError, match="has started"):
         fit_report.report_fit(tmp_path, say=said.append)
     assert said == ["# The fit\n", f"written: {tmp_path}/fit.md, fit.csv"]  # said before the predictions were read
+
+
+def test_a_packed_fit_runs_its_candidates_together_and_each_as_it_runs_alone(tmp_path, feasible, monkeypatch):
+    """A fit with pack = 3 asks three candidates at a time and runs them in one batch of mixed settings (issue 50):
+    each candidate that runs to its end has the periods of its run alone (`evaluate`), byte for byte; one the pruner
+    stops at prune_at (here every odd-numbered one) is told pruned and its pack runs on without it."""
+    import optuna
+
+    sizes = []
+    evaluate_pack = fit.evaluate_pack
+
+    def counted(candidates, *args, **kwargs):
+        sizes.append(len(candidates))
+        return evaluate_pack(candidates, *args, **kwargs)
+
+    monkeypatch.setattr(fit, "evaluate_pack", counted)
+    monkeypatch.setattr(optuna.trial.Trial, "should_prune", lambda trial: trial.number % 2 == 1)
+    settings = dataclasses.replace(TINY, pack=3, prune_at=900)
+    study = fit.run_fit(tmp_path, 5, settings)
+    assert sizes == [3, 2], sizes  # 5 candidates: a pack of 3, then the 2 the fit still needs
+    assert all(t.state.name != "RUNNING" for t in study.trials) and len(study.trials) == 5
+    for trial in study.trials:
+        written = tmp_path / "candidates" / f"{trial.number:04d}.csv"
+        if trial.number % 2:
+            assert trial.state.name == "PRUNED" and not written.exists(), trial.number
+            continue
+        _, alone = fit.evaluate(trial.params, settings)
+        assert trial.state.name == "COMPLETE" and written.read_text() == alone.to_csv(index=False), trial.number
+        assert trial.value == fit.distance(fit._means(alone))
+    assert not list((tmp_path / "candidates").glob("pack-*.npz"))  # each pack's checkpoint is gone once it ended
+    assert json.loads((tmp_path / fit.SETTINGS_FILE).read_text())["pack"] == 3

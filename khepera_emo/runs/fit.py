@@ -20,7 +20,9 @@ The study lives in an SQLite file (`study.db`) in the fit's directory, so that a
 a candidate cut off mid-run is marked failed by Optuna's heartbeat and run again (`RetryHeartbeatStaleTrialCallback`).
 Workers are processes on this machine (each its own `study.optimize` on the shared storage) or Ray tasks doing the
 same on a cluster, in the pool of every long run (`pool.run_pool`); Optuna's sampler makes every choice — there is
-no search of our own.
+no search of our own. With `FitSettings.pack` K > 1 a worker asks for K candidates at once instead (Optuna's ask and
+tell, keeping their heartbeats) and runs those the food budget keeps in one batch of mixed settings (`evaluate_pack`):
+each candidate's run is bit for bit what it is alone, and the batch K × fuller.
 """
 
 from __future__ import annotations
@@ -95,6 +97,9 @@ class FitSettings:
         sampler_seed: TPE's seed.
         budget_robots, budget_steps: the oracle's and random's robots and steps of each candidate's food budget.
         learner: the named learner.
+        pack: candidates a worker asks for at once and runs in one batch of mixed settings (`evaluate_pack`): each
+            candidate's run is bit for bit what it is alone, and its batch is `pack` × fuller. 1: one at a time, as
+            every fit before packs ran (their fit.json has no pack).
     """
 
     constants: tuple[str, ...]
@@ -106,6 +111,7 @@ class FitSettings:
     budget_robots: int = 10
     budget_steps: int = 30_000
     learner: str = DEFAULT_LEARNER
+    pack: int = 1
 
     def __post_init__(self) -> None:
         for key in self.constants:
@@ -118,7 +124,7 @@ class FitSettings:
                 f"prune_at={self.prune_at!r}: expected a step inside the run, at the end of a period of "
                 f"{default_period(self.steps)}"
             )
-        for name in ("trials", "budget_robots", "budget_steps"):
+        for name in ("trials", "budget_robots", "budget_steps", "pack"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
                 raise ValueError(f"{name}={getattr(self, name)!r}: expected an integer >= 1")
         for name in ("seed", "sampler_seed"):  # a negative seed failed inside the first candidate's run
@@ -168,48 +174,86 @@ def evaluate(
             (a candidate cut off by a killed fit runs again from where it was); removed when the run ends, finished
             or pruned. None: no checkpoints.
     """
+    keep = None if report is None else (lambda _k, value, step: report(value, step) or True)
+    return evaluate_pack([values], settings, keep, checkpoint_to)[0]
+
+
+def evaluate_pack(
+    candidates: list[dict[str, float | int]],
+    settings: FitSettings,
+    keep: Any = None,
+    checkpoint_to: str | os.PathLike | None = None,
+) -> list[tuple[dict[str, float], pd.DataFrame] | None]:
+    """Runs the emotional controller in several candidate worlds at once, one batch of mixed settings (each
+    candidate's robots bit for bit as alone: `run_setup.RobotSetups`); each one's statistics and periods.
+
+    Args:
+        candidates: each candidate's fitted constants' values (candidates of one controller config).
+        settings: the fit's scale.
+        keep: called as keep(k, distance, step) for each candidate k still running at `settings.prune_at`, with the
+            distance over the last half of its periods closed by then; False drops it (its robots step on, unread),
+            and an exception stops the whole run. None: every candidate runs to the end.
+        checkpoint_to: as `evaluate`'s, for the pack: removed when the run ends, or when every candidate is dropped.
+
+    Returns:
+        Per candidate, its last-half statistics and its periods, or None where `keep` dropped it.
+    """
     from khepera_emo.runs import checkpoint
+    from khepera_emo.runs.packs import member_result
     from khepera_emo.runs.trial import TrialBatch
 
-    period = default_period(settings.steps)
+    period, n, k = default_period(settings.steps), settings.trials, len(candidates)
+    setups = [candidate_setup(values, settings) for values in candidates]
     batch = TrialBatch(
-        ["emotional"] * settings.trials,
+        ["emotional"] * (n * k),
         settings.steps,
         period,
         settings.seed,
-        robots=list(range(settings.trials)),  # the emotional controller's robots 0 … (its stream is 0)
-        trials=list(range(settings.trials)),
-        setup=candidate_setup(values, settings),
+        robots=list(range(n)) * k,  # each candidate's emotional robots 0 … (its stream is 0)
+        trials=list(range(n)) * k,
+        setup=[setup for setup in setups for _ in range(n)],
     )
+    rows = [slice(n * j, n * (j + 1)) for j in range(k)]
+    running = [True] * k
     saved = None if checkpoint_to is None else pathlib.Path(checkpoint_to)
     if saved is not None and saved.exists():
         checkpoint.restore(saved, batch)
 
+    def mine(j: int) -> pd.DataFrame:
+        return member_result(batch.result(), n * k, rows[j]).periods
+
     def judge() -> None:
         # The distance over the last half of the periods closed at prune_at; a pruned candidate never runs again.
-        if report is None:
+        if keep is None:
             return
-        early = batch.result().periods
         try:
-            report(distance(_means(early[early.period <= settings.prune_at // period])), settings.prune_at)
+            for j in (j for j in range(k) if running[j]):
+                early = mine(j)
+                running[j] = bool(
+                    keep(j, distance(_means(early[early.period <= settings.prune_at // period])), settings.prune_at)
+                )
         except BaseException:
             if saved is not None:
                 saved.unlink(missing_ok=True)
             raise
+        if saved is not None and not any(running):
+            saved.unlink(missing_ok=True)
 
     if batch.step >= settings.prune_at:  # resumed past it: the retried candidate is judged like the first
         judge()
     stops = sorted({settings.prune_at, *range(CHECKPOINT_STEPS, settings.steps, CHECKPOINT_STEPS), settings.steps})
     for stop in (s for s in stops if s > batch.step):
+        if not any(running):
+            break
         batch.run(until=stop)
         if saved is not None and stop < settings.steps:
             checkpoint.save(batch, saved)
         if stop == settings.prune_at:
             judge()
-    periods = batch.result().periods
+    outcomes = [(_means(mine(j)), mine(j)) if running[j] else None for j in range(k)]
     if saved is not None:
         saved.unlink(missing_ok=True)
-    return _means(periods), periods
+    return outcomes
 
 
 def _means(periods: pd.DataFrame) -> dict[str, float]:
@@ -327,9 +371,8 @@ def sampler_seed_of(settings: FitSettings, worker: int, held: int) -> int:
     return int(np.random.SeedSequence([settings.sampler_seed, worker, held]).generate_state(1)[0])
 
 
-def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> float:
-    """One candidate: its food budget (constraints), its run, its distance; each candidate's periods are kept in
-    `candidates/NNNN.csv` beside the study."""
+def _prepared(trial: Any, settings: FitSettings) -> dict[str, float | int]:
+    """A candidate's values, its runner and its food budget; raises TrialPruned where SPEC §2 rejects its world."""
     import optuna
 
     values = {key: _suggest(trial, free_constant(key)) for key in settings.constants}
@@ -349,6 +392,23 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
         # after a candidate's run of some twenty minutes of a core.
         trial.set_user_attr("rejected", "SPEC §2's food budget")
         raise optuna.TrialPruned()
+    return values
+
+
+def _ran(trial: Any, directory: pathlib.Path, statistics: dict[str, float], periods: pd.DataFrame) -> float:
+    """Keeps a candidate's statistics and periods (`candidates/NNNN.csv`); its distance, the study's value."""
+    trial.set_user_attr("statistics", statistics)
+    trial.set_user_attr("errors", errors(statistics))
+    results.write_atomic(directory / "candidates" / f"{trial.number:04d}.csv", periods.to_csv(index=False).encode())
+    return distance(statistics)
+
+
+def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> float:
+    """One candidate: its food budget (constraints), its run, its distance; each candidate's periods are kept in
+    `candidates/NNNN.csv` beside the study."""
+    import optuna
+
+    values = _prepared(trial, settings)
 
     def report(value: float, step: int) -> None:
         trial.report(value, step)
@@ -358,10 +418,72 @@ def objective(trial: Any, settings: FitSettings, directory: pathlib.Path) -> flo
     (directory / "candidates").mkdir(exist_ok=True)
     running = directory / "candidates" / f"{candidate_key(values, settings)}.npz"  # shared by a retry
     statistics, periods = evaluate(values, settings, report, checkpoint_to=running)
-    trial.set_user_attr("statistics", statistics)
-    trial.set_user_attr("errors", errors(statistics))
-    results.write_atomic(directory / "candidates" / f"{trial.number:04d}.csv", periods.to_csv(index=False).encode())
-    return distance(statistics)
+    return _ran(trial, directory, statistics, periods)
+
+
+def _optimize_packs(study: Any, settings: FitSettings, directory: pathlib.Path, candidates: int) -> None:
+    """A worker's candidates `settings.pack` at a time (ask and tell): each asked, its food budget measured, and
+    those the budget keeps run together (`_run_pack`), until the study holds `candidates` that ran (`_enough`)."""
+    import optuna
+
+    while not _enough(candidate_counts(study), candidates):
+        with warnings.catch_warnings():  # marked experimental by Optuna; study.optimize calls it before each candidate
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            optuna.storages.fail_stale_trials(study)
+        members = []
+        while len(members) < settings.pack and not _enough(candidate_counts(study), candidates):
+            with warnings.catch_warnings():  # the pack keeps its candidates' heartbeats itself (`_run_pack`)
+                warnings.filterwarnings("ignore", "Heartbeat of storage is supposed to be used with Study.optimize")
+                trial = study.ask()
+            try:
+                members.append((trial, _prepared(trial, settings)))
+            except optuna.TrialPruned:
+                study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+        groups: dict[Any, list] = {}  # candidates of one controller config share a batch (`run_setup.RobotSetups`)
+        for member in members:
+            groups.setdefault(candidate_setup(member[1], settings).controller, []).append(member)
+        for group in groups.values():
+            _run_pack(study, group, settings, directory)
+
+
+def _run_pack(study: Any, members: list, settings: FitSettings, directory: pathlib.Path) -> None:
+    """Runs candidates (trial, values) in one batch (`evaluate_pack`), reporting each at prune_at and telling the
+    study each one's end; their heartbeats are kept while they run. A cut-off pack resumes from its checkpoint when
+    its candidates are asked again together."""
+    import threading
+
+    import optuna
+
+    def keep(k: int, value: float, step: int) -> bool:
+        trial = members[k][0]
+        trial.report(value, step)
+        if trial.should_prune():
+            study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+            return False
+        return True
+
+    (directory / "candidates").mkdir(exist_ok=True)
+    keys = "-".join(candidate_key(values, settings) for _, values in members)
+    saved = directory / "candidates" / f"pack-{hashlib.sha256(keys.encode()).hexdigest()[:16]}.npz"
+    done = threading.Event()
+
+    def beat() -> None:  # what study.optimize's heartbeat thread does for one candidate, for each of the pack's
+        while not done.wait(HEARTBEAT_S):
+            for trial, _ in members:
+                study._storage.record_heartbeat(trial._trial_id)
+
+    for trial, _ in members:
+        study._storage.record_heartbeat(trial._trial_id)
+    heart = threading.Thread(target=beat, daemon=True)
+    heart.start()
+    try:
+        outcomes = evaluate_pack([values for _, values in members], settings, keep, checkpoint_to=saved)
+    finally:
+        done.set()
+        heart.join()
+    for (trial, _), outcome in zip(members, outcomes, strict=True):
+        if outcome is not None:
+            study.tell(trial, _ran(trial, directory, *outcome))
 
 
 def screening_starts(screening: str | os.PathLike, constants: tuple[str, ...], count: int) -> list[dict[str, Any]]:
@@ -452,7 +574,7 @@ def run_fit(
 
 
 # The fields of FitSettings a new fit takes from the `fit` command's options (`fit_from_options`).
-NEW_FIT_FIELDS = ("constants", "trials", "steps", "prune_at", "seed")
+NEW_FIT_FIELDS = ("constants", "trials", "steps", "prune_at", "seed", "pack")
 
 
 def fit_from_options(
@@ -484,7 +606,8 @@ def fit_from_options(
         **new_fit: a new fit's settings, fields of FitSettings (NEW_FIT_FIELDS): constants (the free constants,
             "section.field", `worlds.FREE_CONSTANTS`), trials (robots of the emotional controller per candidate),
             steps (control steps of 50 ms per candidate), prune_at (the step at which a candidate reports and may be
-            pruned), seed (of every candidate's robots); the others at FitSettings' defaults.
+            pruned), seed (of every candidate's robots), pack (candidates a worker runs together in one batch); the
+            others at FitSettings' defaults.
 
     Returns:
         The study.
@@ -611,7 +734,9 @@ def _optimize(directory: str, candidates: int, worker: int) -> None:
         if _enough(candidate_counts(study), candidates):
             study.stop()
 
-    if not _enough(candidate_counts(study), candidates):
+    if settings.pack > 1:
+        _optimize_packs(study, settings, pathlib.Path(directory), candidates)
+    elif not _enough(candidate_counts(study), candidates):
         study.optimize(lambda trial: objective(trial, settings, pathlib.Path(directory)), callbacks=[stop_when_enough])
 
 
