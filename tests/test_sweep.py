@@ -247,3 +247,30 @@ def test_a_sweep_started_before_packs_resumes_with_its_settings_batches_apart(ti
     for setting in manifest["settings"]:
         periods = (directory / setting["dir"] / "periods.csv" for directory in (out, tiny_sweep))
         assert next(periods).read_bytes() == next(periods).read_bytes(), setting["name"]
+
+
+def test_packs_join_only_batches_that_may_share_one_and_fill_every_worker(tmp_path):
+    """A sweep's packs (`packs.plan_packs`): settings of another controller config or `config.BATCH_FIELDS` value
+    get packs of their own; the others share packs, at least one per worker, none over max_batch robots."""
+    from khepera_emo.runs import packs
+
+    text = MIXED_SWEEP.replace("workers = 1", "workers = 2") + (
+        '"controller.temperature" = [0.2]\n"world.empty_battery" = ["stay"]\n'
+    )
+    sweep = sweep_lib.parse_sweep(text)
+    out = tmp_path / "sweep"
+    with pytest.raises(_AbortError):
+        sweep_lib.run_sweep(sweep, out, on_start=_abort)
+    directories = sweep_lib.setting_dirs(sweep)
+    names = {directory: setting.name for directory, setting in zip(directories, sweep.settings, strict=True)}
+    planned = packs.plan_packs(out, directories, workers=2, max_batch=75)
+    settings_of = [sorted({names[directory] for directory, _ in pack}) for pack in planned]
+    alike = ["baseline", "behaviour.light_threshold=0.12", "emotion.c_h=0.5", "world.c_motor=0.0004"]
+    # Each setting's 4 robots are 2 batches (workers = 2); the four alike settings' 8 batches fill 2 packs of 8 robots.
+    assert sorted(map(tuple, settings_of)) == sorted(
+        [tuple(alike), tuple(alike), ("controller.temperature=0.2",), ("controller.temperature=0.2",)]
+        + [('world.empty_battery="stay"',)] * 2
+    )
+    assert all(packs.pack_robots(out, pack) <= 8 for pack in planned)
+    small = packs.plan_packs(out, directories, workers=1, max_batch=4)  # max_batch splits the alike settings' robots
+    assert all(packs.pack_robots(out, pack) <= 4 for pack in small)
