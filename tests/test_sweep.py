@@ -274,3 +274,24 @@ def test_packs_join_only_batches_that_may_share_one_and_fill_every_worker(tmp_pa
     assert all(packs.pack_robots(out, pack) <= 8 for pack in planned)
     small = packs.plan_packs(out, directories, workers=1, max_batch=4)  # max_batch splits the alike settings' robots
     assert all(packs.pack_robots(out, pack) <= 4 for pack in small)
+
+
+def test_the_report_of_an_unfinished_packed_sweep_reads_its_packs_checkpoints(tmp_path):
+    """A packed sweep's settings close their periods in the sweep's packs: a report before the packs end reads their
+    checkpoints, as it reads an unpacked setting's own."""
+    from khepera_emo.analysis.sweep_report import sweep_table
+    from khepera_emo.runs import checkpoint, packs
+
+    sweep = sweep_lib.parse_sweep(MIXED_SWEEP)
+    out = tmp_path / "sweep"
+    with pytest.raises(_AbortError):
+        sweep_lib.run_sweep(sweep, out, on_start=_abort)
+    manifest = json.loads((out / "sweep.json").read_text())
+    sweep_lib._pack_jobs(out, manifest, 1, sweep.experiment.max_batch)  # plans and records the packs
+    (planned,) = packs.recorded_packs(out)
+    batch, _ = packs.load_pack(out, planned, 0)
+    batch.run(until=300)
+    packs.pack_path(out, 0).parent.mkdir()
+    checkpoint.save(batch, packs.pack_path(out, 0))
+    table = sweep_table(out)
+    assert list(table.state) == ["running"] * 4 and list(table.periods) == [3] * 4, table[["setting", "periods"]]

@@ -26,9 +26,11 @@ from khepera_emo.runs.periods import STATISTICS
 def sweep_table(directory: str | pathlib.Path) -> pd.DataFrame:
     """One row per setting of a (finished or unfinished) sweep: name, overrides, verdicts, budget, means."""
     from khepera_emo.runs.experiment import load_periods
+    from khepera_emo.runs.packs import packed_periods
 
     directory = pathlib.Path(directory)
     sweep, manifest = sweep_lib.read_sweep_dir(directory)
+    in_packs = packed_periods(directory)  # an unfinished packed sweep's periods so far
     budgets_path = directory / "budgets.json"
     budgets = json.loads(budgets_path.read_text()) if budgets_path.exists() else {}
     rows = []
@@ -36,7 +38,7 @@ def sweep_table(directory: str | pathlib.Path) -> pd.DataFrame:
         row: dict = {"setting": setting.name, "key": setting.key, "value": json.dumps(setting.value)}
         row["overrides"] = ", ".join(f"{k}={json.dumps(v)}" for k, v in setting.overrides if k != setting.key) or ""
         try:
-            periods = load_periods(directory / entry["dir"])
+            periods = load_periods(directory / entry["dir"], in_packs.get(entry["dir"], []))
         except FileNotFoundError:
             row["state"] = "not started"
             rows.append(row)

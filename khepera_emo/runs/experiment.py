@@ -25,7 +25,7 @@ import pathlib
 import shutil
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -449,9 +449,13 @@ def finish_run(run: pathlib.Path) -> None:
     results.write_atomic(run / "manifest.json", json.dumps(manifest, indent=2).encode())
 
 
-def load_periods(run_dir: str | os.PathLike) -> pd.DataFrame:
+def load_periods(run_dir: str | os.PathLike, more: Sequence[pd.DataFrame] = ()) -> pd.DataFrame:
     """The per-period statistics of a run: a finished run's (or a trial directory's) periods.csv, or for an
     unfinished run the periods closed so far (finished batches' parts and every checkpoint's tables).
+
+    Args:
+        run_dir: the run directory.
+        more: an unfinished run's periods closed elsewhere: its batches' in a sweep's packs (`packs.packed_periods`).
 
     Raises:
         FileNotFoundError: neither periods.csv nor a run's manifest.json is there.
@@ -468,7 +472,7 @@ def load_periods(run_dir: str | os.PathLike) -> pd.DataFrame:
     for saved in sorted((run / "checkpoints").glob("*.npz")):
         if not (run / "parts" / f"{saved.stem}.csv").exists():
             tables.append(load_batch(run, manifest, int(saved.stem)).result().periods)
-    tables = [t for t in tables if len(t)]
+    tables = [t for t in [*tables, *more] if len(t)]
     if not tables:
         raise FileNotFoundError(f"the run in {str(run)!r} has not closed a period yet")
     periods = pd.concat(tables, ignore_index=True)

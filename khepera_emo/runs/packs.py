@@ -231,3 +231,26 @@ def pending_packs(out: pathlib.Path, packs: Sequence[Sequence[Member]]) -> tuple
         if pack_path(out, index).exists():
             done += load_pack(out, members, index)[0].step * robots
     return pending, done, total
+
+
+def packed_periods(out: pathlib.Path) -> dict[str, list]:
+    """The periods closed so far in a sweep's unfinished packs (their checkpoints), per member's run directory: what
+    `experiment.load_periods` adds for an unfinished setting of a packed sweep. Each pack is loaded once.
+
+    Returns:
+        {setting's run directory (relative to `out`): [the periods of each of its batches in a pack, so far]}; empty
+        for a sweep without packs.
+    """
+    out = pathlib.Path(out)
+    if "packs" not in json.loads((out / "sweep.json").read_text()):
+        return {}
+    found: dict[str, list] = {}
+    for index, members in enumerate(recorded_packs(out)):
+        waiting = [k for k, member in enumerate(members) if not _part_done(out, member)]
+        if not waiting or not pack_path(out, index).exists():
+            continue
+        batch, rows = load_pack(out, members, index)
+        result = batch.result()
+        for k in waiting:
+            found.setdefault(members[k][0], []).append(member_result(result, len(batch.controllers), rows[k]).periods)
+    return found
