@@ -670,7 +670,7 @@ class RobotConfigs:
             configs = (config,) * n
         if len(configs) != n:
             raise ValueError(f"{len(configs)} configs: expected one per robot ({n})")
-        return cls(configs)
+        return config if isinstance(config, RobotConfigs) else cls(configs)  # one given is kept, its derived values too
 
     def __len__(self) -> int:
         return len(self.configs)
@@ -683,7 +683,7 @@ class RobotConfigs:
     @property
     def uniform(self) -> bool:
         """Whether every robot has the same config."""
-        return self.derived("uniform", lambda: len(set(self.configs)) == 1)
+        return len(self.groups()) == 1
 
     def derived(self, key: Any, build: Any) -> Any:
         """`build()`, made once per batch and kept under `key` (hashable: the kernels' records, the behaviours'
@@ -695,12 +695,13 @@ class RobotConfigs:
 
     def column(self, name: str, dtype: Any = float) -> np.ndarray:
         """(N,) each robot's value of a field (or property) as `dtype` (a Python or numpy type), read-only."""
-        values = self._derived.get((name, dtype))
-        if values is None:
+
+        def build() -> np.ndarray:
             values = np.array([dtype(getattr(c, name)) for c in self.configs], dtype=dtype)
             values.flags.writeable = False
-            self._derived[(name, dtype)] = values
-        return values
+            return values
+
+        return self.derived((name, dtype), build)
 
     def groups(self) -> tuple[tuple[Any, np.ndarray], ...]:
         """(config, the rows of the robots that have it), one per distinct config, in order of first appearance."""

@@ -162,7 +162,7 @@ class RobotSetups:
             setups = tuple(setup)
         if len(setups) != n:
             raise ValueError(f"{len(setups)} setups: expected one per robot ({n})")
-        return cls(setups)
+        return setup if isinstance(setup, RobotSetups) else cls(setups)  # one given is kept, its sections' caches too
 
     @property
     def first(self) -> Setup:
