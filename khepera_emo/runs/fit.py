@@ -199,36 +199,41 @@ def evaluate_pack(
         Per candidate, its last-half statistics and its periods, or None where `keep` dropped it.
     """
     from khepera_emo.runs import checkpoint
-    from khepera_emo.runs.packs import member_result
-    from khepera_emo.runs.trial import TrialBatch
+    from khepera_emo.runs.packs import joined_batch, member_result
 
     period, n, k = default_period(settings.steps), settings.trials, len(candidates)
-    setups = [candidate_setup(values, settings) for values in candidates]
-    batch = TrialBatch(
-        ["emotional"] * (n * k),
-        settings.steps,
-        period,
-        settings.seed,
-        robots=list(range(n)) * k,  # each candidate's emotional robots 0 … (its stream is 0)
-        trials=list(range(n)) * k,
-        setup=[setup for setup in setups for _ in range(n)],
+    robots = list(range(n))  # each candidate's emotional robots 0 … (its stream is 0)
+    batch, rows = joined_batch(
+        [
+            {
+                "controllers": ["emotional"] * n,
+                "steps": settings.steps,
+                "period": period,
+                "seed": settings.seed,
+                "robots": robots,
+                "trials": robots,
+                "setup": candidate_setup(values, settings),
+            }
+            for values in candidates
+        ]
     )
-    rows = [slice(n * j, n * (j + 1)) for j in range(k)]
     running = [True] * k
     saved = None if checkpoint_to is None else pathlib.Path(checkpoint_to)
     if saved is not None and saved.exists():
         checkpoint.restore(saved, batch)
 
-    def mine(j: int) -> pd.DataFrame:
-        return member_result(batch.result(), n * k, rows[j]).periods
+    def each_periods() -> list[pd.DataFrame]:  # each candidate's periods so far, from one result of the batch
+        result = batch.result()
+        return [member_result(result, n * k, mine).periods for mine in rows]
 
     def judge() -> None:
         # The distance over the last half of the periods closed at prune_at; a pruned candidate never runs again.
         if keep is None:
             return
         try:
+            periods = each_periods()
             for j in (j for j in range(k) if running[j]):
-                early = mine(j)
+                early = periods[j]
                 running[j] = bool(
                     keep(j, distance(_means(early[early.period <= settings.prune_at // period])), settings.prune_at)
                 )
@@ -250,7 +255,7 @@ def evaluate_pack(
             checkpoint.save(batch, saved)
         if stop == settings.prune_at:
             judge()
-    outcomes = [(_means(mine(j)), mine(j)) if running[j] else None for j in range(k)]
+    outcomes = [(_means(p), p) if running[j] else None for j, p in enumerate(each_periods())]
     if saved is not None:
         saved.unlink(missing_ok=True)
     return outcomes
@@ -468,12 +473,12 @@ def _run_pack(study: Any, members: list, settings: FitSettings, directory: pathl
     done = threading.Event()
 
     def beat() -> None:  # what study.optimize's heartbeat thread does for one candidate, for each of the pack's
-        while not done.wait(HEARTBEAT_S):
+        while True:
             for trial, _ in members:
                 study._storage.record_heartbeat(trial._trial_id)
+            if done.wait(HEARTBEAT_S):
+                return
 
-    for trial, _ in members:
-        study._storage.record_heartbeat(trial._trial_id)
     heart = threading.Thread(target=beat, daemon=True)
     heart.start()
     try:

@@ -118,7 +118,20 @@ def pack_batch(out: pathlib.Path, members: Sequence[Member]) -> tuple[TrialBatch
     Raises:
         ValueError: members that cannot share a batch (they were not planned by `plan_packs`).
     """
-    arguments = [batch_arguments(_manifest(out, directory), index) for directory, index in members]
+    return joined_batch([batch_arguments(_manifest(out, directory), index) for directory, index in members])
+
+
+def joined_batch(arguments: Sequence[Mapping[str, Any]]) -> tuple[TrialBatch, list[slice]]:
+    """One `TrialBatch` of several batches' robots, in order, each robot with its own batch's setup, and each batch's
+    rows in it: a sweep's pack (`pack_batch`) and a fit's (`fit.evaluate_pack`).
+
+    Args:
+        arguments: each batch's `TrialBatch` arguments (`experiment.batch_arguments`): controllers, steps, period,
+            seed, robots, trials and one setup.
+
+    Raises:
+        ValueError: batches of different steps, periods or seeds, or that cannot share a batch (`RobotSetups`).
+    """
     first = arguments[0]
     for name in ("steps", "period", "seed"):
         values = sorted({a[name] for a in arguments})
