@@ -354,9 +354,8 @@ def _act(
             if now == _LOOK and in_range:
                 spin = bearing[r] - np.pi if bearing[r] > 0.0 else bearing[r] + np.pi  # in (−π, π]: left when > 0
                 steps = np.int64(np.rint((abs(spin) + p[r, _P_SPIN_LAG]) / p[r, _P_SPIN_RATE]))
-                spin_steps[r] = (
-                    0 if abs(spin) * 2.0 < p[r, _P_SPIN_RATE] else steps
-                )  # already behind, within half a step
+                # None if already behind, within half a step.
+                spin_steps[r] = 0 if abs(spin) * 2.0 < p[r, _P_SPIN_RATE] else steps
                 spin_direction[r] = 1 if spin >= 0.0 else -1
                 now = _SPIN
             # A spin of 0 steps left becomes the flee; a flee out of range, or close to something ahead, is done.
