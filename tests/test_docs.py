@@ -356,3 +356,20 @@ def test_the_readme_is_one_screens_essentials():
     assert "make test" in "\n".join(lines) and "make run" in "\n".join(lines)
     for name, target in _references("\n".join(lines)).items():
         assert (ROOT / target).exists(), f"README's reference [{name}] points to nothing: {target}"
+
+
+def test_the_readme_gives_the_latest_sweep_benchmark_as_docs_benchmarks_records_it():
+    """Issue 50's measure: the README's Speed section gives the sweep's ratio against the commit before the issue, and
+    docs/benchmarks.md's latest numbers record that ratio in their `bench_sweep` row, with the rates it comes from."""
+    readme = (ROOT / "README.md").read_text()
+    speed = readme.split("## Speed", 1)[1].split("\n## ", 1)[0]
+    found = re.search(r"a sweep of 16 settings[^;]*?(\d+\.\d+)× the commit before issue 50", speed.replace("\n", " "))
+    assert found, "the README's Speed section does not give the sweep's ratio against the commit before issue 50"
+    benchmarks = (ROOT / "docs" / "benchmarks.md").read_text()
+    latest = benchmarks.split("## Latest numbers", 1)[1].split("**`make bench` of", 2)[1]  # the latest run's section
+    row = next((line for line in latest.splitlines() if "(`bench_sweep`)" in line and "sweep of 16" in line), None)
+    assert row is not None, "docs/benchmarks.md's latest run has no bench_sweep row"
+    ratio = re.search(r"\*\*(\d+\.\d+)×\*\* \(([\d,]+) against ([\d,]+) robot-steps/s", row)
+    assert ratio and ratio[1] == found[1], (row, found[1])
+    today, before = (int(rate.replace(",", "")) for rate in ratio.groups()[1:])
+    assert abs(today / before - float(ratio[1])) < 0.006, "the ratio is not the rates'"

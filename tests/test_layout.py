@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import ast
 import pathlib
+import re
 
 import pytest
 
@@ -365,3 +366,29 @@ def test_the_old_names_are_gone():
     texts += [p for p in (ROOT / "results").rglob("README.md") if "superseded" not in p.parts]
     named = [str(p.relative_to(ROOT)) for p in texts if p.name != "test_layout.py" and old.search(p.read_text())]
     assert not named, f"old names in {named}"
+
+
+def test_the_worker_pool_exists_once():
+    """Issue 50: one worker pool for every long run. Only `runs/pool.py` starts processes or Ray tasks (the experiment,
+    the fit and the baseline each had their own)."""
+    starts = re.compile(r"ProcessPoolExecutor|multiprocessing|ray\.remote|ray\.init\(")
+    pools = sorted(module for module, path in SOURCES.items() if starts.search(path.read_text()))
+    assert pools == ["runs.pool"], pools
+
+
+def test_each_compiled_kernel_takes_the_configs_constants_as_a_record():
+    """Issue 50: a config's constant reaches a compiled kernel one way, inside its record (`WindowParams`,
+    `AdvanceParams`, `SensationParams`, `SensorParams`, `DetectorParams`, a tuning's arrays), never as a parameter of
+    its own. `energy_spent` is the one formula the world's step and the scripted budgets share, of two numbers or
+    arrays; `temperature` as a kernel's parameter is the robots' temperature, not the controller's."""
+    import dataclasses
+
+    from khepera_emo.run_setup import SECTION_CLASSES
+
+    fields = {f.name for config in SECTION_CLASSES.values() for f in dataclasses.fields(config)} - {"temperature"}
+    bare = []
+    for module in MODULES:
+        for node in ast.walk(ast.parse(SOURCES[module].read_text())):
+            if isinstance(node, ast.FunctionDef) and _compiled(node) and node.name != "energy_spent":
+                bare += [f"{module}.{node.name}({a.arg})" for a in node.args.args if a.arg in fields]
+    assert not bare, f"config constants passed to kernels bare: {bare}"
