@@ -354,7 +354,7 @@ def _act(
             if now == _LOOK and in_range:
                 spin = bearing[r] - np.pi if bearing[r] > 0.0 else bearing[r] + np.pi  # in (−π, π]: left when > 0
                 steps = np.int64(np.rint((abs(spin) + p[r, _P_SPIN_LAG]) / p[r, _P_SPIN_RATE]))
-                # None if already behind, within half a step.
+                # No spin if it is already behind, within half a step.
                 spin_steps[r] = 0 if abs(spin) * 2.0 < p[r, _P_SPIN_RATE] else steps
                 spin_direction[r] = 1 if spin >= 0.0 else -1
                 now = _SPIN
