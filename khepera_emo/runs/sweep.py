@@ -491,7 +491,7 @@ def run_sweep(
         }
         results.write_atomic(out / "sweep.json", json.dumps(manifest, indent=2).encode())
 
-    runs, jobs, done, total = [], [], 0, 0
+    opened = []  # (run directory, its manifest) of each setting not finished
     for setting, entry in zip(sweep.settings, manifest["settings"], strict=True):
         directory = entry["dir"]  # as recorded, never recomputed
         config = setting_config(sweep, setting)
@@ -503,10 +503,7 @@ def run_sweep(
             continue
         except FileNotFoundError:  # not started (a sweep killed while it set its settings up): start it afresh
             run, run_manifest = experiment_lib.open_run(config, out / directory, force=True, backend=backend)
-        pending, done_here, total_here = experiment_lib.pending_jobs(run, run_manifest)
-        runs.append(run)
-        jobs += pending
-        done, total = done + done_here, total + total_here
+        opened.append((run, run_manifest))
     if on_start is not None:
         on_start(out)
     n_workers = sweep.experiment.workers if workers is None else workers
@@ -514,13 +511,17 @@ def run_sweep(
     if manifest.get("packing"):  # a sweep started before packs runs its settings' batches apart, as it began
         jobs, done, total = _pack_jobs(out, manifest, n_workers, sweep.experiment.max_batch)
     else:
+        jobs, done, total = [], 0, 0
+        for run, run_manifest in opened:
+            pending, done_here, total_here = experiment_lib.pending_jobs(run, run_manifest)
+            jobs, done, total = jobs + pending, done + done_here, total + total_here
         jobs.sort(key=lambda job: -_batch_size(job))  # the longest batches first, so that no core idles at the end
     progress = experiment_lib._Progress(total, done)
     try:
         experiment_lib.run_jobs(jobs, n_workers, progress, backend, address)  # every setting's batches in one pool
     finally:
         progress.close()
-    for run in runs:
+    for run, _ in opened:
         experiment_lib.finish_run(run)
     shutil.rmtree(out / "packs", ignore_errors=True)  # the packs' checkpoints (`packs.PACKS_DIR`)
     if sweep.budget is not None:
