@@ -166,7 +166,9 @@ class Coordinator:
         self.n_robots = n
         setups = RobotSetups.of(setup, n)
         self.config = setups.controller
-        self.behaviour_config = setups.first.behaviour  # the first robot's; each robot's is behaviour_configs'
+        # The first robot's tuning: nothing reads it, but a checkpoint made before per-robot tunings holds it, and a
+        # restore needs every attribute a checkpoint holds. Each robot's is behaviour_configs'.
+        self.behaviour_config = setups.first.behaviour
         self.behaviour_configs = setups.behaviour
         # This step's lamp inputs with config.lamp_inputs (`read_lamps`); None, not state, when it is off.
         self._lamps = np.zeros((n, LAMP_INPUTS)) if self.config.lamp_inputs else None
